@@ -1,0 +1,1 @@
+//! Units at the boundary (placeholder; filled by the foundation work).
