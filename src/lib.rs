@@ -8,3 +8,5 @@
 #![warn(missing_docs)]
 
 pub mod units;
+pub mod cli;
+pub mod io;

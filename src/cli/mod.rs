@@ -1,0 +1,54 @@
+//! Command-line runners: one file per subcommand. Each runner takes its clap `Args` struct,
+//! validates all input first, computes, and only then writes files (atomically, via
+//! [`crate::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
+//! miette and the file snippet where there is one) and failures (exit code 1).
+
+use std::process::ExitCode;
+
+/// An error from a subcommand, classified for the exit code.
+#[derive(Debug)]
+pub enum CliError {
+    /// The user's input is wrong (file, flag, value): exit code 2, nothing written.
+    BadInput(miette::Report),
+    /// The computation failed (numerical trouble, I/O): exit code 1.
+    Failed(miette::Report),
+}
+
+impl CliError {
+    /// Exit code for this error: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> ExitCode {
+        match self {
+            CliError::BadInput(_) => ExitCode::from(2),
+            CliError::Failed(_) => ExitCode::from(1),
+        }
+    }
+    /// The report to print.
+    pub fn report(&self) -> &miette::Report {
+        match self {
+            CliError::BadInput(r) | CliError::Failed(r) => r,
+        }
+    }
+}
+
+/// Wrap anything diagnostic as bad input (exit 2).
+pub fn bad<E: Into<miette::Report>>(e: E) -> CliError {
+    CliError::BadInput(e.into())
+}
+
+/// Bad input from a plain message.
+pub fn bad_msg(msg: impl std::fmt::Display) -> CliError {
+    CliError::BadInput(miette::miette!("{msg}"))
+}
+
+/// Wrap anything diagnostic as a failure (exit 1).
+pub fn failed<E: Into<miette::Report>>(e: E) -> CliError {
+    CliError::Failed(e.into())
+}
+
+/// Failure from a plain message.
+pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
+    CliError::Failed(miette::miette!("{msg}"))
+}
+
+/// Result of a subcommand runner.
+pub type CliResult = Result<(), CliError>;
