@@ -1,1 +1,40 @@
-fn main() {}
+//! The `slipsim` command: a thin clap front end over the library's runners.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use slipsim::cli;
+
+/// Virtual random-vibration testing of shaker–slip-table assemblies (after Smith, MIT 1994).
+#[derive(Parser)]
+#[command(name = "slipsim", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write the embedded default test description (Los Alamos T-1000 + 48" table).
+    Init(cli::init::InitArgs),
+    /// Show the assembled model: nodes, masses, connections, driven nodes and channels.
+    Model(cli::model::ModelCmdArgs),
+    /// Undamped natural frequencies and mass-normalized mode shapes.
+    Modes(cli::modes::ModesArgs),
+}
+
+fn main() -> ExitCode {
+    let args = Cli::parse();
+    let result = match &args.command {
+        Command::Init(a) => cli::init::run(a),
+        Command::Model(a) => cli::model::run(a),
+        Command::Modes(a) => cli::modes::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{:?}", e.report());
+            e.exit_code()
+        }
+    }
+}

@@ -1,1 +1,332 @@
-//! Units at the boundary (placeholder; filled by the foundation work).
+//! Units at the boundary.
+//!
+//! Every quantity in a slipsim file may be a plain number, taken as SI, or a string with a unit
+//! (`"6.5 Msi"`, `"56 lb"`, `"0.001 g^2/Hz"`). [`parse_quantity`] turns such a string into the SI
+//! value for an expected [`Dimension`]; a unit of the wrong dimension or an unknown unit is an
+//! error that names the unit. Inside the library everything is SI: kg, N, m, Pa, N/m, kg/s (N·s/m),
+//! Hz, s, m/s² and (m/s²)²/Hz; decibels are plain dB (10·log10 of a power ratio) and slopes dB/oct.
+//! Output converts back (g, lbf, in) only at the edge, with the constants defined here.
+
+use std::fmt;
+
+/// Standard gravity, m/s² per g.
+pub const G: f64 = 9.80665;
+/// Avoirdupois pound, kg.
+pub const LB: f64 = 0.453_592_37;
+/// Pound-force, N.
+pub const LBF: f64 = LB * G;
+/// Inch, m.
+pub const INCH: f64 = 0.0254;
+/// Foot, m.
+pub const FOOT: f64 = 0.3048;
+/// Pound-force per square inch, Pa.
+pub const PSI: f64 = LBF / (INCH * INCH);
+
+/// The physical dimension a file field expects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dimension {
+    /// kg
+    Mass,
+    /// N
+    Force,
+    /// m
+    Length,
+    /// Pa
+    Pressure,
+    /// N/m
+    Stiffness,
+    /// kg/s = N·s/m
+    Damping,
+    /// Hz
+    Frequency,
+    /// s
+    Time,
+    /// m/s²
+    Acceleration,
+    /// (m/s²)²/Hz
+    AccelPsd,
+    /// dB (a level ratio)
+    Decibel,
+    /// dB/octave (a spectral slope)
+    DbPerOctave,
+    /// a pure number
+    Ratio,
+}
+
+impl Dimension {
+    /// The SI unit written out, for messages.
+    pub fn si_unit(self) -> &'static str {
+        match self {
+            Dimension::Mass => "kg",
+            Dimension::Force => "N",
+            Dimension::Length => "m",
+            Dimension::Pressure => "Pa",
+            Dimension::Stiffness => "N/m",
+            Dimension::Damping => "kg/s",
+            Dimension::Frequency => "Hz",
+            Dimension::Time => "s",
+            Dimension::Acceleration => "m/s^2",
+            Dimension::AccelPsd => "(m/s^2)^2/Hz",
+            Dimension::Decibel => "dB",
+            Dimension::DbPerOctave => "dB/oct",
+            Dimension::Ratio => "(none)",
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Dimension::Mass => "mass",
+            Dimension::Force => "force",
+            Dimension::Length => "length",
+            Dimension::Pressure => "pressure or modulus",
+            Dimension::Stiffness => "stiffness",
+            Dimension::Damping => "damping",
+            Dimension::Frequency => "frequency",
+            Dimension::Time => "time",
+            Dimension::Acceleration => "acceleration",
+            Dimension::AccelPsd => "acceleration PSD",
+            Dimension::Decibel => "level",
+            Dimension::DbPerOctave => "slope",
+            Dimension::Ratio => "ratio",
+        }
+    }
+}
+
+impl fmt::Display for Dimension {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The unit table: spelling (lower-cased, spaces removed, `·` and `*` the same), dimension, and
+/// the factor that turns one of it into SI.
+const UNITS: &[(&str, Dimension, f64)] = &[
+    ("kg", Dimension::Mass, 1.0),
+    ("lb", Dimension::Mass, LB),
+    ("lbm", Dimension::Mass, LB),
+    ("n", Dimension::Force, 1.0),
+    ("kn", Dimension::Force, 1e3),
+    ("lbf", Dimension::Force, LBF),
+    ("m", Dimension::Length, 1.0),
+    ("mm", Dimension::Length, 1e-3),
+    ("cm", Dimension::Length, 1e-2),
+    ("in", Dimension::Length, INCH),
+    ("ft", Dimension::Length, FOOT),
+    ("pa", Dimension::Pressure, 1.0),
+    ("kpa", Dimension::Pressure, 1e3),
+    ("mpa", Dimension::Pressure, 1e6),
+    ("gpa", Dimension::Pressure, 1e9),
+    ("psi", Dimension::Pressure, PSI),
+    ("ksi", Dimension::Pressure, 1e3 * PSI),
+    ("msi", Dimension::Pressure, 1e6 * PSI),
+    ("n/m", Dimension::Stiffness, 1.0),
+    ("n/mm", Dimension::Stiffness, 1e3),
+    ("lbf/in", Dimension::Stiffness, LBF / INCH),
+    ("lb/in", Dimension::Stiffness, LBF / INCH),
+    ("kg/s", Dimension::Damping, 1.0),
+    ("n*s/m", Dimension::Damping, 1.0),
+    ("ns/m", Dimension::Damping, 1.0),
+    ("lbf*s/in", Dimension::Damping, LBF / INCH),
+    ("hz", Dimension::Frequency, 1.0),
+    ("khz", Dimension::Frequency, 1e3),
+    ("s", Dimension::Time, 1.0),
+    ("ms", Dimension::Time, 1e-3),
+    ("min", Dimension::Time, 60.0),
+    ("g", Dimension::Acceleration, G),
+    ("m/s^2", Dimension::Acceleration, 1.0),
+    ("m/s2", Dimension::Acceleration, 1.0),
+    ("g^2/hz", Dimension::AccelPsd, G * G),
+    ("g2/hz", Dimension::AccelPsd, G * G),
+    ("(m/s^2)^2/hz", Dimension::AccelPsd, 1.0),
+    ("db", Dimension::Decibel, 1.0),
+    ("db/oct", Dimension::DbPerOctave, 1.0),
+    ("db/octave", Dimension::DbPerOctave, 1.0),
+];
+
+/// Why a quantity string could not be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum UnitError {
+    /// No number at the start of the string.
+    #[error("`{text}` is not a number with a unit (expected e.g. `12.5 {unit}`)", unit = .expected.si_unit())]
+    NotANumber {
+        /// The text as given.
+        text: String,
+        /// The dimension the field expects.
+        expected: Dimension,
+    },
+    /// The unit is not in the table.
+    #[error("unknown unit `{unit}` for a {expected} (try {})", .expected.si_unit())]
+    UnknownUnit {
+        /// The unit as written.
+        unit: String,
+        /// The dimension the field expects.
+        expected: Dimension,
+    },
+    /// The unit exists but measures something else.
+    #[error("unit `{unit}` is a {found}, but a {expected} is expected")]
+    WrongDimension {
+        /// The unit as written.
+        unit: String,
+        /// What the unit measures.
+        found: Dimension,
+        /// The dimension the field expects.
+        expected: Dimension,
+    },
+    /// The value is NaN or infinite.
+    #[error("`{text}` is not a finite number")]
+    NotFinite {
+        /// The text as given.
+        text: String,
+    },
+}
+
+fn normalize_unit(u: &str) -> String {
+    u.chars()
+        .filter(|c| !c.is_whitespace())
+        .map(|c| if c == '·' || c == '.' { '*' } else { c })
+        .collect::<String>()
+        .to_lowercase()
+        .replace("²", "^2")
+}
+
+/// Look a unit spelling up: its dimension and SI factor.
+pub fn lookup_unit(unit: &str) -> Option<(Dimension, f64)> {
+    let key = normalize_unit(unit);
+    UNITS
+        .iter()
+        .find(|(name, _, _)| *name == key)
+        .map(|&(_, d, f)| (d, f))
+}
+
+/// Parse `"<number> [unit]"` into SI for the expected dimension. A bare number is SI.
+///
+/// ```
+/// use slipsim::units::{parse_quantity, Dimension};
+/// let e = parse_quantity("6.5 Msi", Dimension::Pressure).unwrap();
+/// assert!((e - 4.4816e10).abs() < 1e7);
+/// ```
+pub fn parse_quantity(text: &str, expected: Dimension) -> Result<f64, UnitError> {
+    let t = text.trim();
+    // The number is the longest prefix that parses as f64.
+    let mut split = 0;
+    for (i, _) in t.char_indices().chain(std::iter::once((t.len(), ' '))) {
+        if t[..i].parse::<f64>().is_ok() {
+            split = i;
+        }
+    }
+    // "1e" would parse up to "1"; that is fine. Forbid the empty prefix.
+    if split == 0 {
+        return Err(UnitError::NotANumber {
+            text: text.to_string(),
+            expected,
+        });
+    }
+    let value: f64 = t[..split].parse().expect("prefix parsed above");
+    if !value.is_finite() {
+        return Err(UnitError::NotFinite {
+            text: text.to_string(),
+        });
+    }
+    let unit = t[split..].trim();
+    if unit.is_empty() {
+        return Ok(value);
+    }
+    // "g" is acceleration; a mass in grams must be written "gram".
+    let lookup = if expected == Dimension::Mass && normalize_unit(unit) == "gram" {
+        Some((Dimension::Mass, 1e-3))
+    } else {
+        lookup_unit(unit)
+    };
+    match lookup {
+        None => Err(UnitError::UnknownUnit {
+            unit: unit.to_string(),
+            expected,
+        }),
+        Some((d, f)) if d == expected => Ok(value * f),
+        Some((d, _)) => Err(UnitError::WrongDimension {
+            unit: unit.to_string(),
+            found: d,
+            expected,
+        }),
+    }
+}
+
+/// Convert a power ratio to dB.
+pub fn db_power(ratio: f64) -> f64 {
+    10.0 * ratio.log10()
+}
+
+/// Convert an amplitude ratio to dB.
+pub fn db_amplitude(ratio: f64) -> f64 {
+    20.0 * ratio.log10()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn every_unit_the_issue_names_parses() {
+        let cases = [
+            ("1 kg", Dimension::Mass, 1.0),
+            ("56 lb", Dimension::Mass, 56.0 * LB),
+            ("1 N", Dimension::Force, 1.0),
+            ("8000 lbf", Dimension::Force, 8000.0 * LBF),
+            ("2 m", Dimension::Length, 2.0),
+            ("5 mm", Dimension::Length, 5e-3),
+            ("2 in", Dimension::Length, 0.0508),
+            ("1 ft", Dimension::Length, 0.3048),
+            ("1 Pa", Dimension::Pressure, 1.0),
+            ("1 MPa", Dimension::Pressure, 1e6),
+            ("1 GPa", Dimension::Pressure, 1e9),
+            ("1 psi", Dimension::Pressure, 6894.757293168361),
+            ("1 ksi", Dimension::Pressure, 6894757.293168361),
+            ("6.5 Msi", Dimension::Pressure, 6.5e6 * 6894.757293168361),
+            ("1 N/m", Dimension::Stiffness, 1.0),
+            ("1 lbf/in", Dimension::Stiffness, 175.12683524647636),
+            ("1 kg/s", Dimension::Damping, 1.0),
+            ("1 lbf*s/in", Dimension::Damping, 175.12683524647636),
+            ("2000 Hz", Dimension::Frequency, 2000.0),
+            ("300 s", Dimension::Time, 300.0),
+            ("1 g", Dimension::Acceleration, 9.80665),
+            (
+                "0.001 g^2/Hz",
+                Dimension::AccelPsd,
+                0.001 * 9.80665 * 9.80665,
+            ),
+            ("-12 dB", Dimension::Decibel, -12.0),
+            ("70 dB/oct", Dimension::DbPerOctave, 70.0),
+            ("1.6247e9", Dimension::Stiffness, 1.6247e9),
+            ("4.3865e10 N/m", Dimension::Stiffness, 4.3865e10),
+            ("56lb", Dimension::Mass, 56.0 * LB),
+        ];
+        for (text, dim, want) in cases {
+            let got = parse_quantity(text, dim).unwrap_or_else(|e| panic!("{text}: {e}"));
+            assert!(close(got, want), "{text}: expected {want}, found {got}");
+        }
+    }
+
+    #[test]
+    fn wrong_and_unknown_units_are_errors() {
+        assert!(matches!(
+            parse_quantity("3 furlong", Dimension::Length),
+            Err(UnitError::UnknownUnit { .. })
+        ));
+        assert!(matches!(
+            parse_quantity("3 kg", Dimension::Length),
+            Err(UnitError::WrongDimension { .. })
+        ));
+        assert!(matches!(
+            parse_quantity("kg", Dimension::Mass),
+            Err(UnitError::NotANumber { .. })
+        ));
+        assert!(matches!(
+            parse_quantity("inf kg", Dimension::Mass),
+            Err(UnitError::NotFinite { .. })
+        ));
+    }
+}

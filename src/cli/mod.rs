@@ -52,3 +52,8 @@ pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
 
 /// Result of a subcommand runner.
 pub type CliResult = Result<(), CliError>;
+
+pub mod common;
+pub mod init;
+pub mod model;
+pub mod modes;

@@ -1,0 +1,126 @@
+//! Arguments and steps shared by the subcommands: reading the test file (or the embedded
+//! default) and applying the command-line variants (`--mass`, `--pin-scale`).
+
+use std::path::{Path, PathBuf};
+
+use super::{CliError, bad_msg};
+use crate::model::{Model, build::Loaded, load_str};
+use crate::units::{Dimension, parse_quantity};
+
+/// The test file and the model variants every analysis subcommand accepts.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ModelArgs {
+    /// Test description (TOML). Without it, the embedded Los Alamos default.
+    pub file: Option<PathBuf>,
+    /// Attach a test mass between two nodes, e.g. `56lb@5-8` (repeatable; Fig. 5-8). The springs
+    /// default to k_85 and the dampers to c_85.
+    #[arg(long = "mass", value_name = "MASS@N1-N2")]
+    pub masses: Vec<String>,
+    /// Scale the pin-joint springs and dampers, e.g. 0.8 (§6.6).
+    #[arg(long, value_name = "FACTOR")]
+    pub pin_scale: Option<f64>,
+}
+
+/// Read a file, or the embedded default when `path` is `None`.
+pub fn load_file(path: Option<&Path>) -> Result<Loaded, CliError> {
+    let (text, name) = match path {
+        None => (
+            crate::model::DEFAULT_TOML.to_string(),
+            "<embedded default: los-alamos-t1000.toml>".to_string(),
+        ),
+        Some(p) => (
+            std::fs::read_to_string(p)
+                .map_err(|e| bad_msg(format!("cannot read {}: {e}", p.display())))?,
+            p.display().to_string(),
+        ),
+    };
+    let (_, loaded) = load_str(&text, &name).map_err(CliError::BadInput)?;
+    Ok(loaded)
+}
+
+/// Parse `56lb@5-8` into (mass kg, node a, node b).
+pub fn parse_mass_spec(spec: &str) -> Result<(f64, String, String), CliError> {
+    let (m, pair) = spec.split_once('@').ok_or_else(|| {
+        bad_msg(format!(
+            "--mass `{spec}`: expected MASS@NODE-NODE, e.g. 56lb@5-8"
+        ))
+    })?;
+    let mass =
+        parse_quantity(m, Dimension::Mass).map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
+    if !(mass > 0.0) {
+        return Err(bad_msg(format!(
+            "--mass `{spec}`: the mass must be positive"
+        )));
+    }
+    let (a, b) = pair.split_once('-').ok_or_else(|| {
+        bad_msg(format!(
+            "--mass `{spec}`: expected two nodes joined by `-`, e.g. 5-8"
+        ))
+    })?;
+    Ok((mass, a.trim().to_string(), b.trim().to_string()))
+}
+
+impl ModelArgs {
+    /// Load the file and apply the variants.
+    pub fn load(&self) -> Result<Loaded, CliError> {
+        let mut loaded = load_file(self.file.as_deref())?;
+        apply_variants(&mut loaded.model, &self.masses, self.pin_scale)?;
+        Ok(loaded)
+    }
+}
+
+/// Apply `--mass` and `--pin-scale` to a model.
+pub fn apply_variants(
+    model: &mut Model,
+    masses: &[String],
+    pin_scale: Option<f64>,
+) -> Result<(), CliError> {
+    for spec in masses {
+        let (mass, a, b) = parse_mass_spec(spec)?;
+        let find = |n: &str| {
+            model.node_index(n).ok_or_else(|| {
+                bad_msg(format!(
+                    "--mass `{spec}`: unknown node `{n}` (known: {})",
+                    model
+                        .nodes
+                        .iter()
+                        .map(|x| x.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })
+        };
+        let (ia, ib) = (find(&a)?, find(&b)?);
+        if ia == ib {
+            return Err(bad_msg(format!(
+                "--mass `{spec}`: the two nodes must differ"
+            )));
+        }
+        if model.test_mass_default.0 <= 0.0 {
+            return Err(bad_msg(format!(
+                "--mass `{spec}`: the file gives no default test-mass spring (defaults.test_mass_k)"
+            )));
+        }
+        let name = model.test_mass_name(&a, &b);
+        model.add_test_mass(&name, mass, [ia, ib], None, None);
+    }
+    if let Some(s) = pin_scale {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(bad_msg(format!(
+                "--pin-scale {s}: must be a positive number"
+            )));
+        }
+        if model.pin_joint.is_empty() {
+            return Err(bad_msg(
+                "--pin-scale: the file defines no [pin_joint] group",
+            ));
+        }
+        model.scale_pin_joint(s);
+    }
+    Ok(())
+}
+
+/// Serialize to pretty JSON (for `--json` output).
+pub fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
+    serde_json::to_string_pretty(v).map_err(|e| super::failed_msg(format!("JSON: {e}")))
+}

@@ -1,0 +1,100 @@
+//! `slipsim modes`: natural frequencies and mode shapes.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+use super::common::{ModelArgs, to_json};
+use super::{CliResult, failed};
+use crate::modal::{Boundary, modes};
+
+/// Arguments of `slipsim modes`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModesArgs {
+    #[command(flatten)]
+    /// File and variants.
+    pub model: ModelArgs,
+    /// `free`: shaker unconstrained (thesis §5.3); `fixed`: driven nodes held still.
+    #[arg(long, value_enum, default_value = "free")]
+    pub boundary: Boundary,
+    /// JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct ModeJson {
+    index: usize,
+    frequency_hz: f64,
+    shape: BTreeMap<String, f64>,
+}
+
+#[derive(Serialize)]
+struct ModesJson {
+    boundary: Boundary,
+    modes: Vec<ModeJson>,
+}
+
+/// Run `slipsim modes`.
+pub fn run(args: &ModesArgs) -> CliResult {
+    let loaded = args.model.load()?;
+    let m = &loaded.model;
+    let res = modes(m, args.boundary).map_err(|e| failed(miette::miette!("{e}")))?;
+    // Rigid-body modes get index 0; elastic modes are numbered from 1.
+    let mut next = 1;
+    let indexed: Vec<(usize, &crate::modal::Mode)> = res
+        .modes
+        .iter()
+        .map(|md| {
+            if md.rigid {
+                (0, md)
+            } else {
+                next += 1;
+                (next - 1, md)
+            }
+        })
+        .collect();
+    if args.json {
+        let out = ModesJson {
+            boundary: args.boundary,
+            modes: indexed
+                .iter()
+                .map(|(i, md)| ModeJson {
+                    index: *i,
+                    frequency_hz: md.frequency_hz,
+                    shape: res
+                        .nodes
+                        .iter()
+                        .zip(&md.shape)
+                        .map(|(&n, &v)| (m.nodes[n].name.clone(), v))
+                        .collect(),
+                })
+                .collect(),
+        };
+        println!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{} — undamped modes, boundary {:?} ({} DOF)",
+        m.title,
+        args.boundary,
+        res.nodes.len()
+    );
+    println!("shapes are mass-normalized (kg^-1/2); largest participants listed\n");
+    println!("{:>4} {:>11}  largest participants", "mode", "freq Hz");
+    for (i, md) in &indexed {
+        let mut parts: Vec<(usize, f64)> = md.shape.iter().copied().enumerate().collect();
+        parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        let top: Vec<String> = parts
+            .iter()
+            .take(4)
+            .map(|(j, v)| format!("{} {:+.3}", m.nodes[res.nodes[*j]].name, v))
+            .collect();
+        let label = if md.rigid {
+            "rigid".to_string()
+        } else {
+            format!("{:.1}", md.frequency_hz)
+        };
+        println!("{:>4} {:>11}  {}", i, label, top.join(", "));
+    }
+    Ok(())
+}

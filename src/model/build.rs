@@ -1,0 +1,718 @@
+//! Stage 2 of reading a test description: check meaning and build the [`Model`].
+//!
+//! Every error names the item and carries the byte span of the value in the file; rendered by
+//! miette with the file's text it shows the line and column.
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use serde_spanned::Spanned;
+
+use super::element::{Layer, rectangle_stiffness, triangle_stiffness, x_only};
+use super::file::{FileDoc, Quantity, SName, SQ};
+use super::{Channel, Connection, ConnectionKind, Model, Node, Shaker};
+use crate::units::{Dimension, UnitError, parse_quantity};
+
+/// What is wrong with a model file.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// TOML syntax, unknown field, wrong type.
+    #[error("{message}")]
+    #[diagnostic(code(slipsim::model::syntax))]
+    Syntax {
+        /// What the TOML reader said.
+        message: String,
+        /// Where.
+        #[label("here")]
+        span: Option<SourceSpan>,
+    },
+    /// A quantity could not be read.
+    #[error("{what}: {error}")]
+    #[diagnostic(code(slipsim::model::unit))]
+    Quantity {
+        /// Which field.
+        what: String,
+        /// Why.
+        error: UnitError,
+        /// Where.
+        #[label("this value")]
+        span: SourceSpan,
+    },
+    /// A value is out of its range.
+    #[error("{what} must be {rule}, found {value}")]
+    #[diagnostic(code(slipsim::model::range))]
+    OutOfRange {
+        /// Which field.
+        what: String,
+        /// The rule, e.g. "positive".
+        rule: String,
+        /// The value found (SI).
+        value: f64,
+        /// Where.
+        #[label("this value")]
+        span: SourceSpan,
+    },
+    /// A name used that no node has.
+    #[error("unknown node `{name}` in {context}")]
+    #[diagnostic(code(slipsim::model::unknown_node), help("known nodes: {known}"))]
+    UnknownNode {
+        /// The name.
+        name: String,
+        /// Where it is used.
+        context: String,
+        /// Known names.
+        known: String,
+        /// Where.
+        #[label("no node of this name")]
+        span: SourceSpan,
+    },
+    /// A label defined twice.
+    #[error("duplicate {what} name `{name}`")]
+    #[diagnostic(code(slipsim::model::duplicate))]
+    Duplicate {
+        /// Node or channel.
+        what: String,
+        /// The name.
+        name: String,
+        /// Second definition.
+        #[label("defined again here")]
+        span: SourceSpan,
+        /// First definition.
+        #[label("first defined here")]
+        first: SourceSpan,
+    },
+    /// Something is structurally wrong with an item.
+    #[error("{message}")]
+    #[diagnostic(code(slipsim::model::invalid))]
+    Invalid {
+        /// What is wrong.
+        message: String,
+        /// Where.
+        #[label("{label}")]
+        span: SourceSpan,
+        /// Label text.
+        label: String,
+    },
+    /// Part of the structure is not connected to the driven nodes.
+    #[error(
+        "node `{name}` is not connected to the driven nodes ({driven}): the free part of the stiffness matrix is singular"
+    )]
+    #[diagnostic(
+        code(slipsim::model::disconnected),
+        help("connect it with a spring, or remove it")
+    )]
+    Disconnected {
+        /// A disconnected node.
+        name: String,
+        /// The driven nodes.
+        driven: String,
+        /// Where the node is defined.
+        #[label("not connected")]
+        span: SourceSpan,
+    },
+}
+
+fn sp(r: Range<usize>) -> SourceSpan {
+    (r.start, r.end - r.start).into()
+}
+
+/// A file read into a model, with what later stages need of the file itself.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The model.
+    pub model: Model,
+    /// The raw `[test]` table, if any, with its span (read by the control module).
+    pub test: Option<Spanned<toml::Table>>,
+    /// The file, for rendering later errors.
+    pub source: NamedSource<String>,
+}
+
+/// Read a model from TOML text. Errors come back as miette reports with the source attached.
+pub fn load_str(text: &str, name: &str) -> Result<(Model, Loaded), miette::Report> {
+    let source = NamedSource::new(name, text.to_string());
+    let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
+    let doc: FileDoc = toml::from_str(text).map_err(|e| {
+        attach(ModelError::Syntax {
+            message: e.message().to_string(),
+            span: e.span().map(sp),
+        })
+    })?;
+    let test = doc.test.clone();
+    let model = build(doc).map_err(attach)?;
+    Ok((
+        model.clone(),
+        Loaded {
+            model,
+            test,
+            source,
+        },
+    ))
+}
+
+fn q(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
+    let r = match v.get_ref() {
+        Quantity::Number(x) if x.is_finite() => Ok(*x),
+        Quantity::Number(x) => Err(UnitError::NotFinite {
+            text: x.to_string(),
+        }),
+        Quantity::Text(t) => parse_quantity(t, dim),
+    };
+    r.map_err(|error| ModelError::Quantity {
+        what: what.to_string(),
+        error,
+        span: sp(v.span()),
+    })
+}
+
+fn positive(v: f64, s: &SQ, what: &str) -> Result<f64, ModelError> {
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ModelError::OutOfRange {
+            what: what.into(),
+            rule: "positive".into(),
+            value: v,
+            span: sp(s.span()),
+        })
+    }
+}
+
+struct Names {
+    index: HashMap<String, (usize, Range<usize>)>,
+    order: Vec<String>,
+}
+
+impl Names {
+    fn find(&self, n: &SName, context: &str) -> Result<usize, ModelError> {
+        self.index
+            .get(n.get_ref())
+            .map(|(i, _)| *i)
+            .ok_or_else(|| ModelError::UnknownNode {
+                name: n.get_ref().clone(),
+                context: context.to_string(),
+                known: self.order.join(", "),
+                span: sp(n.span()),
+            })
+    }
+    fn insert(&mut self, n: &SName, what: &str) -> Result<usize, ModelError> {
+        if let Some((_, first)) = self.index.get(n.get_ref()) {
+            return Err(ModelError::Duplicate {
+                what: what.into(),
+                name: n.get_ref().clone(),
+                span: sp(n.span()),
+                first: sp(first.clone()),
+            });
+        }
+        let i = self.order.len();
+        self.index.insert(n.get_ref().clone(), (i, n.span()));
+        self.order.push(n.get_ref().clone());
+        Ok(i)
+    }
+}
+
+fn pair(v: &Spanned<Vec<SName>>, names: &Names, context: &str) -> Result<[usize; 2], ModelError> {
+    if v.get_ref().len() != 2 {
+        return Err(ModelError::Invalid {
+            message: format!("{context} needs exactly two nodes"),
+            span: sp(v.span()),
+            label: format!("{} given", v.get_ref().len()),
+        });
+    }
+    let a = names.find(&v.get_ref()[0], context)?;
+    let b = names.find(&v.get_ref()[1], context)?;
+    if a == b {
+        return Err(ModelError::Invalid {
+            message: format!(
+                "{context} joins node `{}` to itself",
+                v.get_ref()[0].get_ref()
+            ),
+            span: sp(v.span()),
+            label: "same node twice".into(),
+        });
+    }
+    Ok([a, b])
+}
+
+fn build(doc: FileDoc) -> Result<Model, ModelError> {
+    let mut names = Names {
+        index: HashMap::new(),
+        order: Vec::new(),
+    };
+    let mut nodes = Vec::new();
+    let mut node_spans = Vec::new();
+    for n in &doc.nodes {
+        names.insert(&n.name, "node")?;
+        let m = q(
+            &n.mass,
+            Dimension::Mass,
+            &format!("mass of node `{}`", n.name.get_ref()),
+        )?;
+        if m < 0.0 {
+            return Err(ModelError::OutOfRange {
+                what: format!("mass of node `{}`", n.name.get_ref()),
+                rule: "positive".into(),
+                value: m,
+                span: sp(n.mass.span()),
+            });
+        }
+        nodes.push(Node {
+            name: n.name.get_ref().clone(),
+            mass: m,
+        });
+        node_spans.push((n.name.span(), n.mass.span()));
+    }
+
+    let mut connections = Vec::new();
+    let mut conn_spans = Vec::new();
+    for c in &doc.connections {
+        let [a, b] = pair(&c.nodes, &names, "a connection")?;
+        let label = format!(
+            "{}-{}",
+            c.nodes.get_ref()[0].get_ref(),
+            c.nodes.get_ref()[1].get_ref()
+        );
+        let k = match &c.k {
+            Some(v) => q(
+                v,
+                Dimension::Stiffness,
+                &format!("stiffness of connection {label}"),
+            )?,
+            None => 0.0,
+        };
+        let cc = match &c.c {
+            Some(v) => {
+                let x = q(
+                    v,
+                    Dimension::Damping,
+                    &format!("damping of connection {label}"),
+                )?;
+                if x < 0.0 {
+                    return Err(ModelError::OutOfRange {
+                        what: format!("damping of connection {label}"),
+                        rule: "zero or positive".into(),
+                        value: x,
+                        span: sp(v.span()),
+                    });
+                }
+                x
+            }
+            None => 0.0,
+        };
+        if c.k.is_none() && c.c.is_none() {
+            return Err(ModelError::Invalid {
+                message: format!("connection {label} has neither k nor c"),
+                span: sp(c.nodes.span()),
+                label: "give k, c or both".into(),
+            });
+        }
+        connections.push(Connection {
+            a,
+            b,
+            k,
+            c: cc,
+            kind: ConnectionKind::Listed,
+            source: None,
+        });
+        conn_spans.push(c.nodes.span());
+    }
+
+    for p in &doc.plates {
+        plate(p, &names, &mut nodes, &mut connections)?;
+    }
+
+    for (i, n) in nodes.iter().enumerate() {
+        if n.mass <= 0.0 {
+            return Err(ModelError::OutOfRange {
+                what: format!("mass of node `{}` (with plate shares)", n.name),
+                rule: "positive".into(),
+                value: n.mass,
+                span: sp(node_spans[i].1.clone()),
+            });
+        }
+    }
+
+    let driven_doc = doc.driven.as_ref().ok_or_else(|| ModelError::Syntax {
+        message: "the file has no [driven] table naming the shaker nodes".into(),
+        span: None,
+    })?;
+    let mut driven = Vec::new();
+    for n in driven_doc.nodes.get_ref() {
+        let i = names.find(n, "[driven]")?;
+        if !driven.contains(&i) {
+            driven.push(i);
+        }
+    }
+    if driven.is_empty() {
+        return Err(ModelError::Invalid {
+            message: "[driven] lists no nodes".into(),
+            span: sp(driven_doc.nodes.span()),
+            label: "empty".into(),
+        });
+    }
+
+    let mut channels: Vec<Channel> = Vec::new();
+    let mut chan_names = Names {
+        index: HashMap::new(),
+        order: Vec::new(),
+    };
+    for c in &doc.channels {
+        chan_names.insert(&c.name, "channel")?;
+        let node = names.find(&c.node, &format!("channel `{}`", c.name.get_ref()))?;
+        channels.push(Channel {
+            name: c.name.get_ref().clone(),
+            node,
+        });
+    }
+
+    let mut pin_joint = Vec::new();
+    if let Some(pj) = &doc.pin_joint {
+        for pr in pj.connections.get_ref() {
+            let [a, b] = pair(pr, &names, "the pin joint")?;
+            let found = connections.iter().position(|c| {
+                c.kind == ConnectionKind::Listed
+                    && ((c.a == a && c.b == b) || (c.a == b && c.b == a))
+            });
+            match found {
+                Some(i) => pin_joint.push(i),
+                None => {
+                    return Err(ModelError::Invalid {
+                        message: "the pin joint names a pair with no connection".into(),
+                        span: sp(pr.span()),
+                        label: "no connection between these nodes".into(),
+                    });
+                }
+            }
+        }
+    }
+
+    // Default test-mass spring: [defaults], else the 8–5 connection (k_85, c_85, §5.4.6).
+    let conn_between = |x: &str, y: &str| {
+        let (a, b) = (names.index.get(x)?.0, names.index.get(y)?.0);
+        connections
+            .iter()
+            .find(|c| (c.a == a && c.b == b) || (c.a == b && c.b == a))
+    };
+    let k85 = conn_between("8", "5").map(|c| (c.k, c.c));
+    let dk = match doc.defaults.as_ref().and_then(|d| d.test_mass_k.as_ref()) {
+        Some(v) => Some(positive(
+            q(v, Dimension::Stiffness, "defaults.test_mass_k")?,
+            v,
+            "defaults.test_mass_k",
+        )?),
+        None => k85.map(|x| x.0),
+    };
+    let dc = match doc.defaults.as_ref().and_then(|d| d.test_mass_c.as_ref()) {
+        Some(v) => Some(q(v, Dimension::Damping, "defaults.test_mass_c")?),
+        None => k85.map(|x| x.1),
+    };
+
+    let shaker = match &doc.shaker {
+        None => Shaker::default(),
+        Some(s) => {
+            let d = Shaker::default();
+            let get = |v: &Option<SQ>, dim, what: &str, dflt: f64| -> Result<f64, ModelError> {
+                match v {
+                    Some(x) => positive(q(x, dim, what)?, x, what),
+                    None => Ok(dflt),
+                }
+            };
+            Shaker {
+                name: s.name.clone().unwrap_or(d.name),
+                random_force_rms: get(
+                    &s.random_force_rms,
+                    Dimension::Force,
+                    "shaker.random_force_rms",
+                    d.random_force_rms,
+                )?,
+                sine_force_peak: get(
+                    &s.sine_force_peak,
+                    Dimension::Force,
+                    "shaker.sine_force_peak",
+                    d.sine_force_peak,
+                )?,
+                stroke_pp: get(
+                    &s.stroke_pp,
+                    Dimension::Length,
+                    "shaker.stroke_pp",
+                    d.stroke_pp,
+                )?,
+                armature_mass: get(
+                    &s.armature_mass,
+                    Dimension::Mass,
+                    "shaker.armature_mass",
+                    d.armature_mass,
+                )?,
+            }
+        }
+    };
+
+    let mut model = Model {
+        title: doc
+            .title
+            .clone()
+            .unwrap_or_else(|| "untitled assembly".into()),
+        nodes,
+        connections,
+        driven,
+        channels,
+        pin_joint,
+        test_masses: Vec::new(),
+        test_mass_default: (dk.unwrap_or(0.0), dc.unwrap_or(0.0)),
+        shaker,
+    };
+
+    for t in &doc.test_masses {
+        let [a, b] = pair(&t.between, &names, "a test mass")?;
+        let what = "test mass";
+        let m = positive(q(&t.mass, Dimension::Mass, what)?, &t.mass, "test mass")?;
+        let k = match &t.k {
+            Some(v) => Some(positive(
+                q(v, Dimension::Stiffness, "test mass k")?,
+                v,
+                "test mass k",
+            )?),
+            None if dk.is_none() => {
+                return Err(ModelError::Invalid {
+                    message: "test mass has no k, and the file has neither defaults.test_mass_k nor an 8–5 connection to default to".into(),
+                    span: sp(t.between.span()),
+                    label: "give k".into(),
+                });
+            }
+            None => None,
+        };
+        let c = match &t.c {
+            Some(v) => Some(q(v, Dimension::Damping, "test mass c")?),
+            None => None,
+        };
+        let name = match &t.name {
+            Some(n) => {
+                names.insert(n, "node")?;
+                n.get_ref().clone()
+            }
+            None => model.test_mass_name(&names.order[a], &names.order[b]),
+        };
+        model.add_test_mass(&name, m, [a, b], k, c);
+    }
+
+    // Every node must be reachable from the driven nodes through connections with k ≠ 0.
+    let n = model.nodes.len();
+    let mut adj = vec![Vec::new(); n];
+    for c in &model.connections {
+        if c.k != 0.0 {
+            adj[c.a].push(c.b);
+            adj[c.b].push(c.a);
+        }
+    }
+    let mut seen = vec![false; n];
+    let mut stack = model.driven.clone();
+    for &d in &model.driven {
+        seen[d] = true;
+    }
+    while let Some(i) = stack.pop() {
+        for &j in &adj[i] {
+            if !seen[j] {
+                seen[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    if let Some(i) = seen.iter().position(|s| !s) {
+        let span = node_spans
+            .get(i)
+            .map(|s| sp(s.0.clone()))
+            .unwrap_or_else(|| (0, 0).into());
+        return Err(ModelError::Disconnected {
+            name: model.nodes[i].name.clone(),
+            driven: model
+                .driven
+                .iter()
+                .map(|&d| model.nodes[d].name.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+            span,
+        });
+    }
+    Ok(model)
+}
+
+fn plate(
+    p: &super::file::PlateDoc,
+    names: &Names,
+    nodes: &mut [Node],
+    connections: &mut Vec<Connection>,
+) -> Result<(), ModelError> {
+    let pname = p.name.get_ref();
+    let ctx = format!("plate `{pname}`");
+    let shape = p.shape.get_ref().as_str();
+    let ncorner = match shape {
+        "rectangle" => 4,
+        "triangle" => 3,
+        _ => {
+            return Err(ModelError::Invalid {
+                message: format!("{ctx}: unknown shape `{shape}`"),
+                span: sp(p.shape.span()),
+                label: "expected \"rectangle\" or \"triangle\"".into(),
+            });
+        }
+    };
+    let pn = p.nodes.get_ref();
+    if pn.len() != ncorner {
+        return Err(ModelError::Invalid {
+            message: format!("{ctx}: a {shape} has {ncorner} corner nodes"),
+            span: sp(p.nodes.span()),
+            label: format!("{} given", pn.len()),
+        });
+    }
+    let idx: Vec<usize> = pn
+        .iter()
+        .map(|n| names.find(n, &ctx))
+        .collect::<Result<_, _>>()?;
+    let pc = p.corners.get_ref();
+    if pc.len() != ncorner || pc.iter().any(|c| c.len() != 2) {
+        return Err(ModelError::Invalid {
+            message: format!("{ctx}: corners must be {ncorner} pairs [x, y]"),
+            span: sp(p.corners.span()),
+            label: "wrong shape".into(),
+        });
+    }
+    let mut xy = Vec::new();
+    for c in pc {
+        xy.push([
+            q(&c[0], Dimension::Length, &format!("{ctx} corner x"))?,
+            q(&c[1], Dimension::Length, &format!("{ctx} corner y"))?,
+        ]);
+    }
+    let mut layers = Vec::new();
+    let layer = |t: &SQ, e: &SQ, nu: &SQ| -> Result<Layer, ModelError> {
+        let thickness = positive(
+            q(t, Dimension::Length, &format!("{ctx} thickness"))?,
+            t,
+            "thickness",
+        )?;
+        let youngs = positive(q(e, Dimension::Pressure, &format!("{ctx} E"))?, e, "E")?;
+        let poisson = q(nu, Dimension::Ratio, &format!("{ctx} nu"))?;
+        if !(-1.0 < poisson && poisson < 0.5) {
+            return Err(ModelError::OutOfRange {
+                what: format!("{ctx} Poisson's ratio"),
+                rule: "between -1 and 0.5".into(),
+                value: poisson,
+                span: sp(nu.span()),
+            });
+        }
+        Ok(Layer {
+            thickness,
+            youngs,
+            poisson,
+        })
+    };
+    match (&p.thickness, &p.youngs, &p.nu, &p.layers) {
+        (Some(t), Some(e), Some(nu), None) => layers.push(layer(t, e, nu)?),
+        (None, None, None, Some(ls)) if !ls.get_ref().is_empty() => {
+            for l in ls.get_ref() {
+                layers.push(layer(&l.thickness, &l.youngs, &l.nu)?);
+            }
+        }
+        _ => {
+            return Err(ModelError::Invalid {
+                message: format!(
+                    "{ctx}: give either thickness, E and nu, or a non-empty layers list"
+                ),
+                span: sp(p.name.span()),
+                label: "material missing or given twice".into(),
+            });
+        }
+    }
+    let along_y = match p.excitation.as_ref().map(|s| s.get_ref().as_str()) {
+        None | Some("x") => false,
+        Some("y") => true,
+        Some(other) => {
+            return Err(ModelError::Invalid {
+                message: format!("{ctx}: excitation axis `{other}`"),
+                span: sp(p.excitation.as_ref().unwrap().span()),
+                label: "expected \"x\" or \"y\"".into(),
+            });
+        }
+    };
+    // x-only stiffness block in the order of `idx`.
+    let kx: Vec<Vec<f64>> = if ncorner == 4 {
+        // Canonical order (0,0), (0,b), (a,b), (a,0) relative to the lower-left corner.
+        let xmin = xy.iter().map(|c| c[0]).fold(f64::INFINITY, f64::min);
+        let xmax = xy.iter().map(|c| c[0]).fold(f64::NEG_INFINITY, f64::max);
+        let ymin = xy.iter().map(|c| c[1]).fold(f64::INFINITY, f64::min);
+        let ymax = xy.iter().map(|c| c[1]).fold(f64::NEG_INFINITY, f64::max);
+        let (a, b) = (xmax - xmin, ymax - ymin);
+        let tol = 1e-9 * a.max(b);
+        let canon = [[xmin, ymin], [xmin, ymax], [xmax, ymax], [xmax, ymin]];
+        let mut map = [usize::MAX; 4]; // file corner -> canonical corner
+        for (i, c) in xy.iter().enumerate() {
+            match canon
+                .iter()
+                .position(|k| (k[0] - c[0]).abs() <= tol && (k[1] - c[1]).abs() <= tol)
+            {
+                Some(j) if !map.contains(&j) => map[i] = j,
+                _ => {
+                    return Err(ModelError::Invalid {
+                        message: format!("{ctx}: corners do not form an axis-aligned rectangle"),
+                        span: sp(p.corners.span()),
+                        label: "not a rectangle".into(),
+                    });
+                }
+            }
+        }
+        if a <= 0.0 || b <= 0.0 {
+            return Err(ModelError::Invalid {
+                message: format!("{ctx}: zero-size rectangle"),
+                span: sp(p.corners.span()),
+                label: "degenerate".into(),
+            });
+        }
+        let full = x_only(&rectangle_stiffness(a, b, &layers), along_y);
+        (0..4)
+            .map(|i| (0..4).map(|j| full[map[i]][map[j]]).collect())
+            .collect()
+    } else {
+        let pts = [xy[0], xy[1], xy[2]];
+        let area = super::element::triangle_area(pts);
+        let scale = xy
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            .max(1e-30);
+        if area <= 1e-12 * scale * scale {
+            return Err(ModelError::Invalid {
+                message: format!("{ctx}: the corners are collinear"),
+                span: sp(p.corners.span()),
+                label: "zero area".into(),
+            });
+        }
+        x_only(&triangle_stiffness(pts, &layers), along_y)
+    };
+    for i in 0..ncorner {
+        for j in (i + 1)..ncorner {
+            if idx[i] == idx[j] {
+                return Err(ModelError::Invalid {
+                    message: format!("{ctx}: a node appears twice"),
+                    span: sp(p.nodes.span()),
+                    label: "repeated corner".into(),
+                });
+            }
+            connections.push(Connection {
+                a: idx[i],
+                b: idx[j],
+                k: -kx[i][j],
+                c: 0.0,
+                kind: ConnectionKind::Plate,
+                source: Some(pname.clone()),
+            });
+        }
+    }
+    if let Some(m) = &p.mass {
+        let m = q(m, Dimension::Mass, &format!("{ctx} mass"))?;
+        for &i in &idx {
+            nodes[i].mass += m / ncorner as f64;
+        }
+    }
+    Ok(())
+}

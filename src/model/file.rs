@@ -1,0 +1,188 @@
+//! Stage 1 of reading a test description: serde structs that mirror the TOML file and keep the
+//! byte span of every value, so stage 2 ([`super::build`]) can point at the offending item.
+//! These structs only check form (field names, types); meaning is checked in stage 2.
+
+use serde::Deserialize;
+use serde_spanned::Spanned;
+
+/// A quantity as written: a plain SI number or a string with a unit.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Quantity {
+    /// A bare number, SI.
+    Number(f64),
+    /// A number with a unit, e.g. `"56 lb"`.
+    Text(String),
+}
+
+/// A quantity with the span it came from.
+pub type SQ = Spanned<Quantity>;
+/// A name with the span it came from.
+pub type SName = Spanned<String>;
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileDoc {
+    /// A title for reports.
+    pub title: Option<String>,
+    /// Lumped masses.
+    #[serde(default, rename = "node")]
+    pub nodes: Vec<NodeDoc>,
+    /// Springs and dampers between node pairs.
+    #[serde(default, rename = "connection")]
+    pub connections: Vec<ConnectionDoc>,
+    /// Plate elements contributing x-direction stiffness and mass.
+    #[serde(default, rename = "plate")]
+    pub plates: Vec<PlateDoc>,
+    /// The nodes the shaker drives.
+    pub driven: Option<DrivenDoc>,
+    /// Accelerometer channels.
+    #[serde(default, rename = "channel")]
+    pub channels: Vec<ChannelDoc>,
+    /// Test masses (specimens) between two nodes.
+    #[serde(default, rename = "test_mass")]
+    pub test_masses: Vec<TestMassDoc>,
+    /// The pin-joint connections, a named group.
+    pub pin_joint: Option<PinJointDoc>,
+    /// Defaults for items that leave values out.
+    pub defaults: Option<DefaultsDoc>,
+    /// Shaker ratings.
+    pub shaker: Option<ShakerDoc>,
+    /// The random test run on the assembly (read by the control module).
+    pub test: Option<Spanned<toml::Table>>,
+}
+
+/// `[[node]]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeDoc {
+    /// Label, e.g. `"8"` or `"A"`.
+    pub name: SName,
+    /// Lumped mass (plates add to it).
+    pub mass: SQ,
+    /// Free text.
+    pub description: Option<String>,
+}
+
+/// `connection = [{ nodes = ["4", "1"], k = …, c = … }]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConnectionDoc {
+    /// The two nodes.
+    pub nodes: Spanned<Vec<SName>>,
+    /// Spring value in the thesis's sign convention (K_ii += k, K_ij −= k).
+    #[serde(default)]
+    pub k: Option<SQ>,
+    /// Damper value, same convention.
+    #[serde(default)]
+    pub c: Option<SQ>,
+}
+
+/// `[[plate]]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateDoc {
+    /// Label.
+    pub name: SName,
+    /// `"rectangle"` or `"triangle"`.
+    pub shape: SName,
+    /// Corner nodes, in the order of `corners`.
+    pub nodes: Spanned<Vec<SName>>,
+    /// Corner coordinates (x, y), lengths.
+    pub corners: Spanned<Vec<Vec<SQ>>>,
+    /// A single material: thickness…
+    pub thickness: Option<SQ>,
+    /// …Young's modulus…
+    #[serde(rename = "E")]
+    pub youngs: Option<SQ>,
+    /// …and Poisson's ratio.
+    pub nu: Option<SQ>,
+    /// Or a layered stack (Eq. 5.4).
+    pub layers: Option<Spanned<Vec<LayerDoc>>>,
+    /// Mass of the element, split equally to its corners.
+    pub mass: Option<SQ>,
+    /// Which in-plane axis of the element is the excitation direction: `"x"` (default) or `"y"`.
+    pub excitation: Option<SName>,
+}
+
+/// One layer of a stack.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerDoc {
+    /// Thickness.
+    pub thickness: SQ,
+    /// Young's modulus.
+    #[serde(rename = "E")]
+    pub youngs: SQ,
+    /// Poisson's ratio.
+    pub nu: SQ,
+}
+
+/// `[driven]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrivenDoc {
+    /// Driven nodes (they all follow the same prescribed acceleration).
+    pub nodes: Spanned<Vec<SName>>,
+}
+
+/// `[[channel]]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelDoc {
+    /// Channel label.
+    pub name: SName,
+    /// Node it sits on.
+    pub node: SName,
+}
+
+/// `[[test_mass]]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestMassDoc {
+    /// Label of the new node.
+    pub name: Option<SName>,
+    /// Mass.
+    pub mass: SQ,
+    /// The two nodes it is bolted between.
+    pub between: Spanned<Vec<SName>>,
+    /// Spring to each node (default `defaults.test_mass_k`, else k_85).
+    pub k: Option<SQ>,
+    /// Damper to each node (default `defaults.test_mass_c`, else c_85).
+    pub c: Option<SQ>,
+}
+
+/// `[pin_joint]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PinJointDoc {
+    /// Node pairs of the pin-joint connections.
+    pub connections: Spanned<Vec<Spanned<Vec<SName>>>>,
+}
+
+/// `[defaults]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DefaultsDoc {
+    /// Spring between a test mass and each of its nodes.
+    pub test_mass_k: Option<SQ>,
+    /// Damper between a test mass and each of its nodes.
+    pub test_mass_c: Option<SQ>,
+}
+
+/// `[shaker]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShakerDoc {
+    /// Name of the shaker.
+    pub name: Option<String>,
+    /// Random force rating, rms.
+    pub random_force_rms: Option<SQ>,
+    /// Sine force rating, peak.
+    pub sine_force_peak: Option<SQ>,
+    /// Stroke, peak to peak.
+    pub stroke_pp: Option<SQ>,
+    /// Armature mass (for information).
+    pub armature_mass: Option<SQ>,
+}
