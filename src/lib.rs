@@ -5,6 +5,16 @@
 //! response, an explicit time simulation and a closed-loop random-vibration controller.
 //!
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
+//!
+//! ```
+//! use slipsim::model::Model;
+//! use slipsim::modal::{modes, Boundary};
+//!
+//! let model = Model::los_alamos(); // the embedded default (thesis Tables 5.2, 5.10, 5.11)
+//! let r = modes(&model, Boundary::Free).unwrap();
+//! let first = r.modes.iter().find(|m| !m.rigid).unwrap();
+//! assert!((first.frequency_hz - 835.0).abs() < 1.7); // thesis §6.3: 835 Hz
+//! ```
 #![warn(missing_docs)]
 
 pub mod cli;

@@ -47,7 +47,7 @@ pub fn parse_mass_spec(spec: &str) -> Result<(f64, String, String), CliError> {
     })?;
     let mass =
         parse_quantity(m, Dimension::Mass).map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
-    if !(mass > 0.0) {
+    if mass <= 0.0 {
         return Err(bad_msg(format!(
             "--mass `{spec}`: the mass must be positive"
         )));

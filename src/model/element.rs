@@ -4,8 +4,11 @@
 //! is the bilinear element of Eq. 2.69 with its corners in the thesis order of Fig. 2-5 (1 at
 //! (0,0), 3 at (0,b), 5 at (a,b), 7 at (a,0), i.e. counter-clockwise starting at the lower left
 //! and going up first); the triangle is the constant-strain element of Eqs 2.54–2.55. Both are
-//! given as `E t / (…)` times a geometric matrix, so a layered plate (Eq. 5.4) simply sums
-//! `E_i t_i / (1 − ν_i²)`-weighted contributions of each layer.
+//! given as `E t / (1 − ν²)` times a geometric matrix that depends on ν. A layered plate follows
+//! Eq. 5.4 exactly as the thesis applies it: the constants `E_i t_i / (1 − ν_i²)` of the layers are
+//! summed, and the geometric matrix uses the Poisson's ratio of the first (base) layer (the thesis
+//! takes α = 1 − ν = 0.65 of the magnesium for the magnesium + G-10 stack). Using each layer's own
+//! ν instead would change the small "shear" spring k_82 by 2.3 %.
 //!
 //! The x-only reduction sets all y displacements to zero and keeps the x–x block; the thesis's
 //! "springs" are the negatives of that block's off-diagonal entries (THESIS-NOTES.md).
@@ -24,17 +27,18 @@ pub struct Layer {
 /// The full 8×8 plane-stress stiffness of a rectangle a × b (Eq. 2.69), summed over layers.
 /// Corner order: (0,0), (0,b), (a,b), (a,0).
 pub fn rectangle_stiffness(a: f64, b: f64, layers: &[Layer]) -> [[f64; 8]; 8] {
-    let mut k = [[0.0; 8]; 8];
-    for l in layers {
-        let c = l.youngs * l.thickness / (12.0 * (1.0 - l.poisson * l.poisson));
-        let m = rectangle_matrix(b / a, l.poisson);
-        for i in 0..8 {
-            for j in 0..8 {
-                k[i][j] += c * m[i][j];
-            }
-        }
-    }
-    k
+    let (c, nu) = stack_constant(layers);
+    let m = rectangle_matrix(b / a, nu);
+    m.map(|row| row.map(|v| c / 12.0 * v))
+}
+
+/// Eq. 5.4: Σ E_i t_i / (1 − ν_i²), and the base layer's ν.
+fn stack_constant(layers: &[Layer]) -> (f64, f64) {
+    let c = layers
+        .iter()
+        .map(|l| l.youngs * l.thickness / (1.0 - l.poisson * l.poisson))
+        .sum();
+    (c, layers.first().map_or(0.0, |l| l.poisson))
 }
 
 /// The bracketed matrix of Eq. 2.69 for aspect ratio β = b/a and Poisson's ratio ν.
@@ -77,20 +81,17 @@ pub fn triangle_stiffness(p: [[f64; 2]; 3], layers: &[Layer]) -> [[f64; 6]; 6] {
     let bx = [y32, 0.0, -y31, 0.0, y21, 0.0];
     let by = [0.0, -x32, 0.0, x31, 0.0, -x21];
     let bs = [-x32, y32, x31, -y31, -x21, y21];
+    // k = t A bᵀ D b with b = b̃ / 2A and D = E/(1−ν²) [[1, ν, 0], [ν, 1, 0], [0, 0, (1−ν)/2]].
+    let (c, nu) = stack_constant(layers);
+    let s = c / (4.0 * area);
     let mut k = [[0.0; 6]; 6];
-    for l in layers {
-        let nu = l.poisson;
-        let d = l.youngs / (1.0 - nu * nu);
-        // k = t A bᵀ D b with b = b̃ / 2A; D = d [[1, ν, 0], [ν, 1, 0], [0, 0, (1−ν)/2]].
-        let s = l.thickness / (4.0 * area);
-        for i in 0..6 {
-            for j in 0..6 {
-                let v = bx[i] * bx[j]
-                    + by[i] * by[j]
-                    + nu * (bx[i] * by[j] + by[i] * bx[j])
-                    + 0.5 * (1.0 - nu) * bs[i] * bs[j];
-                k[i][j] += s * d * v;
-            }
+    for i in 0..6 {
+        for j in 0..6 {
+            let v = bx[i] * bx[j]
+                + by[i] * by[j]
+                + nu * (bx[i] * by[j] + by[i] * bx[j])
+                + 0.5 * (1.0 - nu) * bs[i] * bs[j];
+            k[i][j] = s * v;
         }
     }
     k
@@ -378,10 +379,10 @@ mod tests {
             "Eq 5.5: {c_lbf_in}"
         );
         let c = c_lbf_in * LBF / INCH;
+        let close = |v: f64, w: f64| (v - w).abs() <= 1e-12 * w.abs();
         // corners: 0 (0,0), 1 (0,b), 2 (a,b), 3 (a,0); x is the excitation direction.
-        let close = |v: f64, w: f64| (v - w).abs() <= 1e-9 * w.abs();
-        assert!(close(-kx[0][1], -0.7 * c)); // along y: k82-type (negative spring)
-        assert!(close(-kx[0][2], 2.65 * c)); // diagonal: k84-type
-        assert!(close(-kx[0][3], 3.35 * c)); // along x: k86-type
+        assert!(close(-kx[0][1], -0.7 * c)); // along y: k82 of Eq. 5.1
+        assert!(close(-kx[0][2], 2.65 * c)); // diagonal: k84 of Eq. 5.2
+        assert!(close(-kx[0][3], 3.35 * c)); // along x: k86 of Eq. 5.3
     }
 }
