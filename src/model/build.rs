@@ -114,7 +114,7 @@ pub enum ModelError {
     },
 }
 
-fn sp(r: Range<usize>) -> SourceSpan {
+pub(crate) fn sp(r: Range<usize>) -> SourceSpan {
     (r.start, r.end - r.start).into()
 }
 
@@ -123,8 +123,8 @@ fn sp(r: Range<usize>) -> SourceSpan {
 pub struct Loaded {
     /// The model.
     pub model: Model,
-    /// The raw `[test]` table, if any, with its span (read by the control module).
-    pub test: Option<Spanned<toml::Table>>,
+    /// The `[test]` part as written (validated by the control module).
+    pub test: Option<super::file::TestDoc>,
     /// The file, for rendering later errors.
     pub source: NamedSource<String>,
 }
@@ -151,7 +151,7 @@ pub fn load_str(text: &str, name: &str) -> Result<(Model, Loaded), miette::Repor
     ))
 }
 
-fn q(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
+pub(crate) fn q(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
     let r = match v.get_ref() {
         Quantity::Number(x) if x.is_finite() => Ok(*x),
         Quantity::Number(x) => Err(UnitError::NotFinite {

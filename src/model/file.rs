@@ -49,8 +49,97 @@ pub struct FileDoc {
     pub defaults: Option<DefaultsDoc>,
     /// Shaker ratings.
     pub shaker: Option<ShakerDoc>,
-    /// The random test run on the assembly (read by the control module).
-    pub test: Option<Spanned<toml::Table>>,
+    /// The random test run on the assembly (validated by the control module).
+    pub test: Option<TestDoc>,
+}
+
+/// A number or a list of numbers (per breakpoint).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum OneOrMany {
+    /// One value for every breakpoint.
+    One(SQ),
+    /// One value per breakpoint.
+    Many(Spanned<Vec<SQ>>),
+}
+
+/// `[test]`: the random vibration test (thesis Table 4.4). Every field is optional; the defaults
+/// are Table 4.4's.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TestDoc {
+    /// Reference PSD breakpoints `[[f, psd], ...]`.
+    pub reference: Option<Spanned<Vec<Spanned<Vec<SQ>>>>>,
+    /// Slope below the first breakpoint (dB/oct).
+    pub initial_slope: Option<SQ>,
+    /// Slope above the last breakpoint (dB/oct).
+    pub final_slope: Option<SQ>,
+    /// Analysis bandwidth (Hz).
+    pub bandwidth: Option<SQ>,
+    /// Number of spectral lines.
+    pub lines: Option<Spanned<i64>>,
+    /// Frames averaged per loop.
+    pub frames_per_loop: Option<Spanned<i64>>,
+    /// Discount exponent θ (P = 2^θ).
+    pub discount_exponent: Option<Spanned<i64>>,
+    /// Alarm band ±dB (one, or one per breakpoint).
+    pub alarm: Option<OneOrMany>,
+    /// Abort band ±dB.
+    pub abort: Option<OneOrMany>,
+    /// Lines outside the alarm band that trigger an alarm.
+    pub alarm_lines: Option<Spanned<i64>>,
+    /// Lines outside the abort band that trigger an abort.
+    pub abort_lines: Option<Spanned<i64>>,
+    /// Grms alarm level.
+    pub grms_alarm: Option<SQ>,
+    /// Grms abort level.
+    pub grms_abort: Option<SQ>,
+    /// Start level (dB re full level).
+    pub start_level: Option<SQ>,
+    /// Level increment (dB).
+    pub level_step: Option<SQ>,
+    /// Test time at full level.
+    pub duration: Option<SQ>,
+    /// Control channel(s).
+    pub control: Option<Spanned<Vec<SName>>>,
+    /// `single`, `average` or `maximum`.
+    pub strategy: Option<SName>,
+    /// Fast initial equalization (low-level pre-test).
+    pub fast_initial_eq: Option<bool>,
+    /// Step the level after this many loops even if not in tolerance (0 = only when in tolerance).
+    pub max_loops_per_level: Option<Spanned<i64>>,
+    /// Loops at full level over which the transfer functions are measured.
+    pub measure_loops: Option<Spanned<i64>>,
+    /// Butterworth band-pass drive filter.
+    pub drive_filter: Option<DriveFilterDoc>,
+    /// Shaker and drive limits.
+    pub limits: Option<LimitsDoc>,
+}
+
+/// `[test.drive_filter]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveFilterDoc {
+    /// Butterworth order (of the low-pass prototype).
+    pub order: Option<Spanned<i64>>,
+    /// Lower corner.
+    pub low: Option<SQ>,
+    /// Upper corner.
+    pub high: Option<SQ>,
+    /// Set false to send the drive unfiltered.
+    pub enabled: Option<bool>,
+}
+
+/// `[test.limits]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsDoc {
+    /// Drive (armature acceleration) rms limit.
+    pub drive_rms: Option<SQ>,
+    /// Drive peak limit.
+    pub drive_peak: Option<SQ>,
+    /// Amplifier: `TA130` (8,000 lbf rms / 11,000 lbf peak) or `TA360` (15,500 / 16,000).
+    pub amplifier: Option<SName>,
 }
 
 /// `[[node]]`

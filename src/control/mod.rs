@@ -1,0 +1,16 @@
+//! Closed-loop random vibration control: the GenRad 2514 algorithm of thesis §4.2.3
+//! (Eqs 4.1–4.3) on top of the time simulation ([`crate::sim`]) and the spectral estimates
+//! ([`crate::dsp`]).
+//!
+//! Conventions. Spectra are one-sided PSDs in (m/s²)²/Hz inside and g²/Hz in results; the control
+//! lines are k·Δf, k = 1..=lines, with Δf = bandwidth/lines (5 Hz for Table 4.4); the sample rate
+//! is 2.56 × bandwidth and a frame holds 2.56 × lines samples (5120 Hz, 1024). Levels are in dB of
+//! power re full level. The drive is the armature (driven-node) acceleration. Control errors are
+//! 10·log10(C^E/R) per line.
+
+pub mod equalize;
+pub mod run;
+pub mod spec;
+
+pub use run::{RunOptions, RunResult, Status, Synthesis, run_test};
+pub use spec::{Strategy, TestSpec};

@@ -1,0 +1,389 @@
+//! The random test: the `[test]` part of the file validated into a [`TestSpec`], SI inside.
+//! Defaults are the GenRad 2514 setup of thesis Table 4.4.
+
+use std::ops::Range;
+
+use serde::Serialize;
+
+use crate::model::build::{ModelError, q, sp};
+use crate::model::file::{OneOrMany, SQ, TestDoc};
+use crate::model::{Model, Shaker};
+use crate::units::{Dimension, G, LBF};
+
+/// How several control channels combine into one control spectrum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// One channel.
+    Single,
+    /// Line-by-line average of the channels' PSDs.
+    Average,
+    /// Line-by-line maximum ("extremal control").
+    Maximum,
+}
+
+/// The Butterworth band-pass drive filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DriveFilter {
+    /// Order of the low-pass prototype (the band-pass has twice as many poles).
+    pub order: usize,
+    /// Lower corner, Hz. Default: half the first line (2.5 Hz for Table 4.4).
+    pub low_hz: f64,
+    /// Upper corner, Hz. Default: 1.2 × bandwidth (2400 Hz), below Nyquist.
+    pub high_hz: f64,
+}
+
+/// Shaker and drive limits (Table 4.1 and the control issue), SI.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Limits {
+    /// Drive (armature acceleration) rms limit, m/s². Default: rated random force / total
+    /// moving mass (8,000 lbf / 544 lb ≈ 14.7 g for the default model).
+    pub drive_rms: f64,
+    /// Drive peak limit, m/s². Default: 3 × the rms limit (a 3σ random peak at the rating).
+    pub drive_peak: f64,
+    /// Random force rating, N rms.
+    pub force_rms: f64,
+    /// Sine force rating, N peak (compared with the 3σ force).
+    pub force_peak: f64,
+    /// Stroke, m peak to peak (compared with 6σ of the armature displacement).
+    pub stroke_pp: f64,
+}
+
+/// A validated random test.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TestSpec {
+    /// Reference breakpoints (Hz, (m/s²)²/Hz).
+    pub breakpoints: Vec<(f64, f64)>,
+    /// Slope below the first breakpoint, dB/oct.
+    pub initial_slope_db_oct: f64,
+    /// Slope above the last breakpoint, dB/oct.
+    pub final_slope_db_oct: f64,
+    /// Analysis bandwidth, Hz (2000).
+    pub bandwidth_hz: f64,
+    /// Number of lines (400); line spacing = bandwidth / lines.
+    pub lines: usize,
+    /// Frames per loop (4).
+    pub frames_per_loop: usize,
+    /// Discount exponent θ (3): P = 2^θ.
+    pub discount_exponent: u32,
+    /// Alarm band ±dB per breakpoint (3).
+    pub alarm_db: Vec<f64>,
+    /// Abort band ±dB per breakpoint (6).
+    pub abort_db: Vec<f64>,
+    /// Lines outside the alarm band that raise an alarm (10).
+    pub alarm_lines: usize,
+    /// Lines outside the abort band that abort (20).
+    pub abort_lines: usize,
+    /// Grms alarm level, m/s² (3.0 g).
+    pub grms_alarm: f64,
+    /// Grms abort level, m/s² (4.0 g).
+    pub grms_abort: f64,
+    /// Start level, dB re full (−12).
+    pub start_level_db: f64,
+    /// Level increment, dB (3).
+    pub level_step_db: f64,
+    /// Test time at full level, s (300).
+    pub duration_s: f64,
+    /// Control channels (["8"]).
+    pub control: Vec<String>,
+    /// Strategy for several channels.
+    pub strategy: Strategy,
+    /// Fast initial equalization (on).
+    pub fast_initial_eq: bool,
+    /// Step the level after this many loops even if out of tolerance (0 = never).
+    pub max_loops_per_level: usize,
+    /// Loops at the end of the full-level run over which transfer functions are measured (32).
+    pub measure_loops: usize,
+    /// Drive filter; `None` sends the drive unfiltered.
+    pub drive_filter: Option<DriveFilter>,
+    /// Limits.
+    pub limits: Limits,
+}
+
+impl TestSpec {
+    /// Sample rate: 2.56 × bandwidth (5120 Hz for Table 4.4).
+    pub fn fs(&self) -> f64 {
+        2.56 * self.bandwidth_hz
+    }
+    /// Samples per frame: 2.56 × lines (1024).
+    pub fn frame_len(&self) -> usize {
+        (2.56 * self.lines as f64).round() as usize
+    }
+    /// Line spacing, Hz (5).
+    pub fn df(&self) -> f64 {
+        self.bandwidth_hz / self.lines as f64
+    }
+    /// Frequencies of the control lines 1..=lines, Hz.
+    pub fn line_freqs(&self) -> Vec<f64> {
+        (1..=self.lines).map(|k| k as f64 * self.df()).collect()
+    }
+    /// Discount P = 2^θ.
+    pub fn discount(&self) -> f64 {
+        2f64.powi(self.discount_exponent as i32)
+    }
+    /// Duration of one loop, s.
+    pub fn loop_seconds(&self) -> f64 {
+        self.frames_per_loop as f64 * self.frame_len() as f64 / self.fs()
+    }
+
+    /// The reference PSD at `f` Hz, (m/s²)²/Hz: log-log between breakpoints, the initial and
+    /// final slopes outside them.
+    pub fn reference_at(&self, f: f64) -> f64 {
+        let bp = &self.breakpoints;
+        let (f0, p0) = bp[0];
+        let (fl, pl) = bp[bp.len() - 1];
+        let slope = |fa: f64, pa: f64, s_db: f64, f: f64| pa * 10f64.powf(s_db / 10.0 * (f / fa).log2());
+        if f <= f0 {
+            return slope(f0, p0, self.initial_slope_db_oct, f);
+        }
+        if f >= fl {
+            return slope(fl, pl, self.final_slope_db_oct, f);
+        }
+        let i = bp.iter().position(|&(x, _)| x >= f).unwrap_or(bp.len() - 1);
+        let (fa, pa) = bp[i - 1];
+        let (fb, pb) = bp[i];
+        let t = (f / fa).ln() / (fb / fa).ln();
+        (pa.ln() + t * (pb.ln() - pa.ln())).exp()
+    }
+
+    /// The reference on the control lines at full level.
+    pub fn reference_lines(&self) -> Vec<f64> {
+        self.line_freqs().iter().map(|&f| self.reference_at(f)).collect()
+    }
+
+    /// Alarm or abort half-width at `f`, dB (linear in log f between breakpoints).
+    pub fn band_at(&self, band: &[f64], f: f64) -> f64 {
+        if band.len() == 1 {
+            return band[0];
+        }
+        let bp = &self.breakpoints;
+        if f <= bp[0].0 {
+            return band[0];
+        }
+        for i in 1..bp.len() {
+            if f <= bp[i].0 {
+                let t = (f / bp[i - 1].0).ln() / (bp[i].0 / bp[i - 1].0).ln();
+                return band[i - 1] + t * (band[i] - band[i - 1]);
+            }
+        }
+        band[band.len() - 1]
+    }
+
+    /// Grms of the reference over the control lines, m/s².
+    pub fn reference_grms(&self) -> f64 {
+        (self.reference_lines().iter().sum::<f64>() * self.df()).sqrt()
+    }
+
+    /// Table 4.4 with the default limits for `model`.
+    pub fn table_4_4(model: &Model) -> TestSpec {
+        TestSpec::from_doc(&TestDoc::default(), model).expect("Table 4.4 defaults are valid")
+    }
+
+    /// Validate a `[test]` part. Unknown control channels, a band beyond Nyquist, breakpoints
+    /// not increasing, non-positive levels, an abort band inside the alarm band and frames per
+    /// loop below 1 are errors that point at the value.
+    pub fn from_doc(doc: &TestDoc, model: &Model) -> Result<TestSpec, ModelError> {
+        let inv = |message: String, span: Range<usize>, label: &str| ModelError::Invalid {
+            message,
+            span: sp(span),
+            label: label.to_string(),
+        };
+        let breakpoints = match &doc.reference {
+            None => vec![(10.0, 0.001 * G * G), (2000.0, 0.001 * G * G)],
+            Some(r) => {
+                let mut out = Vec::new();
+                for pt in r.get_ref() {
+                    if pt.get_ref().len() != 2 {
+                        return Err(inv("a reference breakpoint is [frequency, PSD]".into(), pt.span(), "expected two values"));
+                    }
+                    let f = q(&pt.get_ref()[0], Dimension::Frequency, "reference breakpoint frequency")?;
+                    let p = q(&pt.get_ref()[1], Dimension::AccelPsd, "reference breakpoint level")?;
+                    if f <= 0.0 {
+                        return Err(inv(format!("reference breakpoint frequency must be positive, found {f} Hz"), pt.get_ref()[0].span(), "not positive"));
+                    }
+                    if p <= 0.0 {
+                        return Err(inv(format!("reference PSD level must be positive, found {p}"), pt.get_ref()[1].span(), "zero or negative PSD"));
+                    }
+                    if let Some(&(fp, _)) = out.last() {
+                        if f <= fp {
+                            return Err(inv(format!("reference breakpoints must increase in frequency: {f} Hz after {fp} Hz"), pt.span(), "not increasing"));
+                        }
+                    }
+                    out.push((f, p));
+                }
+                if out.is_empty() {
+                    return Err(inv("the reference has no breakpoints".into(), r.span(), "empty"));
+                }
+                out
+            }
+        };
+        let num = |v: &Option<SQ>, dim, what: &str, dflt: f64| -> Result<f64, ModelError> {
+            v.as_ref().map_or(Ok(dflt), |x| q(x, dim, what))
+        };
+        let count = |v: &Option<serde_spanned::Spanned<i64>>, what: &str, dflt: i64, min: i64| -> Result<usize, ModelError> {
+            match v {
+                None => Ok(dflt as usize),
+                Some(x) if *x.get_ref() >= min => Ok(*x.get_ref() as usize),
+                Some(x) => Err(inv(format!("{what} must be at least {min}, found {}", x.get_ref()), x.span(), "too small")),
+            }
+        };
+        let bandwidth_hz = num(&doc.bandwidth, Dimension::Frequency, "bandwidth", 2000.0)?;
+        if bandwidth_hz <= 0.0 {
+            return Err(inv("bandwidth must be positive".into(), doc.bandwidth.as_ref().unwrap().span(), "not positive"));
+        }
+        let lines = count(&doc.lines, "lines", 400, 2)?;
+        let fs = 2.56 * bandwidth_hz;
+        if let Some(r) = &doc.reference {
+            let fmax = breakpoints.last().unwrap().0;
+            if fmax > bandwidth_hz {
+                return Err(inv(
+                    format!("the reference extends to {fmax} Hz, beyond the {bandwidth_hz} Hz bandwidth (Nyquist {} Hz at fs = {fs} Hz)", fs / 2.0),
+                    r.span(),
+                    "beyond the analysis band",
+                ));
+            }
+        }
+        let band = |v: &Option<OneOrMany>, what: &str, dflt: f64| -> Result<Vec<f64>, ModelError> {
+            let vals: Vec<(f64, Range<usize>)> = match v {
+                None => return Ok(vec![dflt]),
+                Some(OneOrMany::One(x)) => vec![(q(x, Dimension::Decibel, what)?, x.span())],
+                Some(OneOrMany::Many(xs)) => {
+                    if xs.get_ref().len() != breakpoints.len() {
+                        return Err(inv(format!("{what}: one value per breakpoint ({}) expected", breakpoints.len()), xs.span(), "wrong count"));
+                    }
+                    xs.get_ref().iter().map(|x| q(x, Dimension::Decibel, what).map(|v| (v, x.span()))).collect::<Result<_, _>>()?
+                }
+            };
+            for (v, s) in &vals {
+                if *v <= 0.0 {
+                    return Err(inv(format!("{what} must be a positive ±dB half-width, found {v}"), s.clone(), "not positive"));
+                }
+            }
+            Ok(vals.into_iter().map(|x| x.0).collect())
+        };
+        let alarm_db = band(&doc.alarm, "alarm band", 3.0)?;
+        let abort_db = band(&doc.abort, "abort band", 6.0)?;
+        let n = alarm_db.len().max(abort_db.len());
+        for i in 0..n {
+            let a = alarm_db[i.min(alarm_db.len() - 1)];
+            let b = abort_db[i.min(abort_db.len() - 1)];
+            if b <= a {
+                let span = match &doc.abort {
+                    Some(OneOrMany::One(x)) => x.span(),
+                    Some(OneOrMany::Many(xs)) => xs.span(),
+                    None => match &doc.alarm {
+                        Some(OneOrMany::One(x)) => x.span(),
+                        Some(OneOrMany::Many(xs)) => xs.span(),
+                        None => 0..0,
+                    },
+                };
+                return Err(inv(format!("the abort band (±{b} dB) must lie outside the alarm band (±{a} dB)"), span, "abort band inside the alarm band"));
+            }
+        }
+        let mut control = vec!["8".to_string()];
+        if let Some(c) = &doc.control {
+            control.clear();
+            for ch in c.get_ref() {
+                if model.channel_index(ch.get_ref()).is_none() {
+                    return Err(ModelError::UnknownNode {
+                        name: ch.get_ref().clone(),
+                        context: "the control channels (no such channel)".into(),
+                        known: model.channels.iter().map(|c| c.name.clone()).collect::<Vec<_>>().join(", "),
+                        span: sp(ch.span()),
+                    });
+                }
+                control.push(ch.get_ref().clone());
+            }
+            if control.is_empty() {
+                return Err(inv("no control channel given".into(), c.span(), "empty"));
+            }
+        } else if model.channel_index("8").is_none() {
+            control = vec![model.channels.first().map(|c| c.name.clone()).unwrap_or_default()];
+        }
+        let strategy = match doc.strategy.as_ref().map(|s| s.get_ref().as_str()) {
+            None => {
+                if control.len() > 1 {
+                    Strategy::Average
+                } else {
+                    Strategy::Single
+                }
+            }
+            Some("single") => Strategy::Single,
+            Some("average") => Strategy::Average,
+            Some("maximum") | Some("extremal") => Strategy::Maximum,
+            Some(o) => {
+                return Err(inv(format!("unknown control strategy `{o}`"), doc.strategy.as_ref().unwrap().span(), "expected single, average or maximum"));
+            }
+        };
+        let df = bandwidth_hz / lines as f64;
+        let drive_filter = match &doc.drive_filter {
+            Some(d) if d.enabled == Some(false) => None,
+            d => {
+                let order = d.as_ref().map_or(Ok(4), |d| count(&d.order, "drive filter order", 4, 1))?;
+                let low = d.as_ref().map_or(Ok(0.5 * df), |d| num(&d.low, Dimension::Frequency, "drive filter low corner", 0.5 * df))?;
+                let high = d.as_ref().map_or(Ok(1.2 * bandwidth_hz), |d| num(&d.high, Dimension::Frequency, "drive filter high corner", 1.2 * bandwidth_hz))?;
+                if !(0.0 < low && low < high && high < fs / 2.0) {
+                    let span = d.as_ref().and_then(|d| d.high.as_ref().or(d.low.as_ref())).map_or(0..0, |x| x.span());
+                    return Err(inv(format!("drive filter corners must satisfy 0 < low < high < Nyquist ({} Hz); found {low} and {high} Hz", fs / 2.0), span, "bad corners"));
+                }
+                Some(DriveFilter { order, low_hz: low, high_hz: high })
+            }
+        };
+        let shaker = &model.shaker;
+        let (force_rms, force_peak) = match doc.limits.as_ref().and_then(|l| l.amplifier.as_ref()) {
+            None => (shaker.random_force_rms, shaker.sine_force_peak),
+            Some(a) => match a.get_ref().to_ascii_uppercase().as_str() {
+                "TA130" => (8000.0 * LBF, 11000.0 * LBF),
+                "TA360" => (15500.0 * LBF, 16000.0 * LBF),
+                o => return Err(inv(format!("unknown amplifier `{o}`"), a.span(), "expected TA130 or TA360")),
+            },
+        };
+        let total = model.total_mass();
+        let default_rms = force_rms / total;
+        let limits = Limits {
+            drive_rms: doc.limits.as_ref().map_or(Ok(default_rms), |l| num(&l.drive_rms, Dimension::Acceleration, "drive rms limit", default_rms))?,
+            drive_peak: doc.limits.as_ref().map_or(Ok(3.0 * default_rms), |l| num(&l.drive_peak, Dimension::Acceleration, "drive peak limit", 3.0 * default_rms))?,
+            force_rms,
+            force_peak,
+            stroke_pp: Shaker::default().stroke_pp.min(shaker.stroke_pp),
+        };
+        let start_level_db = num(&doc.start_level, Dimension::Decibel, "start level", -12.0)?;
+        let level_step_db = num(&doc.level_step, Dimension::Decibel, "level step", 3.0)?;
+        if start_level_db > 0.0 {
+            return Err(inv("the start level must be at or below full level (≤ 0 dB)".into(), doc.start_level.as_ref().unwrap().span(), "above full level"));
+        }
+        if level_step_db <= 0.0 && start_level_db < 0.0 {
+            return Err(inv("the level step must be positive".into(), doc.level_step.as_ref().map_or(0..0, |x| x.span()), "not positive"));
+        }
+        let duration_s = num(&doc.duration, Dimension::Time, "test duration", 300.0)?;
+        if duration_s <= 0.0 {
+            return Err(inv("the test duration must be positive".into(), doc.duration.as_ref().unwrap().span(), "not positive"));
+        }
+        let spec = TestSpec {
+            breakpoints,
+            initial_slope_db_oct: num(&doc.initial_slope, Dimension::DbPerOctave, "initial slope", 0.0)?,
+            final_slope_db_oct: num(&doc.final_slope, Dimension::DbPerOctave, "final slope", -70.0)?,
+            bandwidth_hz,
+            lines,
+            frames_per_loop: count(&doc.frames_per_loop, "frames per loop", 4, 1)?,
+            discount_exponent: count(&doc.discount_exponent, "discount exponent", 3, 0)? as u32,
+            alarm_db,
+            abort_db,
+            alarm_lines: count(&doc.alarm_lines, "alarm lines", 10, 1)?,
+            abort_lines: count(&doc.abort_lines, "abort lines", 20, 1)?,
+            grms_alarm: num(&doc.grms_alarm, Dimension::Acceleration, "Grms alarm", 3.0 * G)?,
+            grms_abort: num(&doc.grms_abort, Dimension::Acceleration, "Grms abort", 4.0 * G)?,
+            start_level_db,
+            level_step_db,
+            duration_s,
+            control,
+            strategy,
+            fast_initial_eq: doc.fast_initial_eq.unwrap_or(true),
+            max_loops_per_level: count(&doc.max_loops_per_level, "max loops per level", 0, 0)?,
+            measure_loops: count(&doc.measure_loops, "measure loops", 32, 1)?,
+            drive_filter,
+            limits,
+        };
+        Ok(spec)
+    }
+}
