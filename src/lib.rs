@@ -10,3 +10,4 @@
 pub mod units;
 pub mod cli;
 pub mod io;
+pub mod dsp;

@@ -1,0 +1,276 @@
+//! Random time histories from a one-sided PSD (a drive signal from a drive spectrum).
+//!
+//! Each frame of `N` samples is a random-phase multisine on the lines `f_k = k·fs/N`:
+//! `x_n = Σ_k A_k cos(2πkn/N + φ_k)` with `A_k = √(2·G_k·Δf)`, so its mean square is
+//! `Σ_k G_k·Δf`, and phases `φ_k` uniform on [0, 2π) drawn from a `ChaCha20Rng` seeded with a
+//! caller-chosen `u64` (the same seed gives bit-identical samples on every platform). The frame
+//! is made by an inverse real FFT. DC and Nyquist lines are not synthesized (a random phase is
+//! not defined there); their PSD values are ignored and the signal has zero mean.
+//!
+//! [`PsdSynth`] gives a **continuous, non-periodic** stream: frames are multiplied by a
+//! √(periodic Hann) window and overlap-added at 50 % (hop `N/2`). Since `hann(n) + hann(n+N/2) = 1`,
+//! two independent overlapping frames keep the variance constant. [`from_psd_periodic`] is the
+//! thesis's scheme for comparison (one block repeated: exactly periodic, Appendix A).
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use realfft::{ComplexToReal, RealFftPlanner};
+
+use super::window::sqrt_hann;
+use super::{Complex64, DspError};
+
+/// Seed of the phase generator when the caller has no preference.
+pub const DEFAULT_SEED: u64 = 0x5EED_1994;
+
+/// Check a one-sided PSD on an FFT grid and return the frame length `N = 2·(len − 1)`.
+fn frame_len_for(psd: &[f64]) -> Result<usize, DspError> {
+    if psd.len() < 3 {
+        return Err(DspError::BadSegment {
+            nperseg: 2 * psd.len().saturating_sub(1),
+            reason: "a PSD needs at least 3 lines (DC, one line, Nyquist)",
+        });
+    }
+    if let Some((index, &value)) = psd
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(DspError::BadPsd { index, value });
+    }
+    Ok(2 * (psd.len() - 1))
+}
+
+fn check_fs(fs: f64) -> Result<(), DspError> {
+    if fs.is_finite() && fs > 0.0 {
+        Ok(())
+    } else {
+        Err(DspError::BadSampleRate { fs })
+    }
+}
+
+/// Line amplitudes `A_k/2 = √(2·G_k·Δf)/2` as used by the unnormalized inverse FFT.
+fn half_amplitudes(psd: &[f64], df: f64) -> Vec<f64> {
+    let last = psd.len() - 1;
+    psd.iter()
+        .enumerate()
+        .map(|(k, &g)| {
+            if k == 0 || k == last {
+                0.0
+            } else {
+                0.5 * (2.0 * g * df).sqrt()
+            }
+        })
+        .collect()
+}
+
+/// One random-phase frame: inverse FFT of `half_amp·e^{iφ}`.
+struct FrameMaker {
+    ifft: Arc<dyn ComplexToReal<f64>>,
+    spec: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl FrameMaker {
+    fn new(n: usize) -> Self {
+        let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        FrameMaker {
+            spec: ifft.make_input_vec(),
+            scratch: ifft.make_scratch_vec(),
+            ifft,
+        }
+    }
+
+    /// Fill `out` (length N) with a fresh frame. One phase is drawn for every interior line,
+    /// zero or not, so the random sequence does not depend on the PSD's shape.
+    fn make(&mut self, half_amp: &[f64], rng: &mut ChaCha20Rng, out: &mut [f64]) {
+        let last = half_amp.len() - 1;
+        self.spec[0] = Complex64::new(0.0, 0.0);
+        self.spec[last] = Complex64::new(0.0, 0.0);
+        for k in 1..last {
+            let phi = 2.0 * PI * rng.random::<f64>();
+            self.spec[k] = Complex64::from_polar(half_amp[k], phi);
+        }
+        self.ifft
+            .process_with_scratch(&mut self.spec, out, &mut self.scratch)
+            .expect("buffer lengths come from the plan and DC/Nyquist are real");
+    }
+}
+
+/// A continuous random stream with a given one-sided PSD, delivered in blocks of any size.
+///
+/// ```
+/// use slipsim::dsp::{PsdSynth, DEFAULT_SEED};
+/// // 0.001 g²/Hz flat on 513 lines at fs = 8192 Hz (frame of 1024 samples, 8 Hz lines).
+/// let mut psd = vec![0.001; 513];
+/// let mut s = PsdSynth::new(8192.0, &psd, DEFAULT_SEED).unwrap();
+/// let block = s.next_samples(4096);
+/// assert_eq!(block.len(), 4096);
+/// psd[100] = 0.002; // a controller updates the drive spectrum between frames
+/// s.set_psd(&psd).unwrap();
+/// ```
+pub struct PsdSynth {
+    fs: f64,
+    seed: u64,
+    n: usize,
+    half_amp: Vec<f64>,
+    rng: ChaCha20Rng,
+    window: Vec<f64>,
+    maker: FrameMaker,
+    frame: Vec<f64>,
+    tail: Vec<f64>,
+    ready: Vec<f64>,
+    pos: usize,
+}
+
+impl std::fmt::Debug for PsdSynth {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PsdSynth")
+            .field("fs", &self.fs)
+            .field("seed", &self.seed)
+            .field("frame_len", &self.n)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PsdSynth {
+    /// A stream at sample rate `fs` (Hz) whose one-sided PSD (unit²/Hz) is `psd[k]` on the lines
+    /// `k·fs/N`, `k = 0..=N/2`, with frame length `N = 2·(psd.len() − 1)`. Use
+    /// [`psd_on_fft_grid`] to bring a PSD on another grid to this one.
+    ///
+    /// The stream is primed with one frame, so its variance is constant from the first sample.
+    pub fn new(fs: f64, psd: &[f64], seed: u64) -> Result<Self, DspError> {
+        check_fs(fs)?;
+        let n = frame_len_for(psd)?;
+        let mut s = PsdSynth {
+            fs,
+            seed,
+            n,
+            half_amp: half_amplitudes(psd, fs / n as f64),
+            rng: ChaCha20Rng::seed_from_u64(seed),
+            window: sqrt_hann(n),
+            maker: FrameMaker::new(n),
+            frame: vec![0.0; n],
+            tail: vec![0.0; n / 2],
+            ready: vec![0.0; n / 2],
+            pos: n / 2,
+        };
+        s.next_frame();
+        Ok(s)
+    }
+
+    /// The seed the phases were drawn from.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// Frame length `N` (the hop is `N/2`).
+    pub fn frame_len(&self) -> usize {
+        self.n
+    }
+    /// Sample rate, Hz.
+    pub fn fs(&self) -> f64 {
+        self.fs
+    }
+    /// Target rms, `√(Σ G_k·Δf)` over the synthesized lines (DC and Nyquist excluded).
+    pub fn target_rms(&self) -> f64 {
+        // Σ (A_k/2)²·2 = Σ G_k Δf
+        (2.0 * self.half_amp.iter().map(|a| a * a).sum::<f64>()).sqrt()
+    }
+
+    /// Replace the PSD (same number of lines). Frames made from now on use it; samples already
+    /// made (at most one hop plus the overlap) keep the old one, so the stream stays continuous.
+    pub fn set_psd(&mut self, psd: &[f64]) -> Result<(), DspError> {
+        let n = frame_len_for(psd)?;
+        if n != self.n {
+            return Err(DspError::LengthMismatch {
+                a: psd.len(),
+                b: self.half_amp.len(),
+            });
+        }
+        self.half_amp = half_amplitudes(psd, self.fs / n as f64);
+        Ok(())
+    }
+
+    /// Make the next frame and overlap-add it: `ready = tail + w·frame[..N/2]`,
+    /// `tail = w·frame[N/2..]`.
+    fn next_frame(&mut self) {
+        let h = self.n / 2;
+        self.maker
+            .make(&self.half_amp, &mut self.rng, &mut self.frame);
+        for i in 0..h {
+            self.ready[i] = self.tail[i] + self.window[i] * self.frame[i];
+            self.tail[i] = self.window[h + i] * self.frame[h + i];
+        }
+        self.pos = 0;
+    }
+
+    /// Fill `out` with the next samples of the stream.
+    pub fn fill(&mut self, out: &mut [f64]) {
+        let mut done = 0;
+        while done < out.len() {
+            if self.pos == self.ready.len() {
+                self.next_frame();
+            }
+            let take = (self.ready.len() - self.pos).min(out.len() - done);
+            out[done..done + take].copy_from_slice(&self.ready[self.pos..self.pos + take]);
+            self.pos += take;
+            done += take;
+        }
+    }
+
+    /// The next `n` samples of the stream.
+    pub fn next_samples(&mut self, n: usize) -> Vec<f64> {
+        let mut out = vec![0.0; n];
+        self.fill(&mut out);
+        out
+    }
+}
+
+/// Thesis-style drive (Appendix A): one random-phase block of `N = 2·(psd.len() − 1)` samples,
+/// repeated to `n_samples`. Exactly periodic with period `N`, so averaging cannot reduce the
+/// scatter of its spectrum; kept for comparison with [`PsdSynth`].
+pub fn from_psd_periodic(
+    fs: f64,
+    psd: &[f64],
+    seed: u64,
+    n_samples: usize,
+) -> Result<Vec<f64>, DspError> {
+    check_fs(fs)?;
+    let n = frame_len_for(psd)?;
+    let half_amp = half_amplitudes(psd, fs / n as f64);
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let mut block = vec![0.0; n];
+    FrameMaker::new(n).make(&half_amp, &mut rng, &mut block);
+    Ok(block.iter().copied().cycle().take(n_samples).collect())
+}
+
+/// A PSD given at `freq_hz` (increasing) interpolated linearly onto the FFT lines `k·fs/n`,
+/// `k = 0..=n/2`, and zero outside `[freq_hz[0], freq_hz[last]]`.
+///
+/// # Panics
+/// If `freq_hz` and `psd` differ in length.
+pub fn psd_on_fft_grid(freq_hz: &[f64], psd: &[f64], fs: f64, n: usize) -> Vec<f64> {
+    assert_eq!(freq_hz.len(), psd.len(), "one PSD value per frequency");
+    let df = fs / n as f64;
+    (0..=n / 2)
+        .map(|k| {
+            let f = k as f64 * df;
+            match freq_hz.iter().position(|&x| x >= f) {
+                None => 0.0,
+                Some(0) => {
+                    if f == freq_hz[0] {
+                        psd[0]
+                    } else {
+                        0.0
+                    }
+                }
+                Some(i) => {
+                    let t = (f - freq_hz[i - 1]) / (freq_hz[i] - freq_hz[i - 1]);
+                    psd[i - 1] + t * (psd[i] - psd[i - 1])
+                }
+            }
+        })
+        .collect()
+}
