@@ -7,7 +7,8 @@
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
 #![warn(missing_docs)]
 
-pub mod units;
 pub mod cli;
-pub mod io;
 pub mod dsp;
+pub mod io;
+pub mod report;
+pub mod units;

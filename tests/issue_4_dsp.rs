@@ -8,8 +8,8 @@ use std::sync::OnceLock;
 
 use serde_json::Value;
 use slipsim::dsp::{
-    BandType, Complex64, Detrend, DspError, PsdSynth, TransferEstimate, Welch, WelchParams,
-    Window, butter, butter::sos_response, from_psd_periodic, sosfilt, sosfilt::SosFilter,
+    BandType, Complex64, Detrend, DspError, PsdSynth, TransferEstimate, Welch, WelchParams, Window,
+    butter, butter::sos_response, from_psd_periodic, sosfilt, sosfilt::SosFilter,
     sosfilt::sosfiltfilt_padlen, sosfilt_zi, sosfiltfilt,
 };
 
@@ -72,12 +72,19 @@ fn assert_close_c(case: &str, expected: &[Complex64], found: &[Complex64], tol: 
         .fold(0.0, f64::max);
     for (i, (e, f)) in expected.iter().zip(found).enumerate() {
         let ok = (e.re.is_nan() && f.re.is_nan()) || (f - e).norm() <= tol * (e.norm() + scale);
-        assert!(ok, "{case}: index {i}: expected {e}, found {f} (tol {tol:e})");
+        assert!(
+            ok,
+            "{case}: index {i}: expected {e}, found {f} (tol {tol:e})"
+        );
     }
 }
 
 fn assert_close(case: &str, expected: &[f64], found: &[f64], tol: f64) {
-    let c = |v: &[f64]| v.iter().map(|&x| Complex64::new(x, 0.0)).collect::<Vec<_>>();
+    let c = |v: &[f64]| {
+        v.iter()
+            .map(|&x| Complex64::new(x, 0.0))
+            .collect::<Vec<_>>()
+    };
     assert_close_c(case, &c(expected), &c(found), tol);
 }
 
@@ -229,7 +236,12 @@ fn butter_response_matches_scipy() {
             &vecf(&d["response_freq_hz"]),
             d["fs"].as_f64().unwrap(),
         );
-        assert_close_c(&format!("{name} response"), &vecc(&d["response"]), &h, SCIPY_TOL);
+        assert_close_c(
+            &format!("{name} response"),
+            &vecc(&d["response"]),
+            &h,
+            SCIPY_TOL,
+        );
     }
 }
 
@@ -242,7 +254,10 @@ fn thesis_drive_filter_is_stable_in_f64() {
         let (a1, a2) = (s[4], s[5]);
         let disc = Complex64::new(a1 * a1 - 4.0 * a2, 0.0).sqrt();
         for r in [(-a1 + disc) / 2.0, (-a1 - disc) / 2.0] {
-            assert!(r.norm() < 1.0, "section {i}: pole {r} not inside the unit circle");
+            assert!(
+                r.norm() < 1.0,
+                "section {i}: pole {r} not inside the unit circle"
+            );
         }
     }
 }

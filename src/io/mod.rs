@@ -1,6 +1,8 @@
 //! Input and output: files in and out of slipsim (CSV, JSON, UFF58), and atomic writes.
 //! Numerics never import this module.
 
+pub mod timecsv;
+
 use std::path::Path;
 
 /// Write `bytes` to `path` atomically: a temporary file beside it, then a rename, so a failed

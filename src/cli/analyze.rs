@@ -1,0 +1,358 @@
+//! `slipsim analyze`: spectra of measured (or simulated) accelerometer time histories.
+//!
+//! Reads a time-history CSV ([`crate::io::timecsv`]), gives each channel's one-sided Welch PSD
+//! (g²/Hz) and Grms (g), and with `--reference CH` each other channel's H1 = S_xy/S_xx
+//! (x = reference, y = channel: magnitude in g/g, phase in degrees, negative = lag) and
+//! coherence against it. Output: a Grms table on stdout, or JSON with `--json`; a CSV of the
+//! spectra with `--csv`; PSD, |H1| and coherence plots (SVG + PNG) with `--plot`.
+//! Validation comes first: bad input writes nothing.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::ser::SerializeMap;
+
+use super::{CliResult, bad, bad_msg, failed};
+use crate::dsp::{Detrend, TransferEstimate, Welch, WelchParams, Window};
+use crate::io::timecsv::{TimeHistory, parse_time_csv};
+use crate::io::write_atomic;
+use crate::report::{PlotSpec, Series, line_plot};
+
+/// Data window for `--window`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WindowArg {
+    /// Periodic Hann (leakage control for random data; the analyzers' choice).
+    Hann,
+    /// Rectangular (no window).
+    Boxcar,
+    /// Flat top (accurate amplitudes of sine tones).
+    Flattop,
+}
+
+impl From<WindowArg> for Window {
+    fn from(w: WindowArg) -> Window {
+        match w {
+            WindowArg::Hann => Window::Hann,
+            WindowArg::Boxcar => Window::Boxcar,
+            WindowArg::Flattop => Window::FlatTop,
+        }
+    }
+}
+
+/// Arguments of `slipsim analyze`.
+///
+/// The data are taken to be accelerations in g: PSDs are reported in g²/Hz, Grms in g, H1 in g/g.
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    about = "PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories",
+    long_about = "Spectra of accelerometer time histories, taken to be in g: one-sided Welch PSD \
+                  in g²/Hz (Hann window and 50 % overlap by default), Grms in g \
+                  (√(Σ PSD·Δf), the rms of the mean-removed signal), and with --reference each \
+                  other channel's H1 = S_xy/S_xx (magnitude g/g, phase in degrees, negative = \
+                  output lags the reference) and coherence. The CSV has a header row of channel \
+                  names; its first column is time in seconds (uniform to 1e-6 relative) unless \
+                  --fs is given, in which case every column is a channel."
+)]
+pub struct AnalyzeArgs {
+    /// Time-history CSV: header row of channel names, one row per sample, values in g.
+    #[arg(value_name = "DATA.csv")]
+    pub data: PathBuf,
+    /// Sample rate in Hz; then the file has no time column (every column is a channel).
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<f64>,
+    /// Channel to use as the input of H1 and coherence.
+    #[arg(long, value_name = "CH")]
+    pub reference: Option<String>,
+    /// Samples per Welch segment; the line spacing is fs/N Hz (8 Hz at 8192 Hz).
+    #[arg(long, value_name = "N", default_value_t = 1024)]
+    pub nperseg: usize,
+    /// Fraction of a segment shared with the next, in [0, 1).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.5)]
+    pub overlap: f64,
+    /// Data window.
+    #[arg(long, value_enum, default_value_t = WindowArg::Hann)]
+    pub window: WindowArg,
+    /// Print the results as JSON instead of the Grms table.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the spectra to this CSV file (one row per frequency line).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Also write plots (psd, and with --reference frf and coherence; .svg and .png) here.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+}
+
+/// H1 of one channel against the reference.
+#[derive(Debug, Clone, Serialize)]
+struct Frf {
+    magnitude: Vec<f64>,
+    phase_deg: Vec<f64>,
+}
+
+/// A map that keeps the channels in file order.
+#[derive(Debug, Clone)]
+struct ByChannel<T>(Vec<(String, T)>);
+
+impl<T: Serialize> Serialize for ByChannel<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// The results, in the JSON shape of `--json` (NaN, e.g. H1 where the reference PSD is zero,
+/// is written as null).
+#[derive(Debug, Clone, Serialize)]
+struct Analysis {
+    fs: f64,
+    frequency_hz: Vec<f64>,
+    psd: ByChannel<Vec<f64>>,
+    grms: ByChannel<f64>,
+    frf: ByChannel<Frf>,
+    coherence: ByChannel<Vec<f64>>,
+}
+
+/// Run `slipsim analyze`.
+pub fn run(args: &AnalyzeArgs) -> CliResult {
+    // 1. Validate everything before computing or writing.
+    if !(args.overlap.is_finite() && (0.0..1.0).contains(&args.overlap)) {
+        return Err(bad_msg(format!(
+            "--overlap {} must lie in [0, 1)",
+            args.overlap
+        )));
+    }
+    if args.nperseg < 2 {
+        return Err(bad_msg(format!(
+            "--nperseg {} must be at least 2",
+            args.nperseg
+        )));
+    }
+    if let Some(fs) = args.fs {
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(bad_msg(format!(
+                "--fs {fs} must be a positive number of Hz"
+            )));
+        }
+    }
+    let text = std::fs::read_to_string(&args.data)
+        .map_err(|e| bad_msg(format!("{}: {e}", args.data.display())))?;
+    let data = parse_time_csv(&text, &args.data.display().to_string(), args.fs).map_err(bad)?;
+    let reference = match &args.reference {
+        None => None,
+        Some(r) => Some(data.channel_index(r).ok_or_else(|| {
+            bad_msg(format!(
+                "--reference {r:?} is not a channel of {}; channels: {}",
+                args.data.display(),
+                data.names.join(", ")
+            ))
+        })?),
+    };
+    if data.len() < args.nperseg {
+        return Err(bad_msg(format!(
+            "{}: {} samples are fewer than one segment (--nperseg {})",
+            args.data.display(),
+            data.len(),
+            args.nperseg
+        )));
+    }
+    let noverlap = (args.overlap * args.nperseg as f64).floor() as usize;
+    let params = WelchParams {
+        nperseg: args.nperseg,
+        noverlap: Some(noverlap),
+        window: args.window.into(),
+        detrend: Detrend::Constant,
+    };
+    let mut welch = Welch::new(data.fs, &params).map_err(|e| bad_msg(e.to_string()))?;
+
+    // 2. Compute.
+    let analysis =
+        analyze(&data, reference, &mut welch).map_err(|e| failed(miette::miette!("{e}")))?;
+    let json = serde_json::to_string(&analysis).map_err(|e| failed(miette::miette!("{e}")))?;
+    let csv = args.csv.as_ref().map(|_| spectra_csv(&analysis));
+
+    // 3. Write.
+    if let (Some(path), Some(csv)) = (&args.csv, &csv) {
+        write_atomic(path, csv.as_bytes())
+            .map_err(|e| failed(miette::miette!("{}: {e}", path.display())))?;
+    }
+    if let Some(dir) = &args.plot {
+        write_plots(dir, &analysis).map_err(|e| failed(miette::miette!("{e}")))?;
+    }
+    let text = if args.json {
+        json + "\n"
+    } else {
+        grms_table(&analysis, &welch, data.len())
+    };
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        // A closed pipe (`| head`) is the reader's choice, not a failure.
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(failed(miette::miette!("writing to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn analyze(
+    data: &TimeHistory,
+    reference: Option<usize>,
+    welch: &mut Welch,
+) -> Result<Analysis, crate::dsp::DspError> {
+    let df = welch.df();
+    let mut psd = Vec::new();
+    let mut grms = Vec::new();
+    for (name, x) in data.names.iter().zip(&data.channels) {
+        let p = welch.psd(x)?;
+        grms.push((name.clone(), (p.iter().sum::<f64>() * df).sqrt()));
+        psd.push((name.clone(), p));
+    }
+    let (mut frf, mut coherence) = (Vec::new(), Vec::new());
+    if let Some(r) = reference {
+        let x = &data.channels[r];
+        for (c, (name, y)) in data.names.iter().zip(&data.channels).enumerate() {
+            if c == r {
+                continue;
+            }
+            let t = TransferEstimate::estimate(welch, x, y)?;
+            frf.push((
+                name.clone(),
+                Frf {
+                    magnitude: t.h1_magnitude(),
+                    phase_deg: t.h1_phase_deg(),
+                },
+            ));
+            coherence.push((name.clone(), t.coherence));
+        }
+    }
+    Ok(Analysis {
+        fs: data.fs,
+        frequency_hz: welch.frequencies(),
+        psd: ByChannel(psd),
+        grms: ByChannel(grms),
+        frf: ByChannel(frf),
+        coherence: ByChannel(coherence),
+    })
+}
+
+fn grms_table(a: &Analysis, welch: &Welch, len: usize) -> String {
+    let width = a
+        .grms
+        .0
+        .iter()
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(0)
+        .max(7);
+    let mut s = format!(
+        "fs {} Hz, {} samples, {} lines of {} Hz, {} averages\n{:<width$}  Grms (g)\n",
+        a.fs,
+        len,
+        welch.n_lines(),
+        welch.df(),
+        welch.n_segments(len),
+        "channel"
+    );
+    for (name, g) in &a.grms.0 {
+        s.push_str(&format!("{name:<width$}  {g:.6}\n"));
+    }
+    s
+}
+
+fn spectra_csv(a: &Analysis) -> String {
+    let mut head = vec!["frequency_hz".to_string()];
+    let mut cols: Vec<&[f64]> = Vec::new();
+    for (n, p) in &a.psd.0 {
+        head.push(format!("psd_g2_per_hz_{n}"));
+        cols.push(p);
+    }
+    for ((n, f), (_, c)) in a.frf.0.iter().zip(&a.coherence.0) {
+        head.push(format!("h1_magnitude_{n}"));
+        cols.push(&f.magnitude);
+        head.push(format!("h1_phase_deg_{n}"));
+        cols.push(&f.phase_deg);
+        head.push(format!("coherence_{n}"));
+        cols.push(c);
+    }
+    let mut s = head.join(",");
+    s.push('\n');
+    for (k, f) in a.frequency_hz.iter().enumerate() {
+        s.push_str(&f.to_string());
+        for c in &cols {
+            s.push(',');
+            s.push_str(&c[k].to_string());
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn write_plots(dir: &Path, a: &Analysis) -> Result<(), crate::report::PlotError> {
+    let series = |m: &ByChannel<Vec<f64>>| -> Vec<Series> {
+        m.0.iter()
+            .map(|(n, y)| Series {
+                label: n.clone(),
+                x: a.frequency_hz.clone(),
+                y: y.clone(),
+            })
+            .collect()
+    };
+    let freq = "Frequency (Hz)".to_string();
+    let mut plots = vec![(
+        "psd",
+        PlotSpec {
+            title: "Acceleration PSD".into(),
+            x_label: freq.clone(),
+            y_label: "PSD (g²/Hz)".into(),
+            log_x: true,
+            log_y: true,
+            ..Default::default()
+        },
+        series(&a.psd),
+    )];
+    if !a.frf.0.is_empty() {
+        let mags = a
+            .frf
+            .0
+            .iter()
+            .map(|(n, f)| Series {
+                label: n.clone(),
+                x: a.frequency_hz.clone(),
+                y: f.magnitude.clone(),
+            })
+            .collect();
+        plots.push((
+            "frf",
+            PlotSpec {
+                title: "Transfer function |H1| to the reference".into(),
+                x_label: freq.clone(),
+                y_label: "|H1| (g/g)".into(),
+                log_x: true,
+                log_y: true,
+                ..Default::default()
+            },
+            mags,
+        ));
+        plots.push((
+            "coherence",
+            PlotSpec {
+                title: "Coherence with the reference".into(),
+                x_label: freq,
+                y_label: "Coherence γ² (–)".into(),
+                log_x: true,
+                y_range: Some((0.0, 1.05)),
+                ..Default::default()
+            },
+            series(&a.coherence),
+        ));
+    }
+    for (name, spec, s) in &plots {
+        for ext in ["svg", "png"] {
+            line_plot(&dir.join(format!("{name}.{ext}")), spec, s)?;
+        }
+    }
+    Ok(())
+}

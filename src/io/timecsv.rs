@@ -1,0 +1,260 @@
+//! Time-history CSV files: a header row of channel names, then one row per sample.
+//!
+//! Without a given sample rate the first column is time in seconds (strictly increasing and
+//! uniform: each step within 1e-6 relative of the mean step) and the other columns are
+//! channels; with a sample rate every column is a channel. Errors name the line and column
+//! (both 1-based) and carry the file for a miette snippet.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+
+/// Relative tolerance on the uniformity of the time steps.
+pub const TIME_STEP_TOL: f64 = 1e-6;
+
+/// Channels sampled at a common, uniform rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeHistory {
+    /// Sample rate, Hz (given, or `1 / mean step` of the time column).
+    pub fs: f64,
+    /// Channel names, in column order.
+    pub names: Vec<String>,
+    /// Samples per channel, `channels[c][i]`, in the file's units.
+    pub channels: Vec<Vec<f64>>,
+}
+
+impl TimeHistory {
+    /// Samples per channel.
+    pub fn len(&self) -> usize {
+        self.channels.first().map_or(0, Vec::len)
+    }
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Index of the channel called `name`.
+    pub fn channel_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+}
+
+/// What is wrong with a time-history file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TimeCsvProblem {
+    /// The file has no header line.
+    #[error("the file is empty (expected a header row of channel names)")]
+    Empty,
+    /// A header name is empty or repeated.
+    #[error("channel name {0:?} is empty or repeated")]
+    BadName(String),
+    /// The header has no channel columns.
+    #[error("no channel columns (with a time column, at least two columns are needed)")]
+    NoChannels,
+    /// A row with the wrong number of fields.
+    #[error("row has {found} fields, the header has {expected}")]
+    Ragged {
+        /// Fields in the header.
+        expected: usize,
+        /// Fields in this row.
+        found: usize,
+    },
+    /// A field that is not a finite number.
+    #[error("{0:?} is not a finite number")]
+    NotNumeric(String),
+    /// A time not greater than the one before.
+    #[error("time {time} s is not greater than the previous time {previous} s")]
+    TimeNotIncreasing {
+        /// This row's time, s.
+        time: f64,
+        /// Previous row's time, s.
+        previous: f64,
+    },
+    /// A time step that differs from the mean step by more than [`TIME_STEP_TOL`] relative.
+    #[error(
+        "time step {step} s differs from the mean step {mean} s by more than 1e-6 relative \
+         (times must be uniform; write them with more digits, or give --fs and no time column)"
+    )]
+    TimeNotUniform {
+        /// This step, s.
+        step: f64,
+        /// Mean step, s.
+        mean: f64,
+    },
+    /// Fewer than two rows of data (no time step).
+    #[error("fewer than two data rows")]
+    TooFewRows,
+}
+
+/// An error reading a time-history file, located by line and column (1-based).
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{file}: line {line}, column {column}: {problem}")]
+#[diagnostic(code(slipsim::io::timecsv))]
+pub struct TimeCsvError {
+    /// File name as given.
+    pub file: String,
+    /// Line, 1-based.
+    pub line: usize,
+    /// Column (field), 1-based.
+    pub column: usize,
+    /// What is wrong.
+    pub problem: TimeCsvProblem,
+    #[source_code]
+    src: NamedSource<String>,
+    #[label("here")]
+    span: SourceSpan,
+}
+
+struct Field<'a> {
+    text: &'a str,
+    offset: usize,
+}
+
+/// Split one line (without its end) into trimmed fields with their byte offsets in the file.
+fn fields(line: &str, line_offset: usize) -> Vec<Field<'_>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for part in line.split(',') {
+        let lead = part.len() - part.trim_start().len();
+        out.push(Field {
+            text: part.trim(),
+            offset: line_offset + start + lead,
+        });
+        start += part.len() + 1;
+    }
+    out
+}
+
+/// Parse time-history CSV text. `file` names the source in messages; `fs`: the sample rate
+/// (Hz) when the file has no time column (then every column is a channel). Blank lines are
+/// skipped.
+pub fn parse_time_csv(
+    text: &str,
+    file: &str,
+    fs: Option<f64>,
+) -> Result<TimeHistory, TimeCsvError> {
+    let err = |line: usize, column: usize, offset: usize, len: usize, problem| TimeCsvError {
+        file: file.to_string(),
+        line,
+        column,
+        problem,
+        src: NamedSource::new(file, text.to_string()),
+        span: SourceSpan::new(offset.into(), len),
+    };
+    let mut lines = Vec::new();
+    let mut offset = 0;
+    for (i, raw) in text.split('\n').enumerate() {
+        let line = raw.strip_suffix('\r').unwrap_or(raw);
+        if !line.trim().is_empty() {
+            lines.push((i + 1, offset, line));
+        }
+        offset += raw.len() + 1;
+    }
+    let Some(&(hline, hoff, header)) = lines.first() else {
+        return Err(err(1, 1, 0, 0, TimeCsvProblem::Empty));
+    };
+    let head = fields(header, hoff);
+    let first_channel = usize::from(fs.is_none());
+    let mut names: Vec<String> = Vec::new();
+    for (c, f) in head.iter().enumerate().skip(first_channel) {
+        if f.text.is_empty() || names.iter().any(|n| n == f.text) {
+            return Err(err(
+                hline,
+                c + 1,
+                f.offset,
+                f.text.len(),
+                TimeCsvProblem::BadName(f.text.to_string()),
+            ));
+        }
+        names.push(f.text.to_string());
+    }
+    if names.is_empty() {
+        return Err(err(
+            hline,
+            1,
+            hoff,
+            header.len(),
+            TimeCsvProblem::NoChannels,
+        ));
+    }
+    let ncol = head.len();
+    let mut channels = vec![Vec::with_capacity(lines.len()); names.len()];
+    let mut times: Vec<(f64, usize, usize, usize)> = Vec::new(); // (t, line, offset, len)
+    for &(lno, loff, line) in &lines[1..] {
+        let row = fields(line, loff);
+        if row.len() != ncol {
+            return Err(err(
+                lno,
+                row.len().min(ncol) + 1,
+                loff,
+                line.len(),
+                TimeCsvProblem::Ragged {
+                    expected: ncol,
+                    found: row.len(),
+                },
+            ));
+        }
+        for (c, f) in row.iter().enumerate() {
+            let v: f64 = match f.text.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                _ => {
+                    return Err(err(
+                        lno,
+                        c + 1,
+                        f.offset,
+                        f.text.len(),
+                        TimeCsvProblem::NotNumeric(f.text.to_string()),
+                    ));
+                }
+            };
+            if c < first_channel {
+                times.push((v, lno, f.offset, f.text.len()));
+            } else {
+                channels[c - first_channel].push(v);
+            }
+        }
+    }
+    let nrows = lines.len() - 1;
+    if nrows < 2 {
+        let (l, o, len) = lines.last().map_or((1, 0, 0), |&(l, o, s)| (l, o, s.len()));
+        return Err(err(l, 1, o, len, TimeCsvProblem::TooFewRows));
+    }
+    let fs = match fs {
+        Some(fs) => fs,
+        None => {
+            for w in times.windows(2) {
+                let ((prev, ..), (t, l, o, len)) = (w[0], w[1]);
+                if t <= prev {
+                    return Err(err(
+                        l,
+                        1,
+                        o,
+                        len,
+                        TimeCsvProblem::TimeNotIncreasing {
+                            time: t,
+                            previous: prev,
+                        },
+                    ));
+                }
+            }
+            let mean = (times[nrows - 1].0 - times[0].0) / (nrows - 1) as f64;
+            for w in times.windows(2) {
+                let ((prev, ..), (t, l, o, len)) = (w[0], w[1]);
+                let step = t - prev;
+                if (step - mean).abs() > TIME_STEP_TOL * mean {
+                    return Err(err(
+                        l,
+                        1,
+                        o,
+                        len,
+                        TimeCsvProblem::TimeNotUniform { step, mean },
+                    ));
+                }
+            }
+            1.0 / mean
+        }
+    };
+    Ok(TimeHistory {
+        fs,
+        names,
+        channels,
+    })
+}
