@@ -18,7 +18,9 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod dsp;
 pub mod io;
 pub mod modal;
 pub mod model;
+pub mod report;
 pub mod units;

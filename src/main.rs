@@ -1,4 +1,5 @@
-//! The `slipsim` command: a thin clap front end over the library's runners.
+//! The `slipsim` command: a thin clap front end; every subcommand is a runner in
+//! [`slipsim::cli`].
 
 use std::process::ExitCode;
 
@@ -21,6 +22,8 @@ enum Command {
     Model(cli::model::ModelCmdArgs),
     /// Undamped natural frequencies and mass-normalized mode shapes.
     Modes(cli::modes::ModesArgs),
+    /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
+    Analyze(cli::analyze::AnalyzeArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +32,7 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Analyze(a) => cli::analyze::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
