@@ -1,0 +1,491 @@
+//! `slipsim run`: the closed-loop random test, the main job.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::common::{ModelArgs, to_json};
+use super::{CliError, CliResult, bad_msg, failed, failed_msg};
+use crate::control::run::{LoopRecord, RunResult};
+use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test};
+use crate::model::Model;
+use crate::report::plot::{PlotSpec, Series, line_plot};
+use crate::sim::{IntegratorKind, JointKind};
+use crate::units::{G, parse_quantity, Dimension};
+
+/// Pin-joint law on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum JointArg {
+    /// Linear springs.
+    Linear,
+    /// Slide-and-bang (Fig. 5-9).
+    SlideBang,
+}
+
+/// Arguments of `slipsim run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    /// File and variants.
+    pub model: ModelArgs,
+    /// Control channel(s), e.g. `8` or `7,9` (overrides the file).
+    #[arg(long, value_delimiter = ',')]
+    pub control: Vec<String>,
+    /// How several control channels combine (default: average for several, else single).
+    #[arg(long, value_enum)]
+    pub strategy: Option<Strategy>,
+    /// Pin-joint law.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub joint: JointArg,
+    /// Slide-and-bang slip half-width, e.g. `1e-6` (m) or `0.001 in`; default: the thesis's rule.
+    #[arg(long)]
+    pub gap: Option<String>,
+    /// Integrator of the plant (exact needs a linear joint; slide-bang defaults to dp54).
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorKind>,
+    /// Seed of the drive phases.
+    #[arg(long, default_value_t = crate::control::run::DEFAULT_RUN_SEED)]
+    pub seed: u64,
+    /// Hold the drive at the reference (no control) at full level.
+    #[arg(long)]
+    pub open_loop: bool,
+    /// Drive synthesis: continuous COLA stream, or the thesis code's repeated block.
+    #[arg(long, value_enum, default_value = "cola")]
+    pub drive_synthesis: Synthesis,
+    /// Test time at full level (overrides the file), e.g. `30s` or `5min`.
+    #[arg(long)]
+    pub duration: Option<String>,
+    /// Output directory.
+    #[arg(long, default_value = "slipsim-run")]
+    pub out: PathBuf,
+    /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
+    #[arg(long)]
+    pub json: bool,
+    /// No per-loop lines and no progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `summary.json`.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    /// "complete" or "aborted".
+    pub status: Status,
+    /// Why it stopped.
+    pub reason: String,
+    /// Loops run (pre-test excluded).
+    pub loops: usize,
+    /// Pre-test loops of fast initial equalization.
+    pub pretest_loops: usize,
+    /// Full level reached.
+    pub full_level_reached: bool,
+    /// First loop at full level with every line inside the alarm band.
+    pub loops_to_tolerance: Option<usize>,
+    /// Level of the last loop, dB.
+    pub final_level_db: f64,
+    /// Control error of the last loop's C^E, dB.
+    pub control_error_db: ErrorDb,
+    /// Grms of the reference at full level and of the last C^E, g.
+    pub grms: Grms,
+    /// Drive of the last loop.
+    pub drive: DriveFig,
+    /// Shaker figures of the last loop.
+    pub shaker: ShakerFig,
+    /// Largest figures over the run.
+    pub max_over_run: MaxFig,
+    /// Control channels and strategy.
+    pub control: Vec<String>,
+    /// Strategy.
+    pub strategy: Strategy,
+    /// Integrator.
+    pub integrator: IntegratorKind,
+    /// Slide-and-bang gap, m.
+    pub joint_gap_m: Option<f64>,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated seconds (pre-test included).
+    pub simulated_s: f64,
+    /// Wall seconds.
+    pub wall_s: f64,
+}
+
+/// Control error.
+#[derive(Debug, Serialize)]
+pub struct ErrorDb {
+    /// Largest |error|, dB.
+    pub max: f64,
+    /// rms error, dB.
+    pub rms: f64,
+}
+/// Grms.
+#[derive(Debug, Serialize)]
+pub struct Grms {
+    /// Reference at full level, g.
+    pub reference: f64,
+    /// Control (C^E of the last loop), g.
+    pub control: f64,
+}
+/// Drive.
+#[derive(Debug, Serialize)]
+pub struct DriveFig {
+    /// rms, g.
+    pub rms_g: f64,
+    /// peak, g.
+    pub peak_g: f64,
+}
+/// Shaker.
+#[derive(Debug, Serialize)]
+pub struct ShakerFig {
+    /// Force rms, lbf.
+    pub force_rms_lbf: f64,
+    /// Force 3σ, lbf.
+    pub force_peak_lbf: f64,
+    /// Stroke, in pk-pk.
+    pub stroke_pp_in: f64,
+}
+/// Maxima over the run.
+#[derive(Debug, Serialize)]
+pub struct MaxFig {
+    /// Drive rms, g.
+    pub drive_rms_g: f64,
+    /// Drive peak, g.
+    pub drive_peak_g: f64,
+    /// Force rms, lbf.
+    pub force_rms_lbf: f64,
+    /// Stroke, in pk-pk.
+    pub stroke_pp_in: f64,
+}
+
+/// Build the test spec from a loaded file and the flags.
+pub fn spec_for(
+    loaded: &crate::model::build::Loaded,
+    control: &[String],
+    strategy: Option<Strategy>,
+    duration: Option<&str>,
+) -> Result<TestSpec, CliError> {
+    let model = &loaded.model;
+    let doc = loaded.test.clone().unwrap_or_default();
+    let mut spec = TestSpec::from_doc(&doc, model)
+        .map_err(|e| CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone())))?;
+    if !control.is_empty() {
+        for c in control {
+            if model.channel_index(c).is_none() {
+                return Err(bad_msg(format!(
+                    "--control {c}: unknown channel (known: {})",
+                    model.channels.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                )));
+            }
+        }
+        spec.control = control.to_vec();
+        if strategy.is_none() {
+            spec.strategy = if control.len() > 1 { Strategy::Average } else { Strategy::Single };
+        }
+    }
+    if let Some(s) = strategy {
+        spec.strategy = s;
+    }
+    if let Some(d) = duration {
+        let t = parse_quantity(d, Dimension::Time).map_err(|e| bad_msg(format!("--duration {d}: {e}")))?;
+        if t <= 0.0 {
+            return Err(bad_msg(format!("--duration {d}: must be positive")));
+        }
+        spec.duration_s = t;
+    }
+    Ok(spec)
+}
+
+/// Build the run options from the flags.
+pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
+    let gap = match &args.gap {
+        None => None,
+        Some(g) => {
+            let v = parse_quantity(g, Dimension::Length).map_err(|e| bad_msg(format!("--gap {g}: {e}")))?;
+            if v < 0.0 {
+                return Err(bad_msg(format!("--gap {g}: must be zero or positive")));
+            }
+            Some(v)
+        }
+    };
+    let joint = match args.joint {
+        JointArg::Linear => JointKind::Linear,
+        JointArg::SlideBang => JointKind::SlideBang { gap_m: gap },
+    };
+    let integrator = match (args.integrator, args.joint) {
+        (Some(IntegratorKind::Exact), JointArg::SlideBang) => {
+            return Err(bad_msg("--integrator exact needs a linear joint; use dp54 or rk4 with --joint slide-bang"));
+        }
+        (Some(i), _) => i,
+        (None, JointArg::SlideBang) => IntegratorKind::Dp54,
+        (None, JointArg::Linear) => IntegratorKind::Exact,
+    };
+    Ok(RunOptions {
+        seed: args.seed,
+        integrator,
+        joint,
+        open_loop: args.open_loop,
+        synthesis: args.drive_synthesis,
+        ..RunOptions::default()
+    })
+}
+
+/// The summary of a result.
+pub fn summarize(res: &RunResult, spec: &TestSpec, opts: &RunOptions) -> Summary {
+    let main: Vec<&LoopRecord> = res.loops.iter().filter(|l| !l.pretest).collect();
+    let last = main.last().copied();
+    let fmax = |f: fn(&LoopRecord) -> f64| main.iter().map(|l| f(l)).fold(0.0f64, f64::max);
+    Summary {
+        status: res.status,
+        reason: res.reason.clone(),
+        loops: main.len(),
+        pretest_loops: res.loops.len() - main.len(),
+        full_level_reached: res.full_level_reached,
+        loops_to_tolerance: res.loops_to_tolerance,
+        final_level_db: last.map_or(f64::NAN, |l| l.level_db),
+        control_error_db: ErrorDb {
+            max: last.map_or(f64::NAN, |l| l.error_max_db),
+            rms: last.map_or(f64::NAN, |l| l.error_rms_db),
+        },
+        grms: Grms {
+            reference: spec.reference_grms() / G,
+            control: last.map_or(f64::NAN, |l| l.control_grms_g),
+        },
+        drive: DriveFig {
+            rms_g: last.map_or(f64::NAN, |l| l.drive_rms_g),
+            peak_g: last.map_or(f64::NAN, |l| l.drive_peak_g),
+        },
+        shaker: ShakerFig {
+            force_rms_lbf: last.map_or(f64::NAN, |l| l.force_rms_lbf),
+            force_peak_lbf: last.map_or(f64::NAN, |l| l.force_peak_lbf),
+            stroke_pp_in: last.map_or(f64::NAN, |l| l.stroke_pp_in),
+        },
+        max_over_run: MaxFig {
+            drive_rms_g: fmax(|l| l.drive_rms_g),
+            drive_peak_g: fmax(|l| l.drive_peak_g),
+            force_rms_lbf: fmax(|l| l.force_rms_lbf),
+            stroke_pp_in: fmax(|l| l.stroke_pp_in),
+        },
+        control: spec.control.clone(),
+        strategy: spec.strategy,
+        integrator: opts.integrator,
+        joint_gap_m: res.joint_gap_m,
+        seed: opts.seed,
+        simulated_s: res.simulated_s,
+        wall_s: res.wall_s,
+    }
+}
+
+fn loop_line(l: &LoopRecord) -> String {
+    let tag = if l.pretest { "pre ".to_string() } else { format!("{:>4}", l.index) };
+    format!(
+        "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  drive {:>6.3} g  force {:>7.1} lbf  stroke {:.4} in{}",
+        l.level_db,
+        l.error_max_db,
+        l.error_rms_db,
+        l.lines_out_alarm,
+        l.lines_out_abort,
+        l.control_grms_g,
+        l.drive_rms_g,
+        l.force_rms_lbf,
+        l.stroke_pp_in,
+        if l.alarms.is_empty() { String::new() } else { format!("  ALARM: {}", l.alarms.join("; ")) }
+    )
+}
+
+/// Write every output of a run into `dir` (spectra, transfer functions, summary, plots).
+pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Summary, model: &Model) -> Result<(), CliError> {
+    let w = |name: &str, bytes: &[u8]| {
+        crate::io::write_atomic(&dir.join(name), bytes).map_err(|e| failed_msg(format!("writing {}: {e}", dir.join(name).display())))
+    };
+    w("summary.json", (to_json(summary)? + "\n").as_bytes())?;
+    let mut s = String::from("loop,level_db,pretest,frequency_hz,reference_g2hz,control_g2hz,control_avg_g2hz,drive_g2hz\n");
+    for (l, h) in res.loops.iter().zip(&res.history) {
+        let g = 10f64.powf(l.level_db / 10.0);
+        for k in 0..res.frequency_hz.len() {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e}",
+                l.index, l.level_db, l.pretest, res.frequency_hz[k], res.reference_g2hz[k] * g, h.control[k], h.control_avg[k], h.drive[k]
+            );
+        }
+    }
+    w("spectra.csv", s.as_bytes())?;
+    let mut s = String::from("loop,level_db,pretest,error_max_db,error_rms_db,lines_out_alarm,lines_out_abort,control_grms_g,drive_rms_g,drive_peak_g,force_rms_lbf,force_peak_lbf,stroke_pp_in,alarms\n");
+    for l in &res.loops {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"",
+            l.index, l.level_db, l.pretest, l.error_max_db, l.error_rms_db, l.lines_out_alarm, l.lines_out_abort, l.control_grms_g,
+            l.drive_rms_g, l.drive_peak_g, l.force_rms_lbf, l.force_peak_lbf, l.stroke_pp_in, l.alarms.join("; ")
+        );
+    }
+    w("loops.csv", s.as_bytes())?;
+    if !res.frf.is_empty() {
+        let mut s = String::from("frequency_hz");
+        for (ch, _) in &res.frf {
+            let _ = write!(s, ",{ch},{ch}_phase_deg,{ch}_coherence");
+        }
+        s.push('\n');
+        for k in 0..res.frf_frequency_hz.len() {
+            let _ = write!(s, "{}", res.frf_frequency_hz[k]);
+            for (_, f) in &res.frf {
+                let _ = write!(s, ",{:.8e},{:.4},{:.6}", f.magnitude[k], f.phase_deg[k], f.coherence[k]);
+            }
+            s.push('\n');
+        }
+        w("transfer_functions.csv", s.as_bytes())?;
+    }
+    // Plots.
+    let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> Result<(), CliError> {
+        for ext in ["svg", "png"] {
+            line_plot(&dir.join(format!("{stem}.{ext}")), spec, series).map_err(failed)?;
+        }
+        Ok(())
+    };
+    let last = res.loops.iter().rev().find(|l| !l.pretest);
+    let g = last.map_or(1.0, |l| 10f64.powf(l.level_db / 10.0));
+    let fr = &res.frequency_hz;
+    let rl: Vec<f64> = res.reference_g2hz.iter().map(|r| r * g).collect();
+    let band = |db: f64| rl.iter().map(|r| r * 10f64.powf(db / 10.0)).collect::<Vec<_>>();
+    let a = spec.alarm_db[0];
+    let b = spec.abort_db[0];
+    let mut series = vec![
+        Series { label: format!("control C^E ({})", spec.control.join(",")), x: fr.clone(), y: res.control_g2hz.clone() },
+        Series { label: "reference".into(), x: fr.clone(), y: rl.clone() },
+        Series { label: format!("alarm +{a} dB"), x: fr.clone(), y: band(a) },
+        Series { label: format!("alarm -{a} dB"), x: fr.clone(), y: band(-a) },
+        Series { label: format!("abort +{b} dB"), x: fr.clone(), y: band(b) },
+        Series { label: format!("abort -{b} dB"), x: fr.clone(), y: band(-b) },
+    ];
+    series.retain(|s| !s.y.is_empty());
+    plot(
+        "control",
+        &PlotSpec {
+            title: format!("Control vs reference, loop {} ({:+.1} dB)", last.map_or(0, |l| l.index), last.map_or(0.0, |l| l.level_db)),
+            x_label: "Frequency (Hz)".into(),
+            y_label: "PSD (g²/Hz)".into(),
+            log_x: true,
+            log_y: true,
+            ..PlotSpec::default()
+        },
+        &series,
+    )?;
+    let first = res.history.iter().zip(&res.loops).find(|(_, l)| !l.pretest).map(|(h, _)| h.drive.clone());
+    let mut ds = vec![Series { label: "drive, last loop".into(), x: fr.clone(), y: res.drive_g2hz.clone() }];
+    if let Some(d) = first {
+        ds.push(Series { label: "drive, first loop".into(), x: fr.clone(), y: d });
+    }
+    ds.push(Series { label: "reference (at that level)".into(), x: fr.clone(), y: rl });
+    plot(
+        "drive",
+        &PlotSpec {
+            title: "Drive spectrum (armature acceleration)".into(),
+            x_label: "Frequency (Hz)".into(),
+            y_label: "PSD (g²/Hz)".into(),
+            log_x: true,
+            log_y: true,
+            ..PlotSpec::default()
+        },
+        &ds,
+    )?;
+    if !res.frf.is_empty() {
+        let want = ["A", "G", "C", "E", "2", "5", "8"];
+        let fs: Vec<Series> = res
+            .frf
+            .iter()
+            .filter(|(c, _)| want.contains(&c.as_str()) || model.channels.len() <= 7)
+            .map(|(c, f)| Series { label: c.clone(), x: res.frf_frequency_hz.clone(), y: f.magnitude.clone() })
+            .collect();
+        plot(
+            "transfer_functions",
+            &PlotSpec {
+                title: format!("Transfer functions relative to channel {} (H1, full level)", spec.control[0]),
+                x_label: "Frequency (Hz)".into(),
+                y_label: "|H| (g/g)".into(),
+                log_x: true,
+                log_y: true,
+                ..PlotSpec::default()
+            },
+            &fs,
+        )?;
+    }
+    Ok(())
+}
+
+/// Run `slipsim run`.
+pub fn run(args: &RunArgs) -> CliResult {
+    let loaded = args.model.load()?;
+    let spec = spec_for(&loaded, &args.control, args.strategy, args.duration.as_deref())?;
+    let opts = options_for(args)?;
+    let model = &loaded.model;
+    let show = !args.quiet && !args.json;
+    let est_loops = (spec.duration_s / spec.loop_seconds()).ceil() as u64 + 8;
+    let bar = if show && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(est_loops);
+        b.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} loops {msg}").expect("template"));
+        Some(b)
+    } else {
+        None
+    };
+    if show {
+        println!(
+            "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
+            model.title,
+            spec.control.join(","),
+            spec.strategy,
+            spec.reference_grms() / G,
+            spec.lines,
+            spec.df(),
+            spec.frames_per_loop,
+            spec.discount()
+        );
+        println!("loop  level     control error          alarm/abort  control      drive      shaker force  stroke");
+    }
+    let res = run_test(model, &spec, &opts, |l| {
+        if show {
+            let line = loop_line(l);
+            match &bar {
+                Some(b) => {
+                    b.println(line);
+                    b.inc(1);
+                }
+                None => println!("{line}"),
+            }
+        }
+    })
+    .map_err(|e| failed(miette::miette!("{e}")))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let summary = summarize(&res, &spec, &opts);
+    write_outputs(&args.out, &res, &spec, &summary, model)?;
+    if args.json {
+        println!("{}", to_json(&summary)?);
+    } else if !args.quiet {
+        println!(
+            "\n{}: {}\nloops {} (+{} pre-test), full level {}, loops to tolerance {}\ncontrol error max {:.2} dB rms {:.2} dB; control {:.3} Grms (reference {:.3})\ndrive {:.3} g rms, {:.2} g peak; shaker {:.0} lbf rms, {:.0} lbf 3σ; stroke {:.4} in pk-pk\nsimulated {:.1} s in {:.2} s wall; outputs in {}",
+            match summary.status {
+                Status::Complete => "COMPLETE",
+                Status::Aborted => "ABORTED",
+            },
+            summary.reason,
+            summary.loops,
+            summary.pretest_loops,
+            if summary.full_level_reached { "reached" } else { "not reached" },
+            summary.loops_to_tolerance.map_or("-".to_string(), |v| v.to_string()),
+            summary.control_error_db.max,
+            summary.control_error_db.rms,
+            summary.grms.control,
+            summary.grms.reference,
+            summary.drive.rms_g,
+            summary.drive.peak_g,
+            summary.shaker.force_rms_lbf,
+            summary.shaker.force_peak_lbf,
+            summary.shaker.stroke_pp_in,
+            summary.simulated_s,
+            summary.wall_s,
+            args.out.display()
+        );
+    }
+    Ok(())
+}
