@@ -8,7 +8,9 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod frf;
 pub mod io;
 pub mod modal;
 pub mod model;
+pub mod report;
 pub mod units;

@@ -21,6 +21,8 @@ enum Command {
     Model(cli::model::ModelCmdArgs),
     /// Undamped natural frequencies and mass-normalized mode shapes.
     Modes(cli::modes::ModesArgs),
+    /// Transfer functions relative to the control channel, their notches, CSV and plots.
+    Frf(cli::frf::FrfArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Frf(a) => cli::frf::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

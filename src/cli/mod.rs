@@ -54,6 +54,7 @@ pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
 pub type CliResult = Result<(), CliError>;
 
 pub mod common;
+pub mod frf;
 pub mod init;
 pub mod model;
 pub mod modes;

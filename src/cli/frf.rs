@@ -1,0 +1,337 @@
+//! `slipsim frf`: transfer functions relative to the control channel, notches, CSV, plots.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::common::{ModelArgs, load_file, to_json};
+use super::{CliError, CliResult, bad_msg, failed_msg};
+use crate::frf::{Band, ChannelNotches, Frf, FrfError, FrfSolver, Notch, NotchParams, notches};
+use crate::model::{Model, load_path_order};
+use crate::report::frf_plot::{channels_plot, variants_plot};
+use crate::units::LB;
+
+/// Arguments of `slipsim frf`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FrfArgs {
+    #[command(flatten)]
+    /// File and variants.
+    pub model: ModelArgs,
+    /// Control channel.
+    #[arg(long, default_value = "8")]
+    pub control: String,
+    /// Frequency band, Hz, as START:STOP.
+    #[arg(long, default_value = "10:2000", allow_hyphen_values = true)]
+    pub band: String,
+    /// Line spacing, Hz.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub df: f64,
+    /// JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the transfer functions as CSV (frequency_hz, then `<ch>` and `<ch>_phase_deg`).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write log-log plots (SVG and PNG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Channels overlaid in `frf_channels` (comma separated; Figs 6-3, 6-12).
+    #[arg(long, default_value = "A,G,C,E,2,5,8", value_delimiter = ',')]
+    pub plot_channels: Vec<String>,
+}
+
+/// Parse `START:STOP` with the line spacing into a validated band.
+pub fn parse_band(text: &str, df: f64) -> Result<Band, CliError> {
+    let (a, b) = text.split_once(':').ok_or_else(|| {
+        bad_msg(format!(
+            "--band `{text}`: expected START:STOP in Hz, e.g. 10:2000"
+        ))
+    })?;
+    let num = |s: &str| {
+        s.trim()
+            .trim_end_matches("Hz")
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| bad_msg(format!("--band `{text}`: `{s}` is not a number")))
+    };
+    let band = Band {
+        start_hz: num(a)?,
+        stop_hz: num(b)?,
+        df_hz: df,
+    };
+    band.validate()
+        .map_err(|e| bad_msg(format!("--band/--df: {e}")))?;
+    Ok(band)
+}
+
+fn frf_err(e: FrfError) -> CliError {
+    match e {
+        FrfError::UnknownChannel { .. } | FrfError::BadBand { .. } => bad_msg(e),
+        other => failed_msg(other),
+    }
+}
+
+#[derive(Serialize)]
+struct MagPhase {
+    magnitude: Vec<f64>,
+    phase_deg: Vec<f64>,
+}
+
+impl MagPhase {
+    fn of(h: &[crate::frf::c64]) -> MagPhase {
+        MagPhase {
+            magnitude: h.iter().map(|v| v.norm()).collect(),
+            phase_deg: h
+                .iter()
+                .map(|v| crate::frf::transfer::phase_deg(*v))
+                .collect(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct FrfJson<'a> {
+    control: &'a str,
+    model: &'a str,
+    method: &'static str,
+    frequency_hz: &'a [f64],
+    channels: BTreeMap<&'a str, MagPhase>,
+    notches: BTreeMap<&'a str, &'a [Notch]>,
+    first_notch: BTreeMap<&'a str, Option<Notch>>,
+    /// Ẍ_A / Ẍ_c.
+    drive_demand: MagPhase,
+    /// Shaker force per unit control acceleration, lbf/g.
+    shaker_force_lbf_per_g: MagPhase,
+}
+
+struct Computed {
+    frf: Frf,
+    notches: Vec<ChannelNotches>,
+    method: &'static str,
+}
+
+fn compute(model: &Model, control: &str, lines: &[f64]) -> Result<Computed, CliError> {
+    let solver = FrfSolver::new(model).map_err(frf_err)?;
+    let frf = solver.transfer_functions(control, lines).map_err(frf_err)?;
+    let notches = notches(&solver, &frf, &NotchParams::default()).map_err(frf_err)?;
+    let method = match solver.method() {
+        crate::frf::Method::Modal => "modal",
+        crate::frf::Method::Direct => "direct",
+    };
+    Ok(Computed {
+        frf,
+        notches,
+        method,
+    })
+}
+
+/// The project's CSV transfer-function layout: `frequency_hz`, then per channel `<ch>` (|H|) and
+/// `<ch>_phase_deg`, channels in load-path order.
+pub fn frf_csv(frf: &Frf) -> String {
+    let names: Vec<String> = frf.channels.iter().map(|c| c.name.clone()).collect();
+    let order = load_path_order(&names);
+    let chans: Vec<_> = order.iter().filter_map(|n| frf.channel(n)).collect();
+    let mut s = String::from("frequency_hz");
+    for c in &chans {
+        s.push_str(&format!(",{0},{0}_phase_deg", c.name));
+    }
+    s.push('\n');
+    for (i, f) in frf.frequency_hz.iter().enumerate() {
+        s.push_str(&format!("{f}"));
+        for c in &chans {
+            let v = c.h[i];
+            s.push_str(&format!(
+                ",{:e},{:.6}",
+                v.norm(),
+                crate::frf::transfer::phase_deg(v)
+            ));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Run `slipsim frf`.
+pub fn run(args: &FrfArgs) -> CliResult {
+    // 1. Validate everything.
+    let band = parse_band(&args.band, args.df)?;
+    let loaded = args.model.load()?;
+    let model = &loaded.model;
+    if model.channel_index(&args.control).is_none() {
+        return Err(bad_msg(format!(
+            "--control `{}`: unknown channel (known: {})",
+            args.control,
+            model
+                .channels
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    for ch in &args.plot_channels {
+        if model.channel_index(ch).is_none() {
+            return Err(bad_msg(format!("--plot-channels: unknown channel `{ch}`")));
+        }
+    }
+    let lines = band.lines().map_err(frf_err)?;
+    let has_variant = !args.model.masses.is_empty() || args.model.pin_scale.is_some();
+
+    // 2. Compute.
+    let c = compute(model, &args.control, &lines)?;
+    let baseline = if has_variant && args.plot.is_some() {
+        let base_model = load_file(args.model.file.as_deref())?.model;
+        Some(compute(&base_model, &args.control, &lines)?)
+    } else {
+        None
+    };
+    let variant_label = variant_label(&args.model);
+
+    // 3. Write.
+    if let Some(path) = &args.csv {
+        crate::io::write_atomic(path, frf_csv(&c.frf).as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
+    }
+    if let Some(dir) = &args.plot {
+        let chans: Vec<&str> = args.plot_channels.iter().map(String::as_str).collect();
+        let title = format!(
+            "Transfer functions re control {}{}",
+            args.control,
+            if has_variant {
+                format!(" ({variant_label})")
+            } else {
+                String::new()
+            }
+        );
+        channels_plot(&c.frf, &chans, &title)
+            .write_both(dir, "frf_channels")
+            .map_err(failed_msg)?;
+        if let Some(b) = &baseline {
+            for ch in ["2", "5"] {
+                if model.channel_index(ch).is_none() {
+                    continue;
+                }
+                let v = [("baseline", &b.frf), (variant_label.as_str(), &c.frf)];
+                variants_plot(
+                    &v,
+                    ch,
+                    &format!(
+                        "Channel {ch} re control {}: baseline vs variant",
+                        args.control
+                    ),
+                )
+                .write_both(dir, &format!("frf_variant_{ch}"))
+                .map_err(failed_msg)?;
+            }
+        }
+    }
+    if args.json {
+        let out = FrfJson {
+            control: &args.control,
+            model: &model.title,
+            method: c.method,
+            frequency_hz: &c.frf.frequency_hz,
+            channels: c
+                .frf
+                .channels
+                .iter()
+                .map(|ch| (ch.name.as_str(), MagPhase::of(&ch.h)))
+                .collect(),
+            notches: c
+                .notches
+                .iter()
+                .map(|n| (n.channel.as_str(), n.notches.as_slice()))
+                .collect(),
+            first_notch: c
+                .notches
+                .iter()
+                .map(|n| (n.channel.as_str(), n.first().copied()))
+                .collect(),
+            drive_demand: MagPhase::of(&c.frf.drive_demand),
+            shaker_force_lbf_per_g: MagPhase::of(
+                &c.frf
+                    .shaker_force
+                    .iter()
+                    .map(|f| f / LB)
+                    .collect::<Vec<_>>(),
+            ),
+        };
+        println!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    print_table(model, &args.control, &band, &c, &variant_label, has_variant);
+    Ok(())
+}
+
+fn variant_label(m: &ModelArgs) -> String {
+    let mut parts: Vec<String> = m.masses.iter().map(|s| format!("mass {s}")).collect();
+    if let Some(s) = m.pin_scale {
+        parts.push(format!("pin joint x{s}"));
+    }
+    if parts.is_empty() {
+        "nominal".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+fn print_table(
+    model: &Model,
+    control: &str,
+    band: &Band,
+    c: &Computed,
+    variant: &str,
+    has_variant: bool,
+) {
+    println!("{}", model.title);
+    println!(
+        "transfer functions re control {control}, {}–{} Hz at {} Hz ({} lines, {} method){}",
+        band.start_hz,
+        band.stop_hz,
+        band.df_hz,
+        c.frf.frequency_hz.len(),
+        c.method,
+        if has_variant {
+            format!("; variant: {variant}")
+        } else {
+            String::new()
+        }
+    );
+    println!("notch depth: below the smaller of the two neighbouring maxima\n");
+    println!(
+        "{:>7} {:>15} {:>10} {:>8} {:>9}",
+        "channel", "1st notch Hz", "depth dB", "notches", "max |H|"
+    );
+    let names: Vec<String> = c.frf.channels.iter().map(|c| c.name.clone()).collect();
+    for name in load_path_order(&names) {
+        let ch = c.frf.channel(&name).expect("from the list");
+        let n = c
+            .notches
+            .iter()
+            .find(|n| n.channel == name)
+            .expect("one entry per channel");
+        let hmax = ch.h.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
+        if ch.node == c.frf.control_node {
+            println!(
+                "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
+                name, "(control)", "", "", hmax
+            );
+            continue;
+        }
+        match n.first() {
+            Some(f) => println!(
+                "{:>7} {:>15.1} {:>10.1} {:>8} {:>9.3}",
+                name,
+                f.frequency_hz,
+                f.depth_db,
+                n.notches.len(),
+                hmax
+            ),
+            None => println!(
+                "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
+                name, "none", "", 0, hmax
+            ),
+        }
+    }
+}

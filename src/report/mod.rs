@@ -1,0 +1,22 @@
+//! Reports: plots of results. Numerics never import this module.
+//!
+//! Plots use the bundled DejaVu Sans (registered once as "sans-serif" by [`ensure_font`]) so that
+//! PNGs render the same on every machine.
+
+pub mod frf_plot;
+
+use std::sync::Once;
+
+/// Register the bundled font as "sans-serif" with plotters. Idempotent; call before drawing.
+pub fn ensure_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped with the crate; a failure is a build bug.
+        plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            include_bytes!("../../assets/fonts/DejaVuSans.ttf"),
+        )
+        .unwrap_or_else(|_| panic!("the bundled DejaVuSans.ttf is not a valid font"));
+    });
+}
