@@ -19,6 +19,7 @@
 
 pub mod cli;
 pub mod dsp;
+pub mod frf;
 pub mod io;
 pub mod modal;
 pub mod model;

@@ -22,6 +22,8 @@ enum Command {
     Model(cli::model::ModelCmdArgs),
     /// Undamped natural frequencies and mass-normalized mode shapes.
     Modes(cli::modes::ModesArgs),
+    /// Transfer functions relative to the control channel, their notches, CSV and plots.
+    Frf(cli::frf::FrfArgs),
     /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
     Analyze(cli::analyze::AnalyzeArgs),
 }
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Frf(a) => cli::frf::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
     };
     match result {

@@ -7,8 +7,6 @@
 //! Points that cannot be drawn (non-finite, or ≤ 0 on a log axis) are skipped.
 
 use std::path::{Path, PathBuf};
-use std::sync::Once;
-
 use std::ops::Range;
 
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, ValueFormatter};
@@ -16,7 +14,6 @@ use plotters::prelude::*;
 
 /// Font family under which the bundled font is registered.
 const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// One labelled line.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,11 +111,7 @@ pub enum PlotError {
 }
 
 fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES)
-            .unwrap_or_else(|_| panic!("the bundled DejaVu Sans font is valid"));
-    });
+    super::ensure_font();
 }
 
 /// Colours that stay distinct in print and for common colour blindness (Okabe–Ito).
