@@ -11,4 +11,5 @@ pub mod cli;
 pub mod io;
 pub mod modal;
 pub mod model;
+pub mod sim;
 pub mod units;

@@ -21,6 +21,8 @@ enum Command {
     Model(cli::model::ModelCmdArgs),
     /// Undamped natural frequencies and mass-normalized mode shapes.
     Modes(cli::modes::ModesArgs),
+    /// Time-domain simulation under a drive (exact, dp54 or the thesis's rk4; slide-and-bang joint).
+    Simulate(cli::simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Simulate(a) => cli::simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

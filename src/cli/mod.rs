@@ -57,3 +57,4 @@ pub mod common;
 pub mod init;
 pub mod model;
 pub mod modes;
+pub mod simulate;

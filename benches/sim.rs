@@ -1,0 +1,61 @@
+//! Simulated seconds per wall second for the default model at fs 8192, per integrator
+//! (issue 5). Criterion reports throughput in drive samples per second; divide by 8192 for the
+//! real-time factor (also printed once per integrator before measuring).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use slipsim::model::Model;
+use slipsim::sim::{IntegratorKind, JointKind, SimOptions, SimOutput, default_gap, drive, plant};
+use slipsim::units::G;
+
+const FS: f64 = 8192.0;
+const SEED: u64 = 5;
+
+fn bench(c: &mut Criterion) {
+    let m = Model::los_alamos();
+    let control = m.channels[m.channel_index("8").unwrap()].node;
+    // 1 g rms, 10–2000 Hz (about the thesis's 1.4 Grms at the control point once resonances add).
+    let secs = 0.25;
+    let drive = drive::white_noise((secs * FS) as usize, FS, 10.0, 2000.0, G, SEED);
+    let gap = default_gap(&m, FS, &drive).unwrap();
+    let cases = [
+        ("exact", IntegratorKind::Exact, JointKind::Linear),
+        ("dp54 rtol 1e-6", IntegratorKind::Dp54, JointKind::Linear),
+        ("rk4 eps 1e-6", IntegratorKind::Rk4, JointKind::Linear),
+        (
+            "dp54 slide-bang",
+            IntegratorKind::Dp54,
+            JointKind::SlideBang { gap_m: Some(gap) },
+        ),
+    ];
+    let mut g = c.benchmark_group("sim");
+    g.throughput(Throughput::Elements(drive.len() as u64));
+    g.sample_size(10);
+    for (name, integrator, joint) in cases {
+        let opts = SimOptions {
+            integrator,
+            joint,
+            outputs: vec![control],
+            ..SimOptions::default()
+        };
+        let run = || {
+            let mut p = plant(&m, &opts).unwrap();
+            let mut out = SimOutput::for_options(&opts);
+            for b in drive.chunks(1024) {
+                p.advance(b, &mut out).unwrap();
+            }
+            (out, p.stats())
+        };
+        let t = std::time::Instant::now();
+        let (_, stats) = run();
+        let wall = t.elapsed().as_secs_f64();
+        eprintln!(
+            "{name}: {:.0}x real time (one run, incl. setup), {stats:?}",
+            secs / wall
+        );
+        g.bench_function(name, |b| b.iter(run));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

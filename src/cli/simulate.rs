@@ -1,0 +1,409 @@
+//! `slipsim simulate`: time-domain simulation of the assembly under a drive.
+//!
+//! The drive is the driven-node (shaker armature) acceleration: either a CSV file
+//! (`--drive`, two columns: time in s and acceleration in g; an optional header line), uniformly
+//! sampled, or band-limited white noise (`--white LO:HI --level RMS`, seeded). Writes
+//! `DIR/time.csv` (time in s, then one column per channel in g, then the shaker force in lbf)
+//! and `DIR/summary.json`. All input is validated before anything is computed or written.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::common::{ModelArgs, to_json};
+use super::{CliResult, bad_msg, failed_msg};
+use crate::sim::{
+    IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap, drive, plant,
+};
+use crate::units::{Dimension, G, LBF, parse_quantity};
+
+/// The joint law on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JointArg {
+    /// Linear pin-joint springs.
+    Linear,
+    /// Slide-and-bang pin joint (§5.4.6).
+    SlideBang,
+}
+
+/// Arguments of `slipsim simulate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    /// File and variants.
+    pub model: ModelArgs,
+    /// Drive CSV: time (s), driven-node acceleration (g); uniform time steps.
+    #[arg(long, value_name = "DRIVE.csv", conflicts_with = "white")]
+    pub drive: Option<PathBuf>,
+    /// Band-limited white-noise drive, LO:HI in Hz (the default, 10:2000).
+    #[arg(long, value_name = "LO:HI")]
+    pub white: Option<String>,
+    /// RMS of the white-noise drive, e.g. `1g` or `9.8` (m/s²).
+    #[arg(long, default_value = "1g", value_name = "RMS")]
+    pub level: String,
+    /// Duration, e.g. `5s` (white noise: default 5 s; drive file: default its length).
+    #[arg(long, value_name = "TIME")]
+    pub duration: Option<String>,
+    /// Sample rate of drive and output, Hz (white noise: default 8192; drive file: its own).
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<String>,
+    /// Integrator (default: exact for a linear joint, dp54 for slide-and-bang).
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorKind>,
+    /// Pin-joint law.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub joint: JointArg,
+    /// Slide-and-bang slip half-width, e.g. `1e-8` (m) or `0.0004in` (default: half the peak
+    /// joint deflection of the linear model under this drive).
+    #[arg(long, value_name = "M")]
+    pub gap: Option<String>,
+    /// Relative tolerance of dp54/rk4.
+    #[arg(long, default_value_t = 1e-6)]
+    pub rtol: f64,
+    /// Seed of the white-noise drive.
+    #[arg(long, default_value_t = drive::DEFAULT_SEED)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "slipsim-simulate", value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct JointJson {
+    kind: JointArg,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gap_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gap_source: Option<&'static str>,
+}
+
+#[derive(Serialize)]
+struct DriveJson {
+    source: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    band_hz: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    seed: Option<u64>,
+    rms_g: f64,
+}
+
+#[derive(Serialize)]
+struct SummaryJson {
+    model: String,
+    integrator: IntegratorKind,
+    joint: JointJson,
+    drive: DriveJson,
+    fs_hz: f64,
+    samples: usize,
+    simulated_s: f64,
+    wall_s: f64,
+    realtime_factor: f64,
+    steps: StepStats,
+    rms_g: std::collections::BTreeMap<String, f64>,
+    force_rms_lbf: f64,
+}
+
+/// Parse `LO:HI` in Hz.
+fn parse_band(s: &str) -> Result<(f64, f64), super::CliError> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| bad_msg(format!("--white `{s}`: expected LO:HI in Hz, e.g. 10:2000")))?;
+    let p = |x: &str| {
+        parse_quantity(x, Dimension::Frequency).map_err(|e| bad_msg(format!("--white `{s}`: {e}")))
+    };
+    let (lo, hi) = (p(a)?, p(b)?);
+    if !(lo >= 0.0 && hi > lo) {
+        return Err(bad_msg(format!(
+            "--white `{s}`: need 0 ≤ LO < HI (got {lo} and {hi} Hz)"
+        )));
+    }
+    Ok((lo, hi))
+}
+
+/// Read a drive CSV: (fs, samples in m/s²).
+fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
+    let mut t = Vec::new();
+    let mut a = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> = line
+            .split([',', ';', '\t', ' '])
+            .filter(|c| !c.is_empty())
+            .collect();
+        let parsed: Option<(f64, f64)> = match cols.as_slice() {
+            [x, y, ..] => x.parse::<f64>().ok().zip(y.parse::<f64>().ok()),
+            _ => None,
+        };
+        let Some((ti, ai)) = parsed else {
+            if t.is_empty() && ln == 0 {
+                continue; // header
+            }
+            return Err(bad_msg(format!(
+                "{}:{}: expected two numbers (time s, acceleration g), got `{line}`",
+                path.display(),
+                ln + 1
+            )));
+        };
+        if !ti.is_finite() || !ai.is_finite() {
+            return Err(bad_msg(format!(
+                "{}:{}: non-finite value in `{line}`",
+                path.display(),
+                ln + 1
+            )));
+        }
+        t.push(ti);
+        a.push(ai * G);
+    }
+    if t.len() < 2 {
+        return Err(bad_msg(format!(
+            "{}: need at least two samples",
+            path.display()
+        )));
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(dt > 0.0) {
+        return Err(bad_msg(format!("{}: time must increase", path.display())));
+    }
+    for i in 1..t.len() {
+        let d = t[i] - t[i - 1];
+        if (d - dt).abs() > 1e-6 * dt + 1e-12 * t[i].abs() {
+            return Err(bad_msg(format!(
+                "{}: non-uniform time step between samples {} and {} (t = {} → {} s; the mean step is {dt} s): \
+                 gaps or jitter are not allowed",
+                path.display(),
+                i - 1,
+                i,
+                t[i - 1],
+                t[i]
+            )));
+        }
+    }
+    Ok((1.0 / dt, a))
+}
+
+fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Run `slipsim simulate`.
+pub fn run(args: &SimulateArgs) -> CliResult {
+    // 1. Validate everything.
+    let loaded = args.model.load()?;
+    let model = &loaded.model;
+    let fs_flag = args
+        .fs
+        .as_deref()
+        .map(|s| parse_quantity(s, Dimension::Frequency).map_err(|e| bad_msg(format!("--fs: {e}"))))
+        .transpose()?;
+    if let Some(fs) = fs_flag {
+        if !(fs > 0.0) {
+            return Err(bad_msg(format!("--fs {fs}: must be positive")));
+        }
+    }
+    let duration = args
+        .duration
+        .as_deref()
+        .map(|s| {
+            parse_quantity(s, Dimension::Time).map_err(|e| bad_msg(format!("--duration: {e}")))
+        })
+        .transpose()?;
+    if let Some(d) = duration {
+        if !(d > 0.0) {
+            return Err(bad_msg(format!("--duration {d} s: must be positive")));
+        }
+    }
+    if !(args.rtol > 0.0 && args.rtol < 1.0) {
+        return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
+    }
+    let gap = args
+        .gap
+        .as_deref()
+        .map(|s| parse_quantity(s, Dimension::Length).map_err(|e| bad_msg(format!("--gap: {e}"))))
+        .transpose()?;
+    if let Some(g) = gap {
+        if !(g >= 0.0) {
+            return Err(bad_msg(format!("--gap {g} m: must be ≥ 0")));
+        }
+        if args.joint != JointArg::SlideBang {
+            return Err(bad_msg("--gap needs --joint slide-bang"));
+        }
+    }
+    let (fs, drive_si, drive_json) = if let Some(path) = &args.drive {
+        let (fs_file, mut a) = read_drive(path)?;
+        if let Some(fs) = fs_flag {
+            if (fs - fs_file).abs() > 1e-6 * fs_file {
+                return Err(bad_msg(format!(
+                    "--fs {fs} Hz disagrees with the drive file's {fs_file} Hz"
+                )));
+            }
+        }
+        if let Some(d) = duration {
+            let n = (d * fs_file).round() as usize;
+            if n > a.len() {
+                return Err(bad_msg(format!(
+                    "--duration {d} s is longer than the drive file ({} s)",
+                    a.len() as f64 / fs_file
+                )));
+            }
+            a.truncate(n.max(1));
+        }
+        let j = DriveJson {
+            source: path.display().to_string(),
+            band_hz: None,
+            seed: None,
+            rms_g: rms(&a) / G,
+        };
+        (fs_file, a, j)
+    } else {
+        let (lo, hi) = parse_band(args.white.as_deref().unwrap_or("10:2000"))?;
+        let level = parse_quantity(&args.level, Dimension::Acceleration)
+            .map_err(|e| bad_msg(format!("--level: {e}")))?;
+        if !(level > 0.0) {
+            return Err(bad_msg(format!("--level {level}: must be positive")));
+        }
+        let fs = fs_flag.unwrap_or(8192.0);
+        if fs < 2.0 * hi {
+            return Err(bad_msg(format!(
+                "--fs {fs} Hz is below twice the drive band's upper edge ({hi} Hz)"
+            )));
+        }
+        let n = (duration.unwrap_or(5.0) * fs).round() as usize;
+        if n < 2 {
+            return Err(bad_msg("--duration: shorter than two samples"));
+        }
+        let df = fs / n as f64;
+        if (lo / df).ceil() > (hi / df).floor() {
+            return Err(bad_msg(format!(
+                "--white {lo}:{hi}: no frequency line of a {} s record falls in the band",
+                n as f64 / fs
+            )));
+        }
+        let a = drive::white_noise(n, fs, lo, hi, level, args.seed);
+        let j = DriveJson {
+            source: "white".into(),
+            band_hz: Some([lo, hi]),
+            seed: Some(args.seed),
+            rms_g: level / G,
+        };
+        (fs, a, j)
+    };
+    if args.joint == JointArg::SlideBang && model.pin_joint.is_empty() {
+        return Err(bad_msg(
+            "--joint slide-bang: the file defines no [pin_joint] group",
+        ));
+    }
+    let integrator = args.integrator.unwrap_or(match args.joint {
+        JointArg::Linear => IntegratorKind::Exact,
+        JointArg::SlideBang => IntegratorKind::Dp54,
+    });
+    if integrator == IntegratorKind::Exact && args.joint == JointArg::SlideBang {
+        return Err(bad_msg(
+            "--integrator exact cannot run --joint slide-bang (nonlinear); use dp54 or rk4",
+        ));
+    }
+    let outputs: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
+
+    // 2. Compute.
+    let (gap_m, gap_source) = match (args.joint, gap) {
+        (JointArg::Linear, _) => (None, None),
+        (JointArg::SlideBang, Some(g)) => (Some(g), Some("--gap")),
+        (JointArg::SlideBang, None) => (
+            Some(default_gap(model, fs, &drive_si).map_err(failed_msg)?),
+            Some("half the peak joint deflection of the linear model under this drive"),
+        ),
+    };
+    let opts = SimOptions {
+        fs,
+        integrator,
+        rtol: args.rtol,
+        joint: match gap_m {
+            None => JointKind::Linear,
+            Some(g) => JointKind::SlideBang { gap_m: Some(g) },
+        },
+        outputs,
+        ..SimOptions::default()
+    };
+    let mut p: Box<dyn Plant> = plant(model, &opts).map_err(failed_msg)?;
+    let mut out = SimOutput::for_options(&opts);
+    let n = drive_si.len();
+    let pb = if std::io::stderr().is_terminal() && n > 8 * 8192 {
+        let pb = indicatif::ProgressBar::new(n as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} simulating {bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
+            )
+            .expect("valid template"),
+        );
+        pb
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t0 = Instant::now();
+    for block in drive_si.chunks(4096) {
+        p.advance(block, &mut out).map_err(failed_msg)?;
+        pb.inc(block.len() as u64);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    pb.finish_and_clear();
+    let simulated = n as f64 / fs;
+
+    // 3. Write.
+    let mut csv = String::with_capacity(n * (model.channels.len() + 2) * 14);
+    csv.push_str("t_s");
+    for c in &model.channels {
+        csv.push_str(&format!(",{}_g", c.name));
+    }
+    csv.push_str(",force_lbf\n");
+    for k in 0..n {
+        csv.push_str(&format!("{:.9e}", k as f64 / fs));
+        for a in &out.accel {
+            csv.push_str(&format!(",{:.6e}", a[k] / G));
+        }
+        csv.push_str(&format!(",{:.6e}\n", out.force[k] / LBF));
+    }
+    let summary = SummaryJson {
+        model: model.title.clone(),
+        integrator,
+        joint: JointJson {
+            kind: args.joint,
+            gap_m,
+            gap_source,
+        },
+        drive: drive_json,
+        fs_hz: fs,
+        samples: n,
+        simulated_s: simulated,
+        wall_s: wall,
+        realtime_factor: simulated / wall.max(1e-12),
+        steps: p.stats(),
+        rms_g: model
+            .channels
+            .iter()
+            .zip(&out.accel)
+            .map(|(c, a)| (c.name.clone(), rms(a) / G))
+            .collect(),
+        force_rms_lbf: rms(&out.force) / LBF,
+    };
+    let json = to_json(&summary)?;
+    crate::io::write_atomic(&args.out.join("time.csv"), csv.as_bytes())
+        .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+    crate::io::write_atomic(&args.out.join("summary.json"), json.as_bytes())
+        .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+    eprintln!(
+        "simulated {simulated:.3} s in {wall:.3} s ({:.0}× real time) → {}",
+        simulated / wall.max(1e-12),
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! The adaptive-step driver shared by [`super::dp54`] and [`super::rk4`]: step-size control,
+//! steps aligned to the drive samples, joint event location on dense output, the step floor.
+//!
+//! Each sample interval [t_k, t_{k+1}] is integrated with the drive linear across it; steps
+//! never cross a sample (the drive's derivative jumps there), so the outputs are exact step
+//! ends. With a slide-and-bang joint, after every accepted step the deflection of each joint
+//! spring is checked on the step's dense output at θ = ¼, ½, ¾, 1; the first point where it has
+//! left its region by more than ε = 1e-9·gap is bracketed and bisected to ~2⁻⁵⁰ of the step, the
+//! step is redone to that instant, and the spring's region switches there. The right-hand side
+//! is thus smooth within every step and the step size is not ground down at the kinks.
+
+use super::drive::Base;
+use super::eom::Eom;
+use super::joint::{inside, region_of};
+use super::{Plant, SimError, SimOptions, SimOutput, StepStats};
+
+/// Smallest step, as a fraction of the sample interval, before the integration gives up.
+pub const MIN_STEP_FRACTION: f64 = 1e-9;
+/// Most steps (accepted + rejected) in one sample interval before giving up.
+pub const MAX_STEPS_PER_SAMPLE: u64 = 1_000_000;
+/// Dense-output points (fractions of a step) at which the joint regions are checked.
+const EVENT_CHECKS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
+/// Region-exit tolerance, as a fraction of the gap.
+const EVENT_EPS: f64 = 1e-9;
+
+/// Everything a step needs besides the stepper's own buffers.
+pub struct Ctx<'a> {
+    /// Equations of motion.
+    pub eom: &'a Eom,
+    /// Drive at the start of the sample interval, m/s².
+    pub u0: f64,
+    /// Drive slope across the interval, m/s³.
+    pub slope: f64,
+    /// Joint regions (frozen for the step).
+    pub regions: &'a [i8],
+    /// Absolute tolerance per state component.
+    pub atol: &'a [f64],
+    /// Relative tolerance.
+    pub rtol: f64,
+}
+
+impl Ctx<'_> {
+    /// ż at local time `tau` in the interval.
+    #[inline]
+    pub fn f(&self, tau: f64, z: &[f64], dz: &mut [f64]) {
+        self.eom
+            .rhs(z, self.u0 + self.slope * tau, self.regions, dz)
+    }
+}
+
+/// One-step method with error estimate and dense output.
+pub trait Stepper {
+    /// Try a step of `h` from (`tau`, `z`) with ż(`tau`) = `f0`; keep the result internally and
+    /// return the scaled error (≤ 1: acceptable). `first` is true for the first try of a step.
+    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64;
+    /// Next step size after a try of `h` with error `err`.
+    fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64;
+    /// Build the dense output of the last try (start state `z`, `f0`).
+    fn prepare_dense(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64);
+    /// Component `i` of the dense output at fraction `theta` of the last try.
+    fn dense(&self, theta: f64, i: usize) -> f64;
+    /// Move the last try's end state into `z` and its derivative into `f`.
+    fn commit(&mut self, ctx: &Ctx, tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>);
+    /// Right-hand-side evaluations so far.
+    fn rhs_evals(&self) -> u64;
+}
+
+/// A streaming plant driven by an adaptive one-step method.
+pub struct AdaptivePlant<S: Stepper> {
+    eom: Eom,
+    stepper: S,
+    z: Vec<f64>,
+    f: Vec<f64>,
+    regions: Vec<i8>,
+    atol: Vec<f64>,
+    rtol: f64,
+    h: f64,
+    f_valid: bool,
+    base: Base,
+    stats: StepStats,
+}
+
+impl<S: Stepper> AdaptivePlant<S> {
+    /// At rest, with an initial step of half the period of the stiffest node's own frequency.
+    pub fn new(eom: Eom, stepper: S, opts: &SimOptions) -> Self {
+        let n = eom.n;
+        let wmax = (0..n)
+            .map(|i| (eom.k_ff[i][i] / eom.m[i]).abs().sqrt())
+            .fold(0.0, f64::max);
+        let hs = 1.0 / opts.fs;
+        let h = if wmax > 0.0 { (0.5 / wmax).min(hs) } else { hs };
+        let mut atol = vec![opts.atol; 2 * n];
+        for a in &mut atol[n..] {
+            *a *= std::f64::consts::PI * opts.fs;
+        }
+        let regions = vec![0; eom.springs.len()];
+        AdaptivePlant {
+            z: vec![0.0; 2 * n],
+            f: vec![0.0; 2 * n],
+            regions,
+            atol,
+            rtol: opts.rtol,
+            h,
+            f_valid: false,
+            base: Base::new(opts.fs),
+            stats: StepStats::default(),
+            eom,
+            stepper,
+        }
+    }
+
+    fn state_norm(&self) -> f64 {
+        self.z.iter().map(|v| v * v).sum::<f64>().sqrt()
+    }
+
+    /// Integrate across one sample interval, drive u0 → u1.
+    fn interval(&mut self, u0: f64, u1: f64) -> Result<(), SimError> {
+        let fs = self.base.fs;
+        let hs = 1.0 / fs;
+        let floor = MIN_STEP_FRACTION * hs;
+        let t0 = self.base.time();
+        let slope = (u1 - u0) * fs;
+        let gap = self.eom.gap;
+        let eps = gap.map_or(0.0, |g| EVENT_EPS * g);
+        let mut tau = 0.0;
+        let mut steps = 0u64;
+        // ż at the start: the drive is continuous, so the previous interval's end value holds;
+        // only the very first interval needs it computed.
+        if !self.f_valid {
+            let ctx = Ctx {
+                eom: &self.eom,
+                u0,
+                slope,
+                regions: &self.regions,
+                atol: &self.atol,
+                rtol: self.rtol,
+            };
+            ctx.f(0.0, &self.z, &mut self.f);
+            self.stats.rhs_evals += 1;
+            self.f_valid = true;
+        }
+        while hs - tau > 1e-12 * hs {
+            let rem = hs - tau;
+            let h_before = self.h;
+            let mut h = if tau + 1.01 * self.h >= hs {
+                rem
+            } else {
+                self.h
+            };
+            let clipped = h < h_before;
+            let mut first = true;
+            let err = loop {
+                if h < floor {
+                    return Err(SimError::StepTooSmall {
+                        time: t0 + tau,
+                        step: h,
+                        floor,
+                        state_norm: self.state_norm(),
+                    });
+                }
+                steps += 1;
+                if steps > MAX_STEPS_PER_SAMPLE {
+                    return Err(SimError::StepTooSmall {
+                        time: t0 + tau,
+                        step: h,
+                        floor: hs / MAX_STEPS_PER_SAMPLE as f64,
+                        state_norm: self.state_norm(),
+                    });
+                }
+                let ctx = Ctx {
+                    eom: &self.eom,
+                    u0,
+                    slope,
+                    regions: &self.regions,
+                    atol: &self.atol,
+                    rtol: self.rtol,
+                };
+                let err = self.stepper.attempt(&ctx, tau, &self.z, &self.f, h, first);
+                first = false;
+                if err <= 1.0 {
+                    break err;
+                }
+                self.stats.rejected += 1;
+                h = if err.is_finite() {
+                    self.stepper.propose(h, err, false)
+                } else {
+                    0.25 * h
+                };
+            };
+            let hn = self.stepper.propose(h, err, true);
+            self.h = if clipped && hn >= h {
+                hn.max(h_before)
+            } else {
+                hn
+            };
+            self.stats.accepted += 1;
+            let ctx = Ctx {
+                eom: &self.eom,
+                u0,
+                slope,
+                regions: &self.regions,
+                atol: &self.atol,
+                rtol: self.rtol,
+            };
+            let mut h_used = h;
+            if let Some(g) = gap {
+                self.stepper.prepare_dense(&ctx, tau, &self.z, &self.f, h);
+                if let Some(theta) = first_exit(&self.stepper, &self.eom, &self.regions, g, eps) {
+                    // Redo the step up to the exit so the region switches on the solution.
+                    h_used = theta * h;
+                    self.stepper
+                        .attempt(&ctx, tau, &self.z, &self.f, h_used, true);
+                }
+            }
+            self.stepper
+                .commit(&ctx, tau + h_used, &mut self.z, &mut self.f);
+            tau += h_used;
+            if let Some(g) = gap {
+                let y = &self.z[..self.eom.n];
+                let mut switched = false;
+                for (s, r) in self.eom.springs.iter().zip(self.regions.iter_mut()) {
+                    let d = s.deflection(y);
+                    if inside(*r, d, g) < -eps {
+                        *r = region_of(d, g);
+                        switched = true;
+                        self.stats.events += 1;
+                    }
+                }
+                if switched {
+                    let ctx = Ctx {
+                        eom: &self.eom,
+                        u0,
+                        slope,
+                        regions: &self.regions,
+                        atol: &self.atol,
+                        rtol: self.rtol,
+                    };
+                    ctx.f(tau, &self.z, &mut self.f);
+                    self.stats.rhs_evals += 1;
+                }
+            }
+            if !self.z.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFinite {
+                    time: t0 + tau,
+                    step: h_used,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Earliest fraction θ ∈ (0, 1] of the last step at which a joint spring has left its region by
+/// more than `eps`, or `None`.
+fn first_exit<S: Stepper>(st: &S, eom: &Eom, regions: &[i8], g: f64, eps: f64) -> Option<f64> {
+    let out = |theta: f64| -> bool {
+        eom.springs.iter().zip(regions).any(|(s, &r)| {
+            let d =
+                s.a.map_or(0.0, |i| st.dense(theta, i)) - s.b.map_or(0.0, |i| st.dense(theta, i));
+            inside(r, d, g) < -eps
+        })
+    };
+    let mut lo = 0.0;
+    let hi = EVENT_CHECKS.iter().copied().find(|&th| {
+        let o = out(th);
+        if !o {
+            lo = th;
+        }
+        o
+    })?;
+    let mut hi = hi;
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if out(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
+}
+
+impl<S: Stepper> Plant for AdaptivePlant<S> {
+    fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
+        self.base.check(drive)?;
+        for &u in drive {
+            if self.base.started() {
+                let u0 = self.base.u_prev;
+                self.interval(u0, u)?;
+            }
+            self.base.push(u);
+            self.eom
+                .write_outputs(&self.z, u, self.base.vd, self.base.xd, out);
+        }
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.base.time()
+    }
+
+    fn stats(&self) -> StepStats {
+        StepStats {
+            rhs_evals: self.stats.rhs_evals + self.stepper.rhs_evals(),
+            ..self.stats
+        }
+    }
+
+    fn samples(&self) -> u64 {
+        self.base.k
+    }
+}

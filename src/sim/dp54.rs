@@ -1,0 +1,206 @@
+//! Dormand–Prince 5(4) (Dormand & Prince 1980), FSAL, with the PI step-size control and the
+//! 4th-order continuous extension of Hairer, Nørsett & Wanner's DOPRI5 (β = 0.04, safety 0.9,
+//! step ratio within [0.2, 10]). Error norm: RMS over the components of
+//! err_i / (atol_i + rtol · max(|z_i|, |z1_i|)).
+
+use super::adaptive::{Ctx, Stepper};
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+const SAFE: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+
+/// Dormand–Prince 5(4) stepper state.
+#[derive(Debug, Clone, Default)]
+pub struct Dp54 {
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    k5: Vec<f64>,
+    k6: Vec<f64>,
+    k7: Vec<f64>,
+    tmp: Vec<f64>,
+    y1: Vec<f64>,
+    rc: [Vec<f64>; 5],
+    facold: f64,
+    last_rejected: bool,
+    evals: u64,
+}
+
+impl Dp54 {
+    /// A fresh stepper (buffers sized on first use).
+    pub fn new() -> Dp54 {
+        Dp54 {
+            facold: 1e-4,
+            ..Dp54::default()
+        }
+    }
+
+    fn size(&mut self, n: usize) {
+        if self.y1.len() != n {
+            for v in [
+                &mut self.k2,
+                &mut self.k3,
+                &mut self.k4,
+                &mut self.k5,
+                &mut self.k6,
+                &mut self.k7,
+                &mut self.tmp,
+                &mut self.y1,
+            ] {
+                *v = vec![0.0; n];
+            }
+            for v in &mut self.rc {
+                *v = vec![0.0; n];
+            }
+        }
+    }
+}
+
+impl Stepper for Dp54 {
+    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, _first: bool) -> f64 {
+        let n = z.len();
+        self.size(n);
+        let k1 = f0;
+        for i in 0..n {
+            self.tmp[i] = z[i] + h * A21 * k1[i];
+        }
+        ctx.f(tau + C2 * h, &self.tmp, &mut self.k2);
+        for i in 0..n {
+            self.tmp[i] = z[i] + h * (A31 * k1[i] + A32 * self.k2[i]);
+        }
+        ctx.f(tau + C3 * h, &self.tmp, &mut self.k3);
+        for i in 0..n {
+            self.tmp[i] = z[i] + h * (A41 * k1[i] + A42 * self.k2[i] + A43 * self.k3[i]);
+        }
+        ctx.f(tau + C4 * h, &self.tmp, &mut self.k4);
+        for i in 0..n {
+            self.tmp[i] =
+                z[i] + h * (A51 * k1[i] + A52 * self.k2[i] + A53 * self.k3[i] + A54 * self.k4[i]);
+        }
+        ctx.f(tau + C5 * h, &self.tmp, &mut self.k5);
+        for i in 0..n {
+            self.tmp[i] = z[i]
+                + h * (A61 * k1[i]
+                    + A62 * self.k2[i]
+                    + A63 * self.k3[i]
+                    + A64 * self.k4[i]
+                    + A65 * self.k5[i]);
+        }
+        ctx.f(tau + h, &self.tmp, &mut self.k6);
+        for i in 0..n {
+            self.y1[i] = z[i]
+                + h * (A71 * k1[i]
+                    + A73 * self.k3[i]
+                    + A74 * self.k4[i]
+                    + A75 * self.k5[i]
+                    + A76 * self.k6[i]);
+        }
+        ctx.f(tau + h, &self.y1, &mut self.k7);
+        self.evals += 6;
+        let mut acc = 0.0;
+        for i in 0..n {
+            let e = h
+                * (E1 * k1[i]
+                    + E3 * self.k3[i]
+                    + E4 * self.k4[i]
+                    + E5 * self.k5[i]
+                    + E6 * self.k6[i]
+                    + E7 * self.k7[i]);
+            let sk = ctx.atol[i] + ctx.rtol * z[i].abs().max(self.y1[i].abs());
+            let r = e / sk;
+            acc += r * r;
+        }
+        (acc / n as f64).sqrt()
+    }
+
+    fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
+        let fac11 = err.powf(EXPO1);
+        if accepted {
+            let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            self.facold = err.max(1e-4);
+            let hn = h / fac;
+            if std::mem::replace(&mut self.last_rejected, false) {
+                hn.min(h)
+            } else {
+                hn
+            }
+        } else {
+            self.last_rejected = true;
+            h / (fac11 / SAFE).min(1.0 / FAC_MIN)
+        }
+    }
+
+    fn prepare_dense(&mut self, _ctx: &Ctx, _tau: f64, z: &[f64], f0: &[f64], h: f64) {
+        let n = z.len();
+        for i in 0..n {
+            let d = self.y1[i] - z[i];
+            let r3 = h * f0[i] - d;
+            self.rc[0][i] = z[i];
+            self.rc[1][i] = d;
+            self.rc[2][i] = r3;
+            self.rc[3][i] = d - h * self.k7[i] - r3;
+            self.rc[4][i] = h
+                * (D1 * f0[i]
+                    + D3 * self.k3[i]
+                    + D4 * self.k4[i]
+                    + D5 * self.k5[i]
+                    + D6 * self.k6[i]
+                    + D7 * self.k7[i]);
+        }
+    }
+
+    #[inline]
+    fn dense(&self, theta: f64, i: usize) -> f64 {
+        let t1 = 1.0 - theta;
+        let rc = &self.rc;
+        rc[0][i] + theta * (rc[1][i] + t1 * (rc[2][i] + theta * (rc[3][i] + t1 * rc[4][i])))
+    }
+
+    fn commit(&mut self, _ctx: &Ctx, _tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
+        std::mem::swap(z, &mut self.y1);
+        std::mem::swap(f, &mut self.k7);
+    }
+
+    fn rhs_evals(&self) -> u64 {
+        self.evals
+    }
+}

@@ -1,0 +1,113 @@
+//! The drive: driven-node kinematics under first-order hold, and a minimal band-limited white
+//! noise generator (seeded) for `slipsim simulate --white` until the dsp module's synthesis lands.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use rustfft::FftPlanner;
+use rustfft::num_complex::Complex;
+
+use super::SimError;
+
+/// Seed of [`white_noise`] when none is given.
+pub const DEFAULT_SEED: u64 = 0x5119_7AB1E;
+
+/// Driven-node state: the acceleration stream and its exact integrals under first-order hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Base {
+    /// Driven-node velocity, m/s, at the last sample.
+    pub vd: f64,
+    /// Driven-node displacement, m, at the last sample.
+    pub xd: f64,
+    /// Last drive sample, m/s².
+    pub u_prev: f64,
+    /// Samples consumed so far.
+    pub k: u64,
+    /// Sample rate, Hz.
+    pub fs: f64,
+}
+
+impl Base {
+    /// At rest, no samples yet.
+    pub fn new(fs: f64) -> Base {
+        Base {
+            vd: 0.0,
+            xd: 0.0,
+            u_prev: 0.0,
+            k: 0,
+            fs,
+        }
+    }
+
+    /// True once the first sample is in.
+    #[inline]
+    pub fn started(&self) -> bool {
+        self.k > 0
+    }
+
+    /// Reject non-finite samples (before anything is consumed).
+    pub fn check(&self, drive: &[f64]) -> Result<(), SimError> {
+        match drive.iter().position(|u| !u.is_finite()) {
+            None => Ok(()),
+            Some(i) => {
+                let index = self.k + i as u64;
+                Err(SimError::NonFiniteDrive {
+                    index,
+                    time: index as f64 / self.fs,
+                    value: drive[i],
+                })
+            }
+        }
+    }
+
+    /// Consume sample `u`: integrate the linear acceleration from the previous sample exactly.
+    #[inline]
+    pub fn push(&mut self, u: f64) {
+        if self.started() {
+            let h = 1.0 / self.fs;
+            let a0 = self.u_prev;
+            self.xd += h * self.vd + h * h * (a0 / 3.0 + u / 6.0);
+            self.vd += 0.5 * h * (a0 + u);
+        }
+        self.u_prev = u;
+        self.k += 1;
+    }
+
+    /// Time of the last sample, s.
+    pub fn time(&self) -> f64 {
+        if self.k == 0 {
+            0.0
+        } else {
+            (self.k - 1) as f64 / self.fs
+        }
+    }
+}
+
+/// Band-limited white noise: `n` samples at `fs`, flat spectrum between `f_lo` and `f_hi` Hz
+/// (inclusive bins), random phases from ChaCha20 seeded with `seed`, built by one inverse FFT
+/// over the whole record (so the record is periodic with period n/fs), scaled to rms `rms`.
+///
+/// # Panics
+/// If `n` is 0 or no FFT bin falls in the band (callers validate the band first).
+pub fn white_noise(n: usize, fs: f64, f_lo: f64, f_hi: f64, rms: f64, seed: u64) -> Vec<f64> {
+    assert!(n > 0, "white_noise: empty record");
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let df = fs / n as f64;
+    let mut spec = vec![Complex::new(0.0, 0.0); n];
+    let mut any = false;
+    for (b, s) in spec.iter_mut().enumerate().take(n / 2 + 1).skip(1) {
+        let f = b as f64 * df;
+        let ph: f64 = rng.random::<f64>() * std::f64::consts::TAU;
+        if f >= f_lo && f <= f_hi && !(n % 2 == 0 && b == n / 2) {
+            *s = Complex::from_polar(1.0, ph);
+            any = true;
+        }
+    }
+    assert!(any, "white_noise: no FFT bin in {f_lo}–{f_hi} Hz");
+    for b in 1..n.div_ceil(2) {
+        spec[n - b] = spec[b].conj();
+    }
+    FftPlanner::new().plan_fft_inverse(n).process(&mut spec);
+    let x: Vec<f64> = spec.iter().map(|c| c.re).collect();
+    let r = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+    x.iter().map(|v| v * rms / r).collect()
+}

@@ -1,0 +1,233 @@
+//! Equations of motion in relative coordinates (see the module conventions in [`super`]).
+//!
+//! State z = [y; ẏ] of the n free nodes, y = x_f − 1·x_d. With M⁻¹K and M⁻¹C stored sparse
+//! (one row per free node):
+//! ÿ = −M⁻¹(K_ff y + C_ff ẏ + Δ_joint) − a(t).
+
+use super::joint::JointSpring;
+use super::{SimError, SimOptions};
+use crate::model::{Dense, Model};
+
+/// Where an output node lives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OutNode {
+    /// A free node: its DOF index.
+    Free(usize),
+    /// A driven node.
+    Driven,
+}
+
+/// The assembled equations of motion of the free nodes.
+#[derive(Debug, Clone)]
+pub struct Eom {
+    /// Number of free DOFs.
+    pub n: usize,
+    /// Model node index of each free DOF.
+    pub free: Vec<usize>,
+    /// Free-node masses, kg.
+    pub m: Vec<f64>,
+    /// Total mass of the driven nodes, kg.
+    pub m_driven: f64,
+    /// K_ff, N/m (dense; for the exact integrator).
+    pub k_ff: Dense,
+    /// C_ff, kg/s (dense).
+    pub c_ff: Dense,
+    /// Column sums of K_ff (1ᵀK_ff), N/m: the force needs −1ᵀ(K y + C ẏ).
+    pub k_colsum: Vec<f64>,
+    /// Column sums of C_ff, kg/s.
+    pub c_colsum: Vec<f64>,
+    /// CSR row starts of M⁻¹K / M⁻¹C.
+    row_start: Vec<usize>,
+    /// CSR columns.
+    col: Vec<usize>,
+    /// M⁻¹K entries, 1/s².
+    kt: Vec<f64>,
+    /// M⁻¹C entries, 1/s.
+    ct: Vec<f64>,
+    /// Pin-joint springs (used only when `gap` is set).
+    pub springs: Vec<JointSpring>,
+    /// Slide-and-bang half-width, m; `None` for a linear joint.
+    pub gap: Option<f64>,
+    /// Output nodes in order.
+    pub outputs: Vec<OutNode>,
+    /// Output velocity too.
+    pub want_velocity: bool,
+    /// Output displacement too.
+    pub want_displacement: bool,
+    /// Sample rate, Hz.
+    pub fs: f64,
+}
+
+impl Eom {
+    /// Assemble from a model (options already validated).
+    pub fn new(model: &Model, opts: &SimOptions, gap: Option<f64>) -> Result<Eom, SimError> {
+        let free = model.free_nodes();
+        let n = free.len();
+        let mut dof_of = vec![None; model.n()];
+        for (d, &i) in free.iter().enumerate() {
+            dof_of[i] = Some(d);
+        }
+        let masses = model.masses();
+        let m: Vec<f64> = free.iter().map(|&i| masses[i]).collect();
+        if let Some(d) = m.iter().position(|&v| !(v.is_finite() && v > 0.0)) {
+            return Err(SimError::BadModel(format!(
+                "node {} has mass {} kg; every free node needs a positive mass",
+                model.nodes[free[d]].name, m[d]
+            )));
+        }
+        let m_driven = model.driven.iter().map(|&i| masses[i]).sum();
+        let k = model.stiffness();
+        let c = model.damping();
+        let k_ff: Dense = free
+            .iter()
+            .map(|&i| free.iter().map(|&j| k[i][j]).collect())
+            .collect();
+        let c_ff: Dense = free
+            .iter()
+            .map(|&i| free.iter().map(|&j| c[i][j]).collect())
+            .collect();
+        let k_colsum = (0..n).map(|j| (0..n).map(|i| k_ff[i][j]).sum()).collect();
+        let c_colsum = (0..n).map(|j| (0..n).map(|i| c_ff[i][j]).sum()).collect();
+        let mut row_start = vec![0];
+        let mut col = Vec::new();
+        let mut kt = Vec::new();
+        let mut ct = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                if k_ff[i][j] != 0.0 || c_ff[i][j] != 0.0 {
+                    col.push(j);
+                    kt.push(k_ff[i][j] / m[i]);
+                    ct.push(c_ff[i][j] / m[i]);
+                }
+            }
+            row_start.push(col.len());
+        }
+        let springs = model
+            .pin_joint
+            .iter()
+            .map(|&ci| {
+                let cn = &model.connections[ci];
+                JointSpring {
+                    a: dof_of[cn.a],
+                    b: dof_of[cn.b],
+                    k: cn.k,
+                }
+            })
+            .collect();
+        let outputs = opts
+            .outputs
+            .iter()
+            .map(|&i| dof_of[i].map_or(OutNode::Driven, OutNode::Free))
+            .collect();
+        Ok(Eom {
+            n,
+            free,
+            m,
+            m_driven,
+            k_ff,
+            c_ff,
+            k_colsum,
+            c_colsum,
+            row_start,
+            col,
+            kt,
+            ct,
+            springs,
+            gap,
+            outputs,
+            want_velocity: opts.want_velocity,
+            want_displacement: opts.want_displacement,
+            fs: opts.fs,
+        })
+    }
+
+    /// Row i of −M⁻¹(K y + C ẏ).
+    #[inline]
+    fn row(&self, i: usize, y: &[f64], v: &[f64]) -> f64 {
+        let (s, e) = (self.row_start[i], self.row_start[i + 1]);
+        let mut acc = 0.0;
+        for ((&j, &k), &c) in self.col[s..e]
+            .iter()
+            .zip(&self.kt[s..e])
+            .zip(&self.ct[s..e])
+        {
+            acc += k * y[j] + c * v[j];
+        }
+        -acc
+    }
+
+    /// ż = f(z) for base acceleration `u`, with the joint regions frozen (`regions` is ignored
+    /// for a linear joint).
+    #[inline]
+    pub fn rhs(&self, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
+        let n = self.n;
+        let (y, v) = z.split_at(n);
+        let (dy, dv) = dz.split_at_mut(n);
+        dy.copy_from_slice(v);
+        for (i, d) in dv.iter_mut().enumerate() {
+            *d = self.row(i, y, v) - u;
+        }
+        if let Some(g) = self.gap {
+            for (s, &r) in self.springs.iter().zip(regions) {
+                let d = s.correction_in(r, s.deflection(y), g);
+                if let Some(a) = s.a {
+                    dv[a] -= d / self.m[a];
+                }
+                if let Some(b) = s.b {
+                    dv[b] += d / self.m[b];
+                }
+            }
+        }
+    }
+
+    /// Append the outputs at one sample: state `z`, drive `u`, driven velocity and displacement.
+    /// Uses the joint's true law (continuous, so equal to the frozen one at a region boundary).
+    pub fn write_outputs(&self, z: &[f64], u: f64, vd: f64, xd: f64, out: &mut super::SimOutput) {
+        let n = self.n;
+        let (y, v) = z.split_at(n);
+        let corr = |dof: usize| -> f64 {
+            let Some(g) = self.gap else { return 0.0 };
+            let mut f = 0.0;
+            for s in &self.springs {
+                if s.a == Some(dof) {
+                    f -= s.correction(s.deflection(y), g);
+                }
+                if s.b == Some(dof) {
+                    f += s.correction(s.deflection(y), g);
+                }
+            }
+            f / self.m[dof]
+        };
+        for (o, node) in self.outputs.iter().enumerate() {
+            let (a, vel, x) = match *node {
+                OutNode::Free(i) => (self.row(i, y, v) + corr(i), v[i] + vd, y[i] + xd),
+                OutNode::Driven => (u, vd, xd),
+            };
+            out.accel[o].push(a);
+            if self.want_velocity {
+                out.velocity[o].push(vel);
+            }
+            if self.want_displacement {
+                out.displacement[o].push(x);
+            }
+        }
+        // F = −1ᵀ(K_ff y + C_ff ẏ + Δ) + M_d a.
+        let mut f = self.m_driven * u;
+        for j in 0..n {
+            f -= self.k_colsum[j] * y[j] + self.c_colsum[j] * v[j];
+        }
+        if let Some(g) = self.gap {
+            for s in &self.springs {
+                let d = s.correction(s.deflection(y), g);
+                // −Δ on a, +Δ on b; only the free ends count here (driven ends are in M_d a).
+                if s.a.is_some() {
+                    f -= d;
+                }
+                if s.b.is_some() {
+                    f += d;
+                }
+            }
+        }
+        out.force.push(f);
+    }
+}

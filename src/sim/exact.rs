@@ -1,0 +1,336 @@
+//! Exact discretization for first-order-hold input, in the complex modal (diagonal) form.
+//!
+//! The relative state is scaled for conditioning, z̃ = [s·M^½ y; M^½ ẏ] with s = √max K̃_ii, so
+//! ż̃ = Ã z̃ + B̃ a with Ã = [[0, s I], [−K̃/s, −C̃]], K̃ = M^-½ K_ff M^-½, C̃ likewise, and
+//! B̃ = [0; −M^½ 1]. faer diagonalizes Ã = V Λ V⁻¹; in modal coordinates q = V⁻¹ z̃ each mode obeys
+//! q̇ = λ q + b a(t), b = V⁻¹ B̃. Over one sample interval h with a linear between a_k and a_{k+1}:
+//! q_{k+1} = e^{λh} q_k + b h [(φ₁ − φ₂) a_k + φ₂ a_{k+1}], φ₁(x) = (eˣ − 1)/x,
+//! φ₂(x) = (eˣ − 1 − x)/x² at x = λh — exact, no truncation error. With p_k = q_k − b h φ₂ a_k the
+//! update is p_{k+1} = e^{λh} p_k + γ a_k and every output is Re(cᵀp_k) + d·a_k. Only one of each
+//! complex-conjugate pair of modes is kept (weight 2); the outputs are computed only for the
+//! requested nodes, from structure-of-arrays buffers without per-sample allocation.
+
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Mat, c64};
+
+use super::drive::Base;
+use super::eom::{Eom, OutNode};
+use super::{Plant, SimError, SimOutput, StepStats};
+
+/// What is added to an output row besides Re(cᵀp) + d·a.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Add {
+    None,
+    BaseVelocity,
+    BaseDisplacement,
+}
+
+#[derive(Debug, Clone)]
+struct Row {
+    c_re: Vec<f64>,
+    c_im: Vec<f64>,
+    d: f64,
+    add: Add,
+}
+
+/// The exact-discretization plant.
+#[derive(Debug, Clone)]
+pub struct ExactPlant {
+    phi_re: Vec<f64>,
+    phi_im: Vec<f64>,
+    gam_re: Vec<f64>,
+    gam_im: Vec<f64>,
+    /// b h φ₂ per mode (to start p from rest).
+    g1_re: Vec<f64>,
+    g1_im: Vec<f64>,
+    p_re: Vec<f64>,
+    p_im: Vec<f64>,
+    rows: Vec<Row>,
+    n_out: usize,
+    want_v: bool,
+    want_x: bool,
+    base: Base,
+    fs: f64,
+    /// Eigenvalues kept (one per conjugate pair), rad/s.
+    pub eigenvalues: Vec<c64>,
+}
+
+/// φ₁(x) = (eˣ − 1)/x and φ₂(x) = (eˣ − 1 − x)/x², by series near 0.
+pub fn phi12(x: c64) -> (c64, c64) {
+    if x.norm() < 0.5 {
+        // Σ xⁿ/(n+1)!, Σ xⁿ/(n+2)!: 25 terms reach f64 precision for |x| < 0.5.
+        let mut p1 = c64::new(0.0, 0.0);
+        let mut p2 = c64::new(0.0, 0.0);
+        let mut term = c64::new(1.0, 0.0); // xⁿ/n!
+        for n in 0..25 {
+            p1 += term / (n as f64 + 1.0);
+            p2 += term / ((n as f64 + 1.0) * (n as f64 + 2.0));
+            term = term * x / (n as f64 + 1.0);
+        }
+        (p1, p2)
+    } else {
+        let e = x.exp();
+        let one = c64::new(1.0, 0.0);
+        ((e - one) / x, (e - one - x) / (x * x))
+    }
+}
+
+impl ExactPlant {
+    /// Discretize `eom` at its sample rate.
+    pub fn new(eom: &Eom) -> Result<ExactPlant, SimError> {
+        let n = eom.n;
+        let nn = 2 * n;
+        let r: Vec<f64> = eom.m.iter().map(|m| m.sqrt()).collect();
+        let kd = |i: usize, j: usize| eom.k_ff[i][j] / (r[i] * r[j]);
+        let cd = |i: usize, j: usize| eom.c_ff[i][j] / (r[i] * r[j]);
+        let s = (0..n).map(|i| kd(i, i)).fold(0.0, f64::max).sqrt();
+        if !(s.is_finite() && s > 0.0) {
+            return Err(SimError::BadModel(
+                "the free nodes have no stiffness to the driven ones".into(),
+            ));
+        }
+        let a = Mat::<f64>::from_fn(nn, nn, |i, j| match (i < n, j < n) {
+            (true, true) => 0.0,
+            (true, false) => {
+                if j - n == i {
+                    s
+                } else {
+                    0.0
+                }
+            }
+            (false, true) => -kd(i - n, j) / s,
+            (false, false) => -cd(i - n, j - n),
+        });
+        let evd = a
+            .eigen()
+            .map_err(|e| SimError::Decomposition(format!("{e:?}")))?;
+        let v = evd.U().to_owned();
+        let lam: Vec<c64> = (0..nn).map(|j| evd.S().column_vector()[j]).collect();
+        let vinv = v.partial_piv_lu().inverse();
+        // Check the decomposition: A V = V Λ and V⁻¹ V = I.
+        let amax = (0..nn)
+            .flat_map(|i| (0..nn).map(move |j| (i, j)))
+            .map(|(i, j)| a[(i, j)].abs())
+            .fold(0.0, f64::max);
+        let mut res = 0.0f64;
+        let mut inv_res = 0.0f64;
+        for i in 0..nn {
+            for j in 0..nn {
+                let mut av = c64::new(0.0, 0.0);
+                let mut vv = c64::new(0.0, 0.0);
+                for k in 0..nn {
+                    av += v[(k, j)] * a[(i, k)];
+                    vv += vinv[(i, k)] * v[(k, j)];
+                }
+                res = res.max((av - v[(i, j)] * lam[j]).norm());
+                let id = if i == j { 1.0 } else { 0.0 };
+                inv_res = inv_res.max((vv - c64::new(id, 0.0)).norm());
+            }
+        }
+        if !(res <= 1e-10 * amax && inv_res <= 1e-8) {
+            return Err(SimError::Decomposition(format!(
+                "residual |AV − VΛ| = {res:.2e} (|A| = {amax:.2e}), |V⁻¹V − I| = {inv_res:.2e}"
+            )));
+        }
+        // One representative per conjugate pair (weight 2), real eigenvalues weight 1.
+        let tol = |l: c64| 1e-9 * l.norm().max(1e-300);
+        let pos = lam.iter().filter(|l| l.im > tol(**l)).count();
+        let neg = lam.iter().filter(|l| l.im < -tol(**l)).count();
+        let keep: Vec<(usize, f64)> = if pos == neg {
+            (0..nn)
+                .filter_map(|j| {
+                    let l = lam[j];
+                    if l.im > tol(l) {
+                        Some((j, 2.0))
+                    } else if l.im < -tol(l) {
+                        None
+                    } else {
+                        Some((j, 1.0))
+                    }
+                })
+                .collect()
+        } else {
+            (0..nn).map(|j| (j, 1.0)).collect()
+        };
+        // Undamped modes (Re λ = 0) are fine; growing ones mean a non-physical model.
+        if let Some(l) = lam.iter().find(|l| l.re > 1e-6 * l.norm()) {
+            return Err(SimError::BadModel(format!(
+                "the fixed-base system is unstable (eigenvalue {l} 1/s)"
+            )));
+        }
+        let h = 1.0 / eom.fs;
+        let m = keep.len();
+        let (mut phi_re, mut phi_im, mut gam_re, mut gam_im, mut g1_re, mut g1_im) = (
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+        );
+        let mut g1s = Vec::with_capacity(m);
+        for &(j, _) in &keep {
+            // b_j = (V⁻¹ B̃)_j, B̃ = [0; −r].
+            let mut b = c64::new(0.0, 0.0);
+            for i in 0..n {
+                b -= vinv[(j, n + i)] * r[i];
+            }
+            let x = lam[j] * h;
+            let e = x.exp();
+            let (p1, p2) = phi12(x);
+            let g0 = b * (p1 - p2) * h;
+            let g1 = b * p2 * h;
+            let gam = e * g1 + g0;
+            phi_re.push(e.re);
+            phi_im.push(e.im);
+            gam_re.push(gam.re);
+            gam_im.push(gam.im);
+            g1_re.push(g1.re);
+            g1_im.push(g1.im);
+            g1s.push(g1);
+        }
+        // Output rows: c over kept modes (weights folded in), feedthrough d = Re(cᵀg1) + const.
+        let make = |coef: &dyn Fn(usize) -> c64, d0: f64, add: Add| -> Row {
+            let c: Vec<c64> = keep.iter().map(|&(j, w)| coef(j) * w).collect();
+            let d = d0 + c.iter().zip(&g1s).map(|(c, g)| (c * g).re).sum::<f64>();
+            Row {
+                c_re: c.iter().map(|c| c.re).collect(),
+                c_im: c.iter().map(|c| c.im).collect(),
+                d,
+                add,
+            }
+        };
+        let zero = |_: usize| c64::new(0.0, 0.0);
+        let mut rows = Vec::new();
+        for node in &eom.outputs {
+            rows.push(match *node {
+                OutNode::Free(i) => make(&|j| v[(n + i, j)] * lam[j] / r[i], 0.0, Add::None),
+                OutNode::Driven => make(&zero, 1.0, Add::None),
+            });
+        }
+        if eom.want_velocity {
+            for node in &eom.outputs {
+                rows.push(match *node {
+                    OutNode::Free(i) => make(&|j| v[(n + i, j)] / r[i], 0.0, Add::BaseVelocity),
+                    OutNode::Driven => make(&zero, 0.0, Add::BaseVelocity),
+                });
+            }
+        }
+        if eom.want_displacement {
+            for node in &eom.outputs {
+                rows.push(match *node {
+                    OutNode::Free(i) => {
+                        make(&|j| v[(i, j)] / (s * r[i]), 0.0, Add::BaseDisplacement)
+                    }
+                    OutNode::Driven => make(&zero, 0.0, Add::BaseDisplacement),
+                });
+            }
+        }
+        let force = |j: usize| {
+            let mut acc = c64::new(0.0, 0.0);
+            for i in 0..n {
+                acc += v[(n + i, j)] * r[i];
+            }
+            acc * lam[j]
+        };
+        rows.push(make(&force, eom.m_driven, Add::None));
+        Ok(ExactPlant {
+            p_re: vec![0.0; m],
+            p_im: vec![0.0; m],
+            phi_re,
+            phi_im,
+            gam_re,
+            gam_im,
+            g1_re,
+            g1_im,
+            rows,
+            n_out: eom.outputs.len(),
+            want_v: eom.want_velocity,
+            want_x: eom.want_displacement,
+            base: Base::new(eom.fs),
+            fs: eom.fs,
+            eigenvalues: keep.iter().map(|&(j, _)| lam[j]).collect(),
+        })
+    }
+
+    #[inline]
+    fn emit(&self, u: f64, out: &mut SimOutput) {
+        let mut r = 0;
+        let (vd, xd) = (self.base.vd, self.base.xd);
+        let eval = |row: &Row| -> f64 {
+            let mut acc = row.d * u;
+            for m in 0..self.p_re.len() {
+                acc += row.c_re[m] * self.p_re[m] - row.c_im[m] * self.p_im[m];
+            }
+            acc + match row.add {
+                Add::None => 0.0,
+                Add::BaseVelocity => vd,
+                Add::BaseDisplacement => xd,
+            }
+        };
+        for o in 0..self.n_out {
+            out.accel[o].push(eval(&self.rows[r]));
+            r += 1;
+        }
+        if self.want_v {
+            for o in 0..self.n_out {
+                out.velocity[o].push(eval(&self.rows[r]));
+                r += 1;
+            }
+        }
+        if self.want_x {
+            for o in 0..self.n_out {
+                out.displacement[o].push(eval(&self.rows[r]));
+                r += 1;
+            }
+        }
+        out.force.push(eval(&self.rows[r]));
+    }
+}
+
+impl Plant for ExactPlant {
+    fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
+        self.base.check(drive)?;
+        for &u in drive {
+            if self.base.started() {
+                let u0 = self.base.u_prev;
+                for m in 0..self.p_re.len() {
+                    let (pr, pi) = (self.p_re[m], self.p_im[m]);
+                    self.p_re[m] = self.phi_re[m] * pr - self.phi_im[m] * pi + self.gam_re[m] * u0;
+                    self.p_im[m] = self.phi_re[m] * pi + self.phi_im[m] * pr + self.gam_im[m] * u0;
+                }
+            } else {
+                // At rest: q = 0, so p = −g1 a₀.
+                for m in 0..self.p_re.len() {
+                    self.p_re[m] = -self.g1_re[m] * u;
+                    self.p_im[m] = -self.g1_im[m] * u;
+                }
+            }
+            self.base.push(u);
+            self.emit(u, out);
+        }
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.base.time()
+    }
+
+    fn stats(&self) -> StepStats {
+        StepStats {
+            accepted: self.base.k.saturating_sub(1),
+            ..StepStats::default()
+        }
+    }
+
+    fn samples(&self) -> u64 {
+        self.base.k
+    }
+}
+
+impl ExactPlant {
+    /// Sample rate, Hz.
+    pub fn fs(&self) -> f64 {
+        self.fs
+    }
+}

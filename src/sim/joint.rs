@@ -1,0 +1,118 @@
+//! The slide-and-bang pin joint (§5.4.6, Fig. 5-9) and its event functions.
+//!
+//! Each pin-joint spring of nominal stiffness k and deflection δ = x_a − x_b carries
+//! F(δ) = 0.1 k δ for |δ| ≤ g and sign(δ)(0.1 k g + k(|δ| − g)) beyond: continuous, reversible,
+//! one tenth of nominal while the pin slides in its housing, nominal once it bears. The assembled
+//! K already holds k δ, so the integrators add only the correction Δ = F(δ) − k δ =
+//! −0.9 k · clamp(δ, −g, g). Within a step the spring's *region* (−1: δ < −g, 0: |δ| ≤ g,
+//! +1: δ > g) is frozen, which keeps the right-hand side smooth (linear); the adaptive integrator
+//! then finds where δ leaves the region on its dense output and switches the region there.
+
+use super::{IntegratorKind, SimError, SimOptions, eom::Eom};
+use crate::model::Model;
+
+/// Fraction of nominal stiffness while slipping.
+pub const SLIP_STIFFNESS_FRACTION: f64 = 0.1;
+
+/// One pin-joint spring in the free-DOF numbering.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpring {
+    /// Free DOF of the first node (`None` when driven).
+    pub a: Option<usize>,
+    /// Free DOF of the second node (`None` when driven).
+    pub b: Option<usize>,
+    /// Nominal stiffness, N/m (thesis sign convention).
+    pub k: f64,
+}
+
+impl JointSpring {
+    /// Deflection δ = y_a − y_b from the relative displacements (driven nodes have y = 0).
+    #[inline]
+    pub fn deflection(&self, y: &[f64]) -> f64 {
+        self.a.map_or(0.0, |i| y[i]) - self.b.map_or(0.0, |i| y[i])
+    }
+
+    /// Correction force Δ = F(δ) − k δ for the spring's true law (N, acting −Δ on a, +Δ on b).
+    #[inline]
+    pub fn correction(&self, delta: f64, gap: f64) -> f64 {
+        -(1.0 - SLIP_STIFFNESS_FRACTION) * self.k * delta.clamp(-gap, gap)
+    }
+
+    /// Correction with the region frozen: linear in δ inside, constant outside.
+    #[inline]
+    pub fn correction_in(&self, region: i8, delta: f64, gap: f64) -> f64 {
+        let s = match region {
+            0 => delta,
+            r if r > 0 => gap,
+            _ => -gap,
+        };
+        -(1.0 - SLIP_STIFFNESS_FRACTION) * self.k * s
+    }
+}
+
+/// The region of a deflection: −1 below −g, 0 within ±g, +1 above g.
+#[inline]
+pub fn region_of(delta: f64, gap: f64) -> i8 {
+    if delta > gap {
+        1
+    } else if delta < -gap {
+        -1
+    } else {
+        0
+    }
+}
+
+/// Signed distance of δ into `region` (negative: outside it).
+#[inline]
+pub fn inside(region: i8, delta: f64, gap: f64) -> f64 {
+    match region {
+        0 => (gap - delta).min(delta + gap),
+        r if r > 0 => delta - gap,
+        _ => -gap - delta,
+    }
+}
+
+/// Peak |x_a − x_b| over the pin-joint springs and over time that the linear model predicts for
+/// `drive`, m (exact integrator).
+pub fn peak_linear_deflection(model: &Model, fs: f64, drive: &[f64]) -> Result<f64, SimError> {
+    if model.pin_joint.is_empty() {
+        return Err(SimError::BadModel(
+            "the model defines no [pin_joint] to derive a gap from".into(),
+        ));
+    }
+    let mut nodes: Vec<usize> = Vec::new();
+    for &ci in &model.pin_joint {
+        let c = &model.connections[ci];
+        for n in [c.a, c.b] {
+            if !nodes.contains(&n) {
+                nodes.push(n);
+            }
+        }
+    }
+    let opts = SimOptions {
+        fs,
+        integrator: IntegratorKind::Exact,
+        outputs: nodes.clone(),
+        want_displacement: true,
+        ..SimOptions::default()
+    };
+    super::validate(model, &opts)?;
+    let eom = Eom::new(model, &opts, None)?;
+    let mut p = super::exact::ExactPlant::new(&eom)?;
+    let mut out = super::SimOutput::for_options(&opts);
+    let mut peak = 0.0f64;
+    use super::Plant;
+    for block in drive.chunks(8192) {
+        out.clear();
+        p.advance(block, &mut out)?;
+        for &ci in &model.pin_joint {
+            let c = &model.connections[ci];
+            let ia = nodes.iter().position(|&n| n == c.a).expect("listed");
+            let ib = nodes.iter().position(|&n| n == c.b).expect("listed");
+            for (xa, xb) in out.displacement[ia].iter().zip(&out.displacement[ib]) {
+                peak = peak.max((xa - xb).abs());
+            }
+        }
+    }
+    Ok(peak)
+}

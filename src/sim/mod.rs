@@ -1,0 +1,370 @@
+//! Time-domain simulation of the base-driven assembly (thesis §5.4, Appendix A), streaming.
+//!
+//! # Conventions
+//!
+//! * **Drive.** The driven nodes (the shaker armature A, B) all follow one prescribed
+//!   acceleration a(t), m/s², given as samples at rate `fs`: sample k is at t = k/fs and a(t) is
+//!   linear between samples (first-order hold) — what the thesis's `input` routine intends
+//!   (its Fortran misplaces a bracket, THESIS-NOTES.md). The driven nodes' velocity and
+//!   displacement are the exact integrals of that piecewise-linear a(t).
+//! * **Start.** Every node is at rest at t = 0 (zero displacement, zero velocity), and the first
+//!   output sample is that state. A nonzero first drive sample a₀ is a step in base acceleration
+//!   at t = 0⁺: at sample 0 the driven nodes read a₀, the free nodes read 0 and the shaker force is
+//!   Σ_driven m · a₀; the step then excites the structure like any other input.
+//! * **Coordinates.** The integrators work in *relative* coordinates y = x_f − 1·x_d of the free
+//!   nodes (everything not driven). Because every connection adds a balanced pair, K·1 = 0 and
+//!   C·1 = 0, so M_ff ÿ + C_ff ẏ + K_ff y = −M_ff 1 a(t) (+ the joint's nonlinear correction).
+//!   Outputs are absolute: ẍ_f = ÿ + a, ẋ_f = ẏ + ẋ_d, x_f = y + x_d.
+//! * **Shaker force.** F = Σ_i m_i ẍ_i over all nodes, N: the net external force on the assembly,
+//!   i.e. what the shaker coil applies (armature reaction plus armature mass × acceleration).
+//! * **Outputs** are produced exactly at the sample times: the adaptive integrators never step
+//!   across a drive sample (the drive's derivative jumps there, which would cost them their
+//!   order), so every sample time is a step end. Their dense output serves event location
+//!   inside the steps. [`exact`] is exact at the samples by construction.
+//! * **Tolerances** (adaptive integrators): per component, `atol` (m) for the relative
+//!   displacements and `atol · π · fs` (m/s) for the relative velocities — the velocity of an
+//!   `atol` displacement at the Nyquist frequency — plus `rtol` times the component's size.
+//!
+//! # Integrators
+//!
+//! [`exact`]: exact discretization of the linear system for first-order-hold input in the complex
+//! modal (diagonal) form — the fast default. [`dp54`]: Dormand–Prince 5(4), PI step control,
+//! 4th-order dense output. [`rk4`]: the thesis's `rkqc` (RK4 with step doubling), for fidelity.
+//! All three implement [`Plant`] and carry their state across calls, so a controller can feed
+//! one block of drive at a time.
+//!
+//! # Pin joint
+//!
+//! [`JointKind::SlideBang`] makes the pin-joint springs bilinear ([`joint`]); only the adaptive
+//! integrators support it. They locate the kinks as events rather than grinding the step down.
+//!
+//! ```
+//! use slipsim::model::Model;
+//! use slipsim::sim::{simulate, SimOptions};
+//! let model = Model::los_alamos();
+//! let eight = model.channels[model.channel_index("8").unwrap()].node;
+//! let opts = SimOptions { outputs: vec![eight], ..SimOptions::default() };
+//! let drive: Vec<f64> = (0..256).map(|k| (k as f64 * 0.3).sin()).collect();
+//! let out = simulate(&model, &opts, &drive).unwrap();
+//! assert_eq!(out.accel[0].len(), 256);
+//! assert_eq!(out.force.len(), 256);
+//! ```
+
+pub mod adaptive;
+pub mod dp54;
+pub mod drive;
+pub mod eom;
+pub mod exact;
+pub mod joint;
+pub mod rk4;
+
+use crate::model::Model;
+
+/// Which integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorKind {
+    /// Exact discretization for first-order-hold input (linear models only). The default.
+    #[default]
+    Exact,
+    /// Dormand–Prince 5(4) with PI step control and dense output.
+    Dp54,
+    /// The thesis's adaptive RK4 with step doubling (`rkqc`, Appendix A).
+    Rk4,
+}
+
+/// The pin joint's law.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum JointKind {
+    /// Linear springs, as assembled.
+    #[default]
+    Linear,
+    /// Slide-and-bang (§5.4.6, Fig. 5-9): each pin-joint spring has one tenth of its stiffness
+    /// within ±gap and its nominal stiffness beyond, force continuous and reversible:
+    /// F(δ) = 0.1 k δ for |δ| ≤ g, sign(δ)(0.1 k g + k(|δ| − g)) beyond. Dampers stay linear.
+    SlideBang {
+        /// Half-width of the slip region, m. `None`: half of the peak deflection across the joint
+        /// that the linear model predicts for the same drive ([`default_gap`]); only
+        /// [`simulate`] can derive it (it sees the whole drive), [`plant`] needs a value.
+        gap_m: Option<f64>,
+    },
+}
+
+/// Simulation parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// Sample rate of drive and outputs, Hz. Default 8192.
+    pub fs: f64,
+    /// Integrator. Default [`IntegratorKind::Exact`].
+    pub integrator: IntegratorKind,
+    /// Relative tolerance of the adaptive integrators (the thesis's `eps` for rk4). Default 1e-6.
+    pub rtol: f64,
+    /// Absolute tolerance of the adaptive integrators on relative displacement, m (velocities use
+    /// `atol · π · fs`, m/s). Default 1e-15 m, so that `rtol` governs at test levels.
+    pub atol: f64,
+    /// Pin-joint law. Default linear.
+    pub joint: JointKind,
+    /// Node indices whose absolute acceleration is output, in this order. Empty: none (the
+    /// shaker force is always output). Default empty.
+    pub outputs: Vec<usize>,
+    /// Also output absolute velocity, m/s, of the output nodes. Default false.
+    pub want_velocity: bool,
+    /// Also output absolute displacement, m, of the output nodes. Default false.
+    pub want_displacement: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            fs: 8192.0,
+            integrator: IntegratorKind::Exact,
+            rtol: 1e-6,
+            atol: 1e-15,
+            joint: JointKind::Linear,
+            outputs: Vec::new(),
+            want_velocity: false,
+            want_displacement: false,
+        }
+    }
+}
+
+/// Simulated time histories; [`Plant::advance`] appends one sample per drive sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SimOutput {
+    /// The output nodes (model indices), in the order of `accel`, `velocity`, `displacement`.
+    pub nodes: Vec<usize>,
+    /// Absolute acceleration per output node, m/s².
+    pub accel: Vec<Vec<f64>>,
+    /// Shaker force F = Σ m_i ẍ_i over all nodes, N.
+    pub force: Vec<f64>,
+    /// Absolute velocity per output node, m/s (empty unless requested).
+    pub velocity: Vec<Vec<f64>>,
+    /// Absolute displacement per output node, m (empty unless requested).
+    pub displacement: Vec<Vec<f64>>,
+}
+
+impl SimOutput {
+    /// Empty buffers shaped for `opts`.
+    pub fn for_options(opts: &SimOptions) -> SimOutput {
+        let n = opts.outputs.len();
+        SimOutput {
+            nodes: opts.outputs.clone(),
+            accel: vec![Vec::new(); n],
+            force: Vec::new(),
+            velocity: vec![Vec::new(); if opts.want_velocity { n } else { 0 }],
+            displacement: vec![Vec::new(); if opts.want_displacement { n } else { 0 }],
+        }
+    }
+
+    /// Empty every history, keeping the shape and the allocations.
+    pub fn clear(&mut self) {
+        self.force.clear();
+        for v in self
+            .accel
+            .iter_mut()
+            .chain(self.velocity.iter_mut())
+            .chain(self.displacement.iter_mut())
+        {
+            v.clear();
+        }
+    }
+
+    /// Number of samples held.
+    pub fn len(&self) -> usize {
+        self.force.len()
+    }
+
+    /// True when no samples are held.
+    pub fn is_empty(&self) -> bool {
+        self.force.is_empty()
+    }
+
+    fn reserve(&mut self, k: usize) {
+        self.force.reserve(k);
+        for v in self
+            .accel
+            .iter_mut()
+            .chain(self.velocity.iter_mut())
+            .chain(self.displacement.iter_mut())
+        {
+            v.reserve(k);
+        }
+    }
+}
+
+/// Work counters.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StepStats {
+    /// Steps accepted (for exact: one per sample interval).
+    pub accepted: u64,
+    /// Steps rejected by the error control (0 for exact).
+    pub rejected: u64,
+    /// Joint kinks located (slide-and-bang only).
+    pub events: u64,
+    /// Right-hand-side evaluations (0 for exact).
+    pub rhs_evals: u64,
+}
+
+/// Errors of the simulation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// An option is out of range.
+    #[error("invalid simulation option: {0}")]
+    BadOption(String),
+    /// The model cannot be simulated as it stands.
+    #[error("cannot simulate this model: {0}")]
+    BadModel(String),
+    /// A drive sample is NaN or infinite.
+    #[error("drive sample {index} (t = {time} s) is not finite ({value})")]
+    NonFiniteDrive {
+        /// Index in the whole stream.
+        index: u64,
+        /// Its time, s.
+        time: f64,
+        /// The value.
+        value: f64,
+    },
+    /// The integrator cannot run this joint law.
+    #[error(
+        "the {integrator:?} integrator cannot run a nonlinear (slide-and-bang) joint; use dp54 or rk4"
+    )]
+    Unsupported {
+        /// The integrator asked for.
+        integrator: IntegratorKind,
+    },
+    /// A streaming plant with a slide-and-bang joint needs its gap.
+    #[error(
+        "a streaming plant needs the slide-and-bang gap; derive it with sim::default_gap from a representative drive"
+    )]
+    GapRequired,
+    /// The modal decomposition of the state matrix failed or is inaccurate.
+    #[error("modal decomposition of the state-space matrix failed: {0}")]
+    Decomposition(String),
+    /// The step size fell below the floor.
+    #[error(
+        "step size {step:.3e} s fell below the floor {floor:.3e} s at t = {time:.9} s (state norm {state_norm:.3e})"
+    )]
+    StepTooSmall {
+        /// Time, s.
+        time: f64,
+        /// Last step tried, s.
+        step: f64,
+        /// The floor, s.
+        floor: f64,
+        /// Euclidean norm of the relative state (m and m/s mixed).
+        state_norm: f64,
+    },
+    /// The state became NaN or infinite.
+    #[error("the solution became non-finite at t = {time:.9} s (step {step:.3e} s)")]
+    NonFinite {
+        /// Time, s.
+        time: f64,
+        /// Step size, s.
+        step: f64,
+    },
+}
+
+/// A simulated assembly that advances in time one block of drive at a time.
+pub trait Plant {
+    /// Feed `drive` (driven-node acceleration, m/s², one sample per 1/fs, continuing the stream)
+    /// and append one output sample per drive sample to `out` (shaped by
+    /// [`SimOutput::for_options`]). On error the state is left at the last good sample and `out`
+    /// holds the samples produced before the error.
+    fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError>;
+    /// Time of the last sample produced, s (0 before any).
+    fn time(&self) -> f64;
+    /// Work so far.
+    fn stats(&self) -> StepStats;
+    /// Number of samples produced so far.
+    fn samples(&self) -> u64;
+}
+
+/// Build a streaming plant for `model`.
+pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimError> {
+    validate(model, opts)?;
+    let gap = match opts.joint {
+        JointKind::Linear => None,
+        JointKind::SlideBang { gap_m: Some(g) } => Some(g),
+        JointKind::SlideBang { gap_m: None } => return Err(SimError::GapRequired),
+    };
+    let eom = eom::Eom::new(model, opts, gap)?;
+    Ok(match opts.integrator {
+        IntegratorKind::Exact => {
+            if gap.is_some() {
+                return Err(SimError::Unsupported {
+                    integrator: IntegratorKind::Exact,
+                });
+            }
+            Box::new(exact::ExactPlant::new(&eom)?)
+        }
+        IntegratorKind::Dp54 => {
+            Box::new(adaptive::AdaptivePlant::new(eom, dp54::Dp54::new(), opts))
+        }
+        IntegratorKind::Rk4 => Box::new(adaptive::AdaptivePlant::new(eom, rk4::Rk4::new(), opts)),
+    })
+}
+
+/// Simulate a whole drive record (see [`Plant::advance`] for the sample convention). A
+/// slide-and-bang joint without a gap gets [`default_gap`] for this drive.
+pub fn simulate(model: &Model, opts: &SimOptions, drive: &[f64]) -> Result<SimOutput, SimError> {
+    let mut o = opts.clone();
+    if let JointKind::SlideBang { gap_m: None } = o.joint {
+        o.joint = JointKind::SlideBang {
+            gap_m: Some(default_gap(model, opts.fs, drive)?),
+        };
+    }
+    let mut p = plant(model, &o)?;
+    let mut out = SimOutput::for_options(&o);
+    out.reserve(drive.len());
+    p.advance(drive, &mut out)?;
+    Ok(out)
+}
+
+/// The thesis's rule for the slip region (§5.4.6): half of the peak deflection across the pin
+/// joint (max over its springs and over time of |x_a − x_b|) that the *linear* model predicts for
+/// `drive` (sampled at `fs`), m. Errors if the model has no pin joint.
+pub fn default_gap(model: &Model, fs: f64, drive: &[f64]) -> Result<f64, SimError> {
+    Ok(0.5 * joint::peak_linear_deflection(model, fs, drive)?)
+}
+
+/// Check options against the model.
+fn validate(model: &Model, opts: &SimOptions) -> Result<(), SimError> {
+    let bad = |s: String| Err(SimError::BadOption(s));
+    if !(opts.fs.is_finite() && opts.fs > 0.0) {
+        return bad(format!("fs = {} Hz must be positive", opts.fs));
+    }
+    if opts.integrator != IntegratorKind::Exact {
+        if !(opts.rtol.is_finite() && opts.rtol > 0.0 && opts.rtol < 1.0) {
+            return bad(format!("rtol = {} must be in (0, 1)", opts.rtol));
+        }
+        if !(opts.atol.is_finite() && opts.atol >= 0.0) {
+            return bad(format!("atol = {} m must be ≥ 0", opts.atol));
+        }
+    }
+    if let Some(&i) = opts.outputs.iter().find(|&&i| i >= model.n()) {
+        return bad(format!(
+            "output node index {i} out of range (model has {} nodes)",
+            model.n()
+        ));
+    }
+    if let JointKind::SlideBang { gap_m: Some(g) } = opts.joint {
+        if !(g.is_finite() && g >= 0.0) {
+            return bad(format!("slide-and-bang gap {g} m must be ≥ 0"));
+        }
+    }
+    if let JointKind::SlideBang { .. } = opts.joint {
+        if model.pin_joint.is_empty() {
+            return Err(SimError::BadModel(
+                "slide-and-bang joint asked for, but the model defines no [pin_joint]".into(),
+            ));
+        }
+    }
+    if model.driven.is_empty() {
+        return Err(SimError::BadModel("no driven nodes".into()));
+    }
+    if model.free_nodes().is_empty() {
+        return Err(SimError::BadModel("every node is driven".into()));
+    }
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! The thesis's adaptive RK4 (`rkqc` + `rk4`, Appendix A, after Numerical Recipes): each step is
+//! taken as two half steps and one full step of classical RK4 (§2.2.2, Eqs 2.23–2.27); their
+//! difference Δ is the error estimate, scaled per component by |z| + |h ż| + atol (the Fortran's
+//! `xscal`, computed once per step with the first step size tried; its `tiny` is our per-component
+//! atol) and by the tolerance `eps` = rtol. errmax = max_i |Δ_i / xscal_i| / eps. Rejected
+//! (errmax > 1): h ← 0.9 h errmax^−0.25. Accepted: h_next = 0.9 h errmax^−0.2, or 4 h when
+//! errmax ≤ 6e-4 (errcon). The accepted value is the two-half-step result plus Δ/15 (the
+//! fifth-order correction). Dense output: the cubic Hermite interpolant through both ends.
+
+use super::adaptive::{Ctx, Stepper};
+
+const SAFETY: f64 = 0.9;
+const PGROW: f64 = -0.2;
+const PSHRNK: f64 = -0.25;
+const ERRCON: f64 = 6e-4;
+const FCOR: f64 = 1.0 / 15.0;
+
+/// The step-doubling RK4 stepper state.
+#[derive(Debug, Clone, Default)]
+pub struct Rk4 {
+    xscal: Vec<f64>,
+    xt: Vec<f64>,
+    dxt: Vec<f64>,
+    dxm: Vec<f64>,
+    xmid: Vec<f64>,
+    fmid: Vec<f64>,
+    xbig: Vec<f64>,
+    y1: Vec<f64>,
+    f1: Vec<f64>,
+    f1_valid: bool,
+    z0: Vec<f64>,
+    f0: Vec<f64>,
+    h: f64,
+    evals: u64,
+}
+
+impl Rk4 {
+    /// A fresh stepper (buffers sized on first use).
+    pub fn new() -> Rk4 {
+        Rk4::default()
+    }
+
+    fn size(&mut self, n: usize) {
+        if self.y1.len() != n {
+            for v in [
+                &mut self.xscal,
+                &mut self.xt,
+                &mut self.dxt,
+                &mut self.dxm,
+                &mut self.xmid,
+                &mut self.fmid,
+                &mut self.xbig,
+                &mut self.y1,
+                &mut self.f1,
+                &mut self.z0,
+                &mut self.f0,
+            ] {
+                *v = vec![0.0; n];
+            }
+        }
+    }
+}
+
+/// One classical RK4 step (the Fortran `rk4`): from x with derivative dxdt, over h, into xout.
+#[allow(clippy::too_many_arguments)] // scratch buffers are passed explicitly to avoid allocation
+fn rk4_step(
+    ctx: &Ctx,
+    x: &[f64],
+    dxdt: &[f64],
+    t: f64,
+    h: f64,
+    xt: &mut [f64],
+    dxt: &mut [f64],
+    dxm: &mut [f64],
+    xout: &mut [f64],
+) {
+    let n = x.len();
+    let hh = 0.5 * h;
+    let h6 = h / 6.0;
+    for i in 0..n {
+        xt[i] = x[i] + hh * dxdt[i];
+    }
+    ctx.f(t + hh, xt, dxt);
+    for i in 0..n {
+        xt[i] = x[i] + hh * dxt[i];
+    }
+    ctx.f(t + hh, xt, dxm);
+    for i in 0..n {
+        xt[i] = x[i] + h * dxm[i];
+        dxm[i] += dxt[i];
+    }
+    ctx.f(t + h, xt, dxt);
+    for i in 0..n {
+        xout[i] = x[i] + h6 * (dxdt[i] + dxt[i] + 2.0 * dxm[i]);
+    }
+}
+
+impl Stepper for Rk4 {
+    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64 {
+        let n = z.len();
+        self.size(n);
+        if first {
+            for i in 0..n {
+                self.xscal[i] = z[i].abs() + (h * f0[i]).abs() + ctx.atol[i];
+            }
+        }
+        let hh = 0.5 * h;
+        rk4_step(
+            ctx,
+            z,
+            f0,
+            tau,
+            hh,
+            &mut self.xt,
+            &mut self.dxt,
+            &mut self.dxm,
+            &mut self.xmid,
+        );
+        ctx.f(tau + hh, &self.xmid, &mut self.fmid);
+        rk4_step(
+            ctx,
+            &self.xmid,
+            &self.fmid,
+            tau + hh,
+            hh,
+            &mut self.xt,
+            &mut self.dxt,
+            &mut self.dxm,
+            &mut self.y1,
+        );
+        rk4_step(
+            ctx,
+            z,
+            f0,
+            tau,
+            h,
+            &mut self.xt,
+            &mut self.dxt,
+            &mut self.dxm,
+            &mut self.xbig,
+        );
+        self.evals += 10;
+        let mut errmax = 0.0f64;
+        for i in 0..n {
+            let d = self.y1[i] - self.xbig[i];
+            errmax = errmax.max((d / self.xscal[i]).abs());
+            self.y1[i] += d * FCOR;
+        }
+        self.f1_valid = false;
+        self.h = h;
+        errmax / ctx.rtol
+    }
+
+    fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
+        if !accepted {
+            SAFETY * h * err.powf(PSHRNK)
+        } else if err > ERRCON {
+            SAFETY * h * err.powf(PGROW)
+        } else {
+            4.0 * h
+        }
+    }
+
+    fn prepare_dense(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64) {
+        ctx.f(tau + h, &self.y1, &mut self.f1);
+        self.evals += 1;
+        self.f1_valid = true;
+        self.z0.copy_from_slice(z);
+        self.f0.copy_from_slice(f0);
+    }
+
+    #[inline]
+    fn dense(&self, theta: f64, i: usize) -> f64 {
+        // Cubic Hermite on [0, 1] with derivatives scaled by h.
+        let t = theta;
+        let t2 = t * t;
+        let t3 = t2 * t;
+        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+        let h10 = t3 - 2.0 * t2 + t;
+        let h01 = -2.0 * t3 + 3.0 * t2;
+        let h11 = t3 - t2;
+        h00 * self.z0[i] + h10 * self.h * self.f0[i] + h01 * self.y1[i] + h11 * self.h * self.f1[i]
+    }
+
+    fn commit(&mut self, ctx: &Ctx, tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
+        if !self.f1_valid {
+            ctx.f(tau_end, &self.y1, &mut self.f1);
+            self.evals += 1;
+        }
+        std::mem::swap(z, &mut self.y1);
+        std::mem::swap(f, &mut self.f1);
+        self.f1_valid = false;
+    }
+
+    fn rhs_evals(&self) -> u64 {
+        self.evals
+    }
+}

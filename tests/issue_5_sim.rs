@@ -1,0 +1,566 @@
+//! Issue 5: time-domain simulation — the integrators against each other, against an analytic
+//! single-DOF solution and against invariants (energy), the joint, streaming and bad input.
+
+use slipsim::model::{Channel, Connection, ConnectionKind, Model, Node, Shaker};
+use slipsim::sim::{
+    IntegratorKind, JointKind, SimError, SimOptions, SimOutput, default_gap, drive, plant, simulate,
+};
+use slipsim::units::G;
+
+/// Seed of every random drive in these tests.
+const SEED: u64 = 5;
+const FS: f64 = 8192.0;
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Largest |a − b| relative to rms(b), with the index where it happens.
+fn rel_diff(a: &[f64], b: &[f64]) -> (f64, usize) {
+    assert_eq!(a.len(), b.len());
+    let r = rms(b);
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (x, y))| ((x - y).abs() / r, i))
+        .fold((0.0, 0), |m, v| if v.0 > m.0 { v } else { m })
+}
+
+fn node(m: &Model, name: &str) -> usize {
+    m.node_index(name).unwrap()
+}
+
+/// Control 8, table 2, fixture C, driver bar E, shaker A.
+fn probe_nodes(m: &Model) -> Vec<usize> {
+    ["8", "2", "C", "E", "A"]
+        .iter()
+        .map(|n| node(m, n))
+        .collect()
+}
+
+fn white(seconds: f64, rms_g: f64) -> Vec<f64> {
+    drive::white_noise((seconds * FS) as usize, FS, 10.0, 2000.0, rms_g * G, SEED)
+}
+
+fn compare(label: &str, a: &SimOutput, b: &SimOutput, tol: f64) -> f64 {
+    let mut worst = 0.0f64;
+    for (o, (x, y)) in a.accel.iter().zip(&b.accel).enumerate() {
+        let (d, i) = rel_diff(x, y);
+        assert!(
+            d <= tol,
+            "{label}: output {o} (node {}) differs by {d:.3e} of rms at sample {i} (tol {tol:.1e}): {} vs {}",
+            a.nodes[o],
+            x[i],
+            y[i]
+        );
+        worst = worst.max(d);
+    }
+    let (d, i) = rel_diff(&a.force, &b.force);
+    assert!(
+        d <= tol,
+        "{label}: force differs by {d:.3e} of rms at sample {i}"
+    );
+    worst.max(d)
+}
+
+#[test]
+fn exact_and_dp54_agree_on_a_random_drive() {
+    let m = Model::los_alamos();
+    let drive = white(0.25, 1.0);
+    let base = SimOptions {
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let exact = simulate(&m, &base, &drive).unwrap();
+    let dp = simulate(
+        &m,
+        &SimOptions {
+            integrator: IntegratorKind::Dp54,
+            rtol: 1e-10,
+            atol: 1e-20,
+            ..base.clone()
+        },
+        &drive,
+    )
+    .unwrap();
+    let worst = compare("exact vs dp54 (rtol 1e-10)", &dp, &exact, 1e-6);
+    eprintln!("exact vs dp54: worst difference {worst:.2e} of rms");
+}
+
+#[test]
+fn rk4_agrees_with_exact() {
+    let m = Model::los_alamos();
+    let drive = white(0.1, 1.0);
+    let base = SimOptions {
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let exact = simulate(&m, &base, &drive).unwrap();
+    let rk = simulate(
+        &m,
+        &SimOptions {
+            integrator: IntegratorKind::Rk4,
+            rtol: 1e-8,
+            ..base.clone()
+        },
+        &drive,
+    )
+    .unwrap();
+    // Looser: step doubling with the thesis's max-norm and |x| + |h ẋ| scaling.
+    let worst = compare("exact vs rk4 (eps 1e-8)", &rk, &exact, 1e-5);
+    eprintln!("exact vs rk4: worst difference {worst:.2e} of rms");
+}
+
+#[test]
+fn streaming_in_blocks_equals_one_call() {
+    let m = Model::los_alamos();
+    let drive = white(0.05, 1.0);
+    for integrator in [
+        IntegratorKind::Exact,
+        IntegratorKind::Dp54,
+        IntegratorKind::Rk4,
+    ] {
+        let opts = SimOptions {
+            integrator,
+            outputs: probe_nodes(&m),
+            want_velocity: true,
+            ..SimOptions::default()
+        };
+        let whole = simulate(&m, &opts, &drive).unwrap();
+        let mut p = plant(&m, &opts).unwrap();
+        let mut out = SimOutput::for_options(&opts);
+        let mut k = 0;
+        for len in [1usize, 7, 100, 33].iter().cycle() {
+            if k >= drive.len() {
+                break;
+            }
+            let e = (k + len).min(drive.len());
+            p.advance(&drive[k..e], &mut out).unwrap();
+            k = e;
+        }
+        assert_eq!(
+            out, whole,
+            "{integrator:?}: blockwise differs from one call"
+        );
+        assert_eq!(p.samples(), drive.len() as u64);
+        assert!((p.time() - (drive.len() - 1) as f64 / FS).abs() < 1e-12);
+    }
+}
+
+/// One free mass on a spring and damper to a driven base.
+fn sdof(m: f64, k: f64, c: f64) -> Model {
+    Model {
+        title: "sdof".into(),
+        nodes: vec![
+            Node {
+                name: "A".into(),
+                mass: 2.0,
+            },
+            Node {
+                name: "1".into(),
+                mass: m,
+            },
+        ],
+        connections: vec![Connection {
+            a: 1,
+            b: 0,
+            k,
+            c,
+            kind: ConnectionKind::Listed,
+            source: None,
+        }],
+        driven: vec![0],
+        channels: vec![Channel {
+            name: "1".into(),
+            node: 1,
+        }],
+        pin_joint: vec![],
+        test_masses: vec![],
+        test_mass_default: (0.0, 0.0),
+        shaker: Shaker::default(),
+    }
+}
+
+#[test]
+fn exact_matches_the_single_dof_ramp_solution() {
+    // ÿ + 2ζω ẏ + ω² y = −α t from rest; the ramp is exactly first-order-hold.
+    let (mass, k, c) = (
+        3.0,
+        3.0 * (2.0 * std::f64::consts::PI * 500.0f64).powi(2),
+        400.0,
+    );
+    let model = sdof(mass, k, c);
+    let w = (k / mass).sqrt();
+    let z = c / (2.0 * (k * mass).sqrt());
+    let wd = w * (1.0 - z * z).sqrt();
+    let alpha = 100.0;
+    let n = 2000;
+    let drive: Vec<f64> = (0..n).map(|i| alpha * i as f64 / FS).collect();
+    let opts = SimOptions {
+        outputs: vec![1, 0],
+        want_displacement: true,
+        ..SimOptions::default()
+    };
+    let out = simulate(&model, &opts, &drive).unwrap();
+    let a = -alpha / (w * w);
+    let b = 2.0 * z * alpha / (w * w * w);
+    let c1 = -b;
+    let c2 = (z * w * c1 - a) / wd;
+    let (mut worst_y, mut worst_a) = (0.0f64, 0.0f64);
+    let (mut ymax, mut amax) = (0.0f64, 0.0f64);
+    for i in 0..n {
+        let t = i as f64 / FS;
+        let e = (-z * w * t).exp();
+        let (cs, sn) = ((wd * t).cos(), (wd * t).sin());
+        let y = a * t + b + e * (c1 * cs + c2 * sn);
+        let p = z * z * w * w - wd * wd;
+        let ydd =
+            e * ((p * c1 - 2.0 * z * w * wd * c2) * cs + (p * c2 + 2.0 * z * w * wd * c1) * sn);
+        let acc = ydd + alpha * t;
+        let y_sim = out.displacement[0][i] - out.displacement[1][i];
+        worst_y = worst_y.max((y_sim - y).abs());
+        worst_a = worst_a.max((out.accel[0][i] - acc).abs());
+        ymax = ymax.max(y.abs());
+        amax = amax.max(acc.abs());
+        // Force = m ẍ_1 + m_A α t.
+        let f = mass * acc + 2.0 * alpha * t;
+        assert!(
+            (out.force[i] - f).abs() <= 1e-9 * (mass + 2.0) * alpha * (n as f64 / FS),
+            "force at sample {i}: {} vs {f}",
+            out.force[i]
+        );
+    }
+    assert!(
+        worst_y <= 1e-10 * ymax,
+        "relative displacement off by {worst_y:.3e} (max {ymax:.3e})"
+    );
+    assert!(
+        worst_a <= 1e-10 * amax,
+        "acceleration off by {worst_a:.3e} (max {amax:.3e})"
+    );
+}
+
+/// E = ½ ẏᵀ M ẏ + ½ yᵀ K y of the free nodes (relative coordinates), per sample.
+fn relative_energy(m: &Model, out: &SimOutput) -> Vec<f64> {
+    let free = m.free_nodes();
+    let d = m.driven[0];
+    let k = m.stiffness();
+    let mass = m.masses();
+    let n = out.force.len();
+    (0..n)
+        .map(|s| {
+            let y: Vec<f64> = free
+                .iter()
+                .map(|&i| out.displacement[i][s] - out.displacement[d][s])
+                .collect();
+            let v: Vec<f64> = free
+                .iter()
+                .map(|&i| out.velocity[i][s] - out.velocity[d][s])
+                .collect();
+            let mut e = 0.0;
+            for (a, &i) in free.iter().enumerate() {
+                e += 0.5 * mass[i] * v[a] * v[a];
+                for (b, &j) in free.iter().enumerate() {
+                    e += 0.5 * y[a] * k[i][j] * y[b];
+                }
+            }
+            e
+        })
+        .collect()
+}
+
+#[test]
+fn undamped_model_conserves_energy_in_free_vibration() {
+    let mut m = Model::los_alamos();
+    for c in &mut m.connections {
+        c.c = 0.0;
+    }
+    // A half-sine pulse of 40 samples, then nothing.
+    let n = 2048;
+    let pulse = 40;
+    let drive: Vec<f64> = (0..n)
+        .map(|i| {
+            if i <= pulse {
+                G * (std::f64::consts::PI * i as f64 / pulse as f64).sin()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    for (integrator, rtol, tol) in [
+        (IntegratorKind::Exact, 1e-6, 1e-9),
+        (IntegratorKind::Dp54, 1e-9, 1e-6),
+    ] {
+        let opts = SimOptions {
+            integrator,
+            rtol,
+            atol: 1e-20,
+            outputs: (0..m.n()).collect(),
+            want_velocity: true,
+            want_displacement: true,
+            ..SimOptions::default()
+        };
+        let out = simulate(&m, &opts, &drive).unwrap();
+        let e = relative_energy(&m, &out);
+        let e0 = e[pulse + 1];
+        assert!(e0 > 0.0);
+        let drift = e[pulse + 1..]
+            .iter()
+            .map(|x| (x - e0).abs() / e0)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{integrator:?}: energy drift {drift:.2e} over {} s",
+            (n - pulse) as f64 / FS
+        );
+        assert!(
+            drift <= tol,
+            "{integrator:?}: energy drifts by {drift:.3e} (tol {tol:.0e})"
+        );
+    }
+}
+
+#[test]
+fn slide_bang_with_zero_gap_is_linear() {
+    let m = Model::los_alamos();
+    let drive = white(0.1, 1.0);
+    let base = SimOptions {
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let exact = simulate(&m, &base, &drive).unwrap();
+    let dp = simulate(
+        &m,
+        &SimOptions {
+            integrator: IntegratorKind::Dp54,
+            rtol: 1e-10,
+            atol: 1e-20,
+            joint: JointKind::SlideBang { gap_m: Some(0.0) },
+            ..base.clone()
+        },
+        &drive,
+    )
+    .unwrap();
+    compare("gap 0 vs linear", &dp, &exact, 1e-6);
+}
+
+#[test]
+fn slide_bang_locates_kinks_instead_of_grinding() {
+    let m = Model::los_alamos();
+    let drive = white(0.1, 1.0);
+    let gap = default_gap(&m, FS, &drive).unwrap();
+    assert!(gap > 0.0 && gap < 1e-5, "gap {gap}");
+    let opts = |joint, integrator| SimOptions {
+        integrator,
+        joint,
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let mut lin = plant(&m, &opts(JointKind::Linear, IntegratorKind::Dp54)).unwrap();
+    let mut out_lin = SimOutput::for_options(&opts(JointKind::Linear, IntegratorKind::Dp54));
+    lin.advance(&drive, &mut out_lin).unwrap();
+    let sb = JointKind::SlideBang { gap_m: Some(gap) };
+    let mut nl = plant(&m, &opts(sb, IntegratorKind::Dp54)).unwrap();
+    let mut out_nl = SimOutput::for_options(&opts(sb, IntegratorKind::Dp54));
+    nl.advance(&drive, &mut out_nl).unwrap();
+    let (sl, sn) = (lin.stats(), nl.stats());
+    eprintln!("linear {sl:?}\nslide-bang {sn:?}");
+    assert!(sn.events > 10, "no kinks found: {sn:?}");
+    // Each event costs one redone step; no grinding means nothing beyond that.
+    assert!(
+        sn.accepted <= sl.accepted + 2 * sn.events
+            && sn.rejected <= sl.rejected + sn.events / 10 + 50,
+        "step counts grew: linear {sl:?}, slide-bang {sn:?}"
+    );
+    // The softer joint changes the response, but not wildly.
+    let r = rms(&out_nl.accel[0]) / rms(&out_lin.accel[0]);
+    assert!(r > 0.3 && r < 3.0, "control rms ratio {r}");
+    // rk4 on the same nonlinear problem agrees with dp54.
+    let rk = simulate(
+        &m,
+        &SimOptions {
+            rtol: 1e-8,
+            ..opts(sb, IntegratorKind::Rk4)
+        },
+        &drive,
+    )
+    .unwrap();
+    let dp = simulate(
+        &m,
+        &SimOptions {
+            rtol: 1e-9,
+            atol: 1e-20,
+            ..opts(sb, IntegratorKind::Dp54)
+        },
+        &drive,
+    )
+    .unwrap();
+    let worst = compare("slide-bang rk4 vs dp54", &rk, &dp, 1e-4);
+    eprintln!("slide-bang rk4 vs dp54: {worst:.2e} of rms");
+}
+
+#[test]
+fn exact_refuses_the_nonlinear_joint_and_plant_needs_a_gap() {
+    let m = Model::los_alamos();
+    let e = plant(
+        &m,
+        &SimOptions {
+            joint: JointKind::SlideBang { gap_m: Some(1e-9) },
+            ..SimOptions::default()
+        },
+    )
+    .err()
+    .unwrap();
+    assert!(matches!(e, SimError::Unsupported { .. }), "{e}");
+    let e = plant(
+        &m,
+        &SimOptions {
+            integrator: IntegratorKind::Dp54,
+            joint: JointKind::SlideBang { gap_m: None },
+            ..SimOptions::default()
+        },
+    )
+    .err()
+    .unwrap();
+    assert_eq!(e, SimError::GapRequired);
+}
+
+#[test]
+fn unreachable_tolerance_stops_with_an_error_not_a_hang() {
+    let m = Model::los_alamos();
+    let drive = white(0.01, 1.0);
+    let e = simulate(
+        &m,
+        &SimOptions {
+            integrator: IntegratorKind::Dp54,
+            rtol: 1e-300,
+            atol: 0.0,
+            ..SimOptions::default()
+        },
+        &drive,
+    )
+    .err()
+    .expect("must fail");
+    assert!(matches!(e, SimError::StepTooSmall { .. }), "{e}");
+    eprintln!("{e}");
+}
+
+#[test]
+fn bad_drive_samples_are_rejected() {
+    let m = Model::los_alamos();
+    let mut drive = white(0.01, 1.0);
+    drive[17] = f64::NAN;
+    let e = simulate(&m, &SimOptions::default(), &drive).err().unwrap();
+    assert!(
+        matches!(e, SimError::NonFiniteDrive { index: 17, .. }),
+        "{e}"
+    );
+    let e = plant(
+        &m,
+        &SimOptions {
+            fs: 0.0,
+            ..SimOptions::default()
+        },
+    )
+    .err()
+    .unwrap();
+    assert!(matches!(e, SimError::BadOption(_)), "{e}");
+}
+
+#[test]
+fn first_sample_is_the_state_at_rest() {
+    let m = Model::los_alamos();
+    let opts = SimOptions {
+        outputs: vec![node(&m, "8"), node(&m, "A")],
+        ..SimOptions::default()
+    };
+    let out = simulate(&m, &opts, &[3.0, 3.0, 3.0]).unwrap();
+    assert_eq!(out.accel[0][0], 0.0);
+    assert_eq!(out.accel[1][0], 3.0);
+    let md: f64 = m.driven.iter().map(|&i| m.nodes[i].mass).sum();
+    assert!((out.force[0] - md * 3.0).abs() < 1e-9 * md * 3.0);
+}
+
+// ---- CLI ----
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_slipsim"))
+}
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("slipsim-issue5-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cli_simulate_writes_time_history_and_summary() {
+    let d = tmpdir("ok");
+    let out = d.join("run");
+    let st = bin()
+        .args(["simulate", "--duration", "0.1s", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let csv = std::fs::read_to_string(out.join("time.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("t_s,") && header.contains(",8_g") && header.ends_with("force_lbf"));
+    assert_eq!(csv.lines().count(), 1 + 819);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["integrator"], "exact");
+    assert!(s["rms_g"]["8"].as_f64().unwrap() > 0.0);
+    assert!(s["realtime_factor"].as_f64().unwrap() > 0.0);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn cli_bad_input_exits_2_and_writes_nothing() {
+    let d = tmpdir("bad");
+    let gap = d.join("gap.csv");
+    std::fs::write(&gap, "t,a\n0,0\n0.001,1\n0.002,0\n0.004,1\n").unwrap();
+    let nan = d.join("nan.csv");
+    std::fs::write(&nan, "0,0\n0.001,NaN\n0.002,0\n").unwrap();
+    let g = gap.display().to_string();
+    let n = nan.display().to_string();
+    let cases: Vec<(&str, Vec<&str>)> = vec![
+        ("gap in drive", vec!["--drive", &g]),
+        ("NaN in drive", vec!["--drive", &n]),
+        ("zero duration", vec!["--duration", "0s"]),
+        ("negative fs", vec!["--fs", "-8192", "--duration", "0.05s"]),
+        (
+            "fs below band",
+            vec!["--fs", "3000", "--white", "10:2000", "--duration", "0.05s"],
+        ),
+        (
+            "exact + slide-bang",
+            vec![
+                "--integrator",
+                "exact",
+                "--joint",
+                "slide-bang",
+                "--duration",
+                "0.05s",
+            ],
+        ),
+    ];
+    for (label, args) in cases {
+        let out = d.join("out");
+        let st = bin()
+            .arg("simulate")
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(
+            st.status.code(),
+            Some(2),
+            "{label}: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        assert!(!out.exists(), "{label}: wrote output");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
