@@ -18,10 +18,12 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod control;
 pub mod dsp;
 pub mod frf;
 pub mod io;
 pub mod modal;
 pub mod model;
 pub mod report;
+pub mod sim;
 pub mod units;

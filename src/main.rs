@@ -24,6 +24,10 @@ enum Command {
     Modes(cli::modes::ModesArgs),
     /// Transfer functions relative to the control channel, their notches, CSV and plots.
     Frf(cli::frf::FrfArgs),
+    /// Time-domain simulation under a drive (exact, dp54 or the thesis's rk4; slide-and-bang joint).
+    Simulate(cli::simulate::SimulateArgs),
+    /// The closed-loop random vibration test (the main job).
+    Run(cli::run::RunArgs),
     /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
     Analyze(cli::analyze::AnalyzeArgs),
 }
@@ -35,6 +39,8 @@ fn main() -> ExitCode {
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
         Command::Frf(a) => cli::frf::run(a),
+        Command::Simulate(a) => cli::simulate::run(a),
+        Command::Run(a) => cli::run::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
     };
     match result {

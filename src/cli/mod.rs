@@ -60,3 +60,5 @@ pub mod frf;
 pub mod init;
 pub mod model;
 pub mod modes;
+pub mod run;
+pub mod simulate;

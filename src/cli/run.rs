@@ -12,7 +12,7 @@ use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test
 use crate::model::Model;
 use crate::report::plot::{PlotSpec, Series, line_plot};
 use crate::sim::{IntegratorKind, JointKind};
-use crate::units::{G, parse_quantity, Dimension};
+use crate::units::{Dimension, G, parse_quantity};
 
 /// Pin-joint law on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -166,27 +166,38 @@ pub fn spec_for(
 ) -> Result<TestSpec, CliError> {
     let model = &loaded.model;
     let doc = loaded.test.clone().unwrap_or_default();
-    let mut spec = TestSpec::from_doc(&doc, model)
-        .map_err(|e| CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone())))?;
+    let mut spec = TestSpec::from_doc(&doc, model).map_err(|e| {
+        CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone()))
+    })?;
     if !control.is_empty() {
         for c in control {
             if model.channel_index(c).is_none() {
                 return Err(bad_msg(format!(
                     "--control {c}: unknown channel (known: {})",
-                    model.channels.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                    model
+                        .channels
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )));
             }
         }
         spec.control = control.to_vec();
         if strategy.is_none() {
-            spec.strategy = if control.len() > 1 { Strategy::Average } else { Strategy::Single };
+            spec.strategy = if control.len() > 1 {
+                Strategy::Average
+            } else {
+                Strategy::Single
+            };
         }
     }
     if let Some(s) = strategy {
         spec.strategy = s;
     }
     if let Some(d) = duration {
-        let t = parse_quantity(d, Dimension::Time).map_err(|e| bad_msg(format!("--duration {d}: {e}")))?;
+        let t = parse_quantity(d, Dimension::Time)
+            .map_err(|e| bad_msg(format!("--duration {d}: {e}")))?;
         if t <= 0.0 {
             return Err(bad_msg(format!("--duration {d}: must be positive")));
         }
@@ -200,7 +211,8 @@ pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
     let gap = match &args.gap {
         None => None,
         Some(g) => {
-            let v = parse_quantity(g, Dimension::Length).map_err(|e| bad_msg(format!("--gap {g}: {e}")))?;
+            let v = parse_quantity(g, Dimension::Length)
+                .map_err(|e| bad_msg(format!("--gap {g}: {e}")))?;
             if v < 0.0 {
                 return Err(bad_msg(format!("--gap {g}: must be zero or positive")));
             }
@@ -213,7 +225,9 @@ pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
     };
     let integrator = match (args.integrator, args.joint) {
         (Some(IntegratorKind::Exact), JointArg::SlideBang) => {
-            return Err(bad_msg("--integrator exact needs a linear joint; use dp54 or rk4 with --joint slide-bang"));
+            return Err(bad_msg(
+                "--integrator exact needs a linear joint; use dp54 or rk4 with --joint slide-bang",
+            ));
         }
         (Some(i), _) => i,
         (None, JointArg::SlideBang) => IntegratorKind::Dp54,
@@ -276,7 +290,11 @@ pub fn summarize(res: &RunResult, spec: &TestSpec, opts: &RunOptions) -> Summary
 }
 
 fn loop_line(l: &LoopRecord) -> String {
-    let tag = if l.pretest { "pre ".to_string() } else { format!("{:>4}", l.index) };
+    let tag = if l.pretest {
+        "pre ".to_string()
+    } else {
+        format!("{:>4}", l.index)
+    };
     format!(
         "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  drive {:>6.3} g  force {:>7.1} lbf  stroke {:.4} in{}",
         l.level_db,
@@ -288,35 +306,69 @@ fn loop_line(l: &LoopRecord) -> String {
         l.drive_rms_g,
         l.force_rms_lbf,
         l.stroke_pp_in,
-        if l.alarms.is_empty() { String::new() } else { format!("  ALARM: {}", l.alarms.join("; ")) }
+        if l.alarms.is_empty() {
+            String::new()
+        } else {
+            format!("  ALARM: {}", l.alarms.join("; "))
+        }
     )
 }
 
 /// Write every output of a run into `dir` (spectra, transfer functions, summary, plots).
-pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Summary, model: &Model) -> Result<(), CliError> {
+pub fn write_outputs(
+    dir: &Path,
+    res: &RunResult,
+    spec: &TestSpec,
+    summary: &Summary,
+    model: &Model,
+) -> Result<(), CliError> {
     let w = |name: &str, bytes: &[u8]| {
-        crate::io::write_atomic(&dir.join(name), bytes).map_err(|e| failed_msg(format!("writing {}: {e}", dir.join(name).display())))
+        crate::io::write_atomic(&dir.join(name), bytes)
+            .map_err(|e| failed_msg(format!("writing {}: {e}", dir.join(name).display())))
     };
     w("summary.json", (to_json(summary)? + "\n").as_bytes())?;
-    let mut s = String::from("loop,level_db,pretest,frequency_hz,reference_g2hz,control_g2hz,control_avg_g2hz,drive_g2hz\n");
+    let mut s = String::from(
+        "loop,level_db,pretest,frequency_hz,reference_g2hz,control_g2hz,control_avg_g2hz,drive_g2hz\n",
+    );
     for (l, h) in res.loops.iter().zip(&res.history) {
         let g = 10f64.powf(l.level_db / 10.0);
         for k in 0..res.frequency_hz.len() {
             let _ = writeln!(
                 s,
                 "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e}",
-                l.index, l.level_db, l.pretest, res.frequency_hz[k], res.reference_g2hz[k] * g, h.control[k], h.control_avg[k], h.drive[k]
+                l.index,
+                l.level_db,
+                l.pretest,
+                res.frequency_hz[k],
+                res.reference_g2hz[k] * g,
+                h.control[k],
+                h.control_avg[k],
+                h.drive[k]
             );
         }
     }
     w("spectra.csv", s.as_bytes())?;
-    let mut s = String::from("loop,level_db,pretest,error_max_db,error_rms_db,lines_out_alarm,lines_out_abort,control_grms_g,drive_rms_g,drive_peak_g,force_rms_lbf,force_peak_lbf,stroke_pp_in,alarms\n");
+    let mut s = String::from(
+        "loop,level_db,pretest,error_max_db,error_rms_db,lines_out_alarm,lines_out_abort,control_grms_g,drive_rms_g,drive_peak_g,force_rms_lbf,force_peak_lbf,stroke_pp_in,alarms\n",
+    );
     for l in &res.loops {
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"",
-            l.index, l.level_db, l.pretest, l.error_max_db, l.error_rms_db, l.lines_out_alarm, l.lines_out_abort, l.control_grms_g,
-            l.drive_rms_g, l.drive_peak_g, l.force_rms_lbf, l.force_peak_lbf, l.stroke_pp_in, l.alarms.join("; ")
+            l.index,
+            l.level_db,
+            l.pretest,
+            l.error_max_db,
+            l.error_rms_db,
+            l.lines_out_alarm,
+            l.lines_out_abort,
+            l.control_grms_g,
+            l.drive_rms_g,
+            l.drive_peak_g,
+            l.force_rms_lbf,
+            l.force_peak_lbf,
+            l.stroke_pp_in,
+            l.alarms.join("; ")
         );
     }
     w("loops.csv", s.as_bytes())?;
@@ -329,7 +381,11 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
         for k in 0..res.frf_frequency_hz.len() {
             let _ = write!(s, "{}", res.frf_frequency_hz[k]);
             for (_, f) in &res.frf {
-                let _ = write!(s, ",{:.8e},{:.4},{:.6}", f.magnitude[k], f.phase_deg[k], f.coherence[k]);
+                let _ = write!(
+                    s,
+                    ",{:.8e},{:.4},{:.6}",
+                    f.magnitude[k], f.phase_deg[k], f.coherence[k]
+                );
             }
             s.push('\n');
         }
@@ -338,7 +394,8 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
     // Plots.
     let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> Result<(), CliError> {
         for ext in ["svg", "png"] {
-            line_plot(&dir.join(format!("{stem}.{ext}")), spec, series).map_err(failed)?;
+            line_plot(&dir.join(format!("{stem}.{ext}")), spec, series)
+                .map_err(|e| failed_msg(e.to_string()))?;
         }
         Ok(())
     };
@@ -346,22 +403,54 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
     let g = last.map_or(1.0, |l| 10f64.powf(l.level_db / 10.0));
     let fr = &res.frequency_hz;
     let rl: Vec<f64> = res.reference_g2hz.iter().map(|r| r * g).collect();
-    let band = |db: f64| rl.iter().map(|r| r * 10f64.powf(db / 10.0)).collect::<Vec<_>>();
+    let band = |db: f64| {
+        rl.iter()
+            .map(|r| r * 10f64.powf(db / 10.0))
+            .collect::<Vec<_>>()
+    };
     let a = spec.alarm_db[0];
     let b = spec.abort_db[0];
     let mut series = vec![
-        Series { label: format!("control C^E ({})", spec.control.join(",")), x: fr.clone(), y: res.control_g2hz.clone() },
-        Series { label: "reference".into(), x: fr.clone(), y: rl.clone() },
-        Series { label: format!("alarm +{a} dB"), x: fr.clone(), y: band(a) },
-        Series { label: format!("alarm -{a} dB"), x: fr.clone(), y: band(-a) },
-        Series { label: format!("abort +{b} dB"), x: fr.clone(), y: band(b) },
-        Series { label: format!("abort -{b} dB"), x: fr.clone(), y: band(-b) },
+        Series {
+            label: format!("control C^E ({})", spec.control.join(",")),
+            x: fr.clone(),
+            y: res.control_g2hz.clone(),
+        },
+        Series {
+            label: "reference".into(),
+            x: fr.clone(),
+            y: rl.clone(),
+        },
+        Series {
+            label: format!("alarm +{a} dB"),
+            x: fr.clone(),
+            y: band(a),
+        },
+        Series {
+            label: format!("alarm -{a} dB"),
+            x: fr.clone(),
+            y: band(-a),
+        },
+        Series {
+            label: format!("abort +{b} dB"),
+            x: fr.clone(),
+            y: band(b),
+        },
+        Series {
+            label: format!("abort -{b} dB"),
+            x: fr.clone(),
+            y: band(-b),
+        },
     ];
     series.retain(|s| !s.y.is_empty());
     plot(
         "control",
         &PlotSpec {
-            title: format!("Control vs reference, loop {} ({:+.1} dB)", last.map_or(0, |l| l.index), last.map_or(0.0, |l| l.level_db)),
+            title: format!(
+                "Control vs reference, loop {} ({:+.1} dB)",
+                last.map_or(0, |l| l.index),
+                last.map_or(0.0, |l| l.level_db)
+            ),
             x_label: "Frequency (Hz)".into(),
             y_label: "PSD (g²/Hz)".into(),
             log_x: true,
@@ -370,12 +459,29 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
         },
         &series,
     )?;
-    let first = res.history.iter().zip(&res.loops).find(|(_, l)| !l.pretest).map(|(h, _)| h.drive.clone());
-    let mut ds = vec![Series { label: "drive, last loop".into(), x: fr.clone(), y: res.drive_g2hz.clone() }];
+    let first = res
+        .history
+        .iter()
+        .zip(&res.loops)
+        .find(|(_, l)| !l.pretest)
+        .map(|(h, _)| h.drive.clone());
+    let mut ds = vec![Series {
+        label: "drive, last loop".into(),
+        x: fr.clone(),
+        y: res.drive_g2hz.clone(),
+    }];
     if let Some(d) = first {
-        ds.push(Series { label: "drive, first loop".into(), x: fr.clone(), y: d });
+        ds.push(Series {
+            label: "drive, first loop".into(),
+            x: fr.clone(),
+            y: d,
+        });
     }
-    ds.push(Series { label: "reference (at that level)".into(), x: fr.clone(), y: rl });
+    ds.push(Series {
+        label: "reference (at that level)".into(),
+        x: fr.clone(),
+        y: rl,
+    });
     plot(
         "drive",
         &PlotSpec {
@@ -394,12 +500,19 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
             .frf
             .iter()
             .filter(|(c, _)| want.contains(&c.as_str()) || model.channels.len() <= 7)
-            .map(|(c, f)| Series { label: c.clone(), x: res.frf_frequency_hz.clone(), y: f.magnitude.clone() })
+            .map(|(c, f)| Series {
+                label: c.clone(),
+                x: res.frf_frequency_hz.clone(),
+                y: f.magnitude.clone(),
+            })
             .collect();
         plot(
             "transfer_functions",
             &PlotSpec {
-                title: format!("Transfer functions relative to channel {} (H1, full level)", spec.control[0]),
+                title: format!(
+                    "Transfer functions relative to channel {} (H1, full level)",
+                    spec.control[0]
+                ),
                 x_label: "Frequency (Hz)".into(),
                 y_label: "|H| (g/g)".into(),
                 log_x: true,
@@ -415,14 +528,22 @@ pub fn write_outputs(dir: &Path, res: &RunResult, spec: &TestSpec, summary: &Sum
 /// Run `slipsim run`.
 pub fn run(args: &RunArgs) -> CliResult {
     let loaded = args.model.load()?;
-    let spec = spec_for(&loaded, &args.control, args.strategy, args.duration.as_deref())?;
+    let spec = spec_for(
+        &loaded,
+        &args.control,
+        args.strategy,
+        args.duration.as_deref(),
+    )?;
     let opts = options_for(args)?;
     let model = &loaded.model;
     let show = !args.quiet && !args.json;
     let est_loops = (spec.duration_s / spec.loop_seconds()).ceil() as u64 + 8;
     let bar = if show && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(est_loops);
-        b.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} loops {msg}").expect("template"));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} loops {msg}")
+                .expect("template"),
+        );
         Some(b)
     } else {
         None
@@ -439,7 +560,9 @@ pub fn run(args: &RunArgs) -> CliResult {
             spec.frames_per_loop,
             spec.discount()
         );
-        println!("loop  level     control error          alarm/abort  control      drive      shaker force  stroke");
+        println!(
+            "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
+        );
     }
     let res = run_test(model, &spec, &opts, |l| {
         if show {
@@ -471,8 +594,14 @@ pub fn run(args: &RunArgs) -> CliResult {
             summary.reason,
             summary.loops,
             summary.pretest_loops,
-            if summary.full_level_reached { "reached" } else { "not reached" },
-            summary.loops_to_tolerance.map_or("-".to_string(), |v| v.to_string()),
+            if summary.full_level_reached {
+                "reached"
+            } else {
+                "not reached"
+            },
+            summary
+                .loops_to_tolerance
+                .map_or("-".to_string(), |v| v.to_string()),
             summary.control_error_db.max,
             summary.control_error_db.rms,
             summary.grms.control,

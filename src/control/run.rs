@@ -218,19 +218,31 @@ impl Chain {
     }
 
     /// Make one loop of drive from the line PSD `d` ((m/s²)²/Hz) and run the plant.
-    fn run_loop(&mut self, d: &[f64], samples: usize, drive: &mut Vec<f64>) -> Result<(), crate::sim::SimError> {
+    fn run_loop(
+        &mut self,
+        d: &[f64],
+        samples: usize,
+        drive: &mut Vec<f64>,
+    ) -> Result<(), crate::sim::SimError> {
         let grid = self.grid(d);
         drive.clear();
         drive.resize(samples, 0.0);
         match self.synthesis {
             Synthesis::Cola => {
-                self.synth.set_psd(&grid).expect("grid has the synthesizer's length");
+                self.synth
+                    .set_psd(&grid)
+                    .expect("grid has the synthesizer's length");
                 self.synth.fill(drive);
             }
             Synthesis::Thesis => {
                 self.seed_counter += 1;
-                let block = crate::dsp::from_psd_periodic(self.fs, &grid, self.seed ^ self.seed_counter, samples)
-                    .expect("valid grid");
+                let block = crate::dsp::from_psd_periodic(
+                    self.fs,
+                    &grid,
+                    self.seed ^ self.seed_counter,
+                    samples,
+                )
+                .expect("valid grid");
                 drive.copy_from_slice(&block);
             }
         }
@@ -243,7 +255,9 @@ impl Chain {
 
     /// Welch PSD of `x` on the control lines ((unit)²/Hz).
     fn lines_psd(&mut self, x: &[f64]) -> Vec<f64> {
-        self.welch.psd_into(x, &mut self.scratch).expect("loop holds whole frames");
+        self.welch
+            .psd_into(x, &mut self.scratch)
+            .expect("loop holds whole frames");
         self.scratch[1..=self.lines].to_vec()
     }
 }
@@ -289,14 +303,18 @@ pub fn run_test(
         outputs: control.clone(),
         ..SimOptions::default()
     };
-    let plant = plant(model, &sim_opts).map_err(|e| RunError::Sim {
+    let plant0 = plant(model, &sim_opts).map_err(|e| RunError::Sim {
         loop_index: 0,
         level_db: spec.start_level_db,
         source: e,
     })?;
     let filter = match &spec.drive_filter {
         None => None,
-        Some(f) => Some(SosFilter::new(&butter(f.order, BandType::Bandpass(f.low_hz, f.high_hz), fs)?)),
+        Some(f) => Some(SosFilter::new(&butter(
+            f.order,
+            BandType::Bandpass(f.low_hz, f.high_hz),
+            fs,
+        )?)),
     };
     let welch = Welch::new(
         fs,
@@ -316,7 +334,7 @@ pub fn run_test(
         seed: opts.seed,
         filter,
         out: SimOutput::for_options(&sim_opts),
-        plant,
+        plant: plant0,
         welch,
         scratch: vec![0.0; n / 2 + 1],
     };
@@ -324,8 +342,14 @@ pub fn run_test(
     let r_full = spec.reference_lines();
     let df = spec.df();
     let level = |db: f64| 10f64.powf(db / 10.0);
-    let alarm: Vec<f64> = freqs.iter().map(|&f| spec.band_at(&spec.alarm_db, f)).collect();
-    let abort: Vec<f64> = freqs.iter().map(|&f| spec.band_at(&spec.abort_db, f)).collect();
+    let alarm: Vec<f64> = freqs
+        .iter()
+        .map(|&f| spec.band_at(&spec.alarm_db, f))
+        .collect();
+    let abort: Vec<f64> = freqs
+        .iter()
+        .map(|&f| spec.band_at(&spec.abort_db, f))
+        .collect();
     let lim = spec.limits;
     let total_mass = model.total_mass();
     let _ = total_mass;
@@ -337,7 +361,9 @@ pub fn run_test(
 
     // Control spectrum of a loop from the plant outputs.
     let control_psd = |chain: &mut Chain| -> Vec<f64> {
-        let outs: Vec<Vec<f64>> = (0..control.len()).map(|i| chain.out.accel[i].clone()).collect();
+        let outs: Vec<Vec<f64>> = (0..control.len())
+            .map(|i| chain.out.accel[i].clone())
+            .collect();
         let mut c = chain.lines_psd(&outs[0]);
         for o in &outs[1..] {
             let ci = chain.lines_psd(o);
@@ -370,7 +396,11 @@ pub fn run_test(
     };
 
     let mut sim_seconds = 0.0;
-    let mut level_db = if opts.open_loop { 0.0 } else { spec.start_level_db };
+    let mut level_db = if opts.open_loop {
+        0.0
+    } else {
+        spec.start_level_db
+    };
     let p = spec.discount();
 
     // Fast initial equalization: a low-level pre-test with D = R estimates |H|² = C/D per line.
@@ -380,11 +410,13 @@ pub fn run_test(
         let dpre: Vec<f64> = r_full.iter().map(|r| r * level(pre_db)).collect();
         let mut acc = vec![0.0; lines];
         for _ in 0..opts.pretest_loops.max(1) {
-            chain.run_loop(&dpre, loop_len, &mut drive_buf).map_err(|e| RunError::Sim {
-                loop_index: 0,
-                level_db: pre_db,
-                source: e,
-            })?;
+            chain
+                .run_loop(&dpre, loop_len, &mut drive_buf)
+                .map_err(|e| RunError::Sim {
+                    loop_index: 0,
+                    level_db: pre_db,
+                    source: e,
+                })?;
             sim_seconds += loop_len as f64 / fs;
             let c = control_psd(&mut chain);
             for (a, b) in acc.iter_mut().zip(&c) {
@@ -443,11 +475,13 @@ pub fn run_test(
         index += 1;
         let r_level: Vec<f64> = r_full.iter().map(|r| r * level(level_db)).collect();
         let d_sent = eq.drive().to_vec();
-        chain.run_loop(&d_sent, loop_len, &mut drive_buf).map_err(|e| RunError::Sim {
-            loop_index: index,
-            level_db,
-            source: e,
-        })?;
+        chain
+            .run_loop(&d_sent, loop_len, &mut drive_buf)
+            .map_err(|e| RunError::Sim {
+                loop_index: index,
+                level_db,
+                source: e,
+            })?;
         sim_seconds += loop_len as f64 / fs;
         if level_db >= 0.0 && full_level_loops + measure + warmup >= full_needed && meas.is_none() {
             let o = SimOptions {
@@ -477,20 +511,39 @@ pub fn run_test(
         }
         loops_at_level += 1;
         let ce = eq.control_avg().expect("set by update").to_vec();
-        let errs: Vec<f64> = ce.iter().zip(&r_level).map(|(c, r)| db_power(c / r)).collect();
+        let errs: Vec<f64> = ce
+            .iter()
+            .zip(&r_level)
+            .map(|(c, r)| db_power(c / r))
+            .collect();
         let error_max_db = errs.iter().fold(0.0f64, |m, e| m.max(e.abs()));
         let error_rms_db = (errs.iter().map(|e| e * e).sum::<f64>() / lines as f64).sqrt();
-        let lines_out_alarm = errs.iter().zip(&alarm).filter(|(e, a)| e.abs() > **a).count();
-        let lines_out_abort = errs.iter().zip(&abort).filter(|(e, a)| e.abs() > **a).count();
+        let lines_out_alarm = errs
+            .iter()
+            .zip(&alarm)
+            .filter(|(e, a)| e.abs() > **a)
+            .count();
+        let lines_out_abort = errs
+            .iter()
+            .zip(&abort)
+            .filter(|(e, a)| e.abs() > **a)
+            .count();
         let control_grms = (ce.iter().sum::<f64>() * df).sqrt();
         let (drive_rms, drive_peak, force_rms, stroke) = figures(&mut chain, &drive_buf);
         let mut alarms = Vec::new();
         let checks = loops_at_level > 1 && !opts.open_loop;
         if checks && lines_out_alarm >= spec.alarm_lines {
-            alarms.push(format!("{lines_out_alarm} lines outside the ±{:.1} dB alarm band", spec.alarm_db[0]));
+            alarms.push(format!(
+                "{lines_out_alarm} lines outside the ±{:.1} dB alarm band",
+                spec.alarm_db[0]
+            ));
         }
         if control_grms > spec.grms_alarm {
-            alarms.push(format!("control {:.3} Grms above the {:.2} Grms alarm", control_grms / G, spec.grms_alarm / G));
+            alarms.push(format!(
+                "control {:.3} Grms above the {:.2} Grms alarm",
+                control_grms / G,
+                spec.grms_alarm / G
+            ));
         }
         let rec = LoopRecord {
             index,
@@ -518,19 +571,46 @@ pub fn run_test(
         let at = format!("in loop {index} at {level_db:+.1} dB");
         // Limits: always.
         let limit_abort = if drive_rms > lim.drive_rms {
-            Some(format!("drive limit: armature acceleration {:.2} g rms exceeds the {:.2} g rms drive limit {at}", drive_rms / G, lim.drive_rms / G))
+            Some(format!(
+                "drive limit: armature acceleration {:.2} g rms exceeds the {:.2} g rms drive limit {at}",
+                drive_rms / G,
+                lim.drive_rms / G
+            ))
         } else if drive_peak > lim.drive_peak {
-            Some(format!("drive limit: armature acceleration peak {:.2} g exceeds the {:.2} g peak limit {at}", drive_peak / G, lim.drive_peak / G))
+            Some(format!(
+                "drive limit: armature acceleration peak {:.2} g exceeds the {:.2} g peak limit {at}",
+                drive_peak / G,
+                lim.drive_peak / G
+            ))
         } else if force_rms > lim.force_rms {
-            Some(format!("shaker force {:.0} lbf rms exceeds the {:.0} lbf rms random rating {at}", force_rms / LBF, lim.force_rms / LBF))
+            Some(format!(
+                "shaker force {:.0} lbf rms exceeds the {:.0} lbf rms random rating {at}",
+                force_rms / LBF,
+                lim.force_rms / LBF
+            ))
         } else if 3.0 * force_rms > lim.force_peak {
-            Some(format!("shaker force 3σ {:.0} lbf exceeds the {:.0} lbf sine peak rating {at}", 3.0 * force_rms / LBF, lim.force_peak / LBF))
+            Some(format!(
+                "shaker force 3σ {:.0} lbf exceeds the {:.0} lbf sine peak rating {at}",
+                3.0 * force_rms / LBF,
+                lim.force_peak / LBF
+            ))
         } else if stroke > lim.stroke_pp {
-            Some(format!("stroke {:.3} in pk-pk exceeds the {:.2} in limit {at}", stroke / INCH, lim.stroke_pp / INCH))
+            Some(format!(
+                "stroke {:.3} in pk-pk exceeds the {:.2} in limit {at}",
+                stroke / INCH,
+                lim.stroke_pp / INCH
+            ))
         } else if checks && lines_out_abort >= spec.abort_lines {
-            Some(format!("abort band: {lines_out_abort} lines outside ±{:.1} dB (limit {} lines) {at}", spec.abort_db[0], spec.abort_lines))
+            Some(format!(
+                "abort band: {lines_out_abort} lines outside ±{:.1} dB (limit {} lines) {at}",
+                spec.abort_db[0], spec.abort_lines
+            ))
         } else if control_grms > spec.grms_abort && !opts.open_loop {
-            Some(format!("control {:.3} Grms exceeds the {:.2} Grms abort level {at}", control_grms / G, spec.grms_abort / G))
+            Some(format!(
+                "control {:.3} Grms exceeds the {:.2} Grms abort level {at}",
+                control_grms / G,
+                spec.grms_abort / G
+            ))
         } else {
             None
         };
@@ -549,7 +629,9 @@ pub fn run_test(
             if full_level_loops >= full_needed {
                 break;
             }
-        } else if in_tol || (spec.max_loops_per_level > 0 && loops_at_level >= spec.max_loops_per_level) {
+        } else if in_tol
+            || (spec.max_loops_per_level > 0 && loops_at_level >= spec.max_loops_per_level)
+        {
             let new = (level_db + spec.level_step_db).min(0.0);
             eq.scale_level(level(new - level_db));
             level_db = new;
@@ -571,12 +653,23 @@ pub fn run_test(
         if let Some((_, out, _)) = &meas {
             let skip = warmup * loop_len;
             if out.len() > skip + n {
-                let mut w = Welch::new(fs, &WelchParams { nperseg: n, noverlap: Some(n / 2), ..WelchParams::default() })?;
+                let mut w = Welch::new(
+                    fs,
+                    &WelchParams {
+                        nperseg: n,
+                        noverlap: Some(n / 2),
+                        ..WelchParams::default()
+                    },
+                )?;
                 frf_frequency_hz = freqs.clone();
                 let ci = model.channel_index(&spec.control[0]).expect("checked");
                 let cref = &out.accel[ci][skip..];
                 for (k, ch) in model.channels.iter().enumerate() {
-                    let est = crate::dsp::TransferEstimate::estimate(&mut w, cref, &out.accel[k][skip..])?;
+                    let est = crate::dsp::TransferEstimate::estimate(
+                        &mut w,
+                        cref,
+                        &out.accel[k][skip..],
+                    )?;
                     let mag = est.h1_magnitude();
                     let ph = est.h1_phase_deg();
                     frf.push((
@@ -592,7 +685,11 @@ pub fn run_test(
         }
     }
 
-    let last = history.last().cloned().unwrap_or(LoopSpectra { control: vec![], control_avg: vec![], drive: vec![] });
+    let last = history.last().cloned().unwrap_or(LoopSpectra {
+        control: vec![],
+        control_avg: vec![],
+        drive: vec![],
+    });
     Ok(RunResult {
         status,
         reason,
@@ -626,7 +723,9 @@ fn derive_gap(model: &Model, spec: &TestSpec, opts: &RunOptions) -> Result<f64, 
     let res = run_test(model, &lin_spec, &lin_opts, |_| {})?;
     let d: Vec<f64> = res.drive_g2hz.iter().map(|v| v * G * G).collect();
     if d.is_empty() {
-        return Err(RunError::Setup("the linear run produced no drive to size the joint gap".into()));
+        return Err(RunError::Setup(
+            "the linear run produced no drive to size the joint gap".into(),
+        ));
     }
     let fs = spec.fs();
     let n = spec.frame_len();

@@ -132,7 +132,8 @@ impl TestSpec {
         let bp = &self.breakpoints;
         let (f0, p0) = bp[0];
         let (fl, pl) = bp[bp.len() - 1];
-        let slope = |fa: f64, pa: f64, s_db: f64, f: f64| pa * 10f64.powf(s_db / 10.0 * (f / fa).log2());
+        let slope =
+            |fa: f64, pa: f64, s_db: f64, f: f64| pa * 10f64.powf(s_db / 10.0 * (f / fa).log2());
         if f <= f0 {
             return slope(f0, p0, self.initial_slope_db_oct, f);
         }
@@ -148,7 +149,10 @@ impl TestSpec {
 
     /// The reference on the control lines at full level.
     pub fn reference_lines(&self) -> Vec<f64> {
-        self.line_freqs().iter().map(|&f| self.reference_at(f)).collect()
+        self.line_freqs()
+            .iter()
+            .map(|&f| self.reference_at(f))
+            .collect()
     }
 
     /// Alarm or abort half-width at `f`, dB (linear in log f between breakpoints).
@@ -194,25 +198,57 @@ impl TestSpec {
                 let mut out = Vec::new();
                 for pt in r.get_ref() {
                     if pt.get_ref().len() != 2 {
-                        return Err(inv("a reference breakpoint is [frequency, PSD]".into(), pt.span(), "expected two values"));
+                        return Err(inv(
+                            "a reference breakpoint is [frequency, PSD]".into(),
+                            pt.span(),
+                            "expected two values",
+                        ));
                     }
-                    let f = q(&pt.get_ref()[0], Dimension::Frequency, "reference breakpoint frequency")?;
-                    let p = q(&pt.get_ref()[1], Dimension::AccelPsd, "reference breakpoint level")?;
+                    let f = q(
+                        &pt.get_ref()[0],
+                        Dimension::Frequency,
+                        "reference breakpoint frequency",
+                    )?;
+                    let p = q(
+                        &pt.get_ref()[1],
+                        Dimension::AccelPsd,
+                        "reference breakpoint level",
+                    )?;
                     if f <= 0.0 {
-                        return Err(inv(format!("reference breakpoint frequency must be positive, found {f} Hz"), pt.get_ref()[0].span(), "not positive"));
+                        return Err(inv(
+                            format!(
+                                "reference breakpoint frequency must be positive, found {f} Hz"
+                            ),
+                            pt.get_ref()[0].span(),
+                            "not positive",
+                        ));
                     }
                     if p <= 0.0 {
-                        return Err(inv(format!("reference PSD level must be positive, found {p}"), pt.get_ref()[1].span(), "zero or negative PSD"));
+                        return Err(inv(
+                            format!("reference PSD level must be positive, found {p}"),
+                            pt.get_ref()[1].span(),
+                            "zero or negative PSD",
+                        ));
                     }
                     if let Some(&(fp, _)) = out.last() {
                         if f <= fp {
-                            return Err(inv(format!("reference breakpoints must increase in frequency: {f} Hz after {fp} Hz"), pt.span(), "not increasing"));
+                            return Err(inv(
+                                format!(
+                                    "reference breakpoints must increase in frequency: {f} Hz after {fp} Hz"
+                                ),
+                                pt.span(),
+                                "not increasing",
+                            ));
                         }
                     }
                     out.push((f, p));
                 }
                 if out.is_empty() {
-                    return Err(inv("the reference has no breakpoints".into(), r.span(), "empty"));
+                    return Err(inv(
+                        "the reference has no breakpoints".into(),
+                        r.span(),
+                        "empty",
+                    ));
                 }
                 out
             }
@@ -220,16 +256,28 @@ impl TestSpec {
         let num = |v: &Option<SQ>, dim, what: &str, dflt: f64| -> Result<f64, ModelError> {
             v.as_ref().map_or(Ok(dflt), |x| q(x, dim, what))
         };
-        let count = |v: &Option<serde_spanned::Spanned<i64>>, what: &str, dflt: i64, min: i64| -> Result<usize, ModelError> {
+        let count = |v: &Option<serde_spanned::Spanned<i64>>,
+                     what: &str,
+                     dflt: i64,
+                     min: i64|
+         -> Result<usize, ModelError> {
             match v {
                 None => Ok(dflt as usize),
                 Some(x) if *x.get_ref() >= min => Ok(*x.get_ref() as usize),
-                Some(x) => Err(inv(format!("{what} must be at least {min}, found {}", x.get_ref()), x.span(), "too small")),
+                Some(x) => Err(inv(
+                    format!("{what} must be at least {min}, found {}", x.get_ref()),
+                    x.span(),
+                    "too small",
+                )),
             }
         };
         let bandwidth_hz = num(&doc.bandwidth, Dimension::Frequency, "bandwidth", 2000.0)?;
         if bandwidth_hz <= 0.0 {
-            return Err(inv("bandwidth must be positive".into(), doc.bandwidth.as_ref().unwrap().span(), "not positive"));
+            return Err(inv(
+                "bandwidth must be positive".into(),
+                doc.bandwidth.as_ref().unwrap().span(),
+                "not positive",
+            ));
         }
         let lines = count(&doc.lines, "lines", 400, 2)?;
         let fs = 2.56 * bandwidth_hz;
@@ -237,7 +285,10 @@ impl TestSpec {
             let fmax = breakpoints.last().unwrap().0;
             if fmax > bandwidth_hz {
                 return Err(inv(
-                    format!("the reference extends to {fmax} Hz, beyond the {bandwidth_hz} Hz bandwidth (Nyquist {} Hz at fs = {fs} Hz)", fs / 2.0),
+                    format!(
+                        "the reference extends to {fmax} Hz, beyond the {bandwidth_hz} Hz bandwidth (Nyquist {} Hz at fs = {fs} Hz)",
+                        fs / 2.0
+                    ),
                     r.span(),
                     "beyond the analysis band",
                 ));
@@ -249,14 +300,28 @@ impl TestSpec {
                 Some(OneOrMany::One(x)) => vec![(q(x, Dimension::Decibel, what)?, x.span())],
                 Some(OneOrMany::Many(xs)) => {
                     if xs.get_ref().len() != breakpoints.len() {
-                        return Err(inv(format!("{what}: one value per breakpoint ({}) expected", breakpoints.len()), xs.span(), "wrong count"));
+                        return Err(inv(
+                            format!(
+                                "{what}: one value per breakpoint ({}) expected",
+                                breakpoints.len()
+                            ),
+                            xs.span(),
+                            "wrong count",
+                        ));
                     }
-                    xs.get_ref().iter().map(|x| q(x, Dimension::Decibel, what).map(|v| (v, x.span()))).collect::<Result<_, _>>()?
+                    xs.get_ref()
+                        .iter()
+                        .map(|x| q(x, Dimension::Decibel, what).map(|v| (v, x.span())))
+                        .collect::<Result<_, _>>()?
                 }
             };
             for (v, s) in &vals {
                 if *v <= 0.0 {
-                    return Err(inv(format!("{what} must be a positive ±dB half-width, found {v}"), s.clone(), "not positive"));
+                    return Err(inv(
+                        format!("{what} must be a positive ±dB half-width, found {v}"),
+                        s.clone(),
+                        "not positive",
+                    ));
                 }
             }
             Ok(vals.into_iter().map(|x| x.0).collect())
@@ -277,7 +342,11 @@ impl TestSpec {
                         None => 0..0,
                     },
                 };
-                return Err(inv(format!("the abort band (±{b} dB) must lie outside the alarm band (±{a} dB)"), span, "abort band inside the alarm band"));
+                return Err(inv(
+                    format!("the abort band (±{b} dB) must lie outside the alarm band (±{a} dB)"),
+                    span,
+                    "abort band inside the alarm band",
+                ));
             }
         }
         let mut control = vec!["8".to_string()];
@@ -288,7 +357,12 @@ impl TestSpec {
                     return Err(ModelError::UnknownNode {
                         name: ch.get_ref().clone(),
                         context: "the control channels (no such channel)".into(),
-                        known: model.channels.iter().map(|c| c.name.clone()).collect::<Vec<_>>().join(", "),
+                        known: model
+                            .channels
+                            .iter()
+                            .map(|c| c.name.clone())
+                            .collect::<Vec<_>>()
+                            .join(", "),
                         span: sp(ch.span()),
                     });
                 }
@@ -298,7 +372,13 @@ impl TestSpec {
                 return Err(inv("no control channel given".into(), c.span(), "empty"));
             }
         } else if model.channel_index("8").is_none() {
-            control = vec![model.channels.first().map(|c| c.name.clone()).unwrap_or_default()];
+            control = vec![
+                model
+                    .channels
+                    .first()
+                    .map(|c| c.name.clone())
+                    .unwrap_or_default(),
+            ];
         }
         let strategy = match doc.strategy.as_ref().map(|s| s.get_ref().as_str()) {
             None => {
@@ -312,21 +392,55 @@ impl TestSpec {
             Some("average") => Strategy::Average,
             Some("maximum") | Some("extremal") => Strategy::Maximum,
             Some(o) => {
-                return Err(inv(format!("unknown control strategy `{o}`"), doc.strategy.as_ref().unwrap().span(), "expected single, average or maximum"));
+                return Err(inv(
+                    format!("unknown control strategy `{o}`"),
+                    doc.strategy.as_ref().unwrap().span(),
+                    "expected single, average or maximum",
+                ));
             }
         };
         let df = bandwidth_hz / lines as f64;
         let drive_filter = match &doc.drive_filter {
             Some(d) if d.enabled == Some(false) => None,
             d => {
-                let order = d.as_ref().map_or(Ok(4), |d| count(&d.order, "drive filter order", 4, 1))?;
-                let low = d.as_ref().map_or(Ok(0.5 * df), |d| num(&d.low, Dimension::Frequency, "drive filter low corner", 0.5 * df))?;
-                let high = d.as_ref().map_or(Ok(1.2 * bandwidth_hz), |d| num(&d.high, Dimension::Frequency, "drive filter high corner", 1.2 * bandwidth_hz))?;
+                let order = d
+                    .as_ref()
+                    .map_or(Ok(4), |d| count(&d.order, "drive filter order", 4, 1))?;
+                let low = d.as_ref().map_or(Ok(0.5 * df), |d| {
+                    num(
+                        &d.low,
+                        Dimension::Frequency,
+                        "drive filter low corner",
+                        0.5 * df,
+                    )
+                })?;
+                let high = d.as_ref().map_or(Ok(1.2 * bandwidth_hz), |d| {
+                    num(
+                        &d.high,
+                        Dimension::Frequency,
+                        "drive filter high corner",
+                        1.2 * bandwidth_hz,
+                    )
+                })?;
                 if !(0.0 < low && low < high && high < fs / 2.0) {
-                    let span = d.as_ref().and_then(|d| d.high.as_ref().or(d.low.as_ref())).map_or(0..0, |x| x.span());
-                    return Err(inv(format!("drive filter corners must satisfy 0 < low < high < Nyquist ({} Hz); found {low} and {high} Hz", fs / 2.0), span, "bad corners"));
+                    let span = d
+                        .as_ref()
+                        .and_then(|d| d.high.as_ref().or(d.low.as_ref()))
+                        .map_or(0..0, |x| x.span());
+                    return Err(inv(
+                        format!(
+                            "drive filter corners must satisfy 0 < low < high < Nyquist ({} Hz); found {low} and {high} Hz",
+                            fs / 2.0
+                        ),
+                        span,
+                        "bad corners",
+                    ));
                 }
-                Some(DriveFilter { order, low_hz: low, high_hz: high })
+                Some(DriveFilter {
+                    order,
+                    low_hz: low,
+                    high_hz: high,
+                })
             }
         };
         let shaker = &model.shaker;
@@ -335,14 +449,34 @@ impl TestSpec {
             Some(a) => match a.get_ref().to_ascii_uppercase().as_str() {
                 "TA130" => (8000.0 * LBF, 11000.0 * LBF),
                 "TA360" => (15500.0 * LBF, 16000.0 * LBF),
-                o => return Err(inv(format!("unknown amplifier `{o}`"), a.span(), "expected TA130 or TA360")),
+                o => {
+                    return Err(inv(
+                        format!("unknown amplifier `{o}`"),
+                        a.span(),
+                        "expected TA130 or TA360",
+                    ));
+                }
             },
         };
         let total = model.total_mass();
         let default_rms = force_rms / total;
         let limits = Limits {
-            drive_rms: doc.limits.as_ref().map_or(Ok(default_rms), |l| num(&l.drive_rms, Dimension::Acceleration, "drive rms limit", default_rms))?,
-            drive_peak: doc.limits.as_ref().map_or(Ok(3.0 * default_rms), |l| num(&l.drive_peak, Dimension::Acceleration, "drive peak limit", 3.0 * default_rms))?,
+            drive_rms: doc.limits.as_ref().map_or(Ok(default_rms), |l| {
+                num(
+                    &l.drive_rms,
+                    Dimension::Acceleration,
+                    "drive rms limit",
+                    default_rms,
+                )
+            })?,
+            drive_peak: doc.limits.as_ref().map_or(Ok(3.0 * default_rms), |l| {
+                num(
+                    &l.drive_peak,
+                    Dimension::Acceleration,
+                    "drive peak limit",
+                    3.0 * default_rms,
+                )
+            })?,
             force_rms,
             force_peak,
             stroke_pp: Shaker::default().stroke_pp.min(shaker.stroke_pp),
@@ -350,19 +484,41 @@ impl TestSpec {
         let start_level_db = num(&doc.start_level, Dimension::Decibel, "start level", -12.0)?;
         let level_step_db = num(&doc.level_step, Dimension::Decibel, "level step", 3.0)?;
         if start_level_db > 0.0 {
-            return Err(inv("the start level must be at or below full level (≤ 0 dB)".into(), doc.start_level.as_ref().unwrap().span(), "above full level"));
+            return Err(inv(
+                "the start level must be at or below full level (≤ 0 dB)".into(),
+                doc.start_level.as_ref().unwrap().span(),
+                "above full level",
+            ));
         }
         if level_step_db <= 0.0 && start_level_db < 0.0 {
-            return Err(inv("the level step must be positive".into(), doc.level_step.as_ref().map_or(0..0, |x| x.span()), "not positive"));
+            return Err(inv(
+                "the level step must be positive".into(),
+                doc.level_step.as_ref().map_or(0..0, |x| x.span()),
+                "not positive",
+            ));
         }
         let duration_s = num(&doc.duration, Dimension::Time, "test duration", 300.0)?;
         if duration_s <= 0.0 {
-            return Err(inv("the test duration must be positive".into(), doc.duration.as_ref().unwrap().span(), "not positive"));
+            return Err(inv(
+                "the test duration must be positive".into(),
+                doc.duration.as_ref().unwrap().span(),
+                "not positive",
+            ));
         }
         let spec = TestSpec {
             breakpoints,
-            initial_slope_db_oct: num(&doc.initial_slope, Dimension::DbPerOctave, "initial slope", 0.0)?,
-            final_slope_db_oct: num(&doc.final_slope, Dimension::DbPerOctave, "final slope", -70.0)?,
+            initial_slope_db_oct: num(
+                &doc.initial_slope,
+                Dimension::DbPerOctave,
+                "initial slope",
+                0.0,
+            )?,
+            final_slope_db_oct: num(
+                &doc.final_slope,
+                Dimension::DbPerOctave,
+                "final slope",
+                -70.0,
+            )?,
             bandwidth_hz,
             lines,
             frames_per_loop: count(&doc.frames_per_loop, "frames per loop", 4, 1)?,
@@ -371,8 +527,18 @@ impl TestSpec {
             abort_db,
             alarm_lines: count(&doc.alarm_lines, "alarm lines", 10, 1)?,
             abort_lines: count(&doc.abort_lines, "abort lines", 20, 1)?,
-            grms_alarm: num(&doc.grms_alarm, Dimension::Acceleration, "Grms alarm", 3.0 * G)?,
-            grms_abort: num(&doc.grms_abort, Dimension::Acceleration, "Grms abort", 4.0 * G)?,
+            grms_alarm: num(
+                &doc.grms_alarm,
+                Dimension::Acceleration,
+                "Grms alarm",
+                3.0 * G,
+            )?,
+            grms_abort: num(
+                &doc.grms_abort,
+                Dimension::Acceleration,
+                "Grms abort",
+                4.0 * G,
+            )?,
             start_level_db,
             level_step_db,
             duration_s,

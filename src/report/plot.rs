@@ -6,8 +6,8 @@
 //! whole decades (labelled `1`, `10`, `100`, … or `1e-6`) and light lines at 2…9 × each decade.
 //! Points that cannot be drawn (non-finite, or ≤ 0 on a log axis) are skipped.
 
-use std::path::{Path, PathBuf};
 use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, ValueFormatter};
 use plotters::prelude::*;
