@@ -39,7 +39,10 @@ pub struct Limits {
     /// Drive (armature acceleration) rms limit, m/s². Default: rated random force / total
     /// moving mass (8,000 lbf / 544 lb ≈ 14.7 g for the default model).
     pub drive_rms: f64,
-    /// Drive peak limit, m/s². Default: 3 × the rms limit (a 3σ random peak at the rating).
+    /// Drive peak limit (largest |a| in a loop), m/s². Default: 5 × the rms limit. The sample peak
+    /// of Gaussian noise grows with the record (4σ is common in a 4,096-sample loop), so a 3σ
+    /// limit would trip on healthy drives; a drive at its rms limit exceeds 5σ in a loop with
+    /// probability ≈ 2e-3.
     pub drive_peak: f64,
     /// Random force rating, N rms.
     pub force_rms: f64,
@@ -469,12 +472,12 @@ impl TestSpec {
                     default_rms,
                 )
             })?,
-            drive_peak: doc.limits.as_ref().map_or(Ok(3.0 * default_rms), |l| {
+            drive_peak: doc.limits.as_ref().map_or(Ok(5.0 * default_rms), |l| {
                 num(
                     &l.drive_peak,
                     Dimension::Acceleration,
                     "drive peak limit",
-                    3.0 * default_rms,
+                    5.0 * default_rms,
                 )
             })?,
             force_rms,
