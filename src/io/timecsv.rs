@@ -1,7 +1,7 @@
 //! Time-history CSV files: a header row of channel names, then one row per sample.
 //!
 //! Without a given sample rate the first column is time in seconds (strictly increasing and
-//! uniform: each step within 1e-6 relative of the mean step) and the other columns are
+//! uniform: each step within 1e-6 relative of the median step) and the other columns are
 //! channels; with a sample rate every column is a channel. Errors name the line and column
 //! (both 1-based) and carry the file for a miette snippet.
 
@@ -68,16 +68,16 @@ pub enum TimeCsvProblem {
         /// Previous row's time, s.
         previous: f64,
     },
-    /// A time step that differs from the mean step by more than [`TIME_STEP_TOL`] relative.
+    /// A time step that differs from the median step by more than [`TIME_STEP_TOL`] relative.
     #[error(
-        "time step {step} s differs from the mean step {mean} s by more than 1e-6 relative \
+        "time step {step} s differs from the median step {median} s by more than 1e-6 relative \
          (times must be uniform; write them with more digits, or give --fs and no time column)"
     )]
     TimeNotUniform {
         /// This step, s.
         step: f64,
-        /// Mean step, s.
-        mean: f64,
+        /// Median step, s.
+        median: f64,
     },
     /// Fewer than two rows of data (no time step).
     #[error("fewer than two data rows")]
@@ -235,21 +235,24 @@ pub fn parse_time_csv(
                     ));
                 }
             }
-            let mean = (times[nrows - 1].0 - times[0].0) / (nrows - 1) as f64;
+            // Steps are compared with the median step, so the message points at the odd one.
+            let mut steps: Vec<f64> = times.windows(2).map(|w| w[1].0 - w[0].0).collect();
+            steps.sort_by(f64::total_cmp);
+            let median = steps[steps.len() / 2];
             for w in times.windows(2) {
                 let ((prev, ..), (t, l, o, len)) = (w[0], w[1]);
                 let step = t - prev;
-                if (step - mean).abs() > TIME_STEP_TOL * mean {
+                if (step - median).abs() > TIME_STEP_TOL * median {
                     return Err(err(
                         l,
                         1,
                         o,
                         len,
-                        TimeCsvProblem::TimeNotUniform { step, mean },
+                        TimeCsvProblem::TimeNotUniform { step, median },
                     ));
                 }
             }
-            1.0 / mean
+            (nrows - 1) as f64 / (times[nrows - 1].0 - times[0].0)
         }
     };
     Ok(TimeHistory {
