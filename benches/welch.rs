@@ -34,5 +34,10 @@ fn bench_welch(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_welch);
+criterion_group! {
+    name = benches;
+    // No HTML plots: criterion's plotters backend finds no system font on this machine.
+    config = Criterion::default().without_plots();
+    targets = bench_welch
+}
 criterion_main!(benches);

@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 use serde_json::Value;
 use slipsim::dsp::{
     BandType, Complex64, Detrend, DspError, PsdSynth, TransferEstimate, Welch, WelchParams, Window,
-    butter, butter::sos_response, from_psd_periodic, sosfilt, sosfilt::SosFilter,
+    butter, butter::sos_response, from_psd_periodic, psd_on_fft_grid, sosfilt, sosfilt::SosFilter,
     sosfilt::sosfiltfilt_padlen, sosfilt_zi, sosfiltfilt,
 };
 
@@ -365,7 +365,7 @@ fn naive_cross(x: &[f64], y: &[f64], fs: f64, p: &WelchParams) -> (Vec<f64>, Vec
     }
     let scale = 1.0 / (fs * w.iter().map(|v| v * v).sum::<f64>()) / nseg as f64;
     for k in 0..lines {
-        let f = if k == 0 || (n % 2 == 0 && k == n / 2) {
+        let f = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
             scale
         } else {
             2.0 * scale
@@ -639,4 +639,11 @@ fn set_psd_changes_level_without_breaking_the_stream() {
         PsdSynth::new(SYNTH_FS, &[0.0, -1.0, 0.0], SEED_A),
         Err(DspError::BadPsd { index: 1, .. })
     ));
+}
+
+#[test]
+fn psd_on_fft_grid_interpolates_linearly_and_is_zero_outside() {
+    // Lines every 8 Hz (fs 64, n 8): 0, 8, 16, 24, 32 Hz.
+    let g = psd_on_fft_grid(&[8.0, 24.0], &[1.0, 3.0], 64.0, 8);
+    assert_eq!(g, vec![0.0, 1.0, 2.0, 3.0, 0.0]);
 }

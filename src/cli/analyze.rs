@@ -132,12 +132,12 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
             args.nperseg
         )));
     }
-    if let Some(fs) = args.fs {
-        if !(fs.is_finite() && fs > 0.0) {
-            return Err(bad_msg(format!(
-                "--fs {fs} must be a positive number of Hz"
-            )));
-        }
+    if let Some(fs) = args.fs
+        && !(fs.is_finite() && fs > 0.0)
+    {
+        return Err(bad_msg(format!(
+            "--fs {fs} must be a positive number of Hz"
+        )));
     }
     let text = std::fs::read_to_string(&args.data)
         .map_err(|e| bad_msg(format!("{}: {e}", args.data.display())))?;

@@ -83,7 +83,7 @@ pub fn butter(order: usize, band: BandType, fs: f64) -> Result<Sos, DspError> {
             (vec![C::new(0.0, 0.0); n], p, k)
         }
         BandType::Bandpass(lo, hi) => {
-            if !(lo < hi) {
+            if lo >= hi || lo.is_nan() || hi.is_nan() {
                 return Err(DspError::BadBand {
                     low_hz: lo,
                     high_hz: hi,

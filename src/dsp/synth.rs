@@ -89,9 +89,9 @@ impl FrameMaker {
         let last = half_amp.len() - 1;
         self.spec[0] = Complex64::new(0.0, 0.0);
         self.spec[last] = Complex64::new(0.0, 0.0);
-        for k in 1..last {
+        for (s, &a) in self.spec[1..last].iter_mut().zip(&half_amp[1..last]) {
             let phi = 2.0 * PI * rng.random::<f64>();
-            self.spec[k] = Complex64::from_polar(half_amp[k], phi);
+            *s = Complex64::from_polar(a, phi);
         }
         self.ifft
             .process_with_scratch(&mut self.spec, out, &mut self.scratch)
@@ -259,13 +259,8 @@ pub fn psd_on_fft_grid(freq_hz: &[f64], psd: &[f64], fs: f64, n: usize) -> Vec<f
             let f = k as f64 * df;
             match freq_hz.iter().position(|&x| x >= f) {
                 None => 0.0,
-                Some(0) => {
-                    if f == freq_hz[0] {
-                        psd[0]
-                    } else {
-                        0.0
-                    }
-                }
+                Some(0) if f == freq_hz[0] => psd[0],
+                Some(0) => 0.0,
                 Some(i) => {
                     let t = (f - freq_hz[i - 1]) / (freq_hz[i] - freq_hz[i - 1]);
                     psd[i - 1] + t * (psd[i] - psd[i - 1])

@@ -267,7 +267,7 @@ impl Welch {
 
     /// The Nyquist line (not doubled) exists only for even `nperseg`.
     fn nyquist_line(&self) -> Option<usize> {
-        (self.nperseg % 2 == 0).then_some(self.nperseg / 2)
+        self.nperseg.is_multiple_of(2).then_some(self.nperseg / 2)
     }
 }
 

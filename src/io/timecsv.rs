@@ -126,6 +126,7 @@ fn fields(line: &str, line_offset: usize) -> Vec<Field<'_>> {
 /// Parse time-history CSV text. `file` names the source in messages; `fs`: the sample rate
 /// (Hz) when the file has no time column (then every column is a channel). Blank lines are
 /// skipped.
+#[allow(clippy::result_large_err)] // the error carries the file for miette; it is built once per run
 pub fn parse_time_csv(
     text: &str,
     file: &str,
