@@ -7,6 +7,6 @@
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
 #![warn(missing_docs)]
 
-pub mod units;
 pub mod cli;
 pub mod io;
+pub mod units;

@@ -852,22 +852,30 @@ fn read_ascii(
     // Never trust the declared count for the allocation: at least 2 bytes per value on a line.
     let mut values = Vec::with_capacity(total.min(cur.buf.len() / 2 + 1));
     while values.len() < total {
-        let truncated = |line| Uff58Error::TruncatedData {
+        let truncated = |line, found| Uff58Error::TruncatedData {
             line,
             record7_line: r7,
             declared: npts,
             expected: total,
-            found: values.len(),
+            found,
             unit: "values",
         };
         let (no, l) = match cur.next_line() {
-            None => return Err(truncated(cur.line)),
-            Some((no, l)) if is_delimiter(l) => return Err(truncated(no)),
+            None => return Err(truncated(cur.line, values.len())),
+            Some((no, l)) if is_delimiter(l) => return Err(truncated(no, values.len())),
             Some(x) => x,
         };
         let need = (total - values.len()).min(pattern.len());
         let mut col = 1;
         for &w in &pattern[..need] {
+            // A line that stops early, just before the closing -1 or the end of the file: the
+            // data are shorter than record 7 says. Elsewhere it is a format error.
+            if is_blank(cols(l, col, l.len().max(col))) {
+                let rest = &cur.buf[cur.pos..];
+                if rest.is_empty() || rest.split(|&b| b == b'\n').next().is_some_and(is_delimiter) {
+                    return Err(truncated(no, values.len()));
+                }
+            }
             values.push(FieldAt::new(l, no, 12, name, col, col + w - 1).real()?);
             col += w;
         }

@@ -114,12 +114,18 @@ def goldens():
             back = [back]
         recs = []
         for b in back:
-            r = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in b.items()
-                 if k not in ("x", "data")}
-            r["x"] = [float(v) for v in b["x"]]
+            # Floats as repr() strings: exact in any JSON reader (Rust parses them with
+            # str::parse, which rounds correctly).
+            r = {}
+            for k, v in b.items():
+                if k in ("x", "data"):
+                    continue
+                v = v.item() if isinstance(v, np.generic) else v
+                r[k] = repr(v) if isinstance(v, float) else v
+            r["x"] = [repr(float(v)) for v in b["x"]]
             d = np.asarray(b["data"])
-            r["re"] = [float(v) for v in d.real]
-            r["im"] = [float(v) for v in d.imag] if np.iscomplexobj(d) else None
+            r["re"] = [repr(float(v)) for v in d.real]
+            r["im"] = [repr(float(v)) for v in d.imag] if np.iscomplexobj(d) else None
             recs.append(r)
         expected[name] = recs
         print(f"wrote {name}: {len(recs)} dataset(s)")
