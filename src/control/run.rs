@@ -54,6 +54,13 @@ pub struct RunOptions {
     pub pretest_loops: usize,
     /// Pre-test level below the start level, dB. Default 6.
     pub pretest_below_db: f64,
+    /// The plant runs at `oversample` × fs with the drive synthesized there (band-limited to the
+    /// control lines) and its outputs pass an anti-alias filter (8th-order Butterworth low-pass
+    /// at 1.2 × bandwidth) before decimation to fs, as the analyzer's DAC and ADC would. At 1
+    /// (the plant sampled at the analyzer's 2.56 × bandwidth) the first-order-hold images at
+    /// fs − f fold back onto f and bias H1 by up to ≈ 1.3 dB near 1170 Hz on channel 1 of the
+    /// default; at 2 the bias is below 0.1 dB. Default 2.
+    pub oversample: usize,
 }
 
 impl Default for RunOptions {
@@ -67,6 +74,7 @@ impl Default for RunOptions {
             equalize_timeout_loops: 64,
             pretest_loops: 4,
             pretest_below_db: 6.0,
+            oversample: 2,
         }
     }
 }
@@ -198,6 +206,15 @@ struct Chain {
     fs: f64,
     n: usize,
     lines: usize,
+    /// Oversampling factor of the plant.
+    r: usize,
+    /// Anti-alias filters, one per plant output (accelerations, then force).
+    aa: Vec<SosFilter>,
+    /// Decimated, anti-alias-filtered outputs at fs: accelerations then force.
+    dec: Vec<Vec<f64>>,
+    /// Welch at the plant rate (drive spectrum).
+    welch_sim: Welch,
+    scratch_sim: Vec<f64>,
     synth: PsdSynth,
     synthesis: Synthesis,
     seed_counter: u64,
@@ -210,9 +227,9 @@ struct Chain {
 }
 
 impl Chain {
-    /// The FFT-grid PSD (N/2 + 1 values) of a drive given on the control lines.
+    /// The FFT-grid PSD (rN/2 + 1 values at r·fs) of a drive given on the control lines.
     fn grid(&self, d: &[f64]) -> Vec<f64> {
-        let mut g = vec![0.0; self.n / 2 + 1];
+        let mut g = vec![0.0; self.r * self.n / 2 + 1];
         g[1..=self.lines].copy_from_slice(d);
         g
     }
@@ -250,7 +267,17 @@ impl Chain {
             f.process_in_place(drive);
         }
         self.out.clear();
-        self.plant.advance(drive, &mut self.out)
+        self.plant.advance(drive, &mut self.out)?;
+        decimate(&mut self.aa, &self.out, self.r, &mut self.dec);
+        Ok(())
+    }
+
+    /// Welch PSD of the drive (at the plant rate) on the control lines.
+    fn drive_psd(&mut self, x: &[f64]) -> Vec<f64> {
+        self.welch_sim
+            .psd_into(x, &mut self.scratch_sim)
+            .expect("loop holds whole frames");
+        self.scratch_sim[1..=self.lines].to_vec()
     }
 
     /// Welch PSD of `x` on the control lines ((unit)²/Hz).
@@ -260,6 +287,24 @@ impl Chain {
             .expect("loop holds whole frames");
         self.scratch[1..=self.lines].to_vec()
     }
+}
+
+/// Anti-alias filter every output of `out` (accelerations, then force) and keep every r-th sample.
+fn decimate(aa: &mut [SosFilter], out: &SimOutput, r: usize, dec: &mut Vec<Vec<f64>>) {
+    let series = out.accel.iter().chain(std::iter::once(&out.force));
+    dec.resize(aa.len(), Vec::new());
+    for ((f, x), d) in aa.iter_mut().zip(series).zip(dec.iter_mut()) {
+        let mut y = x.clone();
+        f.process_in_place(&mut y);
+        d.clear();
+        d.extend(y.iter().step_by(r));
+    }
+}
+
+/// Anti-alias low-pass for decimating the plant's outputs: 8th-order Butterworth at 1.2 ×
+/// bandwidth (below the analyzer's Nyquist of 1.28 × bandwidth).
+fn aa_filter(spec: &TestSpec, fs_sim: f64) -> Result<crate::dsp::Sos, crate::dsp::DspError> {
+    butter(8, BandType::Lowpass(1.2 * spec.bandwidth_hz), fs_sim)
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -292,9 +337,11 @@ pub fn run_test(
     let fs = spec.fs();
     let n = spec.frame_len();
     let lines = spec.lines;
-    let loop_len = n * spec.frames_per_loop;
+    let r = opts.oversample.max(1);
+    let fs_sim = fs * r as f64;
+    let loop_len = n * spec.frames_per_loop * r;
     let sim_opts = SimOptions {
-        fs,
+        fs: fs_sim,
         integrator: opts.integrator,
         joint: match joint_gap_m {
             None => JointKind::Linear,
@@ -324,11 +371,25 @@ pub fn run_test(
             ..WelchParams::default()
         },
     )?;
+    let aa = aa_filter(spec, fs_sim)?;
+    let welch_sim = Welch::new(
+        fs_sim,
+        &WelchParams {
+            nperseg: n * r,
+            noverlap: Some(0),
+            ..WelchParams::default()
+        },
+    )?;
     let mut chain = Chain {
         fs,
         n,
         lines,
-        synth: PsdSynth::new(fs, &vec![0.0; n / 2 + 1], opts.seed)?,
+        r,
+        aa: (0..=control.len()).map(|_| SosFilter::new(&aa)).collect(),
+        dec: Vec::new(),
+        welch_sim,
+        scratch_sim: vec![0.0; n * r / 2 + 1],
+        synth: PsdSynth::new(fs_sim, &vec![0.0; n * r / 2 + 1], opts.seed)?,
         synthesis: opts.synthesis,
         seed_counter: 0,
         seed: opts.seed,
@@ -361,9 +422,7 @@ pub fn run_test(
 
     // Control spectrum of a loop from the plant outputs.
     let control_psd = |chain: &mut Chain| -> Vec<f64> {
-        let outs: Vec<Vec<f64>> = (0..control.len())
-            .map(|i| chain.out.accel[i].clone())
-            .collect();
+        let outs: Vec<Vec<f64>> = (0..control.len()).map(|i| chain.dec[i].clone()).collect();
         let mut c = chain.lines_psd(&outs[0]);
         for o in &outs[1..] {
             let ci = chain.lines_psd(o);
@@ -386,7 +445,7 @@ pub fn run_test(
         let drive_rms = rms(drive);
         let drive_peak = drive.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let force_rms = rms(&chain.out.force);
-        let dpsd = chain.lines_psd(drive);
+        let dpsd = chain.drive_psd(drive);
         let var_disp: f64 = dpsd
             .iter()
             .zip(&freqs)
@@ -417,7 +476,7 @@ pub fn run_test(
                     level_db: pre_db,
                     source: e,
                 })?;
-            sim_seconds += loop_len as f64 / fs;
+            sim_seconds += loop_len as f64 / fs_sim;
             let c = control_psd(&mut chain);
             for (a, b) in acc.iter_mut().zip(&c) {
                 *a += b;
@@ -468,7 +527,7 @@ pub fn run_test(
     // Second plant with every channel, fed the same drive over the last loops at full level.
     let measure = spec.measure_loops.min(full_needed);
     let warmup = 2usize;
-    let mut meas: Option<(Box<dyn Plant>, SimOutput, Vec<f64>)> = None;
+    let mut meas: Option<(Box<dyn Plant>, SimOutput, Vec<SosFilter>, Vec<Vec<f64>>)> = None;
     let all_nodes: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
 
     loop {
@@ -482,7 +541,7 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-        sim_seconds += loop_len as f64 / fs;
+        sim_seconds += loop_len as f64 / fs_sim;
         if level_db >= 0.0 && full_level_loops + measure + warmup >= full_needed && meas.is_none() {
             let o = SimOptions {
                 outputs: all_nodes.clone(),
@@ -493,15 +552,26 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-            meas = Some((pl, SimOutput::for_options(&o), Vec::new()));
+            let filters = (0..=all_nodes.len()).map(|_| SosFilter::new(&aa)).collect();
+            meas = Some((
+                pl,
+                SimOutput::for_options(&o),
+                filters,
+                vec![Vec::new(); all_nodes.len() + 1],
+            ));
         }
-        if let Some((pl, out, drives)) = &mut meas {
+        if let Some((pl, out, filters, acc)) = &mut meas {
+            out.clear();
             pl.advance(&drive_buf, out).map_err(|e| RunError::Sim {
                 loop_index: index,
                 level_db,
                 source: e,
             })?;
-            drives.extend_from_slice(&drive_buf);
+            let mut dec = Vec::new();
+            decimate(filters, out, r, &mut dec);
+            for (a, d) in acc.iter_mut().zip(dec) {
+                a.extend(d);
+            }
         }
         let c = control_psd(&mut chain);
         if opts.open_loop {
@@ -650,9 +720,9 @@ pub fn run_test(
     let mut frf = Vec::new();
     let mut frf_frequency_hz = Vec::new();
     if status == Status::Complete {
-        if let Some((_, out, _)) = &meas {
-            let skip = warmup * loop_len;
-            if out.len() > skip + n {
+        if let Some((_, _, _, acc)) = &meas {
+            let skip = warmup * loop_len / r;
+            if acc[0].len() > skip + n {
                 let mut w = Welch::new(
                     fs,
                     &WelchParams {
@@ -663,13 +733,10 @@ pub fn run_test(
                 )?;
                 frf_frequency_hz = freqs.clone();
                 let ci = model.channel_index(&spec.control[0]).expect("checked");
-                let cref = &out.accel[ci][skip..];
+                let cref = &acc[ci][skip..];
                 for (k, ch) in model.channels.iter().enumerate() {
-                    let est = crate::dsp::TransferEstimate::estimate(
-                        &mut w,
-                        cref,
-                        &out.accel[k][skip..],
-                    )?;
+                    let est =
+                        crate::dsp::TransferEstimate::estimate(&mut w, cref, &acc[k][skip..])?;
                     let mag = est.h1_magnitude();
                     let ph = est.h1_phase_deg();
                     frf.push((
@@ -727,8 +794,9 @@ fn derive_gap(model: &Model, spec: &TestSpec, opts: &RunOptions) -> Result<f64, 
             "the linear run produced no drive to size the joint gap".into(),
         ));
     }
-    let fs = spec.fs();
-    let n = spec.frame_len();
+    let r = opts.oversample.max(1);
+    let fs = spec.fs() * r as f64;
+    let n = spec.frame_len() * r;
     let mut grid = vec![0.0; n / 2 + 1];
     grid[1..=spec.lines].copy_from_slice(&d);
     let mut s = PsdSynth::new(fs, &grid, opts.seed)?;

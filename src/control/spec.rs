@@ -6,7 +6,7 @@ use std::ops::Range;
 use serde::Serialize;
 
 use crate::model::build::{ModelError, q, sp};
-use crate::model::file::{OneOrMany, SQ, TestDoc};
+use crate::model::file::{OneOrMany, Quantity, QuantityOrList, SQ, TestDoc};
 use crate::model::{Model, Shaker};
 use crate::units::{Dimension, G, LBF};
 
@@ -298,36 +298,40 @@ impl TestSpec {
             }
         }
         let band = |v: &Option<OneOrMany>, what: &str, dflt: f64| -> Result<Vec<f64>, ModelError> {
-            let vals: Vec<(f64, Range<usize>)> = match v {
-                None => return Ok(vec![dflt]),
-                Some(OneOrMany::One(x)) => vec![(q(x, Dimension::Decibel, what)?, x.span())],
-                Some(OneOrMany::Many(xs)) => {
-                    if xs.get_ref().len() != breakpoints.len() {
+            let Some(v) = v else { return Ok(vec![dflt]) };
+            let items: Vec<Quantity> = match v.get_ref() {
+                QuantityOrList::One(x) => vec![x.clone()],
+                QuantityOrList::Many(xs) => {
+                    if xs.len() != breakpoints.len() {
                         return Err(inv(
                             format!(
                                 "{what}: one value per breakpoint ({}) expected",
                                 breakpoints.len()
                             ),
-                            xs.span(),
+                            v.span(),
                             "wrong count",
                         ));
                     }
-                    xs.get_ref()
-                        .iter()
-                        .map(|x| q(x, Dimension::Decibel, what).map(|v| (v, x.span())))
-                        .collect::<Result<_, _>>()?
+                    xs.clone()
                 }
             };
-            for (v, s) in &vals {
-                if *v <= 0.0 {
+            let mut vals = Vec::new();
+            for x in items {
+                let val = q(
+                    &serde_spanned::Spanned::new(v.span(), x),
+                    Dimension::Decibel,
+                    what,
+                )?;
+                if val <= 0.0 {
                     return Err(inv(
-                        format!("{what} must be a positive ±dB half-width, found {v}"),
-                        s.clone(),
+                        format!("{what} must be a positive ±dB half-width, found {val}"),
+                        v.span(),
                         "not positive",
                     ));
                 }
+                vals.push(val);
             }
-            Ok(vals.into_iter().map(|x| x.0).collect())
+            Ok(vals)
         };
         let alarm_db = band(&doc.alarm, "alarm band", 3.0)?;
         let abort_db = band(&doc.abort, "abort band", 6.0)?;
@@ -336,15 +340,11 @@ impl TestSpec {
             let a = alarm_db[i.min(alarm_db.len() - 1)];
             let b = abort_db[i.min(abort_db.len() - 1)];
             if b <= a {
-                let span = match &doc.abort {
-                    Some(OneOrMany::One(x)) => x.span(),
-                    Some(OneOrMany::Many(xs)) => xs.span(),
-                    None => match &doc.alarm {
-                        Some(OneOrMany::One(x)) => x.span(),
-                        Some(OneOrMany::Many(xs)) => xs.span(),
-                        None => 0..0,
-                    },
-                };
+                let span = doc
+                    .abort
+                    .as_ref()
+                    .or(doc.alarm.as_ref())
+                    .map_or(0..0, |x| x.span());
                 return Err(inv(
                     format!("the abort band (±{b} dB) must lie outside the alarm band (±{a} dB)"),
                     span,

@@ -53,15 +53,18 @@ pub struct FileDoc {
     pub test: Option<TestDoc>,
 }
 
-/// A number or a list of numbers (per breakpoint).
+/// A quantity or a list of quantities (per breakpoint), with the span of the whole value.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(untagged)]
-pub enum OneOrMany {
+pub enum QuantityOrList {
     /// One value for every breakpoint.
-    One(SQ),
+    One(Quantity),
     /// One value per breakpoint.
-    Many(Spanned<Vec<SQ>>),
+    Many(Vec<Quantity>),
 }
+
+/// `alarm = "3 dB"` or `alarm = ["3 dB", "4 dB", …]`.
+pub type OneOrMany = Spanned<QuantityOrList>;
 
 /// `[test]`: the random vibration test (thesis Table 4.4). Every field is optional; the defaults
 /// are Table 4.4's.
