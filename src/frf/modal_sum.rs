@@ -26,7 +26,7 @@ pub struct ModalSum {
     /// Poles λ_r, rad/s (all modes, including the dropped ones; for reporting).
     all_poles: Vec<c64>,
     /// Poles of the kept modes.
-    poles: Vec<c64>,
+    kept_poles: Vec<c64>,
     /// φ_rᵀk₁ / a_r.
     alpha: Vec<c64>,
     /// φ_rᵀc₁ / a_r.
@@ -55,7 +55,7 @@ impl ModalSum {
         if nf == 0 {
             return Some(ModalSum {
                 all_poles: vec![],
-                poles: vec![],
+                kept_poles: vec![],
                 alpha: vec![],
                 beta: vec![],
                 shapes: vec![],
@@ -89,7 +89,7 @@ impl ModalSum {
         let c1n = s.c1.iter().map(|v| v * v).sum::<f64>().sqrt();
         let mut out = ModalSum {
             all_poles: (0..2 * nf).map(|r| lam[r]).collect(),
-            poles: vec![],
+            kept_poles: vec![],
             alpha: vec![],
             beta: vec![],
             shapes: vec![],
@@ -109,7 +109,8 @@ impl ModalSum {
                 ar += u[i] * (u[i] * (2.0 * l) + cu);
             }
             let un = u.iter().map(|v| v.norm_sqr()).sum::<f64>();
-            if !(ar.norm() > 1e-12 * un * (l.norm() + omega)) {
+            let thr = 1e-12 * un * (l.norm() + omega);
+            if ar.norm().is_nan() || ar.norm() <= thr {
                 return None;
             }
             let phi: Vec<c64> = (0..nf).map(|i| u[i] * sc[i]).collect();
@@ -119,7 +120,7 @@ impl ModalSum {
             if pk.norm() <= 1e-13 * pn * k1n && pc.norm() <= 1e-13 * pn * c1n {
                 continue; // not excited by the base drive
             }
-            out.poles.push(l);
+            out.kept_poles.push(l);
             out.alpha.push(pk / ar);
             out.beta.push(pc / ar);
             let mut row = vec![c64::new(0.0, 0.0); n_nodes];
@@ -141,7 +142,7 @@ impl ModalSum {
         let iw = c64::new(0.0, 2.0 * PI * f_hz);
         out.copy_from_slice(&self.base);
         for (r, shape) in self.shapes.chunks_exact(self.n_nodes).enumerate() {
-            let coef = (self.alpha[r] + iw * self.beta[r]) / (iw - self.poles[r]);
+            let coef = (self.alpha[r] + iw * self.beta[r]) / (iw - self.kept_poles[r]);
             for (o, &p) in out.iter_mut().zip(shape) {
                 *o += p * coef;
             }

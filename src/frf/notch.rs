@@ -116,7 +116,7 @@ pub fn channel_notches(
     let mut k = 1;
     while k + 1 < n {
         // Interior local minimum, allowing a flat bottom: m[k-1] > m[k] == … == m[j] < m[j+1].
-        if !(m[k] < m[k - 1]) {
+        if m[k].is_nan() || m[k] >= m[k - 1] {
             k += 1;
             continue;
         }
@@ -124,7 +124,7 @@ pub fn channel_notches(
         while j + 1 < n && m[j + 1] == m[k] {
             j += 1;
         }
-        if j + 1 >= n || !(m[j + 1] > m[j]) {
+        if j + 1 >= n || m[j + 1].is_nan() || m[j + 1] <= m[j] {
             k = j + 1;
             continue;
         }

@@ -214,7 +214,7 @@ impl FrfSolver {
             let (p, pmax) = (col..nf)
                 .map(|r| (r, a[r * cols + col].norm()))
                 .fold((col, -1.0), |b, x| if x.1 > b.1 { x } else { b });
-            if !(pmax > tiny) {
+            if pmax.is_nan() || pmax <= tiny {
                 return Err(FrfError::Singular {
                     frequency_hz: f_hz,
                     node: self.names[self.free[perm[col]]].clone(),

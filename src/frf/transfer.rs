@@ -47,7 +47,7 @@ impl Band {
                 "{a}:{b} Hz: both ends must be finite and above 0 Hz"
             ));
         }
-        if !(b > a) {
+        if b <= a {
             return bad(format!(
                 "{a}:{b} Hz: the band is reversed or empty (start must be below stop)"
             ));
@@ -162,7 +162,7 @@ impl FrfSolver {
             self.try_node_response_into(f, &mut x)?;
             let xc = x[cnode];
             let scale = x.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
-            if !(xc.norm() > 1e-14 * scale) || !xc.is_finite() {
+            if !xc.is_finite() || xc.norm() <= 1e-14 * scale {
                 return Err(FrfError::ControlAtRest {
                     channel: control.to_string(),
                     frequency_hz: f,

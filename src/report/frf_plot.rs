@@ -31,6 +31,9 @@ pub struct LogLogPlot {
     pub min_ratio: f64,
 }
 
+/// ((x0, x1), (y0, y1)) of a plot, data units.
+type AxisRanges = ((f64, f64), (f64, f64));
+
 /// Size of the rendered plots, pixels.
 pub const SIZE: (u32, u32) = (1000, 700);
 
@@ -71,7 +74,7 @@ impl LogLogPlot {
     }
 
     /// Axis ranges: x the data's span, y whole decades around the data (clipped below).
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), PlotError> {
+    fn ranges(&self) -> Result<AxisRanges, PlotError> {
         let mut fx = (f64::INFINITY, f64::NEG_INFINITY);
         let mut my = (f64::INFINITY, f64::NEG_INFINITY);
         for c in &self.curves {
@@ -82,13 +85,17 @@ impl LogLogPlot {
                 }
             }
         }
-        if !(fx.0 < fx.1) || !(my.0 <= my.1) {
+        if fx.0 >= fx.1 || my.0 > my.1 || my.0.is_infinite() {
             return Err(PlotError::Empty(self.title.clone()));
         }
         let top = 10f64.powf(my.1.log10().ceil().max(my.1.log10() + 0.1).ceil());
         let floor = my.0.max(my.1 * self.min_ratio);
         let bottom = 10f64.powf(floor.log10().floor());
-        Ok((fx, (bottom, top.max(bottom * 10.0))))
+        // Pad by a hair so the end decades are inside the range and get their tick labels.
+        Ok((
+            fx,
+            (bottom * (1.0 - 1e-6), top.max(bottom * 10.0) * (1.0 + 1e-6)),
+        ))
     }
 
     fn draw<DB: DrawingBackend>(
