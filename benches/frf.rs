@@ -15,6 +15,17 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    let mut out = slipsim::frf::Frf::default();
+    c.bench_function(
+        "transfer_functions_into 2000 lines (plan and output reused)",
+        |b| {
+            b.iter(|| {
+                solver
+                    .transfer_functions_into("8", std::hint::black_box(&lines), &mut out)
+                    .unwrap()
+            })
+        },
+    );
     let mut x = vec![c64::new(0.0, 0.0); solver.n_nodes()];
     c.bench_function("node responses 2000 lines, fast path", |b| {
         b.iter(|| {
@@ -39,5 +50,10 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // No HTML plots: criterion's plotters backend needs a system font this crate does not use.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

@@ -300,11 +300,10 @@ fn mass_at_5_8_overdrives_the_table() {
     let lines = Band::default().lines().unwrap();
     let peak = |m: &Model| -> BTreeMap<String, f64> {
         let frf = frf::transfer_functions(m, "8", &lines).unwrap();
-        frf.channels
-            .iter()
-            .map(|c| {
+        frf.channels()
+            .map(|(name, c)| {
                 (
-                    c.name.clone(),
+                    name.to_string(),
                     c.magnitude().into_iter().fold(0.0, f64::max),
                 )
             })

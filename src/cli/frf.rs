@@ -129,12 +129,11 @@ fn compute(model: &Model, control: &str, lines: &[f64]) -> Result<Computed, CliE
 /// The project's CSV transfer-function layout: `frequency_hz`, then per channel `<ch>` (|H|) and
 /// `<ch>_phase_deg`, channels in load-path order.
 pub fn frf_csv(frf: &Frf) -> String {
-    let names: Vec<String> = frf.channels.iter().map(|c| c.name.clone()).collect();
-    let order = load_path_order(&names);
+    let order = load_path_order(&frf.channel_names());
     let chans: Vec<_> = order.iter().filter_map(|n| frf.channel(n)).collect();
     let mut s = String::from("frequency_hz");
-    for c in &chans {
-        s.push_str(&format!(",{0},{0}_phase_deg", c.name));
+    for name in &order {
+        s.push_str(&format!(",{name},{name}_phase_deg"));
     }
     s.push('\n');
     for (i, f) in frf.frequency_hz.iter().enumerate() {
@@ -234,9 +233,8 @@ pub fn run(args: &FrfArgs) -> CliResult {
             frequency_hz: &c.frf.frequency_hz,
             channels: c
                 .frf
-                .channels
-                .iter()
-                .map(|ch| (ch.name.as_str(), MagPhase::of(&ch.h)))
+                .channels()
+                .map(|(name, ch)| (name, MagPhase::of(&ch.h)))
                 .collect(),
             notches: c
                 .notches
@@ -303,8 +301,7 @@ fn print_table(
         "{:>7} {:>15} {:>10} {:>8} {:>9}",
         "channel", "1st notch Hz", "depth dB", "notches", "max |H|"
     );
-    let names: Vec<String> = c.frf.channels.iter().map(|c| c.name.clone()).collect();
-    for name in load_path_order(&names) {
+    for name in load_path_order(&c.frf.channel_names()) {
         let ch = c.frf.channel(&name).expect("from the list");
         let n = c
             .notches

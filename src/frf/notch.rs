@@ -178,11 +178,10 @@ pub fn notches(
     frf: &Frf,
     params: &NotchParams,
 ) -> Result<Vec<ChannelNotches>, FrfError> {
-    frf.channels
-        .iter()
-        .map(|ch| {
+    frf.channels()
+        .map(|(name, ch)| {
             Ok(ChannelNotches {
-                channel: ch.name.clone(),
+                channel: name.to_string(),
                 notches: channel_notches(solver, frf, ch, params)?,
             })
         })

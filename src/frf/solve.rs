@@ -138,6 +138,12 @@ impl FrfSolver {
         &self.names
     }
 
+    /// Terms of the modal sum evaluated per line (conjugate pairs count once), when the modal
+    /// fast path is in use.
+    pub fn modal_terms(&self) -> Option<usize> {
+        self.modal.as_ref().map(|m| m.terms())
+    }
+
     /// The damped complex eigenvalues (rad/s) of the free DOFs when the modal fast path is in use.
     pub fn poles(&self) -> Option<&[c64]> {
         self.modal.as_ref().map(|m| m.poles())

@@ -78,7 +78,7 @@ impl Band {
 }
 
 /// One transfer function H_p(f) = Ẍ_p / Ẍ_c.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ChannelFrf {
     /// Channel (or node) label.
     pub name: String,
@@ -106,7 +106,7 @@ pub fn phase_deg(v: c64) -> f64 {
 }
 
 /// Transfer functions of a model relative to its control channel on a grid.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Frf {
     /// Control channel label.
     pub control: String,
@@ -114,10 +114,10 @@ pub struct Frf {
     pub control_node: usize,
     /// The lines, Hz.
     pub frequency_hz: Vec<f64>,
-    /// Every channel, in model order.
-    pub channels: Vec<ChannelFrf>,
-    /// Every node (labels are node names), in model order.
+    /// H of every node relative to the control channel (labels are node names), model order.
     pub nodes: Vec<ChannelFrf>,
+    /// The channels, model order: label and node index into [`Frf::nodes`].
+    pub channel_nodes: Vec<(String, usize)>,
     /// Ẍ_c per unit base acceleration at every line (the uncontrolled response of the control
     /// point; its peaks are the fixed-base resonances).
     pub control_response: Vec<c64>,
@@ -128,9 +128,25 @@ pub struct Frf {
 }
 
 impl Frf {
-    /// A channel's transfer function by label.
+    /// A channel's transfer function by channel label (the result is its node's entry of
+    /// [`Frf::nodes`]).
     pub fn channel(&self, name: &str) -> Option<&ChannelFrf> {
-        self.channels.iter().find(|c| c.name == name)
+        self.channel_nodes
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|&(_, i)| &self.nodes[i])
+    }
+
+    /// Every channel in model order: (channel label, its transfer function).
+    pub fn channels(&self) -> impl Iterator<Item = (&str, &ChannelFrf)> {
+        self.channel_nodes
+            .iter()
+            .map(|(n, i)| (n.as_str(), &self.nodes[*i]))
+    }
+
+    /// Channel labels in model order.
+    pub fn channel_names(&self) -> Vec<String> {
+        self.channel_nodes.iter().map(|(n, _)| n.clone()).collect()
     }
 }
 
@@ -141,60 +157,74 @@ impl FrfSolver {
     /// [`FrfError::UnknownChannel`]; [`FrfError::Singular`] (direct method only);
     /// [`FrfError::ControlAtRest`] when the control point does not move at a line.
     pub fn transfer_functions(&self, control: &str, freqs_hz: &[f64]) -> Result<Frf, FrfError> {
+        let mut out = Frf::default();
+        self.transfer_functions_into(control, freqs_hz, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`FrfSolver::transfer_functions`], into a caller-owned [`Frf`] whose allocations are
+    /// reused (the hot path for controllers and studies that sweep many times). On error `out`
+    /// holds a partial result.
+    ///
+    /// # Errors
+    /// As [`FrfSolver::transfer_functions`].
+    pub fn transfer_functions_into(
+        &self,
+        control: &str,
+        freqs_hz: &[f64],
+        out: &mut Frf,
+    ) -> Result<(), FrfError> {
         let cnode = self.channel_node(control)?;
         let n = self.n_nodes();
         let nl = freqs_hz.len();
-        let mut nodes: Vec<ChannelFrf> = self
-            .names
-            .iter()
-            .enumerate()
-            .map(|(i, name)| ChannelFrf {
-                name: name.clone(),
-                node: i,
-                h: Vec::with_capacity(nl),
-            })
-            .collect();
-        let mut control_response = Vec::with_capacity(nl);
-        let mut drive_demand = Vec::with_capacity(nl);
-        let mut shaker_force = Vec::with_capacity(nl);
+        out.control.clear();
+        out.control.push_str(control);
+        out.control_node = cnode;
+        out.frequency_hz.clear();
+        out.frequency_hz.extend_from_slice(freqs_hz);
+        out.nodes.truncate(n);
+        for (i, name) in self.names.iter().enumerate() {
+            if i == out.nodes.len() {
+                out.nodes.push(ChannelFrf::default());
+            }
+            let nd = &mut out.nodes[i];
+            nd.name.clear();
+            nd.name.push_str(name);
+            nd.node = i;
+            nd.h.clear();
+            nd.h.reserve(nl);
+        }
+        if out.channel_nodes != self.channels {
+            out.channel_nodes.clone_from(&self.channels);
+        }
+        for v in [
+            &mut out.control_response,
+            &mut out.drive_demand,
+            &mut out.shaker_force,
+        ] {
+            v.clear();
+            v.reserve(nl);
+        }
         let mut x = vec![c64::new(0.0, 0.0); n];
         for &f in freqs_hz {
             self.try_node_response_into(f, &mut x)?;
             let xc = x[cnode];
-            let scale = x.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
-            if !xc.is_finite() || xc.norm() <= 1e-14 * scale {
+            let scale2 = x.iter().map(|v| v.norm_sqr()).fold(0.0_f64, f64::max);
+            if !xc.is_finite() || xc.norm_sqr() <= 1e-28 * scale2 {
                 return Err(FrfError::ControlAtRest {
                     channel: control.to_string(),
                     frequency_hz: f,
                 });
             }
             let inv = xc.inv();
-            for (nd, v) in nodes.iter_mut().zip(&x) {
+            for (nd, v) in out.nodes.iter_mut().zip(&x) {
                 nd.h.push(v * inv);
             }
-            control_response.push(xc);
-            drive_demand.push(inv);
-            shaker_force.push(self.force_of(&x) * inv);
+            out.control_response.push(xc);
+            out.drive_demand.push(inv);
+            out.shaker_force.push(self.force_of(&x) * inv);
         }
-        let channels = self
-            .channels
-            .iter()
-            .map(|(name, node)| ChannelFrf {
-                name: name.clone(),
-                node: *node,
-                h: nodes[*node].h.clone(),
-            })
-            .collect();
-        Ok(Frf {
-            control: control.to_string(),
-            control_node: cnode,
-            frequency_hz: freqs_hz.to_vec(),
-            channels,
-            nodes,
-            control_response,
-            drive_demand,
-            shaker_force,
-        })
+        Ok(())
     }
 
     /// Node index of a channel.

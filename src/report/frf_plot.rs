@@ -248,12 +248,12 @@ pub const H_LABEL: &str = "|H| = |Ẍp / Ẍc|  (g/g)";
 pub fn channels_plot(frf: &Frf, channels: &[&str], title: &str) -> LogLogPlot {
     let curves = channels
         .iter()
-        .filter_map(|&name| frf.channel(name))
-        .map(|ch| Curve {
+        .filter_map(|&name| frf.channel(name).map(|ch| (name, ch)))
+        .map(|(name, ch)| Curve {
             label: if ch.node == frf.control_node {
-                format!("{} (control)", ch.name)
+                format!("{name} (control)")
             } else {
-                format!("channel {}", ch.name)
+                format!("channel {name}")
             },
             frequency_hz: frf.frequency_hz.clone(),
             magnitude: ch.magnitude(),
