@@ -27,7 +27,7 @@ pub struct LogLogPlot {
     pub y_label: String,
     /// The curves, drawn in order.
     pub curves: Vec<Curve>,
-    /// Lowest |H| shown as a fraction of the highest (deep notches are clipped). Default 1e-4.
+    /// Lowest |H| shown as a fraction of the highest (deep notches are clipped). Default 1e-5.
     pub min_ratio: f64,
 }
 
@@ -69,7 +69,7 @@ impl LogLogPlot {
             title: title.into(),
             y_label: y_label.into(),
             curves,
-            min_ratio: 1e-4,
+            min_ratio: 1e-5,
         }
     }
 
