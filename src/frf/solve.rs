@@ -138,6 +138,12 @@ impl FrfSolver {
         &self.names
     }
 
+    /// Terms of the modal sum evaluated per line (conjugate pairs count once), when the modal
+    /// fast path is in use.
+    pub fn modal_terms(&self) -> Option<usize> {
+        self.modal.as_ref().map(|m| m.terms())
+    }
+
     /// The damped complex eigenvalues (rad/s) of the free DOFs when the modal fast path is in use.
     pub fn poles(&self) -> Option<&[c64]> {
         self.modal.as_ref().map(|m| m.poles())
@@ -214,7 +220,7 @@ impl FrfSolver {
             let (p, pmax) = (col..nf)
                 .map(|r| (r, a[r * cols + col].norm()))
                 .fold((col, -1.0), |b, x| if x.1 > b.1 { x } else { b });
-            if !(pmax > tiny) {
+            if pmax.is_nan() || pmax <= tiny {
                 return Err(FrfError::Singular {
                     frequency_hz: f_hz,
                     node: self.names[self.free[perm[col]]].clone(),
