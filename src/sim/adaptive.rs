@@ -6,7 +6,9 @@
 //! ends. With a slide-and-bang joint, after every accepted step the deflection of each joint
 //! spring is checked on the step's dense output at θ = ¼, ½, ¾, 1; the first point where it has
 //! left its region by more than ε = 1e-9·gap is bracketed and bisected to ~2⁻⁵⁰ of the step, the
-//! step is redone to that instant, and the spring's region switches there. The right-hand side
+//! step is redone to that instant (at least 1e-6 of the step, so that a state sitting on the
+//! threshold to rounding still advances), and the spring's region switches there (any spring
+//! outside its region by more than ε/2 at a step end switches). The right-hand side
 //! is thus smooth within every step and the step size is not ground down at the kinks.
 
 use super::drive::Base;
@@ -22,6 +24,8 @@ pub const MAX_STEPS_PER_SAMPLE: u64 = 1_000_000;
 const EVENT_CHECKS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 /// Region-exit tolerance, as a fraction of the gap.
 const EVENT_EPS: f64 = 1e-9;
+/// Shortest step to an event, as a fraction of the step it was found in.
+const EVENT_MIN_FRACTION: f64 = 1e-6;
 
 /// Everything a step needs besides the stepper's own buffers.
 pub struct Ctx<'a> {
@@ -31,6 +35,10 @@ pub struct Ctx<'a> {
     pub u0: f64,
     /// Drive slope across the interval, m/s³.
     pub slope: f64,
+    /// Driven-node velocity at the interval start, m/s.
+    pub vd0: f64,
+    /// Driven-node displacement at the interval start, m.
+    pub xd0: f64,
     /// Joint regions (frozen for the step).
     pub regions: &'a [i8],
     /// Absolute tolerance per state component.
@@ -45,6 +53,17 @@ impl Ctx<'_> {
     pub fn f(&self, tau: f64, z: &[f64], dz: &mut [f64]) {
         self.eom
             .rhs(z, self.u0 + self.slope * tau, self.regions, dz)
+    }
+
+    /// Driven-node (acceleration, velocity, displacement) at local time `tau`.
+    #[inline]
+    pub fn base(&self, tau: f64) -> (f64, f64, f64) {
+        let (u0, s) = (self.u0, self.slope);
+        (
+            u0 + s * tau,
+            self.vd0 + tau * (u0 + 0.5 * s * tau),
+            self.xd0 + tau * (self.vd0 + tau * (0.5 * u0 + s * tau / 6.0)),
+        )
     }
 }
 
@@ -120,6 +139,7 @@ impl<S: Stepper> AdaptivePlant<S> {
         let floor = MIN_STEP_FRACTION * hs;
         let t0 = self.base.time();
         let slope = (u1 - u0) * fs;
+        let (vd0, xd0) = (self.base.vd, self.base.xd);
         let gap = self.eom.gap;
         let eps = gap.map_or(0.0, |g| EVENT_EPS * g);
         let mut tau = 0.0;
@@ -131,6 +151,8 @@ impl<S: Stepper> AdaptivePlant<S> {
                 eom: &self.eom,
                 u0,
                 slope,
+                vd0,
+                xd0,
                 regions: &self.regions,
                 atol: &self.atol,
                 rtol: self.rtol,
@@ -171,6 +193,8 @@ impl<S: Stepper> AdaptivePlant<S> {
                     eom: &self.eom,
                     u0,
                     slope,
+                    vd0,
+                    xd0,
                     regions: &self.regions,
                     atol: &self.atol,
                     rtol: self.rtol,
@@ -198,6 +222,8 @@ impl<S: Stepper> AdaptivePlant<S> {
                 eom: &self.eom,
                 u0,
                 slope,
+                vd0,
+                xd0,
                 regions: &self.regions,
                 atol: &self.atol,
                 rtol: self.rtol,
@@ -207,7 +233,9 @@ impl<S: Stepper> AdaptivePlant<S> {
                 self.stepper.prepare_dense(&ctx, tau, &self.z, &self.f, h);
                 if let Some(theta) = first_exit(&self.stepper, &self.eom, &self.regions, g, eps) {
                     // Redo the step up to the exit so the region switches on the solution.
-                    h_used = theta * h;
+                    // A floor on the fraction guarantees progress when the state sits on the
+                    // threshold to rounding; it overshoots the kink by a negligible δ̇·1e-6·h.
+                    h_used = theta.max(EVENT_MIN_FRACTION) * h;
                     self.stepper
                         .attempt(&ctx, tau, &self.z, &self.f, h_used, true);
                 }
@@ -220,7 +248,8 @@ impl<S: Stepper> AdaptivePlant<S> {
                 let mut switched = false;
                 for (s, r) in self.eom.springs.iter().zip(self.regions.iter_mut()) {
                     let d = s.deflection(y);
-                    if inside(*r, d, g) < -eps {
+                    // Half the detection threshold: a step ended by an event always switches.
+                    if inside(*r, d, g) < -0.5 * eps {
                         *r = region_of(d, g);
                         switched = true;
                         self.stats.events += 1;
@@ -231,6 +260,8 @@ impl<S: Stepper> AdaptivePlant<S> {
                         eom: &self.eom,
                         u0,
                         slope,
+                        vd0,
+                        xd0,
                         regions: &self.regions,
                         atol: &self.atol,
                         rtol: self.rtol,

@@ -1,7 +1,11 @@
 //! Dormand–Prince 5(4) (Dormand & Prince 1980), FSAL, with the PI step-size control and the
 //! 4th-order continuous extension of Hairer, Nørsett & Wanner's DOPRI5 (β = 0.04, safety 0.9,
 //! step ratio within [0.2, 10]). Error norm: RMS over the components of
-//! err_i / (atol_i + rtol · max(|z_i|, |z1_i|)).
+//! err_i / (atol_i + rtol · s_i), where s_i is the largest |relative displacement| (for a
+//! displacement component) or |relative velocity| (for a velocity) of any node at either end of
+//! the step: nodes bolted stiffly to the armature barely move relative to it, and scaling their
+//! error by their own size would let the 20 kHz mode set the step at four times the stability
+//! limit for no gain in the outputs.
 
 use super::adaptive::{Ctx, Stepper};
 
@@ -99,53 +103,71 @@ impl Stepper for Dp54 {
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, _first: bool) -> f64 {
         let n = z.len();
         self.size(n);
-        let k1 = f0;
+        // Re-slice everything to n so the loops compile without bounds checks and vectorize.
+        let (z, k1) = (&z[..n], &f0[..n]);
+        let Dp54 {
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            tmp,
+            y1,
+            ..
+        } = self;
+        let tmp = &mut tmp[..n];
         for i in 0..n {
-            self.tmp[i] = z[i] + h * A21 * k1[i];
+            tmp[i] = z[i] + h * A21 * k1[i];
         }
-        ctx.f(tau + C2 * h, &self.tmp, &mut self.k2);
+        ctx.f(tau + C2 * h, tmp, k2);
+        let k2 = &k2[..n];
         for i in 0..n {
-            self.tmp[i] = z[i] + h * (A31 * k1[i] + A32 * self.k2[i]);
+            tmp[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        ctx.f(tau + C3 * h, &self.tmp, &mut self.k3);
+        ctx.f(tau + C3 * h, tmp, k3);
+        let k3 = &k3[..n];
         for i in 0..n {
-            self.tmp[i] = z[i] + h * (A41 * k1[i] + A42 * self.k2[i] + A43 * self.k3[i]);
+            tmp[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
         }
-        ctx.f(tau + C4 * h, &self.tmp, &mut self.k4);
+        ctx.f(tau + C4 * h, tmp, k4);
+        let k4 = &k4[..n];
         for i in 0..n {
-            self.tmp[i] =
-                z[i] + h * (A51 * k1[i] + A52 * self.k2[i] + A53 * self.k3[i] + A54 * self.k4[i]);
+            tmp[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
         }
-        ctx.f(tau + C5 * h, &self.tmp, &mut self.k5);
+        ctx.f(tau + C5 * h, tmp, k5);
+        let k5 = &k5[..n];
         for i in 0..n {
-            self.tmp[i] = z[i]
-                + h * (A61 * k1[i]
-                    + A62 * self.k2[i]
-                    + A63 * self.k3[i]
-                    + A64 * self.k4[i]
-                    + A65 * self.k5[i]);
+            tmp[i] =
+                z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
-        ctx.f(tau + h, &self.tmp, &mut self.k6);
+        ctx.f(tau + h, tmp, k6);
+        let k6 = &k6[..n];
+        let y1 = &mut y1[..n];
         for i in 0..n {
-            self.y1[i] = z[i]
-                + h * (A71 * k1[i]
-                    + A73 * self.k3[i]
-                    + A74 * self.k4[i]
-                    + A75 * self.k5[i]
-                    + A76 * self.k6[i]);
+            y1[i] =
+                z[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        ctx.f(tau + h, &self.y1, &mut self.k7);
+        ctx.f(tau + h, y1, k7);
+        let k7 = &k7[..n];
         self.evals += 6;
+        // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
+        // at either end of the step, so that rtol is relative to the response amplitude.
+        let half = n / 2;
+        let mut gy = 0.0f64;
+        let mut gv = 0.0f64;
+        for i in 0..half {
+            gy = gy.max(z[i].abs()).max(y1[i].abs());
+        }
+        for i in half..n {
+            gv = gv.max(z[i].abs()).max(y1[i].abs());
+        }
+        let atol = &ctx.atol[..n];
         let mut acc = 0.0;
         for i in 0..n {
-            let e = h
-                * (E1 * k1[i]
-                    + E3 * self.k3[i]
-                    + E4 * self.k4[i]
-                    + E5 * self.k5[i]
-                    + E6 * self.k6[i]
-                    + E7 * self.k7[i]);
-            let sk = ctx.atol[i] + ctx.rtol * z[i].abs().max(self.y1[i].abs());
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = atol[i] + ctx.rtol * if i < half { gy } else { gv };
             let r = e / sk;
             acc += r * r;
         }

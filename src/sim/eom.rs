@@ -17,6 +17,14 @@ pub enum OutNode {
     Driven,
 }
 
+/// One nonzero of M⁻¹K and M⁻¹C.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    j: usize,
+    k: f64,
+    c: f64,
+}
+
 /// The assembled equations of motion of the free nodes.
 #[derive(Debug, Clone)]
 pub struct Eom {
@@ -38,12 +46,8 @@ pub struct Eom {
     pub c_colsum: Vec<f64>,
     /// CSR row starts of M⁻¹K / M⁻¹C.
     row_start: Vec<usize>,
-    /// CSR columns.
-    col: Vec<usize>,
-    /// M⁻¹K entries, 1/s².
-    kt: Vec<f64>,
-    /// M⁻¹C entries, 1/s.
-    ct: Vec<f64>,
+    /// CSR entries: column, M⁻¹K (1/s²), M⁻¹C (1/s).
+    ents: Vec<Entry>,
     /// Pin-joint springs (used only when `gap` is set).
     pub springs: Vec<JointSpring>,
     /// Slide-and-bang half-width, m; `None` for a linear joint.
@@ -89,18 +93,18 @@ impl Eom {
         let k_colsum = (0..n).map(|j| (0..n).map(|i| k_ff[i][j]).sum()).collect();
         let c_colsum = (0..n).map(|j| (0..n).map(|i| c_ff[i][j]).sum()).collect();
         let mut row_start = vec![0];
-        let mut col = Vec::new();
-        let mut kt = Vec::new();
-        let mut ct = Vec::new();
+        let mut ents = Vec::new();
         for i in 0..n {
             for j in 0..n {
                 if k_ff[i][j] != 0.0 || c_ff[i][j] != 0.0 {
-                    col.push(j);
-                    kt.push(k_ff[i][j] / m[i]);
-                    ct.push(c_ff[i][j] / m[i]);
+                    ents.push(Entry {
+                        j,
+                        k: k_ff[i][j] / m[i],
+                        c: c_ff[i][j] / m[i],
+                    });
                 }
             }
-            row_start.push(col.len());
+            row_start.push(ents.len());
         }
         let springs = model
             .pin_joint
@@ -129,9 +133,7 @@ impl Eom {
             k_colsum,
             c_colsum,
             row_start,
-            col,
-            kt,
-            ct,
+            ents,
             springs,
             gap,
             outputs,
@@ -145,15 +147,13 @@ impl Eom {
     #[inline]
     fn row(&self, i: usize, y: &[f64], v: &[f64]) -> f64 {
         let (s, e) = (self.row_start[i], self.row_start[i + 1]);
-        let mut acc = 0.0;
-        for ((&j, &k), &c) in self.col[s..e]
-            .iter()
-            .zip(&self.kt[s..e])
-            .zip(&self.ct[s..e])
-        {
-            acc += k * y[j] + c * v[j];
+        // Two accumulators: halves the dependency chain of the sum.
+        let (mut ak, mut ac) = (0.0, 0.0);
+        for en in &self.ents[s..e] {
+            ak += en.k * y[en.j];
+            ac += en.c * v[en.j];
         }
-        -acc
+        -(ak + ac)
     }
 
     /// ż = f(z) for base acceleration `u`, with the joint regions frozen (`regions` is ignored
@@ -161,9 +161,10 @@ impl Eom {
     #[inline]
     pub fn rhs(&self, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
         let n = self.n;
-        let (y, v) = z.split_at(n);
-        let (dy, dv) = dz.split_at_mut(n);
+        let (y, v) = z[..2 * n].split_at(n);
+        let (dy, dv) = dz[..2 * n].split_at_mut(n);
         dy.copy_from_slice(v);
+        // Sparse rows: faster than a dense 17 × 34 product here (measured).
         for (i, d) in dv.iter_mut().enumerate() {
             *d = self.row(i, y, v) - u;
         }

@@ -1,8 +1,10 @@
 //! The thesis's adaptive RK4 (`rkqc` + `rk4`, Appendix A, after Numerical Recipes): each step is
 //! taken as two half steps and one full step of classical RK4 (§2.2.2, Eqs 2.23–2.27); their
-//! difference Δ is the error estimate, scaled per component by |z| + |h ż| + atol (the Fortran's
+//! difference Δ is the error estimate, scaled per component by |x| + |h ẋ| + atol (the Fortran's
 //! `xscal`, computed once per step with the first step size tried; its `tiny` is our per-component
-//! atol) and by the tolerance `eps` = rtol. errmax = max_i |Δ_i / xscal_i| / eps. Rejected
+//! atol). As in the Fortran, x is the *absolute* state (relative state plus the driven nodes'
+//! motion), so the tolerance is relative to the whole motion, rigid-body travel included —
+//! looser on the elastic response than dp54's rtol and by the tolerance `eps` = rtol. errmax = max_i |Δ_i / xscal_i| / eps. Rejected
 //! (errmax > 1): h ← 0.9 h errmax^−0.25. Accepted: h_next = 0.9 h errmax^−0.2, or 4 h when
 //! errmax ≤ 6e-4 (errcon). The accepted value is the two-half-step result plus Δ/15 (the
 //! fifth-order correction). Dense output: the cubic Hermite interpolant through both ends.
@@ -100,8 +102,16 @@ impl Stepper for Rk4 {
         let n = z.len();
         self.size(n);
         if first {
+            // The Fortran's state is absolute: add the driven-node motion back.
+            let half = n / 2;
+            let (u, vd, xd) = ctx.base(tau);
             for i in 0..n {
-                self.xscal[i] = z[i].abs() + (h * f0[i]).abs() + ctx.atol[i];
+                let (x, dx) = if i < half {
+                    (z[i] + xd, f0[i] + vd)
+                } else {
+                    (z[i] + vd, f0[i] + u)
+                };
+                self.xscal[i] = x.abs() + (h * dx).abs() + ctx.atol[i];
             }
         }
         let hh = 0.5 * h;
