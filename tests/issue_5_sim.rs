@@ -440,8 +440,7 @@ fn unreachable_tolerance_stops_with_an_error_not_a_hang() {
         },
         &drive,
     )
-    .err()
-    .expect("must fail");
+    .expect_err("must fail");
     assert!(matches!(e, SimError::StepTooSmall { .. }), "{e}");
     eprintln!("{e}");
 }

@@ -169,7 +169,7 @@ fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError
         )));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if !(dt > 0.0) {
+    if dt.is_nan() || dt <= 0.0 {
         return Err(bad_msg(format!("{}: time must increase", path.display())));
     }
     for i in 1..t.len() {
@@ -206,10 +206,10 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         .as_deref()
         .map(|s| parse_quantity(s, Dimension::Frequency).map_err(|e| bad_msg(format!("--fs: {e}"))))
         .transpose()?;
-    if let Some(fs) = fs_flag {
-        if !(fs > 0.0) {
-            return Err(bad_msg(format!("--fs {fs}: must be positive")));
-        }
+    if let Some(fs) = fs_flag
+        && fs <= 0.0
+    {
+        return Err(bad_msg(format!("--fs {fs}: must be positive")));
     }
     let duration = args
         .duration
@@ -218,10 +218,10 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             parse_quantity(s, Dimension::Time).map_err(|e| bad_msg(format!("--duration: {e}")))
         })
         .transpose()?;
-    if let Some(d) = duration {
-        if !(d > 0.0) {
-            return Err(bad_msg(format!("--duration {d} s: must be positive")));
-        }
+    if let Some(d) = duration
+        && d <= 0.0
+    {
+        return Err(bad_msg(format!("--duration {d} s: must be positive")));
     }
     if !(args.rtol > 0.0 && args.rtol < 1.0) {
         return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
@@ -232,7 +232,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         .map(|s| parse_quantity(s, Dimension::Length).map_err(|e| bad_msg(format!("--gap: {e}"))))
         .transpose()?;
     if let Some(g) = gap {
-        if !(g >= 0.0) {
+        if g < 0.0 {
             return Err(bad_msg(format!("--gap {g} m: must be ≥ 0")));
         }
         if args.joint != JointArg::SlideBang {
@@ -241,12 +241,12 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     }
     let (fs, drive_si, drive_json) = if let Some(path) = &args.drive {
         let (fs_file, mut a) = read_drive(path)?;
-        if let Some(fs) = fs_flag {
-            if (fs - fs_file).abs() > 1e-6 * fs_file {
-                return Err(bad_msg(format!(
-                    "--fs {fs} Hz disagrees with the drive file's {fs_file} Hz"
-                )));
-            }
+        if let Some(fs) = fs_flag
+            && (fs - fs_file).abs() > 1e-6 * fs_file
+        {
+            return Err(bad_msg(format!(
+                "--fs {fs} Hz disagrees with the drive file's {fs_file} Hz"
+            )));
         }
         if let Some(d) = duration {
             let n = (d * fs_file).round() as usize;
@@ -269,7 +269,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         let (lo, hi) = parse_band(args.white.as_deref().unwrap_or("10:2000"))?;
         let level = parse_quantity(&args.level, Dimension::Acceleration)
             .map_err(|e| bad_msg(format!("--level: {e}")))?;
-        if !(level > 0.0) {
+        if level <= 0.0 {
             return Err(bad_msg(format!("--level {level}: must be positive")));
         }
         let fs = fs_flag.unwrap_or(8192.0);

@@ -97,7 +97,7 @@ pub fn white_noise(n: usize, fs: f64, f_lo: f64, f_hi: f64, rms: f64, seed: u64)
     for (b, s) in spec.iter_mut().enumerate().take(n / 2 + 1).skip(1) {
         let f = b as f64 * df;
         let ph: f64 = rng.random::<f64>() * std::f64::consts::TAU;
-        if f >= f_lo && f <= f_hi && !(n % 2 == 0 && b == n / 2) {
+        if (f_lo..=f_hi).contains(&f) && !(n.is_multiple_of(2) && b == n / 2) {
             *s = Complex::from_polar(1.0, ph);
             any = true;
         }

@@ -348,17 +348,17 @@ fn validate(model: &Model, opts: &SimOptions) -> Result<(), SimError> {
             model.n()
         ));
     }
-    if let JointKind::SlideBang { gap_m: Some(g) } = opts.joint {
-        if !(g.is_finite() && g >= 0.0) {
-            return bad(format!("slide-and-bang gap {g} m must be ≥ 0"));
-        }
+    if let JointKind::SlideBang { gap_m: Some(g) } = opts.joint
+        && !(g.is_finite() && g >= 0.0)
+    {
+        return bad(format!("slide-and-bang gap {g} m must be ≥ 0"));
     }
-    if let JointKind::SlideBang { .. } = opts.joint {
-        if model.pin_joint.is_empty() {
-            return Err(SimError::BadModel(
-                "slide-and-bang joint asked for, but the model defines no [pin_joint]".into(),
-            ));
-        }
+    if let JointKind::SlideBang { .. } = opts.joint
+        && model.pin_joint.is_empty()
+    {
+        return Err(SimError::BadModel(
+            "slide-and-bang joint asked for, but the model defines no [pin_joint]".into(),
+        ));
     }
     if model.driven.is_empty() {
         return Err(SimError::BadModel("no driven nodes".into()));
