@@ -1,4 +1,5 @@
-//! The `slipsim` command: a thin clap front end over the library's runners.
+//! The `slipsim` command: a thin clap front end; every subcommand is a runner in
+//! [`slipsim::cli`].
 
 use std::process::ExitCode;
 
@@ -21,8 +22,14 @@ enum Command {
     Model(cli::model::ModelCmdArgs),
     /// Undamped natural frequencies and mass-normalized mode shapes.
     Modes(cli::modes::ModesArgs),
+    /// Transfer functions relative to the control channel, their notches, CSV and plots.
+    Frf(cli::frf::FrfArgs),
     /// Time-domain simulation under a drive (exact, dp54 or the thesis's rk4; slide-and-bang joint).
     Simulate(cli::simulate::SimulateArgs),
+    /// The closed-loop random vibration test (the main job).
+    Run(cli::run::RunArgs),
+    /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
+    Analyze(cli::analyze::AnalyzeArgs),
 }
 
 fn main() -> ExitCode {
@@ -31,7 +38,10 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Frf(a) => cli::frf::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Run(a) => cli::run::run(a),
+        Command::Analyze(a) => cli::analyze::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,8 @@
 //! [`crate::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
 //! miette and the file snippet where there is one) and failures (exit code 1).
 
+pub mod analyze;
+
 use std::process::ExitCode;
 
 /// An error from a subcommand, classified for the exit code.
@@ -54,7 +56,9 @@ pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
 pub type CliResult = Result<(), CliError>;
 
 pub mod common;
+pub mod frf;
 pub mod init;
 pub mod model;
 pub mod modes;
+pub mod run;
 pub mod simulate;
