@@ -62,3 +62,4 @@ pub mod model;
 pub mod modes;
 pub mod run;
 pub mod simulate;
+pub mod study;

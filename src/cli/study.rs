@@ -1,0 +1,118 @@
+//! `slipsim study`: investigations made of many analyses. `slipsim study thesis` reruns the
+//! thesis's chapter-6 configurations and writes `report.md`, its figures and `study.json`.
+
+use std::path::PathBuf;
+
+use super::common::{load_file, to_json};
+use super::run::spec_for;
+use super::{CliResult, bad_msg, failed_msg};
+use crate::study::{StudyParams, Verdict, run_study, thesis_scenarios, thesis::to_json as study_json};
+
+/// Arguments of `slipsim study`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StudyArgs {
+    /// Which study.
+    #[command(subcommand)]
+    pub command: StudyCommand,
+}
+
+/// The studies.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum StudyCommand {
+    /// The thesis's chapter-6 investigation (control location, masses, pin joint, slide-and-bang)
+    /// with a verdict on each finding of §6 and §7.1.
+    Thesis(StudyThesisArgs),
+}
+
+/// Arguments of `slipsim study thesis`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StudyThesisArgs {
+    /// Test description (TOML). Without it, the embedded Los Alamos default. The scenarios use
+    /// the thesis's labels (table 1–9, control 8, 5, 2, pin joint).
+    pub file: Option<PathBuf>,
+    /// Output directory (report.md, figures, study.json).
+    #[arg(long, default_value = "slipsim-study")]
+    pub out: PathBuf,
+    /// Base seed; each scenario's seed is derived from it and the scenario's name.
+    #[arg(long, default_value_t = crate::control::run::DEFAULT_RUN_SEED)]
+    pub seed: u64,
+    /// Test time at full level of every run (overrides the file's), e.g. `20s`; default the
+    /// file's (Table 4.4: 5 min).
+    #[arg(long)]
+    pub duration: Option<String>,
+    /// Run the scenarios one after another instead of in parallel (same results).
+    #[arg(long)]
+    pub serial: bool,
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Run `slipsim study`.
+pub fn run(args: &StudyArgs) -> CliResult {
+    match &args.command {
+        StudyCommand::Thesis(a) => thesis(a),
+    }
+}
+
+fn thesis(args: &StudyThesisArgs) -> CliResult {
+    // 1. Validate everything.
+    let loaded = load_file(args.file.as_deref())?;
+    let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
+    let model = &loaded.model;
+    for sc in thesis_scenarios() {
+        sc.model(model).map_err(bad_msg)?;
+    }
+    // 2. Compute.
+    let n = thesis_scenarios().len() as u64;
+    let bar = if !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(n);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} scenarios {elapsed} {msg}",
+            )
+            .expect("template"),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let params = StudyParams {
+        seed: args.seed,
+        parallel: !args.serial,
+        ..StudyParams::default()
+    };
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    let study = run_study(model, &spec, &params, &progress).map_err(failed_msg)?;
+    bar.finish_and_clear();
+    // 3. Write.
+    crate::report::study_report::write_report(&args.out, &study).map_err(failed_msg)?;
+    let json = to_json(&study_json(&study, true))? + "\n";
+    let path = args.out.join("study.json");
+    crate::io::write_atomic(&path, json.as_bytes())
+        .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
+    if !args.quiet {
+        println!(
+            "{}: {} scenarios, {:.0} s test each, in {:.1} s wall ({})",
+            study.model_title,
+            study.scenarios.len(),
+            study.duration_s,
+            study.wall_s,
+            if args.serial { "serial" } else { "parallel" }
+        );
+        for f in &study.findings {
+            let mark = match f.verdict {
+                Verdict::Holds => "holds",
+                Verdict::DoesNotHold => "DOES NOT HOLD",
+                Verdict::NotCheckable => "not checkable",
+                Verdict::Inconclusive => "inconclusive",
+            };
+            println!("  {:<34} {mark}", f.id);
+        }
+        println!("report: {}", args.out.join("report.md").display());
+    }
+    Ok(())
+}
