@@ -30,6 +30,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
     Analyze(cli::analyze::AnalyzeArgs),
+    /// Placement advisor: where to put the specimen and the control accelerometer(s).
+    Advise(cli::advise::AdviseArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => cli::simulate::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
+        Command::Advise(a) => cli::advise::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

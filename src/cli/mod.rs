@@ -3,6 +3,7 @@
 //! [`crate::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
 //! miette and the file snippet where there is one) and failures (exit code 1).
 
+pub mod advise;
 pub mod analyze;
 
 use std::process::ExitCode;

@@ -1,0 +1,278 @@
+//! `slipsim advise`: the placement advisor (issue 8) — where to bolt the specimen and where the
+//! control accelerometer goes. Validates every flag first, then evaluates
+//! ([`crate::study::advise`]), then prints (nothing is written to files).
+
+use serde::Serialize;
+
+use super::common::{ModelArgs, load_file, to_json};
+use super::frf::parse_band;
+use super::{CliError, CliResult, bad_msg, failed_msg};
+use crate::control::{Strategy, TestSpec};
+use crate::model::file::TestDoc;
+use crate::study::advise::{
+    AdviseError, AdviseParams, Advice, Candidate, ControlSet, Verification, advise, explain,
+    verify,
+};
+use crate::units::{Dimension, parse_quantity};
+
+/// Arguments of `slipsim advise`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AdviseArgs {
+    #[command(flatten)]
+    /// File and variants.
+    pub model: ModelArgs,
+    /// Specimen mass, e.g. `56lb` or `25.4kg`.
+    #[arg(long, default_value = "56lb")]
+    pub specimen: String,
+    /// Candidate specimen locations, e.g. `5-8,2-5` (default: every pair of adjacent table
+    /// nodes).
+    #[arg(long, value_delimiter = ',', value_name = "N1-N2")]
+    pub at: Vec<String>,
+    /// Candidate control sets, e.g. `2,5,8,7+9`: a channel alone, or channels joined by `+`,
+    /// which are evaluated both averaged and as an extremal (maximum) set (default: every table
+    /// channel, and every pair of table channels averaged and maximum).
+    #[arg(long, value_delimiter = ',', value_name = "SET")]
+    pub control_candidates: Vec<String>,
+    /// Band of the notch search and the over-test, Hz, as START:STOP.
+    #[arg(long, default_value = "10:2000", allow_hyphen_values = true)]
+    pub band: String,
+    /// Line spacing of the band, Hz.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub df: f64,
+    /// Deepest first notch of the control signal still feasible, dB.
+    #[arg(long, default_value_t = 40.0, allow_hyphen_values = true)]
+    pub max_notch_depth: f64,
+    /// Take the reference (breakpoints, slopes, bandwidth, lines) from this test file's `[test]`
+    /// instead of the model file's (or Table 4.4's).
+    #[arg(long, value_name = "FILE")]
+    pub profile: Option<std::path::PathBuf>,
+    /// Rows of the ranked table.
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Run the closed-loop test for the top N candidates.
+    #[arg(long, value_name = "N")]
+    pub verify: Option<usize>,
+    /// Test time at full level of the verification runs, e.g. `10s`.
+    #[arg(long, default_value = "10s")]
+    pub verify_duration: String,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    advice: &'a Advice,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    verification: Option<&'a [Verification]>,
+}
+
+fn advise_err(e: AdviseError) -> CliError {
+    match e {
+        AdviseError::Frf(f) => match f {
+            crate::frf::FrfError::BadBand { .. } | crate::frf::FrfError::UnknownChannel { .. } => {
+                bad_msg(f)
+            }
+            other => failed_msg(other),
+        },
+        AdviseError::Verify(_) => failed_msg(e),
+        AdviseError::Spec(s) => CliError::BadInput(miette::Report::new(s)),
+        other => bad_msg(other),
+    }
+}
+
+/// Parse `--control-candidates` items into control sets.
+pub fn parse_control_sets(items: &[String]) -> Result<Vec<ControlSet>, CliError> {
+    let mut out = vec![];
+    for it in items {
+        let chans: Vec<String> = it.split('+').map(|s| s.trim().to_string()).collect();
+        if chans.iter().any(|c| c.is_empty()) {
+            return Err(bad_msg(format!(
+                "--control-candidates `{it}`: empty channel name"
+            )));
+        }
+        if chans.len() == 1 {
+            out.push(ControlSet::single(&chans[0]));
+        } else {
+            for strategy in [Strategy::Average, Strategy::Maximum] {
+                out.push(ControlSet {
+                    channels: chans.clone(),
+                    strategy,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Parse `--at` items (`5-8`) into node pairs.
+pub fn parse_locations(items: &[String]) -> Result<Vec<[String; 2]>, CliError> {
+    items
+        .iter()
+        .map(|it| {
+            let (a, b) = it.split_once('-').ok_or_else(|| {
+                bad_msg(format!(
+                    "--at `{it}`: expected two nodes joined by `-`, e.g. 5-8"
+                ))
+            })?;
+            Ok([a.trim().to_string(), b.trim().to_string()])
+        })
+        .collect()
+}
+
+/// The `[test]` part: the model file's (or Table 4.4), with `--profile`'s reference.
+fn test_doc(args: &AdviseArgs, loaded: &crate::model::build::Loaded) -> Result<TestDoc, CliError> {
+    let mut doc = loaded.test.clone().unwrap_or_default();
+    if let Some(p) = &args.profile {
+        let prof = load_file(Some(p))?;
+        let Some(t) = prof.test else {
+            return Err(bad_msg(format!(
+                "--profile {}: the file has no [test] part",
+                p.display()
+            )));
+        };
+        TestSpec::from_doc(&t, &loaded.model).map_err(|e| {
+            CliError::BadInput(miette::Report::new(e).with_source_code(prof.source.clone()))
+        })?;
+        doc.reference = t.reference;
+        doc.initial_slope = t.initial_slope;
+        doc.final_slope = t.final_slope;
+        doc.bandwidth = t.bandwidth;
+        doc.lines = t.lines;
+    }
+    TestSpec::from_doc(&doc, &loaded.model).map_err(|e| {
+        CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone()))
+    })?;
+    Ok(doc)
+}
+
+fn row(i: usize, c: &Candidate) -> String {
+    let notch = c
+        .first_notch_hz
+        .zip(c.first_notch_depth_db)
+        .map_or("none".to_string(), |(f, d)| format!("{f:.0} Hz/{d:.0}dB"));
+    format!(
+        "{:>4}  {:<6} {:<8} {:<7} {:>13} {:>6.2} {:>6.1} {:>7.0} {:>7.2} {:>+6.1} {:>7.2}  {}",
+        i + 1,
+        c.specimen,
+        c.control.join(","),
+        match c.strategy {
+            Strategy::Single => "single",
+            Strategy::Average => "average",
+            Strategy::Maximum => "maximum",
+        },
+        notch,
+        c.drive_rms_g,
+        c.peak_line_db,
+        c.force_rms_lbf,
+        c.stroke_pp_in,
+        c.overtest_db,
+        c.score,
+        if c.feasible { "ok" } else { &c.reason }
+    )
+}
+
+/// Run `slipsim advise`.
+pub fn run(args: &AdviseArgs) -> CliResult {
+    let loaded = args.model.load()?;
+    let mass = parse_quantity(&args.specimen, Dimension::Mass)
+        .map_err(|e| bad_msg(format!("--specimen {}: {e}", args.specimen)))?;
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(bad_msg(format!(
+            "--specimen {}: the mass must be positive",
+            args.specimen
+        )));
+    }
+    let band = parse_band(&args.band, args.df)?;
+    if !(args.max_notch_depth.is_finite() && args.max_notch_depth > 0.0) {
+        return Err(bad_msg(format!(
+            "--max-notch-depth {}: must be a positive number of dB",
+            args.max_notch_depth
+        )));
+    }
+    let duration = parse_quantity(&args.verify_duration, Dimension::Time)
+        .map_err(|e| bad_msg(format!("--verify-duration {}: {e}", args.verify_duration)))?;
+    if !(duration > 0.0) {
+        return Err(bad_msg("--verify-duration: must be positive"));
+    }
+    let doc = test_doc(args, &loaded)?;
+    let params = AdviseParams {
+        specimen_mass: mass,
+        locations: parse_locations(&args.at)?,
+        controls: parse_control_sets(&args.control_candidates)?,
+        band,
+        max_notch_depth_db: args.max_notch_depth,
+        ..AdviseParams::default()
+    };
+    let advice = advise(&loaded.model, &doc, &params).map_err(advise_err)?;
+    let verification = match args.verify {
+        None | Some(0) => None,
+        Some(n) => {
+            let top: Vec<&Candidate> = advice.candidates.iter().take(n).collect();
+            Some(verify(&loaded.model, &doc, mass, &top, duration).map_err(advise_err)?)
+        }
+    };
+    if args.json {
+        println!(
+            "{}",
+            to_json(&Output {
+                advice: &advice,
+                verification: verification.as_deref(),
+            })?
+        );
+        return Ok(());
+    }
+    println!(
+        "{} — specimen {:.1} kg ({}), reference {:.3} Grms; {} candidates, {} feasible",
+        loaded.model.title,
+        mass,
+        args.specimen,
+        advice.reference_grms,
+        advice.candidates.len(),
+        advice.candidates.iter().filter(|c| c.feasible).count()
+    );
+    println!(
+        "rank  spec.  control  strat.   first notch  drive g  peak dB  force lbf stroke in over dB  score  status"
+    );
+    for (i, c) in advice.candidates.iter().take(args.top).enumerate() {
+        println!("{}", row(i, c));
+    }
+    let infeasible: Vec<(usize, &Candidate)> = advice
+        .candidates
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| !c.feasible)
+        .collect();
+    if !infeasible.is_empty() {
+        println!("\ninfeasible ({}):", infeasible.len());
+        for (i, c) in infeasible.iter().take(args.top.max(10)) {
+            println!("{}", row(*i, c));
+        }
+        if infeasible.len() > args.top.max(10) {
+            println!(
+                "  … and {} more (--json lists every candidate)",
+                infeasible.len() - args.top.max(10)
+            );
+        }
+    }
+    println!("\n{}", explain(&advice));
+    if let Some(v) = &verification {
+        println!("closed-loop verification ({} s at full level):", duration);
+        for r in v {
+            println!(
+                "  specimen {} control {} ({:?}): {:?} — {}; loops to tolerance {}; drive {:.2} g rms at {:+.1} dB",
+                r.specimen,
+                r.control.join(","),
+                r.strategy,
+                r.status,
+                r.reason,
+                r.loops_to_tolerance
+                    .map_or("-".to_string(), |l| l.to_string()),
+                r.drive_rms_g,
+                r.final_level_db
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,905 @@
+//! The placement advisor (issue 8; thesis §6.5, §7.1–7.2): for a specimen of given mass, every
+//! candidate specimen location and control set is evaluated in closed form from the base-driven
+//! frequency response ([`crate::frf`]) as the equalized controller would run it, checked against
+//! the shaker's limits, scored and ranked.
+//!
+//! # Definitions
+//!
+//! * **Specimen**: a rigid mass on a new node joined to two table nodes by the file's default
+//!   test-mass springs (k_85, c_85; Fig. 5-8), exactly as `--mass` attaches it.
+//! * **Control transfer** G(f): the control signal's PSD per unit drive PSD, where the drive is
+//!   the armature acceleration a. With Ẍ_i/a the base-driven response of channel i:
+//!   `single` G = |Ẍ_c/a|²; `average` G = mean_i |Ẍ_i/a|²; `maximum` G = max_i |Ẍ_i/a|² — the
+//!   same combination the controller applies to the measured PSDs ([`crate::control`]).
+//! * **Equalized drive**: the controller drives D = R / G per line (R the reference PSD), so
+//!   the control signal equals R. Drive figures are sums over the test's control lines
+//!   ([`TestSpec::line_freqs`], 5 Hz for Table 4.4), the grid on which the controller shapes its
+//!   drive: drive rms² = Σ D Δf; shaker force rms² = Σ |F/a|² D Δf with F = Σ m_i Ẍ_i
+//!   ([`crate::frf`]); stroke = 6σ of the armature displacement, σ² = Σ D Δf / ω⁴ (as
+//!   [`crate::control::run_test`] measures it). The **peak-line ratio** is max over the lines
+//!   of D/R = 1/G, in dB (10·log10): how far the controller must lift its drive above the
+//!   reference at the worst line.
+//! * **First notch of the control signal**: the lowest-frequency local minimum of √G (the
+//!   control acceleration per unit drive) inside the band whose depth is at least
+//!   [`AdviseParams::min_notch_depth_db`]. It is where the controller must boost the drive. The
+//!   depth is the prominence in dB (20·log10 of the smaller neighbouring maximum over the
+//!   minimum), as in [`crate::frf::notch`]; the frequency is refined by golden-section search on
+//!   the exact response. For a single channel this is an anti-resonance of Ẍ_c/a itself, not a
+//!   notch of a transfer function relative to another control point as in the thesis's plots.
+//! * **Over-/under-test**: the specimen's PSD is |Ẍ_m/a|² D, so its ratio to the reference is
+//!   |Ẍ_m/a|² / G, evaluated on the fine grid of the band (default 1 Hz). `overtest_db` is the
+//!   signed extreme of 10·log10 of that ratio (positive: over-test, negative: under-test).
+//!
+//! # Feasibility and score
+//!
+//! A candidate is infeasible when the equalized drive at full level exceeds a limit of the test
+//! ([`crate::control::spec::Limits`], recomputed for the model with the specimen, so the drive
+//! limit is the rated force over the total moving mass *with* the specimen): drive rms, shaker
+//! force rms, 3σ force against the sine peak rating, stroke; or when the first notch of the
+//! control signal inside the band is deeper than [`AdviseParams::max_notch_depth_db`].
+//!
+//! The score, in dB, higher is better, is
+//!
+//! `score = −(max |specimen deviation| dB) − 20·log10(drive rms / reference rms)`
+//!
+//! — what the test is for (the specimen gets the reference) plus how much harder than the
+//! specification the shaker must work (the drive gain; a low, deep notch of the control signal
+//! costs through it). The two terms are both dB and weighted equally. The ranking puts feasible
+//! candidates first, each group by descending score; ties keep the enumeration order
+//! (locations, then control sets), so the result is deterministic.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::control::{Strategy, TestSpec};
+use crate::frf::{Band, FrfError, FrfSolver, c64};
+use crate::model::Model;
+use crate::model::build::ModelError;
+use crate::model::file::TestDoc;
+use crate::units::{G, INCH, LB, LBF};
+
+/// The slip table's accelerometer grid as labels, inboard row first (1–3 next to the driver
+/// bar, 7–9 outboard; 2, 5, 8 on the centre line). Default candidates come from it.
+pub const TABLE_GRID: [[&str; 3]; 3] = [["1", "2", "3"], ["4", "5", "6"], ["7", "8", "9"]];
+
+/// A set of control channels and how they combine.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ControlSet {
+    /// Channel labels.
+    pub channels: Vec<String>,
+    /// Combination ([`Strategy::Single`] for one channel).
+    pub strategy: Strategy,
+}
+
+impl ControlSet {
+    /// One channel.
+    pub fn single(ch: &str) -> ControlSet {
+        ControlSet {
+            channels: vec![ch.to_string()],
+            strategy: Strategy::Single,
+        }
+    }
+}
+
+/// Options of the advisor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdviseParams {
+    /// Specimen mass, kg. Default 56 lb (one octagon plate, §4.5).
+    pub specimen_mass: f64,
+    /// Candidate specimen locations (pairs of node labels). Empty: [`default_locations`].
+    pub locations: Vec<[String; 2]>,
+    /// Candidate control sets. Empty: [`default_controls`].
+    pub controls: Vec<ControlSet>,
+    /// Band of the notch search and the over-test, with its line spacing. Default 10–2000 Hz at
+    /// 1 Hz.
+    pub band: Band,
+    /// Shallowest dip counted as a notch, dB. Default 3 dB (as [`crate::frf::NotchParams`]).
+    pub min_notch_depth_db: f64,
+    /// Deepest first notch of the control signal inside the band that is still feasible, dB.
+    /// Default 40 dB: a notch that deep asks the controller for a 100× drive amplitude in a few
+    /// lines, which a drive synthesized on 5 Hz lines cannot place accurately.
+    pub max_notch_depth_db: f64,
+}
+
+impl Default for AdviseParams {
+    fn default() -> Self {
+        AdviseParams {
+            specimen_mass: 56.0 * LB,
+            locations: vec![],
+            controls: vec![],
+            band: Band::default(),
+            min_notch_depth_db: 3.0,
+            max_notch_depth_db: 40.0,
+        }
+    }
+}
+
+/// What the advisor can refuse.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AdviseError {
+    /// The specimen mass is zero, negative or not a number.
+    #[error("the specimen mass must be positive, found {mass} kg")]
+    BadMass {
+        /// The mass, kg.
+        mass: f64,
+    },
+    /// A location names a node the model does not have.
+    #[error("specimen location {location}: unknown node `{name}` (known: {known})")]
+    UnknownNode {
+        /// The location as written, e.g. `5-10`.
+        location: String,
+        /// The unknown node.
+        name: String,
+        /// The model's nodes.
+        known: String,
+    },
+    /// A location joins a node to itself.
+    #[error("specimen location {location}: the two nodes must differ")]
+    SameNode {
+        /// The location.
+        location: String,
+    },
+    /// A control set names a channel the model does not have, or is empty.
+    #[error("control set `{set}`: {reason}")]
+    BadControl {
+        /// The set, comma separated.
+        set: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Nothing to evaluate (no table grid in the model and no candidates given).
+    #[error("no candidates: {0}")]
+    NoCandidates(String),
+    /// The test part does not validate for the model with the specimen.
+    #[error("test specification: {0}")]
+    Spec(#[from] ModelError),
+    /// The frequency response failed (bad band, singular model).
+    #[error(transparent)]
+    Frf(#[from] FrfError),
+    /// A closed-loop verification run failed.
+    #[error("closed-loop verification: {0}")]
+    Verify(String),
+    /// The file gives no default test-mass spring.
+    #[error("the file gives no default test-mass spring (defaults.test_mass_k)")]
+    NoTestMassSpring,
+}
+
+/// One evaluated combination of specimen location and control set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Specimen location, e.g. `5-8`.
+    pub specimen: String,
+    /// Control channels.
+    pub control: Vec<String>,
+    /// Combination of the channels.
+    pub strategy: Strategy,
+    /// First notch of the control signal in the band, Hz (`None`: no notch).
+    pub first_notch_hz: Option<f64>,
+    /// Its depth, dB.
+    pub first_notch_depth_db: Option<f64>,
+    /// Equalized drive (armature acceleration) at full level, g rms.
+    pub drive_rms_g: f64,
+    /// Drive rms limit with the specimen on, g.
+    pub drive_limit_g: f64,
+    /// Peak-line ratio max D/R, dB.
+    pub peak_line_db: f64,
+    /// Frequency of the peak line, Hz.
+    pub peak_line_hz: f64,
+    /// Shaker force at full level, lbf rms.
+    pub force_rms_lbf: f64,
+    /// Random force rating, lbf rms.
+    pub force_limit_lbf: f64,
+    /// Stroke, 6σ of the armature displacement, in pk-pk.
+    pub stroke_pp_in: f64,
+    /// Signed extreme of the specimen's PSD re the reference over the band, dB.
+    pub overtest_db: f64,
+    /// Where that extreme is, Hz.
+    pub overtest_hz: f64,
+    /// Largest over-test (≥ 0 or the smallest under-test), dB.
+    pub max_over_db: f64,
+    /// Largest under-test (≤ 0 or the smallest over-test), dB.
+    pub max_under_db: f64,
+    /// Feasible at full level.
+    pub feasible: bool,
+    /// Why not (semicolon separated), or "feasible".
+    pub reason: String,
+    /// Every failed check.
+    pub reasons: Vec<String>,
+    /// Score, dB, higher is better (module doc).
+    pub score: f64,
+}
+
+/// The advisor's recommendation: the best feasible candidate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Recommendation {
+    /// Specimen location.
+    pub specimen: String,
+    /// Control channels.
+    pub control: Vec<String>,
+    /// Strategy.
+    pub strategy: Strategy,
+}
+
+/// The advisor's answer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Advice {
+    /// Best feasible candidate, if any.
+    pub recommendation: Option<Recommendation>,
+    /// Every candidate, ranked (feasible first, then by score).
+    pub candidates: Vec<Candidate>,
+    /// Reference rms over the control lines, g.
+    pub reference_grms: f64,
+    /// Specimen mass, kg.
+    pub specimen_mass_kg: f64,
+}
+
+/// Label of a location, `a-b`.
+pub fn location_label(loc: &[String; 2]) -> String {
+    format!("{}-{}", loc[0], loc[1])
+}
+
+/// The default specimen locations: every pair of adjacent table nodes of [`TABLE_GRID`] that
+/// the model has — rows first (1-2, 2-3, 4-5, 5-6, 7-8, 8-9), then columns (1-4, 2-5, 3-6,
+/// 4-7, 5-8, 6-9).
+pub fn default_locations(model: &Model) -> Vec<[String; 2]> {
+    let mut out = vec![];
+    let has = |n: &str| model.node_index(n).is_some();
+    for r in 0..3 {
+        for c in 0..2 {
+            let (a, b) = (TABLE_GRID[r][c], TABLE_GRID[r][c + 1]);
+            if has(a) && has(b) {
+                out.push([a.to_string(), b.to_string()]);
+            }
+        }
+    }
+    for r in 0..2 {
+        for c in 0..3 {
+            let (a, b) = (TABLE_GRID[r][c], TABLE_GRID[r + 1][c]);
+            if has(a) && has(b) {
+                out.push([a.to_string(), b.to_string()]);
+            }
+        }
+    }
+    out
+}
+
+/// The default control sets: every table channel alone (1–9), then every pair of table
+/// channels averaged, then every pair as an extremal (maximum) set. All 36 pairs are taken, not
+/// only those next to the specimen: the evaluation of a set costs array arithmetic on responses
+/// computed once per location, and pairs straddling the specimen or symmetric about the centre
+/// line (7,9; 4,6) are the ones test engineers use.
+pub fn default_controls(model: &Model) -> Vec<ControlSet> {
+    let chans: Vec<&str> = TABLE_GRID
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|c| model.channel_index(c).is_some())
+        .collect();
+    let mut out: Vec<ControlSet> = chans.iter().map(|c| ControlSet::single(c)).collect();
+    for strategy in [Strategy::Average, Strategy::Maximum] {
+        for i in 0..chans.len() {
+            for j in i + 1..chans.len() {
+                out.push(ControlSet {
+                    channels: vec![chans[i].to_string(), chans[j].to_string()],
+                    strategy,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Per-location data: the model with the specimen, its test limits, and the responses.
+struct Plan {
+    label: String,
+    solver: FrfSolver,
+    mass_node: usize,
+    spec: TestSpec,
+    /// Control lines, Hz, their reference (m/s²)²/Hz, responses and force per unit drive.
+    line_f: Vec<f64>,
+    line_r: Vec<f64>,
+    line_x: Vec<Vec<c64>>,
+    line_force: Vec<c64>,
+    /// Fine band grid and responses.
+    fine_f: Vec<f64>,
+    fine_x: Vec<Vec<c64>>,
+}
+
+fn combine(x: &[c64], nodes: &[usize], strategy: Strategy) -> f64 {
+    match strategy {
+        Strategy::Maximum => nodes.iter().map(|&i| x[i].norm_sqr()).fold(0.0, f64::max),
+        Strategy::Single | Strategy::Average => {
+            nodes.iter().map(|&i| x[i].norm_sqr()).sum::<f64>() / nodes.len() as f64
+        }
+    }
+}
+
+const INV_PHI: f64 = 0.618_033_988_749_894_9;
+
+/// Golden-section search for the minimum of `g` on [a, b] to `tol`; returns (x, g(x)).
+fn golden_min(mut a: f64, mut b: f64, tol: f64, mut g: impl FnMut(f64) -> f64) -> (f64, f64) {
+    let mut x1 = b - INV_PHI * (b - a);
+    let mut x2 = a + INV_PHI * (b - a);
+    let (mut g1, mut g2) = (g(x1), g(x2));
+    while b - a > tol {
+        if g1 <= g2 {
+            b = x2;
+            x2 = x1;
+            g2 = g1;
+            x1 = b - INV_PHI * (b - a);
+            g1 = g(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            g1 = g2;
+            x2 = a + INV_PHI * (b - a);
+            g2 = g(x2);
+        }
+    }
+    if g1 <= g2 { (x1, g1) } else { (x2, g2) }
+}
+
+/// The first notch (frequency, depth dB) of `m` (a magnitude on grid `f`) with depth at least
+/// `min_db`; `exact` evaluates the magnitude anywhere, for refinement.
+pub(crate) fn first_notch(
+    f: &[f64],
+    m: &[f64],
+    min_db: f64,
+    tol_hz: f64,
+    mut exact: impl FnMut(f64) -> f64,
+) -> Option<(f64, f64)> {
+    let n = m.len();
+    let mut k = 1;
+    while k + 1 < n {
+        if !(m[k] < m[k - 1]) {
+            k += 1;
+            continue;
+        }
+        let mut j = k;
+        while j + 1 < n && m[j + 1] == m[k] {
+            j += 1;
+        }
+        if j + 1 >= n || !(m[j + 1] > m[j]) {
+            k = j + 1;
+            continue;
+        }
+        let (fmin, hmin) = golden_min(f[k - 1], f[j + 1], tol_hz, &mut exact);
+        let hmin = hmin.min(m[k]);
+        let (mut l, mut il) = (k - 1, k - 1);
+        while l > 0 && m[l - 1] >= m[k] {
+            l -= 1;
+            if m[l] > m[il] {
+                il = l;
+            }
+        }
+        let (mut r, mut ir) = (j + 1, j + 1);
+        while r + 1 < n && m[r + 1] >= m[k] {
+            r += 1;
+            if m[r] > m[ir] {
+                ir = r;
+            }
+        }
+        let mut refine_max = |i: usize| {
+            if i == 0 || i + 1 >= n {
+                return m[i];
+            }
+            let (_, neg) = golden_min(f[i - 1], f[i + 1], tol_hz, |x| -exact(x));
+            (-neg).max(m[i])
+        };
+        let base = refine_max(il).min(refine_max(ir));
+        let depth = 20.0 * (base / hmin).log10();
+        if depth >= min_db {
+            return Some((fmin, depth));
+        }
+        k = j + 1;
+    }
+    None
+}
+
+fn check_location(model: &Model, loc: &[String; 2]) -> Result<[usize; 2], AdviseError> {
+    let label = location_label(loc);
+    let idx = |n: &str| {
+        model.node_index(n).ok_or_else(|| AdviseError::UnknownNode {
+            location: label.clone(),
+            name: n.to_string(),
+            known: model
+                .nodes
+                .iter()
+                .map(|x| x.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+    };
+    let (a, b) = (idx(&loc[0])?, idx(&loc[1])?);
+    if a == b {
+        return Err(AdviseError::SameNode { location: label });
+    }
+    Ok([a, b])
+}
+
+fn check_control(model: &Model, set: &ControlSet) -> Result<Vec<usize>, AdviseError> {
+    let name = set.channels.join(",");
+    if set.channels.is_empty() {
+        return Err(AdviseError::BadControl {
+            set: name,
+            reason: "no channels".into(),
+        });
+    }
+    set.channels
+        .iter()
+        .map(|c| {
+            model
+                .channel_index(c)
+                .map(|i| model.channels[i].node)
+                .ok_or_else(|| AdviseError::BadControl {
+                    set: name.clone(),
+                    reason: format!(
+                        "unknown channel `{c}` (known: {})",
+                        model
+                            .channels
+                            .iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                })
+        })
+        .collect()
+}
+
+impl Plan {
+    fn new(
+        model: &Model,
+        test: &TestDoc,
+        loc: &[String; 2],
+        params: &AdviseParams,
+    ) -> Result<Plan, AdviseError> {
+        let (m, mass_node) = with_specimen(model, loc, params.specimen_mass)?;
+        let spec = TestSpec::from_doc(test, &m)?;
+        let solver = FrfSolver::new(&m)?;
+        let n = solver.n_nodes();
+        let resp = |f: f64| -> Result<Vec<c64>, FrfError> {
+            let mut x = vec![c64::new(0.0, 0.0); n];
+            solver.try_node_response_into(f, &mut x)?;
+            Ok(x)
+        };
+        let line_f = spec.line_freqs();
+        let line_r = spec.reference_lines();
+        let line_x = line_f
+            .iter()
+            .map(|&f| resp(f))
+            .collect::<Result<Vec<_>, _>>()?;
+        let line_force = line_x.iter().map(|x| solver.force_of(x)).collect();
+        let fine_f = params.band.lines()?;
+        let fine_x = fine_f
+            .iter()
+            .map(|&f| resp(f))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Plan {
+            label: location_label(loc),
+            solver,
+            mass_node,
+            spec,
+            line_f,
+            line_r,
+            line_x,
+            line_force,
+            fine_f,
+            fine_x,
+        })
+    }
+
+    fn evaluate(
+        &self,
+        set: &ControlSet,
+        nodes: &[usize],
+        params: &AdviseParams,
+        ref_rms: f64,
+    ) -> Candidate {
+        let st = set.strategy;
+        let df = self.spec.df();
+        let (mut dvar, mut fvar, mut xvar) = (0.0, 0.0, 0.0);
+        let (mut peak, mut peak_hz) = (f64::NEG_INFINITY, f64::NAN);
+        for k in 0..self.line_f.len() {
+            let g = combine(&self.line_x[k], nodes, st);
+            let d = self.line_r[k] / g;
+            let w = 2.0 * std::f64::consts::PI * self.line_f[k];
+            dvar += d * df;
+            fvar += self.line_force[k].norm_sqr() * d * df;
+            xvar += d * df / w.powi(4);
+            if 1.0 / g > peak {
+                peak = 1.0 / g;
+                peak_hz = self.line_f[k];
+            }
+        }
+        let drive_rms = dvar.sqrt();
+        let force_rms = fvar.sqrt();
+        let stroke = 6.0 * xvar.sqrt();
+        // Fine grid: control magnitude and specimen ratio.
+        let gm: Vec<f64> = self
+            .fine_x
+            .iter()
+            .map(|x| combine(x, nodes, st).sqrt())
+            .collect();
+        let (mut over, mut over_hz, mut under, mut under_hz) =
+            (f64::NEG_INFINITY, f64::NAN, f64::INFINITY, f64::NAN);
+        for (j, x) in self.fine_x.iter().enumerate() {
+            let r = 20.0 * (x[self.mass_node].norm() / gm[j]).log10();
+            if r > over {
+                over = r;
+                over_hz = self.fine_f[j];
+            }
+            if r < under {
+                under = r;
+                under_hz = self.fine_f[j];
+            }
+        }
+        let (overtest_db, overtest_hz) = if over.abs() >= under.abs() {
+            (over, over_hz)
+        } else {
+            (under, under_hz)
+        };
+        let mut buf = vec![c64::new(0.0, 0.0); self.solver.n_nodes()];
+        let notch = first_notch(
+            &self.fine_f,
+            &gm,
+            params.min_notch_depth_db,
+            0.01 * params.band.df_hz,
+            |f| match self.solver.try_node_response_into(f, &mut buf) {
+                Ok(()) => combine(&buf, nodes, st).sqrt(),
+                Err(_) => f64::NAN,
+            },
+        );
+        let lim = &self.spec.limits;
+        let mut reasons = vec![];
+        if drive_rms > lim.drive_rms {
+            reasons.push(format!(
+                "drive {:.1} g rms exceeds the {:.1} g rms drive limit",
+                drive_rms / G,
+                lim.drive_rms / G
+            ));
+        }
+        if force_rms > lim.force_rms {
+            reasons.push(format!(
+                "shaker force {:.0} lbf rms exceeds the {:.0} lbf rms rating",
+                force_rms / LBF,
+                lim.force_rms / LBF
+            ));
+        }
+        if 3.0 * force_rms > lim.force_peak {
+            reasons.push(format!(
+                "shaker force 3σ {:.0} lbf exceeds the {:.0} lbf sine peak rating",
+                3.0 * force_rms / LBF,
+                lim.force_peak / LBF
+            ));
+        }
+        if stroke > lim.stroke_pp {
+            reasons.push(format!(
+                "stroke {:.2} in pk-pk exceeds the {:.2} in limit",
+                stroke / INCH,
+                lim.stroke_pp / INCH
+            ));
+        }
+        if let Some((fh, depth)) = notch {
+            if depth > params.max_notch_depth_db {
+                reasons.push(format!(
+                    "first notch of the control signal at {fh:.0} Hz is {depth:.0} dB deep (limit {:.0} dB)",
+                    params.max_notch_depth_db
+                ));
+            }
+        }
+        let deviation = over.abs().max(under.abs());
+        let score = -deviation - 20.0 * (drive_rms / ref_rms).log10();
+        Candidate {
+            specimen: self.label.clone(),
+            control: set.channels.clone(),
+            strategy: st,
+            first_notch_hz: notch.map(|n| n.0),
+            first_notch_depth_db: notch.map(|n| n.1),
+            drive_rms_g: drive_rms / G,
+            drive_limit_g: lim.drive_rms / G,
+            peak_line_db: 10.0 * peak.log10(),
+            peak_line_hz: peak_hz,
+            force_rms_lbf: force_rms / LBF,
+            force_limit_lbf: lim.force_rms / LBF,
+            stroke_pp_in: stroke / INCH,
+            overtest_db,
+            overtest_hz,
+            max_over_db: over,
+            max_under_db: under,
+            feasible: reasons.is_empty(),
+            reason: if reasons.is_empty() {
+                "feasible".into()
+            } else {
+                reasons.join("; ")
+            },
+            reasons,
+            score,
+        }
+    }
+}
+
+/// Evaluate every candidate and rank them. `test` is the `[test]` part (reference, lines,
+/// limits); Table 4.4 is `TestDoc::default()`.
+///
+/// ```
+/// use slipsim::model::Model;
+/// use slipsim::study::advise::{advise, AdviseParams, ControlSet};
+/// let model = Model::los_alamos();
+/// let params = AdviseParams {
+///     locations: vec![["5".into(), "8".into()]],
+///     controls: vec![ControlSet::single("8")],
+///     ..AdviseParams::default()
+/// };
+/// let advice = advise(&model, &Default::default(), &params).unwrap();
+/// assert_eq!(advice.candidates.len(), 1);
+/// assert!(advice.candidates[0].feasible);
+/// ```
+///
+/// # Errors
+/// Bad mass, unknown nodes or channels, a bad band, a test part that does not validate, a
+/// singular model.
+pub fn advise(
+    model: &Model,
+    test: &TestDoc,
+    params: &AdviseParams,
+) -> Result<Advice, AdviseError> {
+    if !(params.specimen_mass.is_finite() && params.specimen_mass > 0.0) {
+        return Err(AdviseError::BadMass {
+            mass: params.specimen_mass,
+        });
+    }
+    params.band.validate()?;
+    if model.test_mass_default.0 <= 0.0 {
+        return Err(AdviseError::NoTestMassSpring);
+    }
+    let locations = if params.locations.is_empty() {
+        default_locations(model)
+    } else {
+        params.locations.clone()
+    };
+    let controls = if params.controls.is_empty() {
+        default_controls(model)
+    } else {
+        params.controls.clone()
+    };
+    if locations.is_empty() || controls.is_empty() {
+        return Err(AdviseError::NoCandidates(
+            "the model has no table nodes 1-9; give the locations and control sets".into(),
+        ));
+    }
+    for l in &locations {
+        check_location(model, l)?;
+    }
+    let control_nodes: Vec<Vec<usize>> = controls
+        .iter()
+        .map(|s| check_control(model, s))
+        .collect::<Result<_, _>>()?;
+    // The reference is the same for every location (it does not depend on the mass).
+    let spec0 = TestSpec::from_doc(test, model)?;
+    let ref_rms = spec0.reference_grms();
+    let per_location: Vec<Vec<Candidate>> = locations
+        .par_iter()
+        .map(|loc| {
+            let plan = Plan::new(model, test, loc, params)?;
+            Ok(controls
+                .iter()
+                .zip(&control_nodes)
+                .map(|(set, nodes)| plan.evaluate(set, nodes, params, ref_rms))
+                .collect())
+        })
+        .collect::<Result<_, AdviseError>>()?;
+    let mut candidates: Vec<Candidate> = per_location.into_iter().flatten().collect();
+    rank(&mut candidates);
+    let recommendation = candidates
+        .iter()
+        .find(|c| c.feasible)
+        .map(|c| Recommendation {
+            specimen: c.specimen.clone(),
+            control: c.control.clone(),
+            strategy: c.strategy,
+        });
+    Ok(Advice {
+        recommendation,
+        candidates,
+        reference_grms: ref_rms / G,
+        specimen_mass_kg: params.specimen_mass,
+    })
+}
+
+/// Rank: feasible first, then by descending score; a stable sort, so ties keep their order.
+pub fn rank(candidates: &mut [Candidate]) {
+    candidates.sort_by(|a, b| {
+        b.feasible
+            .cmp(&a.feasible)
+            .then(b.score.total_cmp(&a.score))
+    });
+}
+
+/// A short plain-words explanation of the ranking: why the top candidate wins, what the
+/// runner-up loses, and why the infeasible ones fail (grouped by their first reason's kind).
+pub fn explain(advice: &Advice) -> String {
+    let mut s = String::new();
+    let feas: Vec<&Candidate> = advice.candidates.iter().filter(|c| c.feasible).collect();
+    let desc = |c: &Candidate| {
+        format!(
+            "specimen at {} with control {} ({})",
+            c.specimen,
+            c.control.join(","),
+            strategy_word(c.strategy)
+        )
+    };
+    let notch = |c: &Candidate| match (c.first_notch_hz, c.first_notch_depth_db) {
+        (Some(f), Some(d)) => format!("its control signal's first notch is at {f:.0} Hz ({d:.0} dB deep)"),
+        _ => "its control signal has no notch in the band".to_string(),
+    };
+    match feas.first() {
+        None => s.push_str(
+            "No candidate is feasible: every combination asks more of the shaker than it is rated for.\n",
+        ),
+        Some(top) => {
+            s.push_str(&format!(
+                "Recommended: {}. The specimen gets the reference within {:.1} dB (worst {:+.1} dB at {:.0} Hz), \
+                 the equalized drive is {:.1} g rms of the {:.1} g limit, {} and the worst line needs {:.1} dB of drive lift at {:.0} Hz.\n",
+                desc(top),
+                top.max_over_db.abs().max(top.max_under_db.abs()),
+                top.overtest_db,
+                top.overtest_hz,
+                top.drive_rms_g,
+                top.drive_limit_g,
+                notch(top),
+                top.peak_line_db,
+                top.peak_line_hz,
+            ));
+            if let Some(second) = feas.get(1) {
+                let dev = |c: &Candidate| c.max_over_db.abs().max(c.max_under_db.abs());
+                let gain = |c: &Candidate| 20.0 * (c.drive_rms_g / advice.reference_grms).log10();
+                let mut loses = vec![];
+                let dd = dev(second) - dev(top);
+                if dd > 0.05 {
+                    loses.push(format!("{dd:.1} dB more specimen deviation"));
+                }
+                let dg = gain(second) - gain(top);
+                if dg > 0.05 {
+                    loses.push(format!(
+                        "{dg:.1} dB more drive ({:.1} g rms)",
+                        second.drive_rms_g
+                    ));
+                }
+                if loses.is_empty() {
+                    loses.push(format!(
+                        "{:.2} dB of score in total (a near tie)",
+                        top.score - second.score
+                    ));
+                }
+                s.push_str(&format!(
+                    "Runner-up: {}; it loses {}.\n",
+                    desc(second),
+                    loses.join(" and ")
+                ));
+            }
+        }
+    }
+    let infeasible: Vec<&Candidate> = advice.candidates.iter().filter(|c| !c.feasible).collect();
+    if !infeasible.is_empty() {
+        let drive = infeasible
+            .iter()
+            .filter(|c| c.reasons.iter().any(|r| r.starts_with("drive")))
+            .count();
+        let notchn = infeasible
+            .iter()
+            .filter(|c| c.reasons.iter().any(|r| r.starts_with("first notch")))
+            .count();
+        s.push_str(&format!(
+            "{} of {} candidates are infeasible ({} on the drive limit, {} on a too-deep first notch): \
+             the control signal dips (an anti-resonance of the control point, inboard points lowest) and the \
+             controller must lift the drive there until the shaker runs out of force.\n",
+            infeasible.len(),
+            advice.candidates.len(),
+            drive,
+            notchn
+        ));
+    }
+    s
+}
+
+fn strategy_word(s: Strategy) -> &'static str {
+    match s {
+        Strategy::Single => "single",
+        Strategy::Average => "average",
+        Strategy::Maximum => "maximum",
+    }
+}
+
+/// The model with the specimen attached at `loc` (as the advisor evaluates it). Returns the
+/// model and the specimen's node index.
+///
+/// # Errors
+/// [`AdviseError::BadMass`], [`AdviseError::UnknownNode`], [`AdviseError::SameNode`],
+/// [`AdviseError::NoTestMassSpring`].
+pub fn with_specimen(
+    model: &Model,
+    loc: &[String; 2],
+    mass: f64,
+) -> Result<(Model, usize), AdviseError> {
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(AdviseError::BadMass { mass });
+    }
+    if model.test_mass_default.0 <= 0.0 {
+        return Err(AdviseError::NoTestMassSpring);
+    }
+    let ab = check_location(model, loc)?;
+    let mut m = model.clone();
+    let name = m.test_mass_name(&loc[0], &loc[1]);
+    let node = m.add_test_mass(&name, mass, ab, None, None);
+    Ok((m, node))
+}
+
+/// Outcome of the closed-loop check of one candidate ([`verify`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verification {
+    /// Specimen location.
+    pub specimen: String,
+    /// Control channels.
+    pub control: Vec<String>,
+    /// Strategy.
+    pub strategy: Strategy,
+    /// Complete or aborted.
+    pub status: crate::control::Status,
+    /// Why it stopped.
+    pub reason: String,
+    /// First full-level loop inside the alarm band.
+    pub loops_to_tolerance: Option<usize>,
+    /// Drive rms of the last loop, g.
+    pub drive_rms_g: f64,
+    /// Level of the last loop, dB re full.
+    pub final_level_db: f64,
+    /// Test time at full level used, s.
+    pub duration_s: f64,
+}
+
+/// Run the closed-loop test ([`crate::control::run_test`], default options, linear joint) for
+/// each candidate with the specimen attached, `duration_s` seconds at full level, in parallel;
+/// results in the order of `candidates`.
+///
+/// # Errors
+/// As [`with_specimen`] and [`TestSpec::from_doc`]; a failed run is reported as
+/// [`AdviseError::Verify`].
+pub fn verify(
+    model: &Model,
+    test: &TestDoc,
+    mass: f64,
+    candidates: &[&Candidate],
+    duration_s: f64,
+) -> Result<Vec<Verification>, AdviseError> {
+    candidates
+        .par_iter()
+        .map(|c| {
+            let (a, b) = c
+                .specimen
+                .split_once('-')
+                .ok_or_else(|| AdviseError::Verify(format!("bad location {}", c.specimen)))?;
+            let (m, _) = with_specimen(model, &[a.to_string(), b.to_string()], mass)?;
+            let mut spec = TestSpec::from_doc(test, &m)?;
+            spec.control = c.control.clone();
+            spec.strategy = c.strategy;
+            spec.duration_s = duration_s;
+            let opts = crate::control::RunOptions::default();
+            let res = crate::control::run_test(&m, &spec, &opts, |_| {})
+                .map_err(|e| AdviseError::Verify(e.to_string()))?;
+            let last = res.loops.iter().rev().find(|l| !l.pretest);
+            Ok(Verification {
+                specimen: c.specimen.clone(),
+                control: c.control.clone(),
+                strategy: c.strategy,
+                status: res.status,
+                reason: res.reason.clone(),
+                loops_to_tolerance: res.loops_to_tolerance,
+                drive_rms_g: last.map_or(f64::NAN, |l| l.drive_rms_g),
+                final_level_db: last.map_or(f64::NAN, |l| l.level_db),
+                duration_s,
+            })
+        })
+        .collect()
+}
