@@ -32,6 +32,8 @@ enum Command {
     Analyze(cli::analyze::AnalyzeArgs),
     /// Studies made of many runs: `study thesis` reruns the thesis's chapter-6 investigation.
     Study(cli::study::StudyArgs),
+    /// Placement advisor: where to put the specimen and the control accelerometer(s).
+    Advise(cli::advise::AdviseArgs),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cli::run::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
         Command::Study(a) => cli::study::run(a),
+        Command::Advise(a) => cli::advise::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
