@@ -26,4 +26,5 @@ pub mod modal;
 pub mod model;
 pub mod report;
 pub mod sim;
+pub mod study;
 pub mod units;

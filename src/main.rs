@@ -30,6 +30,10 @@ enum Command {
     Run(cli::run::RunArgs),
     /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
     Analyze(cli::analyze::AnalyzeArgs),
+    /// Measured vs model transfer functions: overlays, notch table, FRAC per channel.
+    Correlate(cli::correlate::CorrelateArgs),
+    /// Calibrate the pin joint (Eq. 5.12) and dampers (Eqs 5.13-5.14) to measured data.
+    Calibrate(cli::calibrate::CalibrateArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
         Command::Simulate(a) => cli::simulate::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
+        Command::Correlate(a) => cli::correlate::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -33,6 +33,9 @@ pub struct FrfArgs {
     /// Write the transfer functions as CSV (frequency_hz, then `<ch>` and `<ch>_phase_deg`).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Write the transfer functions as UFF dataset 58 (ASCII, one FRF record per channel).
+    #[arg(long, value_name = "FILE")]
+    pub uff: Option<PathBuf>,
     /// Write log-log plots (SVG and PNG) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
@@ -191,6 +194,10 @@ pub fn run(args: &FrfArgs) -> CliResult {
     // 3. Write.
     if let Some(path) = &args.csv {
         crate::io::write_atomic(path, frf_csv(&c.frf).as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
+    }
+    if let Some(path) = &args.uff {
+        crate::io::frfuff::write_frf(path, &c.frf)
             .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(dir) = &args.plot {

@@ -4,6 +4,8 @@
 //! miette and the file snippet where there is one) and failures (exit code 1).
 
 pub mod analyze;
+pub mod calibrate;
+pub mod correlate;
 
 use std::process::ExitCode;
 

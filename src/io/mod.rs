@@ -19,4 +19,5 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 pub mod frfcsv;
+pub mod frfuff;
 pub mod uff58;
