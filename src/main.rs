@@ -34,6 +34,10 @@ enum Command {
     Study(cli::study::StudyArgs),
     /// Placement advisor: where to put the specimen and the control accelerometer(s).
     Advise(cli::advise::AdviseArgs),
+    /// Measured vs model transfer functions: overlays, notch table, FRAC per channel.
+    Correlate(cli::correlate::CorrelateArgs),
+    /// Calibrate the pin joint (Eq. 5.12) and dampers (Eqs 5.13-5.14) to measured data.
+    Calibrate(cli::calibrate::CalibrateArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +52,8 @@ fn main() -> ExitCode {
         Command::Analyze(a) => cli::analyze::run(a),
         Command::Study(a) => cli::study::run(a),
         Command::Advise(a) => cli::advise::run(a),
+        Command::Correlate(a) => cli::correlate::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

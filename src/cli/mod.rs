@@ -5,6 +5,8 @@
 
 pub mod advise;
 pub mod analyze;
+pub mod calibrate;
+pub mod correlate;
 
 use std::process::ExitCode;
 
