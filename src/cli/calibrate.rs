@@ -104,11 +104,10 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
     for (i, cd) in doc.connections.iter().enumerate() {
         let (o, n) = (&old.connections[i], &new.connections[i]);
         if o.k != n.k {
-            let span = cd
-                .k
-                .as_ref()
-                .ok_or_else(|| failed_msg("a connection without k changed its k"))?
-                .span();
+            let span =
+                cd.k.as_ref()
+                    .ok_or_else(|| failed_msg("a connection without k changed its k"))?
+                    .span();
             edits.push((span.start, span.end, format!("{:e}", n.k)));
         }
         if o.c != n.c {

@@ -12,7 +12,7 @@ use crate::model::load_path_order;
 /// As [`frf_record`] (no lines), and [`Uff58Error::Unwritable`] for a label longer than the
 /// 10 characters of the entity-name field.
 pub fn frf_records(frf: &Frf) -> Result<Vec<Uff58>, Uff58Error> {
-    let names: Vec<String> = frf.channels.iter().map(|c| c.name.clone()).collect();
+    let names: Vec<String> = frf.channels().map(|(n, _)| n.to_string()).collect();
     let mut out = Vec::with_capacity(names.len());
     for (i, name) in load_path_order(&names).iter().enumerate() {
         let ch = frf.channel(name).expect("from the list");

@@ -104,7 +104,9 @@ pub enum CalibrateError {
         problem: String,
     },
     /// No notch where one is needed.
-    #[error("channel `{channel}`: the {which} transfer function has no notch in {start_hz}–{stop_hz} Hz")]
+    #[error(
+        "channel `{channel}`: the {which} transfer function has no notch in {start_hz}–{stop_hz} Hz"
+    )]
     NoNotch {
         /// The label.
         channel: String,
@@ -180,7 +182,11 @@ pub fn validate(model: &Model, measured: &Measured) -> Result<(), CalibrateError
         if ch.frequency_hz.len() < 3 {
             return Err(bad("fewer than 3 lines".into()));
         }
-        if let Some(f) = ch.frequency_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+        if let Some(f) = ch
+            .frequency_hz
+            .iter()
+            .find(|f| !(f.is_finite() && **f > 0.0))
+        {
             return Err(bad(format!(
                 "line at {f} Hz: frequencies must be finite and above 0 Hz"
             )));
@@ -368,12 +374,10 @@ fn model_channel(
     params: &NotchParams,
 ) -> Result<(Vec<c64>, Option<Notch>), CalibrateError> {
     let frf = solver.transfer_functions(control, f)?;
-    let ch = frf
-        .channel(name)
-        .ok_or_else(|| FrfError::UnknownChannel {
-            name: name.to_string(),
-            known: String::new(),
-        })?;
+    let ch = frf.channel(name).ok_or_else(|| FrfError::UnknownChannel {
+        name: name.to_string(),
+        known: String::new(),
+    })?;
     let notches = channel_notches(solver, &frf, ch, params)?;
     Ok((ch.h.clone(), notches.first().copied()))
 }
@@ -521,7 +525,11 @@ pub fn calibrate_joint(
             start_hz,
             stop_hz,
         })?;
-    let k0: Vec<f64> = model.pin_joint.iter().map(|&i| model.connections[i].k).collect();
+    let k0: Vec<f64> = model
+        .pin_joint
+        .iter()
+        .map(|&i| model.connections[i].k)
+        .collect();
     let at = |s: f64| -> Result<(Model, f64), CalibrateError> {
         let mut m = model.clone();
         for (&i, k) in model.pin_joint.iter().zip(&k0) {
@@ -716,7 +724,9 @@ mod tests {
 
     #[test]
     fn frac_bounds() {
-        let a: Vec<c64> = (1..50).map(|i| c64::new(i as f64, -(i as f64).sqrt())).collect();
+        let a: Vec<c64> = (1..50)
+            .map(|i| c64::new(i as f64, -(i as f64).sqrt()))
+            .collect();
         assert!((frac(&a, &a, true) - 1.0).abs() < 1e-14);
         let b: Vec<c64> = a.iter().map(|v| v * c64::new(0.0, 2.0)).collect();
         assert!((frac(&a, &b, true) - 1.0).abs() < 1e-14, "scale invariant");

@@ -86,8 +86,12 @@ impl Scenario {
             return Err(unknown(&self.control));
         }
         for p in &self.masses {
-            let a = m.node_index(&p.between[0]).ok_or_else(|| unknown(&p.between[0]))?;
-            let b = m.node_index(&p.between[1]).ok_or_else(|| unknown(&p.between[1]))?;
+            let a = m
+                .node_index(&p.between[0])
+                .ok_or_else(|| unknown(&p.between[0]))?;
+            let b = m
+                .node_index(&p.between[1])
+                .ok_or_else(|| unknown(&p.between[1]))?;
             let name = m.test_mass_name(&p.between[0], &p.between[1]);
             m.add_test_mass(&name, p.mass_kg, [a, b], None, None);
         }
@@ -130,7 +134,10 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
             }],
             ..Scenario::new(
                 &format!("mass-{lb}lb-{}-{}", pair[0], pair[1]),
-                &format!("{lb} lb mass between {} and {}, control at 8", pair[0], pair[1]),
+                &format!(
+                    "{lb} lb mass between {} and {}, control at 8",
+                    pair[0], pair[1]
+                ),
                 "8",
             )
         });
@@ -458,11 +465,11 @@ pub fn run_scenario(
     let mut notches = BTreeMap::new();
     let mut first = BTreeMap::new();
     let mut peak = BTreeMap::new();
-    for ch in &frf.channels {
+    for (name, ch) in frf.channels() {
         let n = channel_notches(&solver, &frf, ch, &np).map_err(frf_err)?;
-        first.insert(ch.name.clone(), n.first().map(|x| x.frequency_hz));
-        notches.insert(ch.name.clone(), n);
-        peak.insert(ch.name.clone(), Peak::of(&lines, &ch.magnitude()));
+        first.insert(name.to_string(), n.first().map(|x| x.frequency_hz));
+        notches.insert(name.to_string(), n);
+        peak.insert(name.to_string(), Peak::of(&lines, &ch.magnitude()));
     }
     let mass = match model.test_masses.first() {
         None => None,
@@ -936,8 +943,10 @@ pub fn findings(study: &Study) -> Vec<Finding> {
         let mut n_small = BTreeMap::new();
         let mut any = false;
         for lb in ["56lb", "112lb"] {
-            let (Some(i), Some(o)) = (get(&format!("mass-{lb}-2-5")), get(&format!("mass-{lb}-5-8")))
-            else {
+            let (Some(i), Some(o)) = (
+                get(&format!("mass-{lb}-2-5")),
+                get(&format!("mass-{lb}-5-8")),
+            ) else {
                 continue;
             };
             let (Some(mi), Some(mo)) = (&i.mass, &o.mass) else {
