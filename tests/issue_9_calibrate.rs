@@ -33,9 +33,8 @@ fn measured_of(model: &Model) -> Measured {
     Measured {
         control: "8".into(),
         channels: frf
-            .channels
-            .iter()
-            .map(|c| MeasuredChannel {
+            .channels()
+            .map(|(_, c)| MeasuredChannel {
                 name: c.name.clone(),
                 frequency_hz: f.clone(),
                 h: c.h.clone(),
@@ -157,9 +156,8 @@ fn joint_from_c_recovers_0_7_through_a_csv_file() {
     let data = frfcsv::FrfCsv {
         frequency_hz: frf.frequency_hz.clone(),
         channels: frf
-            .channels
-            .iter()
-            .map(|c| frfcsv::CsvChannel::from_complex(&c.name, &c.h))
+            .channels()
+            .map(|(_, c)| frfcsv::CsvChannel::from_complex(&c.name, &c.h))
             .collect(),
     };
     frfcsv::write(&csv, &data).unwrap();
