@@ -565,3 +565,108 @@ fn cli_bad_input_exits_2_and_writes_nothing() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The closed form of the sampled system under first-order hold: the drive samples reach the
+/// structure as a linear interpolation, whose spectrum is the samples' times sinc²(f/fs) plus its
+/// images at f + m·fs, which alias back on sampling: H_d(f) = Σ_m H(f + m fs) sinc²((f + m fs)/fs).
+fn foh_response(m: &Model, f: f64) -> Vec<slipsim::frf::c64> {
+    use slipsim::frf::naive::node_response;
+    let mut acc = vec![slipsim::frf::c64::new(0.0, 0.0); m.n()];
+    for k in -3i32..=3 {
+        let fk = f + k as f64 * FS;
+        let x = std::f64::consts::PI * fk / FS;
+        let sinc2 = if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) };
+        for (a, h) in acc.iter_mut().zip(node_response(m, fk.abs()).unwrap()) {
+            *a += if fk < 0.0 { h.conj() } else { h } * sinc2;
+        }
+    }
+    acc
+}
+
+#[test]
+fn h1_from_a_simulated_random_response_matches_the_closed_form() {
+    use slipsim::dsp::{TransferEstimate, Welch, WelchParams};
+    let m = Model::los_alamos();
+    // 8 s of 1 g rms white noise 10–2000 Hz, exact integrator; Welch, 2048-point Hann, 50 %.
+    let drive = white(8.0, 1.0);
+    let nodes = probe_nodes(&m);
+    let control = 0; // node 8
+    let out = simulate(
+        &m,
+        &SimOptions {
+            outputs: nodes.clone(),
+            ..SimOptions::default()
+        },
+        &drive,
+    )
+    .unwrap();
+    let mut w = Welch::new(
+        FS,
+        &WelchParams {
+            nperseg: 2048,
+            ..WelchParams::default()
+        },
+    )
+    .unwrap();
+    // (a) Each node against the drive, vs the first-order-hold closed form.
+    // (b) Each node against the control point 8 (the thesis's transfer functions), vs the ratio
+    //     of the closed forms. The hold's sinc² cancels in the ratio but its images do not: they
+    //     excite the 5–8 kHz modes, which alias back (up to ~0.5 dB near 800 Hz at fs 8192).
+    let freqs = w.frequencies();
+    let band: Vec<usize> = (0..freqs.len())
+        .filter(|&l| (40.0..=1910.0).contains(&freqs[l]))
+        .collect();
+    let closed_all: std::collections::HashMap<usize, Vec<slipsim::frf::c64>> = band
+        .iter()
+        .map(|&l| (l, foh_response(&m, freqs[l])))
+        .collect();
+    let mut checked = [0usize; 2];
+    let mut worst = [(0.0f64, String::new()), (0.0f64, String::new())];
+    for (o, &node) in nodes.iter().enumerate() {
+        let est = TransferEstimate::estimate(&mut w, &drive, &out.accel[o]).unwrap();
+        let rel = TransferEstimate::estimate(&mut w, &out.accel[control], &out.accel[o]).unwrap();
+        for (l, &f) in est.frequency_hz.iter().enumerate() {
+            if !(50.0..=1900.0).contains(&f) {
+                continue;
+            }
+            let around = [l - 2, l, l + 2].map(|j| &closed_all[&j]);
+            let closed = [
+                around.map(|h| h[node].norm()),
+                around.map(|h| (h[node] / h[nodes[control]]).norm()),
+            ];
+            for (case, (e, hs)) in [(&est, closed[0]), (&rel, closed[1])]
+                .into_iter()
+                .enumerate()
+            {
+                let h = hs[1];
+                // Away from notches: within 20 dB of unity (the passband level of both) and
+                // smooth over the window's main lobe (±2 lines within 1 dB), where Welch's
+                // resolution bias is small; and coherent.
+                let smooth = hs.iter().all(|x| (20.0 * (x / h).log10()).abs() < 1.0);
+                if e.coherence[l] < 0.99 || h < 0.1 || !smooth || (case == 1 && o == control) {
+                    continue;
+                }
+                let db = 20.0 * (e.h1[l].norm() / h).log10();
+                let what = format!("case {case}, node {} at {f} Hz", m.nodes[node].name);
+                assert!(
+                    db.abs() <= 0.5,
+                    "{what}: |H1| {} vs closed form {h} ({db:+.2} dB, coherence {})",
+                    e.h1[l].norm(),
+                    e.coherence[l]
+                );
+                if db.abs() > worst[case].0 {
+                    worst[case] = (db.abs(), what);
+                }
+                checked[case] += 1;
+            }
+        }
+    }
+    eprintln!(
+        "H1 vs closed form: drive→node (FOH) {} lines, worst {:.3} dB ({}); node/control {} lines, worst {:.3} dB ({})",
+        checked[0], worst[0].0, worst[0].1, checked[1], worst[1].0, worst[1].1
+    );
+    assert!(
+        checked[0] > 500 && checked[1] > 300,
+        "too few lines checked: {checked:?}"
+    );
+}

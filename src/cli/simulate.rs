@@ -2,7 +2,8 @@
 //!
 //! The drive is the driven-node (shaker armature) acceleration: either a CSV file
 //! (`--drive`, two columns: time in s and acceleration in g; an optional header line), uniformly
-//! sampled, or band-limited white noise (`--white LO:HI --level RMS`, seeded). Writes
+//! sampled, or band-limited white noise (`--white LO:HI --level RMS`, seeded: the dsp module's
+//! continuous random synthesis, flat in the band, scaled to the exact rms). Writes
 //! `DIR/time.csv` (time in s, then one column per channel in g, then the shaker force in lbf)
 //! and `DIR/summary.json`. All input is validated before anything is computed or written.
 
@@ -15,7 +16,7 @@ use serde::Serialize;
 use super::common::{ModelArgs, to_json};
 use super::{CliResult, bad_msg, failed_msg};
 use crate::sim::{
-    IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap, drive, plant,
+    IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap, plant,
 };
 use crate::units::{Dimension, G, LBF, parse_quantity};
 
@@ -64,7 +65,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1e-6)]
     pub rtol: f64,
     /// Seed of the white-noise drive.
-    #[arg(long, default_value_t = drive::DEFAULT_SEED)]
+    #[arg(long, default_value_t = crate::dsp::DEFAULT_SEED)]
     pub seed: u64,
     /// Output directory.
     #[arg(long, default_value = "slipsim-simulate", value_name = "DIR")]
@@ -282,14 +283,26 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         if n < 2 {
             return Err(bad_msg("--duration: shorter than two samples"));
         }
-        let df = fs / n as f64;
-        if (lo / df).ceil() > (hi / df).floor() {
+        // The dsp module's continuous random synthesis (overlap-added random-phase frames,
+        // 1 Hz lines at fs 8192), flat in the band and zero outside, scaled to the exact rms.
+        let frame = (fs.round() as usize).next_power_of_two().max(1024);
+        let dfl = fs / frame as f64;
+        let psd: Vec<f64> = (0..=frame / 2)
+            .map(|k| {
+                let f = k as f64 * dfl;
+                if (lo..=hi).contains(&f) { 1.0 } else { 0.0 }
+            })
+            .collect();
+        let mut a = crate::dsp::PsdSynth::new(fs, &psd, args.seed)
+            .map_err(|e| bad_msg(format!("--white {lo}:{hi}: {e}")))?
+            .next_samples(n);
+        let r = rms(&a);
+        if !(r > 0.0) {
             return Err(bad_msg(format!(
-                "--white {lo}:{hi}: no frequency line of a {} s record falls in the band",
-                n as f64 / fs
+                "--white {lo}:{hi}: no frequency line of the synthesis falls in the band"
             )));
         }
-        let a = drive::white_noise(n, fs, lo, hi, level, args.seed);
+        a.iter_mut().for_each(|v| *v *= level / r);
         let j = DriveJson {
             source: "white".into(),
             band_hz: Some([lo, hi]),
