@@ -297,7 +297,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             .map_err(|e| bad_msg(format!("--white {lo}:{hi}: {e}")))?
             .next_samples(n);
         let r = rms(&a);
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return Err(bad_msg(format!(
                 "--white {lo}:{hi}: no frequency line of the synthesis falls in the band"
             )));
