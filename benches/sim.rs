@@ -1,8 +1,8 @@
 //! Simulated seconds per wall second for the default model at fs 8192, per integrator
 //! (issue 5). Criterion reports throughput in drive samples per second; divide by 8192 for the
-//! real-time factor (also printed once per integrator before measuring).
+//! real-time factor (also printed once per integrator before measuring, setup included).
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use slipsim::model::Model;
 use slipsim::sim::{IntegratorKind, JointKind, SimOptions, SimOutput, default_gap, drive, plant};
 use slipsim::units::G;
@@ -52,10 +52,27 @@ fn bench(c: &mut Criterion) {
             "{name}: {:.0}x real time (one run, incl. setup), {stats:?}",
             secs / wall
         );
-        g.bench_function(name, |b| b.iter(run));
+        // Streaming throughput: the plant is built outside the timed part.
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || (plant(&m, &opts).unwrap(), SimOutput::for_options(&opts)),
+                |(mut p, mut out)| {
+                    for blk in drive.chunks(1024) {
+                        p.advance(blk, &mut out).unwrap();
+                    }
+                    out
+                },
+                BatchSize::PerIteration,
+            )
+        });
     }
     g.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // No HTML plots: criterion's plotters backend finds no system font on this machine.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

@@ -474,11 +474,22 @@ fn first_sample_is_the_state_at_rest() {
         outputs: vec![node(&m, "8"), node(&m, "A")],
         ..SimOptions::default()
     };
-    let out = simulate(&m, &opts, &[3.0, 3.0, 3.0]).unwrap();
-    assert_eq!(out.accel[0][0], 0.0);
-    assert_eq!(out.accel[1][0], 3.0);
-    let md: f64 = m.driven.iter().map(|&i| m.nodes[i].mass).sum();
-    assert!((out.force[0] - md * 3.0).abs() < 1e-9 * md * 3.0);
+    for integrator in [IntegratorKind::Exact, IntegratorKind::Dp54] {
+        let o = SimOptions {
+            integrator,
+            ..opts.clone()
+        };
+        let out = simulate(&m, &o, &[3.0, 3.0, 3.0]).unwrap();
+        // Exact: the modal sum cancels to rounding.
+        assert!(
+            out.accel[0][0].abs() <= 1e-12 * 3.0,
+            "{integrator:?}: {}",
+            out.accel[0][0]
+        );
+        assert_eq!(out.accel[1][0], 3.0);
+        let md: f64 = m.driven.iter().map(|&i| m.nodes[i].mass).sum();
+        assert!((out.force[0] - md * 3.0).abs() < 1e-9 * md * 3.0);
+    }
 }
 
 // ---- CLI ----

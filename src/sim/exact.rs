@@ -55,6 +55,26 @@ pub struct ExactPlant {
     pub eigenvalues: Vec<c64>,
 }
 
+/// Re(cᵀp) with four partial sums (short vectors; lets the loop vectorize).
+#[inline]
+fn dot(row: &Row, p_re: &[f64], p_im: &[f64]) -> f64 {
+    let n = p_re.len();
+    let (cr, ci, pi) = (&row.c_re[..n], &row.c_im[..n], &p_im[..n]);
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        for l in 0..4 {
+            let i = 4 * c + l;
+            acc[l] += cr[i] * p_re[i] - ci[i] * pi[i];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in 4 * chunks..n {
+        s += cr[i] * p_re[i] - ci[i] * pi[i];
+    }
+    s
+}
+
 /// φ₁(x) = (eˣ − 1)/x and φ₂(x) = (eˣ − 1 − x)/x², by series near 0.
 pub fn phi12(x: c64) -> (c64, c64) {
     if x.norm() < 0.5 {
@@ -257,16 +277,15 @@ impl ExactPlant {
     fn emit(&self, u: f64, out: &mut SimOutput) {
         let mut r = 0;
         let (vd, xd) = (self.base.vd, self.base.xd);
+        let (p_re, p_im) = (&self.p_re[..], &self.p_im[..]);
         let eval = |row: &Row| -> f64 {
-            let mut acc = row.d * u;
-            for m in 0..self.p_re.len() {
-                acc += row.c_re[m] * self.p_re[m] - row.c_im[m] * self.p_im[m];
-            }
-            acc + match row.add {
-                Add::None => 0.0,
-                Add::BaseVelocity => vd,
-                Add::BaseDisplacement => xd,
-            }
+            row.d * u
+                + dot(row, p_re, p_im)
+                + match row.add {
+                    Add::None => 0.0,
+                    Add::BaseVelocity => vd,
+                    Add::BaseDisplacement => xd,
+                }
         };
         for o in 0..self.n_out {
             out.accel[o].push(eval(&self.rows[r]));
@@ -294,10 +313,18 @@ impl Plant for ExactPlant {
         for &u in drive {
             if self.base.started() {
                 let u0 = self.base.u_prev;
-                for m in 0..self.p_re.len() {
-                    let (pr, pi) = (self.p_re[m], self.p_im[m]);
-                    self.p_re[m] = self.phi_re[m] * pr - self.phi_im[m] * pi + self.gam_re[m] * u0;
-                    self.p_im[m] = self.phi_re[m] * pi + self.phi_im[m] * pr + self.gam_im[m] * u0;
+                // Zipped so that the loop vectorizes.
+                for ((pr, pi), ((&fr, &fi), (&gr, &gi))) in
+                    self.p_re.iter_mut().zip(self.p_im.iter_mut()).zip(
+                        self.phi_re
+                            .iter()
+                            .zip(&self.phi_im)
+                            .zip(self.gam_re.iter().zip(&self.gam_im)),
+                    )
+                {
+                    let (a, b) = (*pr, *pi);
+                    *pr = fr * a - fi * b + gr * u0;
+                    *pi = fr * b + fi * a + gi * u0;
                 }
             } else {
                 // At rest: q = 0, so p = −g1 a₀.
