@@ -10,8 +10,7 @@ use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::control::{Strategy, TestSpec};
 use crate::model::file::TestDoc;
 use crate::study::advise::{
-    AdviseError, AdviseParams, Advice, Candidate, ControlSet, Verification, advise, explain,
-    verify,
+    Advice, AdviseError, AdviseParams, Candidate, ControlSet, Verification, advise, explain, verify,
 };
 use crate::units::{Dimension, parse_quantity};
 

@@ -640,11 +640,7 @@ impl Plan {
 /// # Errors
 /// Bad mass, unknown nodes or channels, a bad band, a test part that does not validate, a
 /// singular model.
-pub fn advise(
-    model: &Model,
-    test: &TestDoc,
-    params: &AdviseParams,
-) -> Result<Advice, AdviseError> {
+pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Advice, AdviseError> {
     if !(params.specimen_mass.is_finite() && params.specimen_mass > 0.0) {
         return Err(AdviseError::BadMass {
             mass: params.specimen_mass,
@@ -731,7 +727,9 @@ pub fn explain(advice: &Advice) -> String {
         )
     };
     let notch = |c: &Candidate| match (c.first_notch_hz, c.first_notch_depth_db) {
-        (Some(f), Some(d)) => format!("its control signal's first notch is at {f:.0} Hz ({d:.0} dB deep)"),
+        (Some(f), Some(d)) => {
+            format!("its control signal's first notch is at {f:.0} Hz ({d:.0} dB deep)")
+        }
         _ => "its control signal has no notch in the band".to_string(),
     };
     match feas.first() {
