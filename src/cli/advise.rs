@@ -192,7 +192,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
     }
     let duration = parse_quantity(&args.verify_duration, Dimension::Time)
         .map_err(|e| bad_msg(format!("--verify-duration {}: {e}", args.verify_duration)))?;
-    if !(duration > 0.0) {
+    if duration.is_nan() || duration <= 0.0 {
         return Err(bad_msg("--verify-duration: must be positive"));
     }
     let doc = test_doc(args, &loaded)?;

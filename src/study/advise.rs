@@ -48,6 +48,8 @@
 //! candidates first, each group by descending score; ties keep the enumeration order
 //! (locations, then control sets), so the result is deterministic.
 
+use std::cmp::Ordering;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -352,7 +354,7 @@ pub(crate) fn first_notch(
     let n = m.len();
     let mut k = 1;
     while k + 1 < n {
-        if !(m[k] < m[k - 1]) {
+        if m[k].partial_cmp(&m[k - 1]) != Some(Ordering::Less) {
             k += 1;
             continue;
         }
@@ -360,7 +362,7 @@ pub(crate) fn first_notch(
         while j + 1 < n && m[j + 1] == m[k] {
             j += 1;
         }
-        if j + 1 >= n || !(m[j + 1] > m[j]) {
+        if j + 1 >= n || m[j + 1].partial_cmp(&m[j]) != Some(Ordering::Greater) {
             k = j + 1;
             continue;
         }
@@ -581,13 +583,13 @@ impl Plan {
                 lim.stroke_pp / INCH
             ));
         }
-        if let Some((fh, depth)) = notch {
-            if depth > params.max_notch_depth_db {
-                reasons.push(format!(
-                    "first notch of the control signal at {fh:.0} Hz is {depth:.0} dB deep (limit {:.0} dB)",
-                    params.max_notch_depth_db
-                ));
-            }
+        if let Some((fh, depth)) = notch
+            && depth > params.max_notch_depth_db
+        {
+            reasons.push(format!(
+                "first notch of the control signal at {fh:.0} Hz is {depth:.0} dB deep (limit {:.0} dB)",
+                params.max_notch_depth_db
+            ));
         }
         let deviation = over.abs().max(under.abs());
         let score = -deviation - 20.0 * (drive_rms / ref_rms).log10();
@@ -750,7 +752,12 @@ pub fn explain(advice: &Advice) -> String {
                 top.peak_line_db,
                 top.peak_line_hz,
             ));
-            if let Some(second) = feas.get(1) {
+            // The table is symmetric about its centre line: skip the mirror image of the top.
+            let same = |c: &Candidate| (c.score - top.score).abs() <= 1e-9 * top.score.abs().max(1.0);
+            if let Some(m) = feas.iter().skip(1).find(|c| same(c)) {
+                s.push_str(&format!("Equivalent by symmetry: {}.\n", desc(m)));
+            }
+            if let Some(second) = feas.iter().skip(1).find(|c| !same(c)) {
                 let dev = |c: &Candidate| c.max_over_db.abs().max(c.max_under_db.abs());
                 let gain = |c: &Candidate| 20.0 * (c.drive_rms_g / advice.reference_grms).log10();
                 let mut loses = vec![];
