@@ -103,7 +103,10 @@ fn joint_from_c_recovers_0_7_through_the_library() {
     let (cal, j) =
         calibrate_joint(&Model::los_alamos(), &measured, &JointParams::default()).unwrap();
     assert_close("scale", j.scale, SYNTHETIC_SCALE, 0.0, 0.01);
-    assert!((j.model_notch_hz - j.measured_notch_hz).abs() <= 0.1, "{j:?}");
+    assert!(
+        (j.model_notch_hz - j.measured_notch_hz).abs() <= 0.1,
+        "{j:?}"
+    );
     assert_close(
         "k_EC",
         k_between(&cal, "E", "C"),
@@ -294,7 +297,10 @@ fn frac_is_one_against_itself_and_falls_when_perturbed() {
         let (m, p) = (&c.measured, &c.predicted);
         assert!(frac(m, p, false) < 1.0 - 1e-6, "pin x{s}: magnitude FRAC");
         // The notch error of C has the sign of the change (softer joint, lower notch).
-        assert!(c.notch_error_pct.unwrap() > 0.0, "pin x{s}: notch error sign");
+        assert!(
+            c.notch_error_pct.unwrap() > 0.0,
+            "pin x{s}: notch error sign"
+        );
     }
 }
 
@@ -313,7 +319,15 @@ fn half_power_damping_of_known_zeta() {
             .collect();
         let p = half_power_damping(&f, &h, 3.0).expect("a peak");
         assert_close(&format!("zeta {zeta}"), p.zeta, zeta, 0.0, REL);
-        assert_close(&format!("zeta {zeta}: peak"), p.frequency_hz, 500.0, 0.0, 1e-3);
+        // The peak of 1/|1 − r² + 2iζr| is at r = √(1 − 2ζ²).
+        let peak = 500.0 * (1.0 - 2.0 * zeta * zeta).sqrt();
+        assert_close(
+            &format!("zeta {zeta}: peak"),
+            p.frequency_hz,
+            peak,
+            0.0,
+            1e-4,
+        );
     }
     // Through estimate_damping: mean over channels, control left out.
     let measured = Measured {
@@ -406,7 +420,11 @@ fn frf_writes_uff58() {
     let dir = temp_dir("frf-uff");
     let p = dir.join("frf.uff");
     let out = slipsim(&["frf", "--uff", p.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let recs = uff58::read_frfs(&p).unwrap();
     assert_eq!(recs.len(), 17);
     let c = recs.iter().find(|r| r.response.label() == "C").unwrap();
@@ -443,10 +461,24 @@ fn bad_input(case: &str, name: &str, content: &str, needle: &str) {
         ],
     ] {
         let o = slipsim(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
+        // miette wraps long messages: compare with the frame and line breaks removed.
+        let err = String::from_utf8_lossy(&o.stderr)
+            .replace(['│', '×'], " ")
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
         assert_eq!(o.status.code(), Some(2), "{case} ({}): {err}", args[0]);
-        assert!(err.contains(needle), "{case} ({}): expected {needle:?} in {err}", args[0]);
-        assert_eq!(file_count(&outdir), 0, "{case} ({}): nothing written", args[0]);
+        assert!(
+            err.contains(needle),
+            "{case} ({}): expected {needle:?} in {err}",
+            args[0]
+        );
+        assert_eq!(
+            file_count(&outdir),
+            0,
+            "{case} ({}): nothing written",
+            args[0]
+        );
     }
 }
 
@@ -463,7 +495,12 @@ fn bad_input_exits_2_and_writes_nothing() {
     let good = uff_text("C");
     let mut lines: Vec<&str> = good.lines().collect();
     lines.remove(lines.len() - 2);
-    bad_input("truncated-uff", "t.uff", &(lines.join("\n") + "\n"), "truncated");
+    bad_input(
+        "truncated-uff",
+        "t.uff",
+        &(lines.join("\n") + "\n"),
+        "truncated",
+    );
     // Unknown dataset number.
     bad_input(
         "dataset-uff",
@@ -487,5 +524,10 @@ fn bad_input_exits_2_and_writes_nothing() {
         "frequency_hz",
     );
     // A ragged CSV row.
-    bad_input("ragged-csv", "r.csv", "frequency_hz,C\n10,1\n11\n", "line 3");
+    bad_input(
+        "ragged-csv",
+        "r.csv",
+        "frequency_hz,C\n10,1\n11\n",
+        "line 3",
+    );
 }

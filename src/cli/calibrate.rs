@@ -104,11 +104,10 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
     for (i, cd) in doc.connections.iter().enumerate() {
         let (o, n) = (&old.connections[i], &new.connections[i]);
         if o.k != n.k {
-            let span = cd
-                .k
-                .as_ref()
-                .ok_or_else(|| failed_msg("a connection without k changed its k"))?
-                .span();
+            let span =
+                cd.k.as_ref()
+                    .ok_or_else(|| failed_msg("a connection without k changed its k"))?
+                    .span();
             edits.push((span.start, span.end, format!("{:e}", n.k)));
         }
         if o.c != n.c {
@@ -153,12 +152,12 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     };
     let (model, _) = load_str(&text, &name).map_err(CliError::BadInput)?;
     let measured = load_measured(&args.measured, &args.control, &model)?;
-    if let Some(ch) = &args.joint_from {
-        if model.channel_index(ch).is_none() {
-            return Err(bad_msg(format!(
-                "--joint-from `{ch}`: not a channel of the model"
-            )));
-        }
+    if let Some(ch) = &args.joint_from
+        && model.channel_index(ch).is_none()
+    {
+        return Err(bad_msg(format!(
+            "--joint-from `{ch}`: not a channel of the model"
+        )));
     }
     let n_listed = toml::from_str::<FileDoc>(&text)
         .map_err(|e| failed_msg(format!("re-reading the test file: {e}")))?

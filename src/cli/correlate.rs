@@ -126,9 +126,7 @@ pub fn load_measured(path: &Path, control: &str, model: &Model) -> Result<Measur
                     )));
                 }
                 if channels.iter().any(|c| c.name == resp) {
-                    return Err(bad_msg(format!(
-                        "{what}: channel `{resp}` appears twice"
-                    )));
+                    return Err(bad_msg(format!("{what}: channel `{resp}` appears twice")));
                 }
                 let has_phase = matches!(r.data, uff58::Ordinate::Complex(_));
                 channels.push(MeasuredChannel {

@@ -36,7 +36,9 @@
 //!   than the thesis's per-connection choice (outboard mass, frequency of the notch between the
 //!   two points), which it does not define for every connection; it does not reproduce Table 5.11.
 
-use super::super::frf::{FrfError, FrfSolver, Notch, NotchParams, c64, channel_notches};
+use std::cmp::Ordering;
+
+use crate::frf::{FrfError, FrfSolver, Notch, NotchParams, c64, channel_notches};
 use crate::model::{ConnectionKind, Model};
 
 /// One measured transfer function.
@@ -104,7 +106,9 @@ pub enum CalibrateError {
         problem: String,
     },
     /// No notch where one is needed.
-    #[error("channel `{channel}`: the {which} transfer function has no notch in {start_hz}–{stop_hz} Hz")]
+    #[error(
+        "channel `{channel}`: the {which} transfer function has no notch in {start_hz}–{stop_hz} Hz"
+    )]
     NoNotch {
         /// The label.
         channel: String,
@@ -180,12 +184,16 @@ pub fn validate(model: &Model, measured: &Measured) -> Result<(), CalibrateError
         if ch.frequency_hz.len() < 3 {
             return Err(bad("fewer than 3 lines".into()));
         }
-        if let Some(f) = ch.frequency_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+        if let Some(f) = ch
+            .frequency_hz
+            .iter()
+            .find(|f| !(f.is_finite() && **f > 0.0))
+        {
             return Err(bad(format!(
                 "line at {f} Hz: frequencies must be finite and above 0 Hz"
             )));
         }
-        if let Some(w) = ch.frequency_hz.windows(2).find(|w| !(w[1] > w[0])) {
+        if let Some(w) = ch.frequency_hz.windows(2).find(|w| w[1] <= w[0]) {
             return Err(bad(format!(
                 "frequencies must increase ({} Hz then {} Hz)",
                 w[0], w[1]
@@ -221,7 +229,8 @@ fn grid_extrema(f: &[f64], m: &[f64], minima: bool, min_depth_db: f64) -> Vec<(u
     let mut out = vec![];
     let mut k = 1;
     while k + 1 < n {
-        if !(v[k] < v[k - 1]) {
+        // partial_cmp: a NaN is never an extremum.
+        if v[k].partial_cmp(&v[k - 1]) != Some(Ordering::Less) {
             k += 1;
             continue;
         }
@@ -229,7 +238,7 @@ fn grid_extrema(f: &[f64], m: &[f64], minima: bool, min_depth_db: f64) -> Vec<(u
         while j + 1 < n && v[j + 1] == v[k] {
             j += 1;
         }
-        if j + 1 >= n || !(v[j + 1] > v[j]) {
+        if j + 1 >= n || v[j + 1].partial_cmp(&v[j]) != Some(Ordering::Greater) {
             k = j + 1;
             continue;
         }
@@ -368,12 +377,10 @@ fn model_channel(
     params: &NotchParams,
 ) -> Result<(Vec<c64>, Option<Notch>), CalibrateError> {
     let frf = solver.transfer_functions(control, f)?;
-    let ch = frf
-        .channel(name)
-        .ok_or_else(|| FrfError::UnknownChannel {
-            name: name.to_string(),
-            known: String::new(),
-        })?;
+    let ch = frf.channel(name).ok_or_else(|| FrfError::UnknownChannel {
+        name: name.to_string(),
+        known: String::new(),
+    })?;
     let notches = channel_notches(solver, &frf, ch, params)?;
     Ok((ch.h.clone(), notches.first().copied()))
 }
@@ -521,7 +528,11 @@ pub fn calibrate_joint(
             start_hz,
             stop_hz,
         })?;
-    let k0: Vec<f64> = model.pin_joint.iter().map(|&i| model.connections[i].k).collect();
+    let k0: Vec<f64> = model
+        .pin_joint
+        .iter()
+        .map(|&i| model.connections[i].k)
+        .collect();
     let at = |s: f64| -> Result<(Model, f64), CalibrateError> {
         let mut m = model.clone();
         for (&i, k) in model.pin_joint.iter().zip(&k0) {
@@ -716,7 +727,9 @@ mod tests {
 
     #[test]
     fn frac_bounds() {
-        let a: Vec<c64> = (1..50).map(|i| c64::new(i as f64, -(i as f64).sqrt())).collect();
+        let a: Vec<c64> = (1..50)
+            .map(|i| c64::new(i as f64, -(i as f64).sqrt()))
+            .collect();
         assert!((frac(&a, &a, true) - 1.0).abs() < 1e-14);
         let b: Vec<c64> = a.iter().map(|v| v * c64::new(0.0, 2.0)).collect();
         assert!((frac(&a, &b, true) - 1.0).abs() < 1e-14, "scale invariant");
