@@ -303,7 +303,6 @@ fn frac_is_one_against_itself_and_falls_when_perturbed() {
 }
 
 #[test]
-#[ignore = "open: fails on main at the end of session 1 (calibrate work in progress); see the closing note"]
 fn half_power_damping_of_known_zeta() {
     // Tolerance: 2 % of ζ on 1 Hz lines (the half-power band is ≥ 5 lines wide here).
     const REL: f64 = 0.02;
@@ -318,12 +317,14 @@ fn half_power_damping_of_known_zeta() {
             .collect();
         let p = half_power_damping(&f, &h, 3.0).expect("a peak");
         assert_close(&format!("zeta {zeta}"), p.zeta, zeta, 0.0, REL);
+        // The peak of 1/|1 − r² + 2iζr| is at r = √(1 − 2ζ²).
+        let peak = 500.0 * (1.0 - 2.0 * zeta * zeta).sqrt();
         assert_close(
             &format!("zeta {zeta}: peak"),
             p.frequency_hz,
-            500.0,
+            peak,
             0.0,
-            1e-3,
+            1e-4,
         );
     }
     // Through estimate_damping: mean over channels, control left out.
@@ -458,7 +459,12 @@ fn bad_input(case: &str, name: &str, content: &str, needle: &str) {
         ],
     ] {
         let o = slipsim(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
+        // miette wraps long messages: compare with the frame and line breaks removed.
+        let err = String::from_utf8_lossy(&o.stderr)
+            .replace(['│', '×'], " ")
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
         assert_eq!(o.status.code(), Some(2), "{case} ({}): {err}", args[0]);
         assert!(
             err.contains(needle),
@@ -482,7 +488,6 @@ fn uff_text(response: &str) -> String {
 }
 
 #[test]
-#[ignore = "open: fails on main at the end of session 1 (calibrate work in progress); see the closing note"]
 fn bad_input_exits_2_and_writes_nothing() {
     // Truncated data: drop the last data line of a valid record.
     let good = uff_text("C");

@@ -36,7 +36,9 @@
 //!   than the thesis's per-connection choice (outboard mass, frequency of the notch between the
 //!   two points), which it does not define for every connection; it does not reproduce Table 5.11.
 
-use super::super::frf::{FrfError, FrfSolver, Notch, NotchParams, c64, channel_notches};
+use std::cmp::Ordering;
+
+use crate::frf::{FrfError, FrfSolver, Notch, NotchParams, c64, channel_notches};
 use crate::model::{ConnectionKind, Model};
 
 /// One measured transfer function.
@@ -191,7 +193,7 @@ pub fn validate(model: &Model, measured: &Measured) -> Result<(), CalibrateError
                 "line at {f} Hz: frequencies must be finite and above 0 Hz"
             )));
         }
-        if let Some(w) = ch.frequency_hz.windows(2).find(|w| !(w[1] > w[0])) {
+        if let Some(w) = ch.frequency_hz.windows(2).find(|w| w[1] <= w[0]) {
             return Err(bad(format!(
                 "frequencies must increase ({} Hz then {} Hz)",
                 w[0], w[1]
@@ -227,7 +229,8 @@ fn grid_extrema(f: &[f64], m: &[f64], minima: bool, min_depth_db: f64) -> Vec<(u
     let mut out = vec![];
     let mut k = 1;
     while k + 1 < n {
-        if !(v[k] < v[k - 1]) {
+        // partial_cmp: a NaN is never an extremum.
+        if v[k].partial_cmp(&v[k - 1]) != Some(Ordering::Less) {
             k += 1;
             continue;
         }
@@ -235,7 +238,7 @@ fn grid_extrema(f: &[f64], m: &[f64], minima: bool, min_depth_db: f64) -> Vec<(u
         while j + 1 < n && v[j + 1] == v[k] {
             j += 1;
         }
-        if j + 1 >= n || !(v[j + 1] > v[j]) {
+        if j + 1 >= n || v[j + 1].partial_cmp(&v[j]) != Some(Ordering::Greater) {
             k = j + 1;
             continue;
         }
