@@ -91,7 +91,10 @@ fn outputs_exist() {
             let f = out.join(format!("{stem}.{ext}"));
             assert!(f.exists(), "figure {} missing", f.display());
         }
-        assert!(md.contains(&format!("({stem}.png)")), "report does not link {stem}");
+        assert!(
+            md.contains(&format!("({stem}.png)")),
+            "report does not link {stem}"
+        );
     }
     let j = read_json(out);
     for name in slipsim::study::thesis_scenarios().iter().map(|s| &s.name) {
@@ -123,11 +126,11 @@ fn verdicts_follow_from_the_numbers() {
         );
     }
 
-    // Masses lower the inboard notches: A..F and row 1–3 for 2–5, plus 4–6 for 5–8.
+    // Masses lower the inboard notches: A..F for 2–5, plus row 1–3 for 5–8.
     let base_in = ["A", "B", "K", "G", "H", "L", "C", "D", "E", "F"];
     let mut lower = true;
     let mut heavier = true;
-    for (pair, rows) in [("2-5", vec!["1", "2", "3"]), ("5-8", vec!["1", "2", "3", "4", "5", "6"])] {
+    for (pair, rows) in [("2-5", vec![]), ("5-8", vec!["1", "2", "3"])] {
         for ch in base_in.iter().chain(rows.iter()) {
             let (Some(f0), Some(f1), Some(f2)) = (
                 notch(&j, "baseline", ch),
@@ -141,8 +144,14 @@ fn verdicts_follow_from_the_numbers() {
         }
     }
     let v = |b: bool| if b { "holds" } else { "does not hold" };
-    assert_eq!(finding(&j, "masses-lower-inboard-notches")["verdict"], v(lower));
-    assert_eq!(finding(&j, "heavier-mass-lowers-more")["verdict"], v(heavier));
+    assert_eq!(
+        finding(&j, "masses-lower-inboard-notches")["verdict"],
+        v(lower)
+    );
+    assert_eq!(
+        finding(&j, "heavier-mass-lowers-more")["verdict"],
+        v(heavier)
+    );
 
     // Outboard placement: the mass node's first notch.
     let mut higher = true;
@@ -155,10 +164,16 @@ fn verdicts_follow_from_the_numbers() {
             .unwrap()
             .to_string();
         for x in [i, o].into_iter().flatten() {
-            assert!(ev.contains(&format!("{x:.1} Hz")), "evidence lacks {x:.1}: {ev}");
+            assert!(
+                ev.contains(&format!("{x:.1} Hz")),
+                "evidence lacks {x:.1}: {ev}"
+            );
         }
     }
-    assert_eq!(finding(&j, "outboard-mass-higher-notch")["verdict"], v(higher));
+    assert_eq!(
+        finding(&j, "outboard-mass-higher-notch")["verdict"],
+        v(higher)
+    );
 
     // Pin joint ±20 %: table channels within 0.5 %.
     let mut tmax = 0.0f64;
@@ -196,7 +211,10 @@ fn verdicts_follow_from_the_numbers() {
         run("slide-bang", "tolerance_switches"),
     );
     let jumps = run("slide-bang", "full_level_loops") > 0 && os > ol && ss >= 2;
-    assert_eq!(finding(&j, "nonlinear-joint-tolerance-jumps")["verdict"], v(jumps));
+    assert_eq!(
+        finding(&j, "nonlinear-joint-tolerance-jumps")["verdict"],
+        v(jumps)
+    );
 
     assert_eq!(
         finding(&j, "rocking-modes")["verdict"],
@@ -211,7 +229,10 @@ fn verdicts_follow_from_the_numbers() {
         );
         let m = notch(&j, "baseline", ch).unwrap();
         let want = 100.0 * (m - 0.5 * (lo + hi)) / (0.5 * (lo + hi));
-        assert!((e["error_pct"].as_f64().unwrap() - want).abs() < 1e-9, "{ch}");
+        assert!(
+            (e["error_pct"].as_f64().unwrap() - want).abs() < 1e-9,
+            "{ch}"
+        );
     }
 }
 
@@ -227,7 +248,12 @@ fn bad_input_exits_2_and_writes_nothing() {
     ];
     for args in cases {
         let r = slipsim(args);
-        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert_eq!(
+            r.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         assert_eq!(file_count(&out), 0, "{args:?} wrote files");
     }
 }

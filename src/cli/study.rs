@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use super::common::{load_file, to_json};
 use super::run::spec_for;
 use super::{CliResult, bad_msg, failed_msg};
-use crate::study::{StudyParams, Verdict, run_study, thesis_scenarios, thesis::to_json as study_json};
+use crate::study::{
+    StudyParams, Verdict, run_study, thesis::to_json as study_json, thesis_scenarios,
+};
 
 /// Arguments of `slipsim study`.
 #[derive(Debug, Clone, clap::Args)]

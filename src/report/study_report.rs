@@ -94,7 +94,13 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
             x: (1..=path_order.len()).map(|i| i as f64).collect(),
             y: path_order
                 .iter()
-                .map(|c| s.first_notch_hz.get(*c).copied().flatten().unwrap_or(f64::NAN))
+                .map(|c| {
+                    s.first_notch_hz
+                        .get(*c)
+                        .copied()
+                        .flatten()
+                        .unwrap_or(f64::NAN)
+                })
                 .collect(),
         })
         .collect();
@@ -114,20 +120,31 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
     if let Some(b) = study.get("baseline") {
         let r = &b.run;
         let fr = &r.frequency_hz;
-        let main: Vec<usize> = (0..r.loops.len()).filter(|&i| !r.loops[i].pretest).collect();
+        let main: Vec<usize> = (0..r.loops.len())
+            .filter(|&i| !r.loops[i].pretest)
+            .collect();
         if let (Some(&i0), Some(&i1)) = (main.first(), main.last()) {
             plot_both(
                 dir,
                 "drive_update",
-                &loglog("Drive spectrum, control at 8: first vs last loop", "PSD (g²/Hz)"),
+                &loglog(
+                    "Drive spectrum, control at 8: first vs last loop",
+                    "PSD (g²/Hz)",
+                ),
                 &[
                     Series {
-                        label: format!("loop {} ({:+.0} dB)", r.loops[i0].index, r.loops[i0].level_db),
+                        label: format!(
+                            "loop {} ({:+.0} dB)",
+                            r.loops[i0].index, r.loops[i0].level_db
+                        ),
                         x: fr.clone(),
                         y: r.history[i0].drive.clone(),
                     },
                     Series {
-                        label: format!("loop {} ({:+.0} dB)", r.loops[i1].index, r.loops[i1].level_db),
+                        label: format!(
+                            "loop {} ({:+.0} dB)",
+                            r.loops[i1].index, r.loops[i1].level_db
+                        ),
                         x: fr.clone(),
                         y: r.history[i1].drive.clone(),
                     },
@@ -143,7 +160,10 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
             plot_both(
                 dir,
                 "control_vs_reference",
-                &loglog("Control vs reference, control at 8, last loop", "PSD (g²/Hz)"),
+                &loglog(
+                    "Control vs reference, control at 8, last loop",
+                    "PSD (g²/Hz)",
+                ),
                 &[
                     Series {
                         label: "control C^E (8)".into(),
@@ -184,13 +204,20 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
             plot_both(
                 dir,
                 &format!("mass_effect_{ch}"),
-                &loglog(&format!("Channel {ch} re control 8: test masses"), "|H| (g/g)"),
+                &loglog(
+                    &format!("Channel {ch} re control 8: test masses"),
+                    "|H| (g/g)",
+                ),
                 &v,
             )?;
         }
         let mut v = vec![];
         for ch in ["C", "2"] {
-            for (name, label) in [("pin-80", "80 %"), ("baseline", "100 %"), ("pin-120", "120 %")] {
+            for (name, label) in [
+                ("pin-80", "80 %"),
+                ("baseline", "100 %"),
+                ("pin-120", "120 %"),
+            ] {
                 if let Some(s) = study.get(name) {
                     v.extend(hz_series(&format!("{ch}, pin joint {label}"), s, ch));
                 }
@@ -199,11 +226,17 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
         plot_both(
             dir,
             "pin_joint",
-            &loglog("Pin-joint stiffness ±20 %: channels C and 2 re 8", "|H| (g/g)"),
+            &loglog(
+                "Pin-joint stiffness ±20 %: channels C and 2 re 8",
+                "|H| (g/g)",
+            ),
             &v,
         )?;
         let mut v = vec![];
-        for (name, label) in [("baseline", "linear joint"), ("slide-bang", "slide-and-bang joint")] {
+        for (name, label) in [
+            ("baseline", "linear joint"),
+            ("slide-bang", "slide-and-bang joint"),
+        ] {
             if let Some(t) = study.get(name).and_then(|s| s.response.as_ref()) {
                 v.push(Series {
                     label: format!("{label}, channel {}", t.channel),
@@ -341,7 +374,10 @@ pub fn markdown(study: &Study) -> String {
     }
     let _ = writeln!(s, "{row}\n");
 
-    let _ = writeln!(s, "## Against the measured first notches (control at 8, no mass)\n");
+    let _ = writeln!(
+        s,
+        "## Against the measured first notches (control at 8, no mass)\n"
+    );
     let _ = writeln!(
         s,
         "The values the thesis states in words (its plots are lost); the error is against the middle of a stated range.\n\n| channel | thesis (Hz) | model (Hz) | error |\n|---|---|---|---|"
@@ -376,7 +412,10 @@ pub fn markdown(study: &Study) -> String {
     }
     let _ = writeln!(s, "## Figures\n");
     for (stem, caption) in FIGURES {
-        let _ = writeln!(s, "![{caption}]({stem}.png)\n\n{caption} ([SVG]({stem}.svg))\n");
+        let _ = writeln!(
+            s,
+            "![{caption}]({stem}.png)\n\n{caption} ([SVG]({stem}.svg))\n"
+        );
     }
     let _ = writeln!(
         s,

@@ -86,8 +86,12 @@ impl Scenario {
             return Err(unknown(&self.control));
         }
         for p in &self.masses {
-            let a = m.node_index(&p.between[0]).ok_or_else(|| unknown(&p.between[0]))?;
-            let b = m.node_index(&p.between[1]).ok_or_else(|| unknown(&p.between[1]))?;
+            let a = m
+                .node_index(&p.between[0])
+                .ok_or_else(|| unknown(&p.between[0]))?;
+            let b = m
+                .node_index(&p.between[1])
+                .ok_or_else(|| unknown(&p.between[1]))?;
             let name = m.test_mass_name(&p.between[0], &p.between[1]);
             m.add_test_mass(&name, p.mass_kg, [a, b], None, None);
         }
@@ -130,7 +134,10 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
             }],
             ..Scenario::new(
                 &format!("mass-{lb}lb-{}-{}", pair[0], pair[1]),
-                &format!("{lb} lb mass between {} and {}, control at 8", pair[0], pair[1]),
+                &format!(
+                    "{lb} lb mass between {} and {}, control at 8",
+                    pair[0], pair[1]
+                ),
                 "8",
             )
         });
@@ -646,7 +653,8 @@ fn hz(v: Option<f64>) -> String {
 }
 
 /// Channels inboard of a mass hung between `pair` (thesis layout): shaker, fixture and driver
-/// bar, and the table rows inboard of the mass's outboard node.
+/// bar, and the table rows strictly inboard of both attachment nodes (the attachment nodes' own
+/// rows are at the attachment location, not inboard of it).
 fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
     let mut v = vec!["A", "B", "K", "G", "H", "L", "C", "D", "E", "F"];
     let row = |n: &str| match n {
@@ -654,7 +662,7 @@ fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
         "4" | "5" | "6" => 1,
         _ => 2,
     };
-    let outer = row(&pair[0]).max(row(&pair[1]));
+    let outer = row(&pair[0]).min(row(&pair[1]));
     let rows = [["1", "2", "3"], ["4", "5", "6"], ["7", "8", "9"]];
     for r in rows.iter().take(outer) {
         v.extend_from_slice(r);
@@ -936,8 +944,10 @@ pub fn findings(study: &Study) -> Vec<Finding> {
         let mut n_small = BTreeMap::new();
         let mut any = false;
         for lb in ["56lb", "112lb"] {
-            let (Some(i), Some(o)) = (get(&format!("mass-{lb}-2-5")), get(&format!("mass-{lb}-5-8")))
-            else {
+            let (Some(i), Some(o)) = (
+                get(&format!("mass-{lb}-2-5")),
+                get(&format!("mass-{lb}-5-8")),
+            ) else {
                 continue;
             };
             let (Some(mi), Some(mo)) = (&i.mass, &o.mass) else {
