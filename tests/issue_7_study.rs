@@ -126,14 +126,11 @@ fn verdicts_follow_from_the_numbers() {
         );
     }
 
-    // Masses lower the inboard notches: A..F and row 1–3 for 2–5, plus 4–6 for 5–8.
+    // Masses lower the inboard notches: A..F for 2–5, plus row 1–3 for 5–8.
     let base_in = ["A", "B", "K", "G", "H", "L", "C", "D", "E", "F"];
     let mut lower = true;
     let mut heavier = true;
-    for (pair, rows) in [
-        ("2-5", vec!["1", "2", "3"]),
-        ("5-8", vec!["1", "2", "3", "4", "5", "6"]),
-    ] {
+    for (pair, rows) in [("2-5", vec![]), ("5-8", vec!["1", "2", "3"])] {
         for ch in base_in.iter().chain(rows.iter()) {
             let (Some(f0), Some(f1), Some(f2)) = (
                 notch(&j, "baseline", ch),

@@ -653,7 +653,8 @@ fn hz(v: Option<f64>) -> String {
 }
 
 /// Channels inboard of a mass hung between `pair` (thesis layout): shaker, fixture and driver
-/// bar, and the table rows inboard of the mass's outboard node.
+/// bar, and the table rows strictly inboard of both attachment nodes (the attachment nodes' own
+/// rows are at the attachment location, not inboard of it).
 fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
     let mut v = vec!["A", "B", "K", "G", "H", "L", "C", "D", "E", "F"];
     let row = |n: &str| match n {
@@ -661,7 +662,7 @@ fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
         "4" | "5" | "6" => 1,
         _ => 2,
     };
-    let outer = row(&pair[0]).max(row(&pair[1]));
+    let outer = row(&pair[0]).min(row(&pair[1]));
     let rows = [["1", "2", "3"], ["4", "5", "6"], ["7", "8", "9"]];
     for r in rows.iter().take(outer) {
         v.extend_from_slice(r);
