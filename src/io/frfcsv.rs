@@ -263,14 +263,14 @@ pub fn parse(text: &str) -> Result<FrfCsv, FrfCsvError> {
             }
             match *col {
                 Col::Frequency => {
-                    if let Some(&previous) = out.frequency_hz.last() {
-                        if v <= previous {
-                            return Err(FrfCsvError::NonIncreasing {
-                                line,
-                                previous,
-                                found: v,
-                            });
-                        }
+                    if let Some(&previous) = out.frequency_hz.last()
+                        && v <= previous
+                    {
+                        return Err(FrfCsvError::NonIncreasing {
+                            line,
+                            previous,
+                            found: v,
+                        });
                     }
                     out.frequency_hz.push(v);
                 }
@@ -310,7 +310,11 @@ pub fn to_string(data: &FrfCsv) -> Result<String, FrfCsvError> {
     if n == 0 {
         return Err(bad("no frequencies".into()));
     }
-    if let Some(w) = data.frequency_hz.windows(2).find(|w| !(w[1] > w[0])) {
+    if let Some(w) = data
+        .frequency_hz
+        .windows(2)
+        .find(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(bad(format!(
             "frequencies must increase strictly ({} Hz then {} Hz)",
             w[0], w[1]

@@ -1075,13 +1075,13 @@ fn encode(
         Ok(s)
     };
     let n = r.num_points();
-    if let Abscissa::Uneven(x) = &r.abscissa {
-        if x.len() != n {
-            return Err(bad(
-                "abscissa",
-                format!("{} uneven abscissa values for {n} data points", x.len()),
-            ));
-        }
+    if let Abscissa::Uneven(x) = &r.abscissa
+        && x.len() != n
+    {
+        return Err(bad(
+            "abscissa",
+            format!("{} uneven abscissa values for {n} data points", x.len()),
+        ));
     }
     let even = matches!(r.abscissa, Abscissa::Even { .. });
     let complex = matches!(r.data, Ordinate::Complex(_));
