@@ -311,6 +311,15 @@ fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
 }
 
+/// The second plant that records every channel over the last loops at full level, its
+/// anti-alias decimation filters and the decimated accelerations accumulated so far.
+struct Measurement {
+    plant: Box<dyn Plant>,
+    out: SimOutput,
+    filters: Vec<SosFilter>,
+    acc: Vec<Vec<f64>>,
+}
+
 /// Run the test `spec` on `model`. A progress callback sees every loop as it ends.
 pub fn run_test(
     model: &Model,
@@ -527,7 +536,7 @@ pub fn run_test(
     // Second plant with every channel, fed the same drive over the last loops at full level.
     let measure = spec.measure_loops.min(full_needed);
     let warmup = 2usize;
-    let mut meas: Option<(Box<dyn Plant>, SimOutput, Vec<SosFilter>, Vec<Vec<f64>>)> = None;
+    let mut meas: Option<Measurement> = None;
     let all_nodes: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
 
     loop {
@@ -553,14 +562,20 @@ pub fn run_test(
                 source: e,
             })?;
             let filters = (0..=all_nodes.len()).map(|_| SosFilter::new(&aa)).collect();
-            meas = Some((
-                pl,
-                SimOutput::for_options(&o),
+            meas = Some(Measurement {
+                plant: pl,
+                out: SimOutput::for_options(&o),
                 filters,
-                vec![Vec::new(); all_nodes.len() + 1],
-            ));
+                acc: vec![Vec::new(); all_nodes.len() + 1],
+            });
         }
-        if let Some((pl, out, filters, acc)) = &mut meas {
+        if let Some(Measurement {
+            plant: pl,
+            out,
+            filters,
+            acc,
+        }) = &mut meas
+        {
             out.clear();
             pl.advance(&drive_buf, out).map_err(|e| RunError::Sim {
                 loop_index: index,
@@ -719,35 +734,34 @@ pub fn run_test(
     // Transfer functions over the measured loops (warm-up dropped).
     let mut frf = Vec::new();
     let mut frf_frequency_hz = Vec::new();
-    if status == Status::Complete {
-        if let Some((_, _, _, acc)) = &meas {
-            let skip = warmup * loop_len / r;
-            if acc[0].len() > skip + n {
-                let mut w = Welch::new(
-                    fs,
-                    &WelchParams {
-                        nperseg: n,
-                        noverlap: Some(n / 2),
-                        ..WelchParams::default()
+    if status == Status::Complete
+        && let Some(Measurement { acc, .. }) = &meas
+    {
+        let skip = warmup * loop_len / r;
+        if acc[0].len() > skip + n {
+            let mut w = Welch::new(
+                fs,
+                &WelchParams {
+                    nperseg: n,
+                    noverlap: Some(n / 2),
+                    ..WelchParams::default()
+                },
+            )?;
+            frf_frequency_hz = freqs.clone();
+            let ci = model.channel_index(&spec.control[0]).expect("checked");
+            let cref = &acc[ci][skip..];
+            for (k, ch) in model.channels.iter().enumerate() {
+                let est = crate::dsp::TransferEstimate::estimate(&mut w, cref, &acc[k][skip..])?;
+                let mag = est.h1_magnitude();
+                let ph = est.h1_phase_deg();
+                frf.push((
+                    ch.name.clone(),
+                    MeasuredFrf {
+                        magnitude: mag[1..=lines].to_vec(),
+                        phase_deg: ph[1..=lines].to_vec(),
+                        coherence: est.coherence[1..=lines].to_vec(),
                     },
-                )?;
-                frf_frequency_hz = freqs.clone();
-                let ci = model.channel_index(&spec.control[0]).expect("checked");
-                let cref = &acc[ci][skip..];
-                for (k, ch) in model.channels.iter().enumerate() {
-                    let est =
-                        crate::dsp::TransferEstimate::estimate(&mut w, cref, &acc[k][skip..])?;
-                    let mag = est.h1_magnitude();
-                    let ph = est.h1_phase_deg();
-                    frf.push((
-                        ch.name.clone(),
-                        MeasuredFrf {
-                            magnitude: mag[1..=lines].to_vec(),
-                            phase_deg: ph[1..=lines].to_vec(),
-                            coherence: est.coherence[1..=lines].to_vec(),
-                        },
-                    ));
-                }
+                ));
             }
         }
     }

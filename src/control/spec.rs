@@ -233,16 +233,16 @@ impl TestSpec {
                             "zero or negative PSD",
                         ));
                     }
-                    if let Some(&(fp, _)) = out.last() {
-                        if f <= fp {
-                            return Err(inv(
-                                format!(
-                                    "reference breakpoints must increase in frequency: {f} Hz after {fp} Hz"
-                                ),
-                                pt.span(),
-                                "not increasing",
-                            ));
-                        }
+                    if let Some(&(fp, _)) = out.last()
+                        && f <= fp
+                    {
+                        return Err(inv(
+                            format!(
+                                "reference breakpoints must increase in frequency: {f} Hz after {fp} Hz"
+                            ),
+                            pt.span(),
+                            "not increasing",
+                        ));
                     }
                     out.push((f, p));
                 }

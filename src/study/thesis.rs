@@ -895,10 +895,10 @@ pub fn findings(study: &Study) -> Vec<Finding> {
                 if ch == s.scenario.control {
                     continue;
                 }
-                if let Some(p) = s.peak.get(ch) {
-                    if best.0.magnitude.is_nan() || p.magnitude > best.0.magnitude {
-                        best = (*p, ch.to_string());
-                    }
+                if let Some(p) = s.peak.get(ch)
+                    && (best.0.magnitude.is_nan() || p.magnitude > best.0.magnitude)
+                {
+                    best = (*p, ch.to_string());
                 }
             }
             best
@@ -1011,10 +1011,10 @@ pub fn findings(study: &Study) -> Vec<Finding> {
                 let mut m = (0.0f64, String::new());
                 for &ch in chs {
                     for s in [p8, p12] {
-                        if let Some(r) = rel(s, ch) {
-                            if r.abs() >= m.0.abs() {
-                                m = (r, format!("{ch} at {:.0} %", s.scenario.pin_scale * 100.0));
-                            }
+                        if let Some(r) = rel(s, ch)
+                            && r.abs() >= m.0.abs()
+                        {
+                            m = (r, format!("{ch} at {:.0} %", s.scenario.pin_scale * 100.0));
                         }
                     }
                 }
