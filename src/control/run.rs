@@ -289,15 +289,19 @@ impl Chain {
     }
 }
 
-/// Anti-alias filter every output of `out` (accelerations, then force) and keep every r-th sample.
+/// Anti-alias filter every acceleration of `out` and keep every r-th sample (the force is used
+/// only at the plant rate, for its rms).
 fn decimate(aa: &mut [SosFilter], out: &SimOutput, r: usize, dec: &mut Vec<Vec<f64>>) {
-    let series = out.accel.iter().chain(std::iter::once(&out.force));
-    dec.resize(aa.len(), Vec::new());
-    for ((f, x), d) in aa.iter_mut().zip(series).zip(dec.iter_mut()) {
-        let mut y = x.clone();
-        f.process_in_place(&mut y);
+    dec.resize(out.accel.len(), Vec::new());
+    for ((f, x), d) in aa.iter_mut().zip(&out.accel).zip(dec.iter_mut()) {
         d.clear();
-        d.extend(y.iter().step_by(r));
+        d.extend_from_slice(x);
+        f.process_in_place(d);
+        let m = d.len().div_ceil(r);
+        for i in 0..m {
+            d[i] = d[i * r];
+        }
+        d.truncate(m);
     }
 }
 
@@ -369,7 +373,8 @@ pub fn run_test(
         Some(f) => Some(SosFilter::new(&butter(
             f.order,
             BandType::Bandpass(f.low_hz, f.high_hz),
-            fs,
+            // The drive is synthesized at the plant rate.
+            fs_sim,
         )?)),
     };
     let welch = Welch::new(
@@ -394,7 +399,7 @@ pub fn run_test(
         n,
         lines,
         r,
-        aa: (0..=control.len()).map(|_| SosFilter::new(&aa)).collect(),
+        aa: (0..control.len()).map(|_| SosFilter::new(&aa)).collect(),
         dec: Vec::new(),
         welch_sim,
         scratch_sim: vec![0.0; n * r / 2 + 1],
@@ -561,12 +566,12 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-            let filters = (0..=all_nodes.len()).map(|_| SosFilter::new(&aa)).collect();
+            let filters = (0..all_nodes.len()).map(|_| SosFilter::new(&aa)).collect();
             meas = Some(Measurement {
                 plant: pl,
                 out: SimOutput::for_options(&o),
                 filters,
-                acc: vec![Vec::new(); all_nodes.len() + 1],
+                acc: vec![Vec::new(); all_nodes.len()],
             });
         }
         if let Some(Measurement {

@@ -52,18 +52,48 @@ impl SosFilter {
     }
 
     /// Filter `x` in place, continuing from the current state.
+    ///
+    /// Sample-major (every section for one sample, then the next), in groups of four sections
+    /// held in registers: each section does exactly the arithmetic of the section-by-section
+    /// form, so the output is the same to the bit, but the CPU overlaps the sections'
+    /// recursions instead of waiting on one at a time.
     pub fn process_in_place(&mut self, x: &mut [f64]) {
-        for (s, z) in self.sos.iter().zip(self.state.iter_mut()) {
-            let [b0, b1, b2, _, a1, a2] = *s;
-            let [mut z0, mut z1] = *z;
-            for v in x.iter_mut() {
-                let xin = *v;
-                let y = b0 * xin + z0;
-                z0 = b1 * xin - a1 * y + z1;
-                z1 = b2 * xin - a2 * y;
-                *v = y;
+        const G: usize = 4;
+        for (sos, state) in self.sos.chunks(G).zip(self.state.chunks_mut(G)) {
+            let k = sos.len();
+            let mut c = [[0.0f64; 5]; G];
+            let mut z = [[0.0f64; 2]; G];
+            for j in 0..k {
+                let [b0, b1, b2, _, a1, a2] = sos[j];
+                c[j] = [b0, b1, b2, a1, a2];
+                z[j] = state[j];
             }
-            *z = [z0, z1];
+            if k == G {
+                for v in x.iter_mut() {
+                    let mut xin = *v;
+                    for j in 0..G {
+                        let [b0, b1, b2, a1, a2] = c[j];
+                        let y = b0 * xin + z[j][0];
+                        z[j][0] = b1 * xin - a1 * y + z[j][1];
+                        z[j][1] = b2 * xin - a2 * y;
+                        xin = y;
+                    }
+                    *v = xin;
+                }
+            } else {
+                for v in x.iter_mut() {
+                    let mut xin = *v;
+                    for j in 0..k {
+                        let [b0, b1, b2, a1, a2] = c[j];
+                        let y = b0 * xin + z[j][0];
+                        z[j][0] = b1 * xin - a1 * y + z[j][1];
+                        z[j][1] = b2 * xin - a2 * y;
+                        xin = y;
+                    }
+                    *v = xin;
+                }
+            }
+            state.copy_from_slice(&z[..k]);
         }
     }
 

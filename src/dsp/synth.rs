@@ -91,7 +91,12 @@ impl FrameMaker {
         self.spec[last] = Complex64::new(0.0, 0.0);
         for (s, &a) in self.spec[1..last].iter_mut().zip(&half_amp[1..last]) {
             let phi = 2.0 * PI * rng.random::<f64>();
-            *s = Complex64::from_polar(a, phi);
+            // Lines outside the PSD's support skip the (costly) sin/cos, not the draw.
+            *s = if a == 0.0 {
+                Complex64::new(0.0, 0.0)
+            } else {
+                Complex64::from_polar(a, phi)
+            };
         }
         self.ifft
             .process_with_scratch(&mut self.spec, out, &mut self.scratch)

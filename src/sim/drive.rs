@@ -24,6 +24,8 @@ pub struct Base {
     pub k: u64,
     /// Sample rate, Hz.
     pub fs: f64,
+    /// Sample interval 1/fs, s.
+    pub h: f64,
 }
 
 impl Base {
@@ -35,6 +37,7 @@ impl Base {
             u_prev: 0.0,
             k: 0,
             fs,
+            h: 1.0 / fs,
         }
     }
 
@@ -63,7 +66,7 @@ impl Base {
     #[inline]
     pub fn push(&mut self, u: f64) {
         if self.started() {
-            let h = 1.0 / self.fs;
+            let h = self.h;
             let a0 = self.u_prev;
             self.xd += h * self.vd + h * h * (a0 / 3.0 + u / 6.0);
             self.vd += 0.5 * h * (a0 + u);

@@ -25,17 +25,15 @@ enum Add {
     BaseDisplacement,
 }
 
-#[derive(Debug, Clone)]
-struct Row {
-    c_re: Vec<f64>,
-    c_im: Vec<f64>,
-    d: f64,
-    add: Add,
-}
+/// The modal arrays are padded with inert modes (φ = γ = c = 0) to a multiple of this, so that
+/// the SIMD widths pulp dispatches to (1 lane scalar, 4 lanes AVX2) divide them and no loop has a
+/// tail.
+const PAD: usize = 4;
 
 /// The exact-discretization plant.
 #[derive(Debug, Clone)]
 pub struct ExactPlant {
+    /// e^{λh} per mode (padded to a multiple of [`PAD`]).
     phi_re: Vec<f64>,
     phi_im: Vec<f64>,
     gam_re: Vec<f64>,
@@ -45,7 +43,14 @@ pub struct ExactPlant {
     g1_im: Vec<f64>,
     p_re: Vec<f64>,
     p_im: Vec<f64>,
-    rows: Vec<Row>,
+    /// Output rows, row-major: row r holds Re c at `[2r·mp, (2r+1)·mp)` and Im c after it.
+    c: Vec<f64>,
+    /// Feedthrough d per row.
+    d: Vec<f64>,
+    /// Base term per row.
+    add: Vec<Add>,
+    /// Padded mode count.
+    mp: usize,
     n_out: usize,
     want_v: bool,
     want_x: bool,
@@ -53,26 +58,6 @@ pub struct ExactPlant {
     fs: f64,
     /// Eigenvalues kept (one per conjugate pair), rad/s.
     pub eigenvalues: Vec<c64>,
-}
-
-/// Re(cᵀp) with four partial sums (short vectors; lets the loop vectorize).
-#[inline]
-fn dot(row: &Row, p_re: &[f64], p_im: &[f64]) -> f64 {
-    let n = p_re.len();
-    let (cr, ci, pi) = (&row.c_re[..n], &row.c_im[..n], &p_im[..n]);
-    let mut acc = [0.0f64; 4];
-    let chunks = n / 4;
-    for c in 0..chunks {
-        for l in 0..4 {
-            let i = 4 * c + l;
-            acc[l] += cr[i] * p_re[i] - ci[i] * pi[i];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for i in 4 * chunks..n {
-        s += cr[i] * p_re[i] - ci[i] * pi[i];
-    }
-    s
 }
 
 /// φ₁(x) = (eˣ − 1)/x and φ₂(x) = (eˣ − 1 − x)/x², by series near 0.
@@ -180,15 +165,11 @@ impl ExactPlant {
         }
         let h = 1.0 / eom.fs;
         let m = keep.len();
-        let (mut phi_re, mut phi_im, mut gam_re, mut gam_im, mut g1_re, mut g1_im) = (
-            Vec::with_capacity(m),
-            Vec::with_capacity(m),
-            Vec::with_capacity(m),
-            Vec::with_capacity(m),
-            Vec::with_capacity(m),
-            Vec::with_capacity(m),
-        );
+        let mp = m.div_ceil(PAD) * PAD;
         let mut g1s = Vec::with_capacity(m);
+        let (mut phi_re, mut phi_im, mut gam_re, mut gam_im, mut g1_re, mut g1_im) =
+            Default::default();
+        let mut push = |v: &mut Vec<f64>, x: f64| v.push(x);
         for &(j, _) in &keep {
             // b_j = (V⁻¹ B̃)_j, B̃ = [0; −r].
             let mut b = c64::new(0.0, 0.0);
@@ -201,49 +182,53 @@ impl ExactPlant {
             let g0 = b * (p1 - p2) * h;
             let g1 = b * p2 * h;
             let gam = e * g1 + g0;
-            phi_re.push(e.re);
-            phi_im.push(e.im);
-            gam_re.push(gam.re);
-            gam_im.push(gam.im);
-            g1_re.push(g1.re);
-            g1_im.push(g1.im);
+            push(&mut phi_re, e.re);
+            push(&mut phi_im, e.im);
+            push(&mut gam_re, gam.re);
+            push(&mut gam_im, gam.im);
+            push(&mut g1_re, g1.re);
+            push(&mut g1_im, g1.im);
             g1s.push(g1);
         }
+        let padded = |mut x: Vec<f64>| {
+            x.resize(mp, 0.0);
+            x
+        };
         // Output rows: c over kept modes (weights folded in), feedthrough d = Re(cᵀg1) + const.
-        let make = |coef: &dyn Fn(usize) -> c64, d0: f64, add: Add| -> Row {
-            let c: Vec<c64> = keep.iter().map(|&(j, w)| coef(j) * w).collect();
-            let d = d0 + c.iter().zip(&g1s).map(|(c, g)| (c * g).re).sum::<f64>();
-            Row {
-                c_re: c.iter().map(|c| c.re).collect(),
-                c_im: c.iter().map(|c| c.im).collect(),
-                d,
-                add,
-            }
+        let mut c = Vec::new();
+        let mut d = Vec::new();
+        let mut adds = Vec::new();
+        let mut make = |coef: &dyn Fn(usize) -> c64, d0: f64, add: Add| {
+            let cs: Vec<c64> = keep.iter().map(|&(j, w)| coef(j) * w).collect();
+            d.push(d0 + cs.iter().zip(&g1s).map(|(c, g)| (c * g).re).sum::<f64>());
+            let pad = std::iter::repeat_n(0.0, mp - m);
+            c.extend(cs.iter().map(|c| c.re).chain(pad.clone()));
+            c.extend(cs.iter().map(|c| c.im).chain(pad));
+            adds.push(add);
         };
         let zero = |_: usize| c64::new(0.0, 0.0);
-        let mut rows = Vec::new();
         for node in &eom.outputs {
-            rows.push(match *node {
+            match *node {
                 OutNode::Free(i) => make(&|j| v[(n + i, j)] * lam[j] / r[i], 0.0, Add::None),
                 OutNode::Driven => make(&zero, 1.0, Add::None),
-            });
+            }
         }
         if eom.want_velocity {
             for node in &eom.outputs {
-                rows.push(match *node {
+                match *node {
                     OutNode::Free(i) => make(&|j| v[(n + i, j)] / r[i], 0.0, Add::BaseVelocity),
                     OutNode::Driven => make(&zero, 0.0, Add::BaseVelocity),
-                });
+                }
             }
         }
         if eom.want_displacement {
             for node in &eom.outputs {
-                rows.push(match *node {
+                match *node {
                     OutNode::Free(i) => {
                         make(&|j| v[(i, j)] / (s * r[i]), 0.0, Add::BaseDisplacement)
                     }
                     OutNode::Driven => make(&zero, 0.0, Add::BaseDisplacement),
-                });
+                }
             }
         }
         let force = |j: usize| {
@@ -253,17 +238,20 @@ impl ExactPlant {
             }
             acc * lam[j]
         };
-        rows.push(make(&force, eom.m_driven, Add::None));
+        make(&force, eom.m_driven, Add::None);
         Ok(ExactPlant {
-            p_re: vec![0.0; m],
-            p_im: vec![0.0; m],
-            phi_re,
-            phi_im,
-            gam_re,
-            gam_im,
-            g1_re,
-            g1_im,
-            rows,
+            p_re: vec![0.0; mp],
+            p_im: vec![0.0; mp],
+            phi_re: padded(phi_re),
+            phi_im: padded(phi_im),
+            gam_re: padded(gam_re),
+            gam_im: padded(gam_im),
+            g1_re: padded(g1_re),
+            g1_im: padded(g1_im),
+            c,
+            d,
+            add: adds,
+            mp,
             n_out: eom.outputs.len(),
             want_v: eom.want_velocity,
             want_x: eom.want_displacement,
@@ -272,73 +260,115 @@ impl ExactPlant {
             eigenvalues: keep.iter().map(|&(j, _)| lam[j]).collect(),
         })
     }
+}
 
-    #[inline]
-    fn emit(&self, u: f64, out: &mut SimOutput) {
-        let mut r = 0;
-        let (vd, xd) = (self.base.vd, self.base.xd);
-        let (p_re, p_im) = (&self.p_re[..], &self.p_im[..]);
-        let eval = |row: &Row| -> f64 {
-            row.d * u
-                + dot(row, p_re, p_im)
-                + match row.add {
-                    Add::None => 0.0,
-                    Add::BaseVelocity => vd,
-                    Add::BaseDisplacement => xd,
+/// The streaming loop as a [`pulp::WithSimd`] operation, monomorphized per instruction set and
+/// run inside pulp's `#[target_feature]` function. Per sample: the modal update
+/// p ← e^{λh} p + γ a_prev (or the rest state p = −g1 a₀ at the first sample), then every output
+/// row y = d·a + Re(cᵀp) + base term, written at `dest[row][k]`. The lanes are independent modes;
+/// each row's dot product is reduced by the instruction set's fixed reduction, so a given CPU
+/// always gives the same bits.
+struct Stream<'a, 'b> {
+    plant: &'a mut ExactPlant,
+    drive: &'a [f64],
+    dest: &'a mut [&'b mut [f64]],
+}
+
+impl pulp::WithSimd for Stream<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let pl = self.plant;
+        let mp = pl.mp;
+        let (fr, _) = S::as_simd_f64s(&pl.phi_re);
+        let (fi, _) = S::as_simd_f64s(&pl.phi_im);
+        let (gr, _) = S::as_simd_f64s(&pl.gam_re);
+        let (gi, _) = S::as_simd_f64s(&pl.gam_im);
+        let (pr, _) = S::as_mut_simd_f64s(&mut pl.p_re);
+        let (pi, _) = S::as_mut_simd_f64s(&mut pl.p_im);
+        let nv = pr.len();
+        for (k, &u) in self.drive.iter().enumerate() {
+            if pl.base.started() {
+                let u0 = simd.splat_f64s(pl.base.u_prev);
+                for i in 0..nv {
+                    let (a, b) = (pr[i], pi[i]);
+                    let re = simd.sub_f64s(simd.mul_f64s(fr[i], a), simd.mul_f64s(fi[i], b));
+                    let im = simd.add_f64s(simd.mul_f64s(fr[i], b), simd.mul_f64s(fi[i], a));
+                    pr[i] = simd.add_f64s(re, simd.mul_f64s(gr[i], u0));
+                    pi[i] = simd.add_f64s(im, simd.mul_f64s(gi[i], u0));
                 }
-        };
-        for o in 0..self.n_out {
-            out.accel[o].push(eval(&self.rows[r]));
-            r += 1;
-        }
-        if self.want_v {
-            for o in 0..self.n_out {
-                out.velocity[o].push(eval(&self.rows[r]));
-                r += 1;
+            } else {
+                // At rest: q = 0, so p = −g1 a₀.
+                let (g1r, _) = S::as_simd_f64s(&pl.g1_re);
+                let (g1i, _) = S::as_simd_f64s(&pl.g1_im);
+                let mu = simd.splat_f64s(-u);
+                for i in 0..nv {
+                    pr[i] = simd.mul_f64s(g1r[i], mu);
+                    pi[i] = simd.mul_f64s(g1i[i], mu);
+                }
+            }
+            pl.base.push(u);
+            let (vd, xd) = (pl.base.vd, pl.base.xd);
+            for (r, row) in self.dest.iter_mut().enumerate() {
+                let (cr, _) = S::as_simd_f64s(&pl.c[2 * r * mp..(2 * r + 1) * mp]);
+                let (ci, _) = S::as_simd_f64s(&pl.c[(2 * r + 1) * mp..(2 * r + 2) * mp]);
+                let mut acc = simd.splat_f64s(0.0);
+                for i in 0..nv {
+                    acc = simd.add_f64s(
+                        acc,
+                        simd.sub_f64s(simd.mul_f64s(cr[i], pr[i]), simd.mul_f64s(ci[i], pi[i])),
+                    );
+                }
+                row[k] = pl.d[r] * u
+                    + simd.reduce_sum_f64s(acc)
+                    + match pl.add[r] {
+                        Add::None => 0.0,
+                        Add::BaseVelocity => vd,
+                        Add::BaseDisplacement => xd,
+                    };
             }
         }
-        if self.want_x {
-            for o in 0..self.n_out {
-                out.displacement[o].push(eval(&self.rows[r]));
-                r += 1;
-            }
-        }
-        out.force.push(eval(&self.rows[r]));
     }
 }
 
 impl Plant for ExactPlant {
     fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
         self.base.check(drive)?;
-        for &u in drive {
-            if self.base.started() {
-                let u0 = self.base.u_prev;
-                // Zipped so that the loop vectorizes.
-                for ((pr, pi), ((&fr, &fi), (&gr, &gi))) in
-                    self.p_re.iter_mut().zip(self.p_im.iter_mut()).zip(
-                        self.phi_re
-                            .iter()
-                            .zip(&self.phi_im)
-                            .zip(self.gam_re.iter().zip(&self.gam_im)),
-                    )
-                {
-                    let (a, b) = (*pr, *pi);
-                    *pr = fr * a - fi * b + gr * u0;
-                    *pi = fr * b + fi * a + gi * u0;
-                }
-            } else {
-                // At rest: q = 0, so p = −g1 a₀.
-                for m in 0..self.p_re.len() {
-                    self.p_re[m] = -self.g1_re[m] * u;
-                    self.p_im[m] = -self.g1_im[m] * u;
-                }
-            }
-            self.base.push(u);
-            self.emit(u, out);
+        let len = drive.len();
+        let grow = |v: &mut Vec<f64>| -> std::ops::Range<usize> {
+            let start = v.len();
+            v.resize(start + len, 0.0);
+            start..start + len
+        };
+        // Destination slices in row order: accelerations, velocities, displacements, force.
+        let mut dest: Vec<&mut [f64]> = Vec::with_capacity(self.d.len());
+        let n = self.n_out;
+        for v in out.accel.iter_mut().take(n) {
+            let r = grow(v);
+            dest.push(&mut v[r]);
         }
+        if self.want_v {
+            for v in out.velocity.iter_mut().take(n) {
+                let r = grow(v);
+                dest.push(&mut v[r]);
+            }
+        }
+        if self.want_x {
+            for v in out.displacement.iter_mut().take(n) {
+                let r = grow(v);
+                dest.push(&mut v[r]);
+            }
+        }
+        let r = grow(&mut out.force);
+        dest.push(&mut out.force[r]);
+        debug_assert_eq!(dest.len(), self.d.len());
+        pulp::Arch::new().dispatch(Stream {
+            plant: self,
+            drive,
+            dest: &mut dest,
+        });
         Ok(())
     }
-
     fn time(&self) -> f64 {
         self.base.time()
     }
