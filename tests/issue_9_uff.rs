@@ -4,9 +4,14 @@
 //! `pyuff_*.uff` files and what pyuff reads back from them (`pyuff_expected.json`); the
 //! `slipsim_*.uff` files are written by slipsim (regenerate with `SLIPSIM_BLESS=1`) and the
 //! script's `--check` mode confirms pyuff reads them.
+//!
+//! Also `--uff FILE` of `slipsim run` and `slipsim analyze` (the end of this file).
+
+mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::{file_count, slipsim, temp_dir};
 use proptest::prelude::*;
 use serde_json::Value;
 use slipsim::io::frfcsv::{self, CsvChannel, FrfCsv, FrfCsvError};
@@ -1148,4 +1153,428 @@ fn csv_writer_validates_first() {
     d.channels[0].magnitude[3] = f64::NAN;
     assert!(frfcsv::write(&path, &d).is_err());
     assert!(!path.exists());
+}
+
+// ---------------------------------------------------------------------------------------------
+// `--uff` of `slipsim run` and `slipsim analyze`
+
+/// A CSV file as its header and its rows of numbers.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+/// The column called `name`.
+fn column(head: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = head
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {head:?}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+/// stderr with miette's frame and line wrapping removed (it wraps long messages).
+fn stderr_text(o: &std::process::Output) -> String {
+    squash(&String::from_utf8_lossy(&o.stderr).replace(['│', '×'], " "))
+}
+
+fn squash(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Phase difference wrapped into (−180, 180], degrees.
+fn phase_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    if d > 180.0 { d - 360.0 } else { d }
+}
+
+/// What a `--uff` record must say about itself: an FRF of `channel` (+X, its node number when it
+/// is numeric) re `reference` (+X), frequency in Hz, acceleration over acceleration in g.
+#[track_caller]
+fn check_record(r: &Uff58, channel: &str, reference: &str) {
+    assert_eq!(r.function_type, FunctionType::FRF, "{channel}");
+    assert_eq!(r.response, Dof::x(channel), "{channel}: response DOF");
+    assert_eq!(r.reference, Dof::x(reference), "{channel}: reference DOF");
+    assert_eq!(r.response.label(), channel);
+    assert_eq!(r.reference.label(), reference);
+    assert_eq!((r.response.direction, r.reference.direction), (1, 1));
+    assert_eq!(r.ids[0], format!("H {channel}/{reference}"));
+    assert_eq!(r.abscissa_axis.specific_data_type, 18, "{channel}: Hz");
+    assert_eq!(r.abscissa_axis.units, "Hz");
+    for a in [&r.ordinate_axis, &r.denominator_axis] {
+        assert_eq!(
+            (a.specific_data_type, a.units.as_str()),
+            (12, "g"),
+            "{channel}"
+        );
+    }
+    assert!(matches!(r.data, Ordinate::Complex(_)), "{channel}: complex");
+    assert!(
+        matches!(r.abscissa, Abscissa::Even { .. }),
+        "{channel}: even lines"
+    );
+}
+
+/// Worst relative error of |H| and worst phase error (degrees) of `frf` against the columns
+/// `<mag>` / `<phase>` of a CSV; asserts every line within `rel` and `phase_abs`.
+#[track_caller]
+fn compare_with_csv(
+    case: &str,
+    frf: &Frf,
+    f: &[f64],
+    mag: &[f64],
+    phase: &[f64],
+    rel: f64,
+    phase_abs: f64,
+) -> (f64, f64) {
+    assert_eq!(frf.frequency_hz.len(), f.len(), "{case}: lines");
+    let (mut worst_rel, mut worst_phase) = (0.0_f64, 0.0_f64);
+    for i in 0..f.len() {
+        assert_close(case, i, f[i], frf.frequency_hz[i], 1e-12, 0.0);
+        let m = frf.h[i].norm();
+        let p = frf.h[i].arg().to_degrees();
+        assert_close(case, i, mag[i], m, rel, 0.0);
+        let dp = phase_diff(p, phase[i]).abs();
+        assert!(
+            dp <= phase_abs,
+            "{case}, line {i}: phase {p} vs {} deg",
+            phase[i]
+        );
+        if mag[i] > 0.0 {
+            worst_rel = worst_rel.max((m - mag[i]).abs() / mag[i]);
+        }
+        worst_phase = worst_phase.max(dp);
+    }
+    (worst_rel, worst_phase)
+}
+
+/// `slipsim run --uff`: one record per channel re the control channel 8, equal to
+/// `transfer_functions.csv`, and `slipsim correlate` takes the file as measured data.
+///
+/// Tolerance: the run's CSV writes |H| as `{:.8e}` (9 significant digits, rounding ≤ 5e-9
+/// relative) and the phase as `{:.4}` (≤ 5e-5°), while ASCII UFF double precision keeps 13
+/// significant digits of Re and Im (≤ 5e-13 relative). So |H| must agree to 5e-9 + 1e-12
+/// relative and the phase to 5e-5° + 1e-9°: the CSV's rounding, not the UFF's, sets the bound.
+/// The UFF's own round trip is checked at 1e-9 in `run_uff_round_trip_is_within_1e_9`.
+#[test]
+fn run_writes_uff58() {
+    let dir = temp_dir("run-uff");
+    let out = dir.join("out");
+    let uff = dir.join("run.uff");
+    let o = slipsim(&[
+        "run",
+        "--duration",
+        "8s",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--uff",
+        uff.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    let recs = uff58::read(&uff).unwrap();
+    let frfs = uff58::read_frfs(&uff).unwrap();
+    let (head, rows) = read_csv(&out.join("transfer_functions.csv"));
+    let channels: Vec<&str> = head[1..]
+        .iter()
+        .filter(|h| !h.ends_with("_phase_deg") && !h.ends_with("_coherence"))
+        .map(String::as_str)
+        .collect();
+    assert_eq!(channels.len(), 17);
+    assert_eq!(recs.len(), channels.len(), "one record per channel");
+    assert_eq!(frfs.len(), recs.len());
+    let f = column(&head, &rows, "frequency_hz");
+    assert_eq!((f[0], f.len()), (5.0, 400));
+    let (mut worst_rel, mut worst_phase) = (0.0_f64, 0.0_f64);
+    for ((r, frf), ch) in recs.iter().zip(&frfs).zip(&channels) {
+        check_record(r, ch, "8");
+        let (wr, wp) = compare_with_csv(
+            &format!("run channel {ch}"),
+            frf,
+            &f,
+            &column(&head, &rows, ch),
+            &column(&head, &rows, &format!("{ch}_phase_deg")),
+            5e-9 + 1e-12,
+            5e-5 + 1e-9,
+        );
+        worst_rel = worst_rel.max(wr);
+        worst_phase = worst_phase.max(wp);
+    }
+    // The control channel's own H1 is 1.
+    let h8 = &frfs[channels.iter().position(|c| *c == "8").unwrap()];
+    assert!(h8.h.iter().all(|h| (*h - 1.0).norm() < 1e-9));
+    eprintln!(
+        "run --uff vs transfer_functions.csv: |H| {worst_rel:.2e} rel, phase {worst_phase:.2e} deg"
+    );
+
+    let c = slipsim(&["correlate", uff.to_str().unwrap(), "--json"]);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    let v: Value = serde_json::from_slice(&c.stdout).unwrap();
+    assert_eq!(v["control"], "8");
+    assert_eq!(v["channels"].as_array().unwrap().len(), 17);
+}
+
+/// The records `slipsim run --uff` writes, from a run in memory, read back from the file: |H|
+/// within 1e-9 relative of the run's (ASCII UFF keeps 13 significant digits of Re and Im, so
+/// the error is ≤ ~1e-12; 1e-9 leaves room without hiding a units or rounding mistake) and the
+/// phase within 1e-9°.
+#[test]
+fn run_uff_round_trip_is_within_1e_9() {
+    use slipsim::control::{RunOptions, TestSpec, run_test};
+    let model = slipsim::model::Model::los_alamos();
+    let mut spec = TestSpec::table_4_4(&model);
+    spec.duration_s = 8.0;
+    let res = run_test(&model, &spec, &RunOptions::default(), |_| {}).unwrap();
+    assert!(!res.frf.is_empty(), "{}", res.reason);
+    let recs = slipsim::cli::run::uff_records(&res, &spec)
+        .unwrap()
+        .expect("transfer functions");
+    let path = temp_dir("run-uff-mem").join("run.uff");
+    slipsim::io::frfuff::write(&path, &recs).unwrap();
+    let back = uff58::read_frfs(&path).unwrap();
+    assert_eq!(back.len(), res.frf.len());
+    let (mut worst_rel, mut worst_phase) = (0.0_f64, 0.0_f64);
+    for (frf, (ch, m)) in back.iter().zip(&res.frf) {
+        assert_eq!(frf.response.label(), *ch);
+        assert_eq!(frf.reference.label(), "8");
+        let (wr, wp) = compare_with_csv(
+            &format!("run in memory, channel {ch}"),
+            frf,
+            &res.frf_frequency_hz,
+            &m.magnitude,
+            &m.phase_deg,
+            1e-9,
+            1e-9,
+        );
+        worst_rel = worst_rel.max(wr);
+        worst_phase = worst_phase.max(wp);
+    }
+    eprintln!("run --uff round trip: |H| {worst_rel:.2e} rel, phase {worst_phase:.2e} deg");
+}
+
+/// An aborted run (control at 2, §6.4) has no transfer functions: `--uff` writes nothing, says
+/// why on stderr, and the exit status is the run's (0: an abort is a result, not an error).
+#[test]
+fn run_uff_after_abort_writes_nothing_and_warns() {
+    let dir = temp_dir("run-uff-abort");
+    let out = dir.join("out");
+    let uff = dir.join("run.uff");
+    let o = slipsim(&[
+        "run",
+        "--control",
+        "2",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--uff",
+        uff.to_str().unwrap(),
+    ]);
+    let err = stderr_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "aborted");
+    assert!(!uff.exists(), "{} written", uff.display());
+    assert!(
+        err.contains("warning: --uff") && err.contains("not written") && err.contains("aborted"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&squash(summary["reason"].as_str().unwrap())),
+        "{err}"
+    );
+}
+
+/// Deterministic accelerometer records named after channels of the default model: `8` a
+/// pseudo-random input, `C` and `5` filtered copies of it (different gains and delays) plus a
+/// little independent noise. No time column (`--fs 1024`), so the lines are exact multiples of
+/// fs/nperseg.
+fn analyze_input(dir: &Path) -> PathBuf {
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut noise = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let n = 8192;
+    let x: Vec<f64> = (0..n).map(|_| noise()).collect();
+    let at = |i: usize, d: usize| if i >= d { x[i - d] } else { 0.0 };
+    let mut s = String::from("8,C,5\n");
+    for i in 0..n {
+        let c = 0.5 * at(i, 0) + 0.3 * at(i, 1) + 0.2 * at(i, 2) + 0.01 * noise();
+        let five = 1.7 * at(i, 3) - 0.4 * at(i, 5) + 0.01 * noise();
+        s.push_str(&format!("{},{c},{five}\n", x[i]));
+    }
+    let p = dir.join("accel.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+fn analyze_uff(data: &Path, reference: &str, csv: &Path, uff: &Path) -> std::process::Output {
+    slipsim(&[
+        "analyze",
+        data.to_str().unwrap(),
+        "--fs",
+        "1024",
+        "--nperseg",
+        "256",
+        "--reference",
+        reference,
+        "--csv",
+        csv.to_str().unwrap(),
+        "--uff",
+        uff.to_str().unwrap(),
+    ])
+}
+
+/// `slipsim analyze --uff`: one record per channel other than the reference, equal to the H1 of
+/// analyze's own CSV (which writes every f64 in full, so the bound is the UFF's: 13 significant
+/// digits of Re and Im; 1e-9 relative for |H| and 1e-9° for the phase leave room for that and
+/// nothing else), the 0 Hz line left out, and `slipsim correlate` takes the file.
+#[test]
+fn analyze_writes_uff58() {
+    let dir = temp_dir("analyze-uff");
+    let data = analyze_input(&dir);
+    let (csv, uff) = (dir.join("spectra.csv"), dir.join("h1.uff"));
+    let o = analyze_uff(&data, "8", &csv, &uff);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let recs = uff58::read(&uff).unwrap();
+    let frfs = uff58::read_frfs(&uff).unwrap();
+    assert_eq!(
+        recs.len(),
+        2,
+        "one record per channel besides the reference"
+    );
+    let (head, rows) = read_csv(&csv);
+    let f = column(&head, &rows, "frequency_hz");
+    assert_eq!((f[0], f[1], f.len()), (0.0, 4.0, 129));
+    let (mut worst_rel, mut worst_phase) = (0.0_f64, 0.0_f64);
+    for ((r, frf), ch) in recs.iter().zip(&frfs).zip(["C", "5"]) {
+        check_record(r, ch, "8");
+        let mag = column(&head, &rows, &format!("h1_magnitude_{ch}"));
+        let phase = column(&head, &rows, &format!("h1_phase_deg_{ch}"));
+        let (wr, wp) = compare_with_csv(
+            &format!("analyze channel {ch}"),
+            frf,
+            &f[1..],
+            &mag[1..],
+            &phase[1..],
+            1e-9,
+            1e-9,
+        );
+        worst_rel = worst_rel.max(wr);
+        worst_phase = worst_phase.max(wp);
+    }
+    eprintln!("analyze --uff vs its CSV: |H| {worst_rel:.2e} rel, phase {worst_phase:.2e} deg");
+
+    let c = slipsim(&["correlate", uff.to_str().unwrap(), "--json"]);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    let v: Value = serde_json::from_slice(&c.stdout).unwrap();
+    let names: Vec<&str> = v["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["channel"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["C", "5"]);
+}
+
+/// The reference of the records is the channel given as the reference, not a fixed `8` nor the
+/// response: with `--reference C` the records are `8` and `5` re `C` (entity name `C`, node 0),
+/// `slipsim correlate --control C` takes them and `correlate` with its default control 8 refuses
+/// them, naming the reference it found.
+#[test]
+fn uff_reference_is_the_reference_channel() {
+    let dir = temp_dir("analyze-uff-ref");
+    let data = analyze_input(&dir);
+    let (csv, uff) = (dir.join("spectra.csv"), dir.join("h1.uff"));
+    let o = analyze_uff(&data, "C", &csv, &uff);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let recs = uff58::read(&uff).unwrap();
+    assert_eq!(recs.len(), 2);
+    for (r, ch) in recs.iter().zip(["8", "5"]) {
+        check_record(r, ch, "C");
+        assert_eq!(
+            (r.reference.entity.as_str(), r.reference.node),
+            ("C", 0),
+            "{ch}"
+        );
+        assert_eq!(
+            (r.response.entity.as_str(), r.response.node),
+            (ch, ch.parse().unwrap()),
+            "{ch}"
+        );
+    }
+    let ok = slipsim(&[
+        "correlate",
+        uff.to_str().unwrap(),
+        "--control",
+        "C",
+        "--json",
+    ]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let bad = slipsim(&["correlate", uff.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = stderr_text(&bad);
+    assert!(
+        err.contains("the reference `C` is not the control channel `8`"),
+        "{err}"
+    );
+}
+
+/// `analyze --uff` without `--reference`, or with a channel name too long for a UFF entity
+/// name: exit 2, and neither the UFF nor the CSV is written.
+#[test]
+fn analyze_uff_bad_input_writes_nothing() {
+    let dir = temp_dir("analyze-uff-bad");
+    let data = analyze_input(&dir);
+    let out = dir.join("out");
+    let (csv, uff) = (out.join("spectra.csv"), out.join("h1.uff"));
+    let o = slipsim(&[
+        "analyze",
+        data.to_str().unwrap(),
+        "--fs",
+        "1024",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--uff",
+        uff.to_str().unwrap(),
+    ]);
+    let err = stderr_text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("needs --reference"), "{err}");
+    assert_eq!(file_count(&out), 0);
+
+    let long = dir.join("long.csv");
+    let text = std::fs::read_to_string(&data).unwrap();
+    std::fs::write(&long, text.replacen("8,C,5", "8,C,accel_5_long", 1)).unwrap();
+    let o = analyze_uff(&long, "8", &csv, &uff);
+    let err = stderr_text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("accel_5_long") && err.contains("10 characters"),
+        "{err}"
+    );
+    assert_eq!(file_count(&out), 0);
 }

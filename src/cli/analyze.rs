@@ -4,7 +4,8 @@
 //! (g²/Hz) and Grms (g), and with `--reference CH` each other channel's H1 = S_xy/S_xx
 //! (x = reference, y = channel: magnitude in g/g, phase in degrees, negative = lag) and
 //! coherence against it. Output: a Grms table on stdout, or JSON with `--json`; a CSV of the
-//! spectra with `--csv`; PSD, |H1| and coherence plots (SVG + PNG) with `--plot`.
+//! spectra with `--csv`; the H1 estimates as UFF58 with `--uff`; PSD, |H1| and coherence plots
+//! (SVG + PNG) with `--plot`.
 //! Validation comes first: bad input writes nothing.
 
 use std::io::Write;
@@ -79,6 +80,12 @@ pub struct AnalyzeArgs {
     /// Also write the spectra to this CSV file (one row per frequency line).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Also write the H1 estimates as UFF dataset 58 (ASCII, one FRF record per channel other
+    /// than the reference: response = the channel, reference = --reference, g/g; `slipsim
+    /// correlate` and `calibrate` read it as measured data). Needs --reference. The 0 Hz line
+    /// is left out (H1 of mean-removed data is undefined there); every other line is written.
+    #[arg(long, value_name = "FILE")]
+    pub uff: Option<PathBuf>,
     /// Also write plots (psd, and with --reference frf and coherence; .svg and .png) here.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
@@ -89,6 +96,9 @@ pub struct AnalyzeArgs {
 struct Frf {
     magnitude: Vec<f64>,
     phase_deg: Vec<f64>,
+    /// H1 itself (for `--uff`).
+    #[serde(skip)]
+    h1: Vec<crate::io::uff58::Complex64>,
 }
 
 /// A map that keeps the channels in file order.
@@ -152,6 +162,23 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
             ))
         })?),
     };
+    if let Some(path) = &args.uff {
+        if reference.is_none() {
+            return Err(bad_msg(format!(
+                "--uff {}: needs --reference CH (the input of the transfer functions)",
+                path.display()
+            )));
+        }
+        if data.names.len() < 2 {
+            return Err(bad_msg(format!(
+                "--uff {}: {} has no channel besides the reference",
+                path.display(),
+                args.data.display()
+            )));
+        }
+        crate::io::frfuff::check_labels(data.names.iter().map(String::as_str))
+            .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
+    }
     if data.len() < args.nperseg {
         return Err(bad_msg(format!(
             "{}: {} samples are fewer than one segment (--nperseg {})",
@@ -174,11 +201,19 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
         analyze(&data, reference, &mut welch).map_err(|e| failed(miette::miette!("{e}")))?;
     let json = serde_json::to_string(&analysis).map_err(|e| failed(miette::miette!("{e}")))?;
     let csv = args.csv.as_ref().map(|_| spectra_csv(&analysis));
+    let uff = match (&args.uff, reference) {
+        (Some(_), Some(r)) => Some(uff_records(&analysis, &data.names[r]).map_err(failed)?),
+        _ => None,
+    };
 
     // 3. Write.
     if let (Some(path), Some(csv)) = (&args.csv, &csv) {
         write_atomic(path, csv.as_bytes())
             .map_err(|e| failed(miette::miette!("{}: {e}", path.display())))?;
+    }
+    if let (Some(path), Some(records)) = (&args.uff, &uff) {
+        crate::io::frfuff::write(path, records)
+            .map_err(|e| failed(miette::miette!("writing {}: {e}", path.display())))?;
     }
     if let Some(dir) = &args.plot {
         write_plots(dir, &analysis).map_err(|e| failed(miette::miette!("{e}")))?;
@@ -223,6 +258,7 @@ fn analyze(
                 Frf {
                     magnitude: t.h1_magnitude(),
                     phase_deg: t.h1_phase_deg(),
+                    h1: t.h1,
                 },
             ));
             coherence.push((name.clone(), t.coherence));
@@ -236,6 +272,24 @@ fn analyze(
         frf: ByChannel(frf),
         coherence: ByChannel(coherence),
     })
+}
+
+/// The H1 estimates of `a` against `reference` as UFF58 records (see
+/// [`crate::io::frfuff::records`]), channels in file order, the 0 Hz line left out.
+fn uff_records(
+    a: &Analysis,
+    reference: &str,
+) -> Result<Vec<crate::io::uff58::Uff58>, crate::io::uff58::Uff58Error> {
+    let first = a
+        .frequency_hz
+        .iter()
+        .position(|&f| f > 0.0)
+        .unwrap_or(a.frequency_hz.len());
+    crate::io::frfuff::records(
+        &a.frequency_hz[first..],
+        reference,
+        a.frf.0.iter().map(|(n, f)| (n, &f.h1[first..])),
+    )
 }
 
 fn grms_table(a: &Analysis, welch: &Welch, len: usize) -> String {

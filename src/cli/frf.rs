@@ -33,7 +33,8 @@ pub struct FrfArgs {
     /// Write the transfer functions as CSV (frequency_hz, then `<ch>` and `<ch>_phase_deg`).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Write the transfer functions as UFF dataset 58 (ASCII, one FRF record per channel).
+    /// Write the transfer functions as UFF dataset 58 (ASCII, one FRF record per channel,
+    /// response = the channel, reference = --control, g/g).
     #[arg(long, value_name = "FILE")]
     pub uff: Option<PathBuf>,
     /// Write log-log plots (SVG and PNG) into this directory.
@@ -176,6 +177,10 @@ pub fn run(args: &FrfArgs) -> CliResult {
         if model.channel_index(ch).is_none() {
             return Err(bad_msg(format!("--plot-channels: unknown channel `{ch}`")));
         }
+    }
+    if let Some(path) = &args.uff {
+        crate::io::frfuff::check_labels(model.channels.iter().map(|c| c.name.as_str()))
+            .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
     }
     let lines = band.lines().map_err(frf_err)?;
     let has_variant = !args.model.masses.is_empty() || args.model.pin_scale.is_some();

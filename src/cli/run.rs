@@ -59,6 +59,13 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "slipsim-run")]
     pub out: PathBuf,
+    /// Also write the measured H1 of every channel relative to the (first) control channel as
+    /// UFF dataset 58 (ASCII, one FRF record per channel, g/g; `slipsim correlate` and
+    /// `calibrate` read it as measured data). If the run measured no transfer functions (it
+    /// aborted, or full level was not held long enough), nothing is written, a warning on
+    /// stderr says why, and the exit status is the run's.
+    #[arg(long, value_name = "FILE")]
+    pub uff: Option<PathBuf>,
     /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
     #[arg(long)]
     pub json: bool,
@@ -525,6 +532,57 @@ pub fn write_outputs(
     Ok(())
 }
 
+/// The measured H1 of every channel relative to the (first) control channel as UFF58 records
+/// (see [`crate::io::frfuff::records`]), in the model's channel order as in
+/// `transfer_functions.csv`; `None` if the run measured none.
+pub fn uff_records(
+    res: &RunResult,
+    spec: &TestSpec,
+) -> Result<Option<Vec<crate::io::uff58::Uff58>>, CliError> {
+    if res.frf.is_empty() {
+        return Ok(None);
+    }
+    crate::io::frfuff::records(
+        &res.frf_frequency_hz,
+        &spec.control[0],
+        res.frf.iter().map(|(ch, f)| {
+            (
+                ch,
+                crate::io::frfuff::from_magnitude_phase(&f.magnitude, &f.phase_deg),
+            )
+        }),
+    )
+    .map(Some)
+    .map_err(failed_msg)
+}
+
+/// Write `--uff` (`records` from [`uff_records`]), or warn on stderr that the run measured no
+/// transfer functions.
+fn write_uff(
+    path: &Path,
+    records: Option<&[crate::io::uff58::Uff58]>,
+    res: &RunResult,
+) -> Result<(), CliError> {
+    match records {
+        Some(records) => crate::io::frfuff::write(path, records)
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display()))),
+        None => {
+            let why = match res.status {
+                Status::Aborted => format!("the run aborted ({})", res.reason),
+                Status::Complete => {
+                    "full level was not held long enough to measure them (give a longer --duration)"
+                        .to_string()
+                }
+            };
+            eprintln!(
+                "warning: --uff {}: not written: no transfer functions were measured: {why}",
+                path.display()
+            );
+            Ok(())
+        }
+    }
+}
+
 /// Run `slipsim run`.
 pub fn run(args: &RunArgs) -> CliResult {
     let loaded = args.model.load()?;
@@ -536,6 +594,10 @@ pub fn run(args: &RunArgs) -> CliResult {
     )?;
     let opts = options_for(args)?;
     let model = &loaded.model;
+    if let Some(path) = &args.uff {
+        crate::io::frfuff::check_labels(model.channels.iter().map(|c| c.name.as_str()))
+            .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
+    }
     let show = !args.quiet && !args.json;
     let est_loops = (spec.duration_s / spec.loop_seconds()).ceil() as u64 + 8;
     let bar = if show && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -581,7 +643,15 @@ pub fn run(args: &RunArgs) -> CliResult {
         b.finish_and_clear();
     }
     let summary = summarize(&res, &spec, &opts);
+    // Built before anything is written, so a record that cannot be built writes nothing.
+    let uff = match &args.uff {
+        Some(_) => uff_records(&res, &spec)?,
+        None => None,
+    };
     write_outputs(&args.out, &res, &spec, &summary, model)?;
+    if let Some(path) = &args.uff {
+        write_uff(path, uff.as_deref(), &res)?;
+    }
     if args.json {
         println!("{}", to_json(&summary)?);
     } else if !args.quiet {
