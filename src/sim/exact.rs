@@ -167,9 +167,12 @@ impl ExactPlant {
         let m = keep.len();
         let mp = m.div_ceil(PAD) * PAD;
         let mut g1s = Vec::with_capacity(m);
-        let (mut phi_re, mut phi_im, mut gam_re, mut gam_im, mut g1_re, mut g1_im) =
-            Default::default();
-        let mut push = |v: &mut Vec<f64>, x: f64| v.push(x);
+        let mut phi_re = Vec::with_capacity(mp);
+        let mut phi_im = Vec::with_capacity(mp);
+        let mut gam_re = Vec::with_capacity(mp);
+        let mut gam_im = Vec::with_capacity(mp);
+        let mut g1_re = Vec::with_capacity(mp);
+        let mut g1_im = Vec::with_capacity(mp);
         for &(j, _) in &keep {
             // b_j = (V⁻¹ B̃)_j, B̃ = [0; −r].
             let mut b = c64::new(0.0, 0.0);
@@ -182,12 +185,12 @@ impl ExactPlant {
             let g0 = b * (p1 - p2) * h;
             let g1 = b * p2 * h;
             let gam = e * g1 + g0;
-            push(&mut phi_re, e.re);
-            push(&mut phi_im, e.im);
-            push(&mut gam_re, gam.re);
-            push(&mut gam_im, gam.im);
-            push(&mut g1_re, g1.re);
-            push(&mut g1_im, g1.im);
+            phi_re.push(e.re);
+            phi_im.push(e.im);
+            gam_re.push(gam.re);
+            gam_im.push(gam.im);
+            g1_re.push(g1.re);
+            g1_im.push(g1.im);
             g1s.push(g1);
         }
         let padded = |mut x: Vec<f64>| {
