@@ -167,7 +167,7 @@ fn open_loop_shows_resonances_closed_loop_removes_them() {
 /// line (a 5 Hz Hann estimate averages over ±10 Hz, so it is biased where |H| is steep); lines
 /// with coherence below 0.99 are not compared.
 #[test]
-#[ignore = "open: at 2x oversampling H1 is 1.01 dB off the closed form on channel A at 1885 Hz (near the 1857 Hz control resonance); see the closing note"]
+
 fn measured_h1_matches_closed_form() {
     let (_, res) = run("8", &RunOptions::default(), Some(40.0));
     assert_eq!(res.status, Status::Complete);
@@ -178,6 +178,7 @@ fn measured_h1_matches_closed_form() {
         .unwrap();
     let mut checked = 0;
     let mut worst = 0.0f64;
+    let mut worst_at = String::new();
     for (ch, m) in &res.frf {
         let mag = cf.channel(ch).unwrap().magnitude();
         let n = mag.len();
@@ -192,7 +193,10 @@ fn measured_h1_matches_closed_form() {
                 continue;
             }
             let d = 20.0 * (m.magnitude[k] / mag[k]).log10();
-            worst = worst.max(d.abs());
+            if d.abs() > worst {
+                worst = d.abs();
+                worst_at = format!("channel {ch} at {f} Hz");
+            }
             assert!(
                 d.abs() < 1.0,
                 "channel {ch} at {f} Hz: H1 {} vs closed form {} ({d:.2} dB)",
@@ -203,7 +207,7 @@ fn measured_h1_matches_closed_form() {
         }
     }
     assert!(checked > 3000, "only {checked} lines checked");
-    eprintln!("H1 vs closed form: {checked} lines, worst {worst:.3} dB");
+    eprintln!("H1 vs closed form: {checked} lines, worst {worst:.3} dB ({worst_at})");
 }
 
 fn summary_without_wall(dir: &std::path::Path) -> String {

@@ -20,6 +20,10 @@ use crate::model::Model;
 use crate::sim::{IntegratorKind, JointKind, Plant, SimOptions, SimOutput, plant};
 use crate::units::{G, INCH, LBF, db_power};
 
+/// Frame-length factor of the full-level transfer-function measurement over the control loop's
+/// frame (see the end of [`run_test`]).
+pub const H1_ZOOM: usize = 4;
+
 /// Seed of the drive phases when none is given.
 pub const DEFAULT_RUN_SEED: u64 = 1994;
 
@@ -317,11 +321,21 @@ fn rms(x: &[f64]) -> f64 {
 
 /// The second plant that records every channel over the last loops at full level, its
 /// anti-alias decimation filters and the decimated accelerations accumulated so far.
+///
+/// It runs at twice the control plant's rate on the same continuous drive (the piecewise-linear
+/// drive with its midpoints as extra knots, half a plant sample late), so that the response to
+/// the first-order hold's images near fs_plant − f is sampled without folding onto f and the
+/// anti-alias filter removes it. At the control plant's own rate those images fold back: about
+/// −0.9 dB on channel C and −1 dB on the armature (A, B) near 1900 Hz at 2× oversampling.
 struct Measurement {
     plant: Box<dyn Plant>,
     out: SimOutput,
     filters: Vec<SosFilter>,
     acc: Vec<Vec<f64>>,
+    /// The last drive sample of the previous loop.
+    prev: f64,
+    /// The drive at the measurement rate.
+    drive: Vec<f64>,
 }
 
 /// Run the test `spec` on `model`. A progress callback sees every loop as it ends.
@@ -559,19 +573,23 @@ pub fn run_test(
         if level_db >= 0.0 && full_level_loops + measure + warmup >= full_needed && meas.is_none() {
             let o = SimOptions {
                 outputs: all_nodes.clone(),
+                fs: 2.0 * fs_sim,
                 ..sim_opts.clone()
             };
+            let aa2 = aa_filter(spec, 2.0 * fs_sim)?;
             let pl = plant(model, &o).map_err(|e| RunError::Sim {
                 loop_index: index,
                 level_db,
                 source: e,
             })?;
-            let filters = (0..all_nodes.len()).map(|_| SosFilter::new(&aa)).collect();
+            let filters = (0..all_nodes.len()).map(|_| SosFilter::new(&aa2)).collect();
             meas = Some(Measurement {
                 plant: pl,
                 out: SimOutput::for_options(&o),
                 filters,
                 acc: vec![Vec::new(); all_nodes.len()],
+                prev: 0.0,
+                drive: Vec::with_capacity(2 * loop_len),
             });
         }
         if let Some(Measurement {
@@ -579,16 +597,24 @@ pub fn run_test(
             out,
             filters,
             acc,
+            prev,
+            drive,
         }) = &mut meas
         {
+            drive.clear();
+            for &u in &drive_buf {
+                drive.push(0.5 * (*prev + u));
+                drive.push(u);
+                *prev = u;
+            }
             out.clear();
-            pl.advance(&drive_buf, out).map_err(|e| RunError::Sim {
+            pl.advance(drive, out).map_err(|e| RunError::Sim {
                 loop_index: index,
                 level_db,
                 source: e,
             })?;
             let mut dec = Vec::new();
-            decimate(filters, out, r, &mut dec);
+            decimate(filters, out, 2 * r, &mut dec);
             for (a, d) in acc.iter_mut().zip(dec) {
                 a.extend(d);
             }
@@ -743,12 +769,20 @@ pub fn run_test(
         && let Some(Measurement { acc, .. }) = &meas
     {
         let skip = warmup * loop_len / r;
-        if acc[0].len() > skip + n {
+        // The transfer functions are measured with frames of H1_ZOOM·N (a finer resolution
+        // than the control loop's, as an analyzer's zoom would) and reported on the control
+        // lines (every H1_ZOOM-th bin): the Hann window's leakage from a sharp resonance of the
+        // control channel then biases H1 only within a few hertz of it instead of ±25 Hz. A
+        // record too short for that falls back to frames of N.
+        let avail = acc[0].len().saturating_sub(skip);
+        let zoom = if avail >= 4 * H1_ZOOM * n { H1_ZOOM } else { 1 };
+        if avail > n {
+            let nz = zoom * n;
             let mut w = Welch::new(
                 fs,
                 &WelchParams {
-                    nperseg: n,
-                    noverlap: Some(n / 2),
+                    nperseg: nz,
+                    noverlap: Some(nz / 2),
                     ..WelchParams::default()
                 },
             )?;
@@ -757,14 +791,15 @@ pub fn run_test(
             let cref = &acc[ci][skip..];
             for (k, ch) in model.channels.iter().enumerate() {
                 let est = crate::dsp::TransferEstimate::estimate(&mut w, cref, &acc[k][skip..])?;
-                let mag = est.h1_magnitude();
-                let ph = est.h1_phase_deg();
+                let on_lines =
+                    |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
+                let magnitude = on_lines(est.h1_magnitude());
                 frf.push((
                     ch.name.clone(),
                     MeasuredFrf {
-                        magnitude: mag[1..=lines].to_vec(),
-                        phase_deg: ph[1..=lines].to_vec(),
-                        coherence: est.coherence[1..=lines].to_vec(),
+                        magnitude,
+                        phase_deg: on_lines(est.h1_phase_deg()),
+                        coherence: on_lines(est.coherence.clone()),
                     },
                 ));
             }

@@ -49,7 +49,7 @@ pub struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// ż at local time `tau` in the interval.
-    #[inline]
+    #[inline(always)]
     pub fn f(&self, tau: f64, z: &[f64], dz: &mut [f64]) {
         self.eom
             .rhs(z, self.u0 + self.slope * tau, self.regions, dz)
@@ -133,6 +133,7 @@ impl<S: Stepper> AdaptivePlant<S> {
     }
 
     /// Integrate across one sample interval, drive u0 → u1.
+    #[inline(always)]
     fn interval(&mut self, u0: f64, u1: f64) -> Result<(), SimError> {
         let fs = self.base.fs;
         let hs = 1.0 / fs;
@@ -311,19 +312,40 @@ fn first_exit<S: Stepper>(st: &S, eom: &Eom, regions: &[i8], g: f64, eps: f64) -
     Some(hi)
 }
 
+/// The sample loop of [`AdaptivePlant::advance`] as a [`pulp::WithSimd`] operation: the stepper
+/// is inlined into pulp's `#[target_feature]` function, so its vector loops compile for AVX2
+/// where the CPU has it.
+struct Advance<'a, S: Stepper> {
+    plant: &'a mut AdaptivePlant<S>,
+    drive: &'a [f64],
+    out: &'a mut SimOutput,
+}
+
+impl<S: Stepper> pulp::WithSimd for Advance<'_, S> {
+    type Output = Result<(), SimError>;
+    #[inline(always)]
+    fn with_simd<T: pulp::Simd>(self, _simd: T) -> Self::Output {
+        let p = self.plant;
+        for &u in self.drive {
+            if p.base.started() {
+                let u0 = p.base.u_prev;
+                p.interval(u0, u)?;
+            }
+            p.base.push(u);
+            p.eom.write_outputs(&p.z, u, p.base.vd, p.base.xd, self.out);
+        }
+        Ok(())
+    }
+}
+
 impl<S: Stepper> Plant for AdaptivePlant<S> {
     fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
         self.base.check(drive)?;
-        for &u in drive {
-            if self.base.started() {
-                let u0 = self.base.u_prev;
-                self.interval(u0, u)?;
-            }
-            self.base.push(u);
-            self.eom
-                .write_outputs(&self.z, u, self.base.vd, self.base.xd, out);
-        }
-        Ok(())
+        pulp::Arch::new().dispatch(Advance {
+            plant: self,
+            drive,
+            out,
+        })
     }
 
     fn time(&self) -> f64 {

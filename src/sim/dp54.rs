@@ -46,6 +46,34 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// max over i of max(|a_i|, |b_i|), in four lanes (vectorizes; no NaN can occur here since the
+/// state is checked finite by the caller's step control).
+#[inline(always)]
+fn max_abs2(a: &[f64], b: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            let v = x[l].abs();
+            let w = y[l].abs();
+            let v = if w > v { w } else { v };
+            m[l] = if v > m[l] { v } else { m[l] };
+        }
+    }
+    for (x, y) in ra.iter().zip(rb) {
+        let v = x.abs();
+        let w = y.abs();
+        let v = if w > v { w } else { v };
+        m[0] = if v > m[0] { v } else { m[0] };
+    }
+    let (p, q) = (
+        if m[1] > m[0] { m[1] } else { m[0] },
+        if m[3] > m[2] { m[3] } else { m[2] },
+    );
+    if q > p { q } else { p }
+}
+
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
@@ -100,6 +128,7 @@ impl Dp54 {
 }
 
 impl Stepper for Dp54 {
+    #[inline(always)]
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, _first: bool) -> f64 {
         let n = z.len();
         self.size(n);
@@ -154,26 +183,23 @@ impl Stepper for Dp54 {
         // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
         // at either end of the step, so that rtol is relative to the response amplitude.
         let half = n / 2;
-        let mut gy = 0.0f64;
-        let mut gv = 0.0f64;
-        for i in 0..half {
-            gy = gy.max(z[i].abs()).max(y1[i].abs());
-        }
-        for i in half..n {
-            gv = gv.max(z[i].abs()).max(y1[i].abs());
-        }
+        let gy = max_abs2(&z[..half], &y1[..half]);
+        let gv = max_abs2(&z[half..], &y1[half..]);
         let atol = &ctx.atol[..n];
-        let mut acc = 0.0;
+        // Four partial sums (lane l takes i ≡ l mod 4), combined in a fixed order.
+        let mut acc = [0.0f64; 4];
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
             let sk = atol[i] + ctx.rtol * if i < half { gy } else { gv };
             let r = e / sk;
-            acc += r * r;
+            acc[i % 4] += r * r;
         }
+        let acc = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         (acc / n as f64).sqrt()
     }
 
+    #[inline(always)]
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
         let fac11 = err.powf(EXPO1);
         if accepted {
@@ -191,6 +217,7 @@ impl Stepper for Dp54 {
         }
     }
 
+    #[inline(always)]
     fn prepare_dense(&mut self, _ctx: &Ctx, _tau: f64, z: &[f64], f0: &[f64], h: f64) {
         let n = z.len();
         for i in 0..n {
@@ -210,13 +237,14 @@ impl Stepper for Dp54 {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn dense(&self, theta: f64, i: usize) -> f64 {
         let t1 = 1.0 - theta;
         let rc = &self.rc;
         rc[0][i] + theta * (rc[1][i] + t1 * (rc[2][i] + theta * (rc[3][i] + t1 * rc[4][i])))
     }
 
+    #[inline(always)]
     fn commit(&mut self, _ctx: &Ctx, _tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
         std::mem::swap(z, &mut self.y1);
         std::mem::swap(f, &mut self.k7);

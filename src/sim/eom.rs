@@ -17,6 +17,9 @@ pub enum OutNode {
     Driven,
 }
 
+/// Largest padded DOF count for the dense SIMD right-hand side (larger models use the CSR rows).
+const DENSE_MAX: usize = 64;
+
 /// One nonzero of M⁻¹K and M⁻¹C.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
@@ -48,6 +51,10 @@ pub struct Eom {
     row_start: Vec<usize>,
     /// CSR entries: column, M⁻¹K (1/s²), M⁻¹C (1/s).
     ents: Vec<Entry>,
+    /// −M⁻¹[K C] column-major, each column padded with zeros to `np` rows (see [`Eom::rhs`]).
+    a_cols: Vec<f64>,
+    /// Padded row count of `a_cols` (a multiple of 4, ≤ [`DENSE_MAX`]; 0 = use the CSR rows).
+    np: usize,
     /// Pin-joint springs (used only when `gap` is set).
     pub springs: Vec<JointSpring>,
     /// Slide-and-bang half-width, m; `None` for a linear joint.
@@ -106,6 +113,17 @@ impl Eom {
             }
             row_start.push(ents.len());
         }
+        let np = n.div_ceil(4) * 4;
+        let np = if np <= DENSE_MAX { np } else { 0 };
+        let mut a_cols = vec![0.0; np * 2 * n];
+        if np > 0 {
+            for j in 0..n {
+                for i in 0..n {
+                    a_cols[j * np + i] = -k_ff[i][j] / m[i];
+                    a_cols[(n + j) * np + i] = -c_ff[i][j] / m[i];
+                }
+            }
+        }
         let springs = model
             .pin_joint
             .iter()
@@ -134,6 +152,8 @@ impl Eom {
             c_colsum,
             row_start,
             ents,
+            a_cols,
+            np,
             springs,
             gap,
             outputs,
@@ -158,15 +178,29 @@ impl Eom {
 
     /// ż = f(z) for base acceleration `u`, with the joint regions frozen (`regions` is ignored
     /// for a linear joint).
-    #[inline]
+    #[inline(always)]
     pub fn rhs(&self, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
         let n = self.n;
         let (y, v) = z[..2 * n].split_at(n);
         let (dy, dv) = dz[..2 * n].split_at_mut(n);
         dy.copy_from_slice(v);
-        // Sparse rows: faster than a dense 17 × 34 product here (measured).
-        for (i, d) in dv.iter_mut().enumerate() {
-            *d = self.row(i, y, v) - u;
+        if self.np > 0 {
+            // Dense −M⁻¹[K C]·z as column axpys in SIMD (AVX2 where the CPU has it): about
+            // ten times faster than the CSR rows for the default 17 DOFs (measured).
+            let mut b = [0.0f64; DENSE_MAX];
+            pulp::Arch::new().dispatch(DenseMatVec {
+                a: &self.a_cols,
+                np: self.np,
+                z: &z[..2 * n],
+                out: &mut b[..self.np],
+            });
+            for (d, a) in dv.iter_mut().zip(&b) {
+                *d = a - u;
+            }
+        } else {
+            for (i, d) in dv.iter_mut().enumerate() {
+                *d = self.row(i, y, v) - u;
+            }
         }
         if let Some(g) = self.gap {
             for (s, &r) in self.springs.iter().zip(regions) {
@@ -230,5 +264,80 @@ impl Eom {
             }
         }
         out.force.push(f);
+    }
+}
+
+/// out = A·z for column-major A (`np` rows per column), as axpys over the columns. For up to
+/// eight SIMD vectors of rows the accumulators are a fixed-size array that stays in registers
+/// (two sets, even and odd columns, added at the end); larger systems accumulate in `out`.
+struct DenseMatVec<'a> {
+    a: &'a [f64],
+    np: usize,
+    z: &'a [f64],
+    out: &'a mut [f64],
+}
+
+#[inline(always)]
+fn matvec_fixed<S: pulp::Simd, const NV: usize>(
+    simd: S,
+    a: &[f64],
+    np: usize,
+    z: &[f64],
+    out: &mut [S::f64s],
+) {
+    let zero = simd.splat_f64s(0.0);
+    let mut e = [zero; NV];
+    let mut o = [zero; NV];
+    for (pair, zz) in a.chunks_exact(2 * np).zip(z.chunks_exact(2)) {
+        let (c0, c1) = pair.split_at(np);
+        let (c0, _) = S::as_simd_f64s(c0);
+        let (c1, _) = S::as_simd_f64s(c1);
+        let (s0, s1) = (simd.splat_f64s(zz[0]), simd.splat_f64s(zz[1]));
+        for r in 0..NV {
+            e[r] = simd.mul_add_e_f64s(c0[r], s0, e[r]);
+            o[r] = simd.mul_add_e_f64s(c1[r], s1, o[r]);
+        }
+    }
+    if z.len() % 2 == 1 {
+        let j = z.len() - 1;
+        let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+        let s0 = simd.splat_f64s(z[j]);
+        for r in 0..NV {
+            e[r] = simd.mul_add_e_f64s(c[r], s0, e[r]);
+        }
+    }
+    for r in 0..NV {
+        out[r] = simd.add_f64s(e[r], o[r]);
+    }
+}
+
+impl pulp::WithSimd for DenseMatVec<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let np = self.np;
+        let (out, _) = S::as_mut_simd_f64s(self.out);
+        let (a, z) = (self.a, self.z);
+        match out.len() {
+            1 => matvec_fixed::<S, 1>(simd, a, np, z, out),
+            2 => matvec_fixed::<S, 2>(simd, a, np, z, out),
+            3 => matvec_fixed::<S, 3>(simd, a, np, z, out),
+            4 => matvec_fixed::<S, 4>(simd, a, np, z, out),
+            5 => matvec_fixed::<S, 5>(simd, a, np, z, out),
+            6 => matvec_fixed::<S, 6>(simd, a, np, z, out),
+            7 => matvec_fixed::<S, 7>(simd, a, np, z, out),
+            8 => matvec_fixed::<S, 8>(simd, a, np, z, out),
+            _ => {
+                let zero = simd.splat_f64s(0.0);
+                out.iter_mut().for_each(|v| *v = zero);
+                for (j, &zj) in z.iter().enumerate() {
+                    let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+                    let s = simd.splat_f64s(zj);
+                    for (o, &cv) in out.iter_mut().zip(c) {
+                        *o = simd.mul_add_e_f64s(cv, s, *o);
+                    }
+                }
+            }
+        }
     }
 }

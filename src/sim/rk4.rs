@@ -98,6 +98,7 @@ fn rk4_step(
 }
 
 impl Stepper for Rk4 {
+    #[inline(always)]
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64 {
         let n = z.len();
         self.size(n);
@@ -161,6 +162,7 @@ impl Stepper for Rk4 {
         errmax / ctx.rtol
     }
 
+    #[inline(always)]
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
         if !accepted {
             SAFETY * h * err.powf(PSHRNK)
@@ -171,6 +173,7 @@ impl Stepper for Rk4 {
         }
     }
 
+    #[inline(always)]
     fn prepare_dense(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64) {
         ctx.f(tau + h, &self.y1, &mut self.f1);
         self.evals += 1;
@@ -179,7 +182,7 @@ impl Stepper for Rk4 {
         self.f0.copy_from_slice(f0);
     }
 
-    #[inline]
+    #[inline(always)]
     fn dense(&self, theta: f64, i: usize) -> f64 {
         // Cubic Hermite on [0, 1] with derivatives scaled by h.
         let t = theta;
@@ -192,6 +195,7 @@ impl Stepper for Rk4 {
         h00 * self.z0[i] + h10 * self.h * self.f0[i] + h01 * self.y1[i] + h11 * self.h * self.f1[i]
     }
 
+    #[inline(always)]
     fn commit(&mut self, ctx: &Ctx, tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
         if !self.f1_valid {
             ctx.f(tau_end, &self.y1, &mut self.f1);
