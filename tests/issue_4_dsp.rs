@@ -647,3 +647,31 @@ fn psd_on_fft_grid_interpolates_linearly_and_is_zero_outside() {
     let g = psd_on_fft_grid(&[8.0, 24.0], &[1.0, 3.0], 64.0, 8);
     assert_eq!(g, vec![0.0, 1.0, 2.0, 3.0, 0.0]);
 }
+
+/// The multi-channel bank equals one `SosFilter` per channel, to the bit, across blocks (it does
+/// the same operations per channel, only interleaved across channels).
+#[test]
+fn sos_bank_equals_one_filter_per_channel() {
+    use slipsim::dsp::{BandType, SosBank, SosFilter, butter};
+    let sos = butter(8, BandType::Lowpass(2400.0), 20480.0).unwrap();
+    let channels = 7;
+    let series: Vec<Vec<f64>> = (0..channels)
+        .map(|c| {
+            (0..3000)
+                .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64)
+                .collect()
+        })
+        .collect();
+    let mut bank = SosBank::new(&sos, channels);
+    let mut singles: Vec<SosFilter> = (0..channels).map(|_| SosFilter::new(&sos)).collect();
+    let (mut got, mut want) = (series.clone(), series.clone());
+    for (a, b) in [(0, 1000), (1000, 1001), (1001, 3000)] {
+        let mut views: Vec<&mut [f64]> = got.iter_mut().map(|x| &mut x[a..b]).collect();
+        bank.process_in_place(&mut views);
+        for (f, x) in singles.iter_mut().zip(want.iter_mut()) {
+            f.process_in_place(&mut x[a..b]);
+        }
+    }
+    assert_eq!(got, want);
+    assert_ne!(got, series, "the filter did something");
+}

@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use super::equalize::Equalizer;
 use super::spec::{Strategy, TestSpec};
-use crate::dsp::{BandType, PsdSynth, SosFilter, Welch, WelchParams, butter};
+use crate::dsp::{BandType, PsdSynth, SosBank, SosFilter, Welch, WelchParams, butter};
 use crate::model::Model;
 use crate::sim::{IntegratorKind, JointKind, Plant, SimOptions, SimOutput, plant};
 use crate::units::{G, INCH, LBF, db_power};
@@ -330,7 +330,8 @@ fn rms(x: &[f64]) -> f64 {
 struct Measurement {
     plant: Box<dyn Plant>,
     out: SimOutput,
-    filters: Vec<SosFilter>,
+    /// Anti-alias filters of every channel, run together.
+    bank: SosBank,
     acc: Vec<Vec<f64>>,
     /// The last drive sample of the previous loop.
     prev: f64,
@@ -582,11 +583,10 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-            let filters = (0..all_nodes.len()).map(|_| SosFilter::new(&aa2)).collect();
             meas = Some(Measurement {
                 plant: pl,
                 out: SimOutput::for_options(&o),
-                filters,
+                bank: SosBank::new(&aa2, all_nodes.len()),
                 acc: vec![Vec::new(); all_nodes.len()],
                 prev: 0.0,
                 drive: Vec::with_capacity(2 * loop_len),
@@ -595,7 +595,7 @@ pub fn run_test(
         if let Some(Measurement {
             plant: pl,
             out,
-            filters,
+            bank,
             acc,
             prev,
             drive,
@@ -613,10 +613,10 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-            let mut dec = Vec::new();
-            decimate(filters, out, 2 * r, &mut dec);
-            for (a, d) in acc.iter_mut().zip(dec) {
-                a.extend(d);
+            let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
+            bank.process_in_place(&mut views);
+            for (a, x) in acc.iter_mut().zip(&out.accel) {
+                a.extend(x.iter().step_by(2 * r));
             }
         }
         let c = control_psd(&mut chain);

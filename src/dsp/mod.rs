@@ -42,7 +42,7 @@ pub mod welch;
 pub mod window;
 
 pub use butter::{BandType, Sos, butter};
-pub use sosfilt::{SosFilter, sosfilt, sosfilt_zi, sosfiltfilt};
+pub use sosfilt::{SosBank, SosFilter, sosfilt, sosfilt_zi, sosfiltfilt};
 pub use synth::{DEFAULT_SEED, PsdSynth, from_psd_periodic, psd_on_fft_grid};
 pub use tf::{TransferEstimate, coherence, h1, h2};
 pub use welch::{CrossSpectra, Detrend, Welch, WelchParams, csd, welch};

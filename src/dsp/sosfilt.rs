@@ -58,42 +58,13 @@ impl SosFilter {
     /// form, so the output is the same to the bit, but the CPU overlaps the sections'
     /// recursions instead of waiting on one at a time.
     pub fn process_in_place(&mut self, x: &mut [f64]) {
-        const G: usize = 4;
-        for (sos, state) in self.sos.chunks(G).zip(self.state.chunks_mut(G)) {
-            let k = sos.len();
-            let mut c = [[0.0f64; 5]; G];
-            let mut z = [[0.0f64; 2]; G];
-            for j in 0..k {
-                let [b0, b1, b2, _, a1, a2] = sos[j];
-                c[j] = [b0, b1, b2, a1, a2];
-                z[j] = state[j];
+        for (sos, state) in self.sos.chunks(GROUP).zip(self.state.chunks_mut(GROUP)) {
+            match sos.len() {
+                1 => filter_group::<1>(sos, state, x),
+                2 => filter_group::<2>(sos, state, x),
+                3 => filter_group::<3>(sos, state, x),
+                _ => filter_group::<GROUP>(sos, state, x),
             }
-            if k == G {
-                for v in x.iter_mut() {
-                    let mut xin = *v;
-                    for j in 0..G {
-                        let [b0, b1, b2, a1, a2] = c[j];
-                        let y = b0 * xin + z[j][0];
-                        z[j][0] = b1 * xin - a1 * y + z[j][1];
-                        z[j][1] = b2 * xin - a2 * y;
-                        xin = y;
-                    }
-                    *v = xin;
-                }
-            } else {
-                for v in x.iter_mut() {
-                    let mut xin = *v;
-                    for j in 0..k {
-                        let [b0, b1, b2, a1, a2] = c[j];
-                        let y = b0 * xin + z[j][0];
-                        z[j][0] = b1 * xin - a1 * y + z[j][1];
-                        z[j][1] = b2 * xin - a2 * y;
-                        xin = y;
-                    }
-                    *v = xin;
-                }
-            }
-            state.copy_from_slice(&z[..k]);
         }
     }
 
@@ -103,6 +74,121 @@ impl SosFilter {
         self.process_in_place(&mut y);
         y
     }
+}
+
+/// One cascade of second-order sections applied to many channels at once, each with its own
+/// state: the channels are interleaved so that every section's update runs across channels in
+/// SIMD lanes (AVX2 where the CPU has it). Channel c's output equals
+/// `SosFilter::new(sos).process(x_c)` fed the same blocks, to the bit (the same operations per
+/// channel; the fused multiply-add is not used).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SosBank {
+    sos: Vec<[f64; 6]>,
+    channels: usize,
+    /// State per section: z0 of every channel, then z1 of every channel.
+    state: Vec<Vec<f64>>,
+    scratch: Vec<f64>,
+}
+
+impl SosBank {
+    /// `channels` filters at rest.
+    ///
+    /// # Panics
+    /// If a section's `a0` is not 1.
+    pub fn new(sos: &[[f64; 6]], channels: usize) -> Self {
+        assert!(
+            sos.iter().all(|s| s[3] == 1.0),
+            "second-order sections must have a0 = 1"
+        );
+        SosBank {
+            sos: sos.to_vec(),
+            channels,
+            state: vec![vec![0.0; 2 * channels]; sos.len()],
+            scratch: Vec::new(),
+        }
+    }
+
+    /// Filter each of `xs` (one per channel, all the same length) in place.
+    ///
+    /// # Panics
+    /// If the number or the lengths of the series do not match.
+    pub fn process_in_place(&mut self, xs: &mut [&mut [f64]]) {
+        let c = self.channels;
+        assert_eq!(xs.len(), c, "one series per channel");
+        let len = xs.first().map_or(0, |x| x.len());
+        assert!(xs.iter().all(|x| x.len() == len), "series of equal length");
+        let mut buf = std::mem::take(&mut self.scratch);
+        buf.clear();
+        buf.resize(len * c, 0.0);
+        for (ch, x) in xs.iter().enumerate() {
+            for (k, v) in x.iter().enumerate() {
+                buf[k * c + ch] = *v;
+            }
+        }
+        pulp::Arch::new().dispatch(BankRun {
+            sos: &self.sos,
+            state: &mut self.state,
+            buf: &mut buf,
+            c,
+        });
+        for (ch, x) in xs.iter_mut().enumerate() {
+            for (k, v) in x.iter_mut().enumerate() {
+                *v = buf[k * c + ch];
+            }
+        }
+        self.scratch = buf;
+    }
+}
+
+/// The sample-major, channel-inner loop of [`SosBank::process_in_place`].
+struct BankRun<'a> {
+    sos: &'a [[f64; 6]],
+    state: &'a mut [Vec<f64>],
+    buf: &'a mut [f64],
+    c: usize,
+}
+
+impl pulp::WithSimd for BankRun<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let c = self.c;
+        for frame in self.buf.chunks_exact_mut(c) {
+            for (s, z) in self.sos.iter().zip(self.state.iter_mut()) {
+                let [b0, b1, b2, _, a1, a2] = *s;
+                let (z0, z1) = z.split_at_mut(c);
+                for ((v, z0), z1) in frame.iter_mut().zip(z0).zip(z1) {
+                    let xin = *v;
+                    let y = b0 * xin + *z0;
+                    *z0 = b1 * xin - a1 * y + *z1;
+                    *z1 = b2 * xin - a2 * y;
+                    *v = y;
+                }
+            }
+        }
+    }
+}
+
+/// Sections filtered together by [`SosFilter::process_in_place`].
+const GROUP: usize = 4;
+
+/// `K` sections (coefficients and state in registers) over `x`, sample-major.
+#[inline(always)]
+fn filter_group<const K: usize>(sos: &[[f64; 6]], state: &mut [[f64; 2]], x: &mut [f64]) {
+    let c: [[f64; 6]; K] = std::array::from_fn(|j| sos[j]);
+    let mut z: [[f64; 2]; K] = std::array::from_fn(|j| state[j]);
+    for v in x.iter_mut() {
+        let mut xin = *v;
+        for j in 0..K {
+            let [b0, b1, b2, _, a1, a2] = c[j];
+            let y = b0 * xin + z[j][0];
+            z[j][0] = b1 * xin - a1 * y + z[j][1];
+            z[j][1] = b2 * xin - a2 * y;
+            xin = y;
+        }
+        *v = xin;
+    }
+    state.copy_from_slice(&z);
 }
 
 /// Causal filtering from rest: `scipy.signal.sosfilt(sos, x)`.

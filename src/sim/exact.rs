@@ -11,6 +11,7 @@
 //! requested nodes, from structure-of-arrays buffers without per-sample allocation.
 
 use faer::linalg::solvers::DenseSolveCore;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Mat, c64};
 
 use super::drive::Base;
@@ -29,6 +30,13 @@ enum Add {
 /// the SIMD widths pulp dispatches to (1 lane scalar, 4 lanes AVX2) divide them and no loop has a
 /// tail.
 const PAD: usize = 4;
+
+/// From this many output rows on, [`ExactPlant::advance`] computes the rows of a block of
+/// samples as one matrix product instead of a dot product per row and sample (measured: about
+/// 4× faster for the default's 20 rows; the per-sample path is its slow twin in the tests).
+const GEMM_MIN_ROWS: usize = 6;
+/// Samples per block of the matrix-product path.
+const GEMM_BLOCK: usize = 512;
 
 /// The exact-discretization plant.
 #[derive(Debug, Clone)]
@@ -51,6 +59,13 @@ pub struct ExactPlant {
     add: Vec<Add>,
     /// Padded mode count.
     mp: usize,
+    /// [Re c; −Im c] per row as a (2·mp × rows) matrix, for the matrix-product path.
+    cmat: Mat<f64>,
+    /// Scratch of the matrix-product path: states and base terms of a block.
+    scratch_p: Vec<f64>,
+    scratch_b: Vec<[f64; 3]>,
+    /// Force the per-sample path (the slow twin of the matrix-product path; tests only).
+    pub per_sample_rows: bool,
     n_out: usize,
     want_v: bool,
     want_x: bool,
@@ -242,6 +257,10 @@ impl ExactPlant {
             acc * lam[j]
         };
         make(&force, eom.m_driven, Add::None);
+        let cmat = Mat::from_fn(2 * mp, adds.len(), |i, r| {
+            let row = &c[2 * r * mp..2 * (r + 1) * mp];
+            if i < mp { row[i] } else { -row[i] }
+        });
         Ok(ExactPlant {
             p_re: vec![0.0; mp],
             p_im: vec![0.0; mp],
@@ -253,6 +272,10 @@ impl ExactPlant {
             g1_im: padded(g1_im),
             c,
             d,
+            cmat,
+            scratch_p: Vec::new(),
+            scratch_b: Vec::new(),
+            per_sample_rows: false,
             add: adds,
             mp,
             n_out: eom.outputs.len(),
@@ -275,12 +298,15 @@ struct Stream<'a, 'b> {
     plant: &'a mut ExactPlant,
     drive: &'a [f64],
     dest: &'a mut [&'b mut [f64]],
+    /// Instead of the rows: store each sample's state [Re p; Im p] (2·mp values per sample)
+    /// and its base terms [a, v_d, x_d], for [`ExactPlant::advance`]'s matrix product.
+    states: Option<(&'a mut [f64], &'a mut [[f64; 3]])>,
 }
 
 impl pulp::WithSimd for Stream<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) {
+    fn with_simd<S: pulp::Simd>(mut self, simd: S) {
         let pl = self.plant;
         let mp = pl.mp;
         let (fr, _) = S::as_simd_f64s(&pl.phi_re);
@@ -312,6 +338,15 @@ impl pulp::WithSimd for Stream<'_, '_> {
             }
             pl.base.push(u);
             let (vd, xd) = (pl.base.vd, pl.base.xd);
+            if let Some((ps, bs)) = &mut self.states {
+                let (sr, si) = ps[2 * k * mp..2 * (k + 1) * mp].split_at_mut(mp);
+                let (sr, _) = S::as_mut_simd_f64s(sr);
+                let (si, _) = S::as_mut_simd_f64s(si);
+                sr.copy_from_slice(pr);
+                si.copy_from_slice(pi);
+                bs[k] = [u, vd, xd];
+                continue;
+            }
             for (r, row) in self.dest.iter_mut().enumerate() {
                 let (cr, _) = S::as_simd_f64s(&pl.c[2 * r * mp..(2 * r + 1) * mp]);
                 let (ci, _) = S::as_simd_f64s(&pl.c[(2 * r + 1) * mp..(2 * r + 2) * mp]);
@@ -365,11 +400,58 @@ impl Plant for ExactPlant {
         let r = grow(&mut out.force);
         dest.push(&mut out.force[r]);
         debug_assert_eq!(dest.len(), self.d.len());
-        pulp::Arch::new().dispatch(Stream {
-            plant: self,
-            drive,
-            dest: &mut dest,
-        });
+        if dest.len() < GEMM_MIN_ROWS || self.per_sample_rows {
+            pulp::Arch::new().dispatch(Stream {
+                plant: self,
+                drive,
+                dest: &mut dest,
+                states: None,
+            });
+            return Ok(());
+        }
+        // Many rows: the states of a block of samples, then all rows at once as one matrix
+        // product Y = Pᵀ·[Re c; −Im c] (faer, sequential), plus the feedthrough and base terms.
+        let (mp2, rows) = (2 * self.mp, dest.len());
+        let mut ps = std::mem::take(&mut self.scratch_p);
+        let mut bs = std::mem::take(&mut self.scratch_b);
+        let mut y = Mat::<f64>::zeros(GEMM_BLOCK, rows);
+        for (b, blk) in drive.chunks(GEMM_BLOCK).enumerate() {
+            let l = blk.len();
+            ps.resize(mp2 * l, 0.0);
+            bs.resize(l, [0.0; 3]);
+            pulp::Arch::new().dispatch(Stream {
+                plant: self,
+                drive: blk,
+                dest: &mut [],
+                states: Some((&mut ps[..mp2 * l], &mut bs[..l])),
+            });
+            let p = faer::MatRef::from_column_major_slice(&ps[..mp2 * l], mp2, l);
+            let mut yb = y.as_mut().subrows_mut(0, l);
+            faer::linalg::matmul::matmul(
+                yb.rb_mut(),
+                faer::Accum::Replace,
+                p.transpose(),
+                self.cmat.as_ref(),
+                1.0,
+                faer::Par::Seq,
+            );
+            let k0 = b * GEMM_BLOCK;
+            for (r, row) in dest.iter_mut().enumerate() {
+                let (d, add) = (self.d[r], self.add[r]);
+                let col = yb.rb().col(r);
+                for (j, base) in bs[..l].iter().enumerate() {
+                    row[k0 + j] = d * base[0]
+                        + col[j]
+                        + match add {
+                            Add::None => 0.0,
+                            Add::BaseVelocity => base[1],
+                            Add::BaseDisplacement => base[2],
+                        };
+                }
+            }
+        }
+        self.scratch_p = ps;
+        self.scratch_b = bs;
         Ok(())
     }
     fn time(&self) -> f64 {
@@ -392,5 +474,55 @@ impl ExactPlant {
     /// Sample rate, Hz.
     pub fn fs(&self) -> f64 {
         self.fs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use crate::sim::{SimOptions, drive};
+
+    /// The matrix-product path equals its slow twin, the per-sample dot products, for every
+    /// row (accelerations, velocities, displacements, force) across block and call boundaries.
+    /// Tolerance 1e-12 of each row's rms: the two sum the same products in different orders.
+    #[test]
+    fn matrix_product_rows_equal_per_sample_rows() {
+        let m = Model::los_alamos();
+        let opts = SimOptions {
+            outputs: m.channels.iter().map(|c| c.node).collect(),
+            want_velocity: true,
+            want_displacement: true,
+            ..SimOptions::default()
+        };
+        let eom = Eom::new(&m, &opts, None).unwrap();
+        let mut fast = ExactPlant::new(&eom).unwrap();
+        let mut slow = fast.clone();
+        slow.per_sample_rows = true;
+        let u = drive::white_noise(3000, opts.fs, 10.0, 2000.0, crate::units::G, 3);
+        let (mut a, mut b) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
+        for blk in u.chunks(700) {
+            fast.advance(blk, &mut a).unwrap();
+            slow.advance(blk, &mut b).unwrap();
+        }
+        let series = |o: &SimOutput| -> Vec<Vec<f64>> {
+            let mut v: Vec<Vec<f64>> = o.accel.clone();
+            v.extend(o.velocity.iter().cloned());
+            v.extend(o.displacement.iter().cloned());
+            v.push(o.force.clone());
+            v
+        };
+        let (sa, sb) = (series(&a), series(&b));
+        assert_eq!(sa.len(), 3 * m.channels.len() + 1);
+        for (x, y) in sa.iter().zip(&sb) {
+            assert_eq!(x.len(), u.len());
+            let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+            let worst = x
+                .iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= 1e-12 * rms, "worst {worst:.3e} vs rms {rms:.3e}");
+        }
     }
 }
