@@ -35,7 +35,8 @@ pub struct StudyThesisArgs {
     /// Output directory (report.md, figures, study.json).
     #[arg(long, default_value = "slipsim-study")]
     pub out: PathBuf,
-    /// Base seed; each scenario's seed is derived from it and the scenario's name.
+    /// Seed of the drive phases, the same for every scenario (so that scenarios differ only by
+    /// their configuration).
     #[arg(long, default_value_t = crate::control::run::DEFAULT_RUN_SEED)]
     pub seed: u64,
     /// Test time at full level of every run (overrides the file's), e.g. `20s`; default the

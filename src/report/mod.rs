@@ -10,7 +10,7 @@ pub mod study_report;
 
 use std::sync::Once;
 
-pub use plot::{HLine, PlotError, PlotSpec, Series, line_plot, render_svg};
+pub use plot::{HLine, Legend, PlotError, PlotSpec, Series, line_plot, render_svg};
 
 /// Register the bundled font as "sans-serif" with plotters. Idempotent; call before drawing.
 pub fn ensure_font() {

@@ -56,6 +56,22 @@ pub struct PlotSpec {
     pub y_range: Option<(f64, f64)>,
     /// Image size in pixels. Default 1000 × 650.
     pub size: (u32, u32),
+    /// Corner of the legend. Default upper right.
+    pub legend: Legend,
+}
+
+/// Where the legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Legend {
+    /// Upper right corner.
+    #[default]
+    UpperRight,
+    /// Upper left corner.
+    UpperLeft,
+    /// Lower right corner.
+    LowerRight,
+    /// Lower left corner.
+    LowerLeft,
 }
 
 impl Default for PlotSpec {
@@ -70,6 +86,7 @@ impl Default for PlotSpec {
             x_range: None,
             y_range: None,
             size: (1000, 650),
+            legend: Legend::UpperRight,
         }
     }
 }
@@ -380,7 +397,12 @@ fn draw<DB: DrawingBackend>(
         .label_font((FONT, 15))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK.mix(0.4))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(match spec.legend {
+            Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        })
         .draw()
         .map_err(e)?;
     root.present().map_err(e)?;

@@ -1,345 +1,605 @@
-//! The thesis study's report: `report.md` with the first-notch table, the experimental
-//! comparison, every finding with its verdict and evidence, and the figures it links (SVG and
-//! PNG, in the spirit of Figs 6-3/6-12, 6-10/6-11, 6-21/6-22, 6-28 and 6-29/6-30). Reads a
-//! [`Study`]; computes nothing of its own beyond arranging numbers.
+//! The thesis study's report: `report.md` with a verdict summary, the scenarios, the first-notch
+//! table, the experimental comparison, every finding with its evidence (and, where the model
+//! disagrees, why), and the figures it links (SVG and PNG, in the spirit of Figs 6-3/6-12,
+//! 6-10/6-11, 6-21/6-22, 6-28 and 6-29/6-30). Reads a [`Study`]; computes nothing of its own
+//! beyond arranging numbers.
+//!
+//! Frequency axes span the test band, 10–2000 Hz: linear for transfer functions (the notches
+//! sit between 400 and 1600 Hz), logarithmic for spectra (g²/Hz).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::plot::{PlotError, PlotSpec, Series, line_plot};
+use super::plot::{HLine, Legend, PlotError, PlotSpec, Series, line_plot};
+use crate::control::Status;
 use crate::model::load_path_order;
-use crate::study::{ScenarioResult, Study};
+use crate::study::thesis::{EXPERIMENT, LOAD_PATH};
+use crate::study::{ScenarioResult, Study, Verdict};
 
 /// Figures of the report: (file stem, caption).
-pub const FIGURES: [(&str, &str); 8] = [
+pub const FIGURES: [(&str, &str); 14] = [
+    (
+        "load_path_frf",
+        "|H| re 8 of A, G, C, E, 2 and 5 along the load path, no mass: the first notch rises outboard (cf. Figs 6-3, 6-12)",
+    ),
     (
         "first_notch_load_path",
-        "First-notch frequency along the load path, per scenario (cf. Figs 6-3, 6-12)",
+        "First notch along the load path: model, the thesis's measured values, pin joint at 80/120 %, masses between 5 and 8 (cf. Figs 6-3, 6-12)",
     ),
     (
         "drive_update",
-        "Drive spectrum, first vs last loop, control at 8 (cf. Fig 6-10)",
+        "Drive update, control at 8: reference, the control spectrum under a flat drive (pre-test, scaled to full level) and the final drive (cf. Fig 6-10)",
     ),
     (
-        "control_vs_reference",
-        "Control spectrum C^E of the last loop vs reference and alarm band, control at 8 (cf. Fig 6-11)",
-    ),
-    (
-        "mass_effect_2",
-        "|H| of channel 2 re 8 with no mass, 56 lb and 112 lb (cf. Figs 6-21, 6-22)",
-    ),
-    (
-        "mass_effect_5",
-        "|H| of channel 5 re 8 with no mass, 56 lb and 112 lb (cf. Figs 6-21, 6-22)",
-    ),
-    (
-        "pin_joint",
-        "|H| of channels C and 2 re 8 with the pin joint at 80, 100 and 120 % (cf. Fig 6-28)",
-    ),
-    (
-        "time_response",
-        "Acceleration at channel 2 under each run's final drive, slide-and-bang vs linear joint (cf. Figs 6-29, 6-30)",
+        "control_update",
+        "Control update, control at 8: control spectrum under a flat drive and final C^E against the reference and the ±3 dB alarm band (cf. Fig 6-11)",
     ),
     (
         "control_locations",
-        "Control error (rms dB over the lines) per loop, control at 8, 5 and 2 (§6.5.1)",
+        "rms control error per loop, control at 8, 5 and 2 (§6.5.1); the spikes are the 3 dB level steps",
+    ),
+    (
+        "control_locations_drive",
+        "Drive rms per loop against the drive limit, control at 8, 5 and 2 (§6.5.1)",
+    ),
+    (
+        "mass_drive_demand",
+        "Drive demand |a_A/a_8| with and without a mass: the anti-resonance a mass induces at the control point (§6.5.2)",
+    ),
+    (
+        "mass_effect_A",
+        "|H| of A re 8 with no mass, 56 lb and 112 lb between 5 and 8 (cf. Fig 6-21)",
+    ),
+    (
+        "mass_effect_4",
+        "|H| of 4 re 8 with no mass, 56 lb and 112 lb between 5 and 8 (cf. Fig 6-22)",
+    ),
+    (
+        "mass_effect_E",
+        "|H| of E re 8 with no mass, 56 lb and 112 lb between 2 and 5 (finding masses-lower-inboard-notches)",
+    ),
+    (
+        "pin_joint_A",
+        "|H| of A re 8 with the pin joint at 80, 100 and 120 % (cf. Fig 6-28)",
+    ),
+    (
+        "pin_joint_2",
+        "|H| of 2 re 8 with the pin joint at 80, 100 and 120 %: the three curves coincide (§6.6)",
+    ),
+    (
+        "time_response",
+        "Channel 2 acceleration under one drive, linear vs slide-and-bang joint, last 30 ms of the record (cf. Figs 6-29, 6-30)",
+    ),
+    (
+        "slide_bang_tolerance",
+        "Lines outside the ±3 dB alarm band per loop, thesis protocol (full level from the start, no tolerance aborts): linear vs slide-and-bang (§6.6)",
     ),
 ];
 
-fn plot_both(dir: &Path, stem: &str, spec: &PlotSpec, series: &[Series]) -> Result<(), PlotError> {
+/// The test band of every frequency axis, Hz.
+const BAND: (f64, f64) = (10.0, 2000.0);
+
+/// Keep the points inside the test band (so that nothing is drawn outside the axis).
+fn in_band(s: Series) -> Series {
+    let (x, y) =
+        s.x.iter()
+            .zip(&s.y)
+            .filter(|(x, _)| (BAND.0..=BAND.1).contains(*x))
+            .map(|(x, y)| (*x, *y))
+            .unzip();
+    Series { x, y, ..s }
+}
+
+fn plot_both(
+    dir: &Path,
+    stem: &'static str,
+    spec: &PlotSpec,
+    series: Vec<Series>,
+    written: &mut Vec<&'static str>,
+) -> Result<(), PlotError> {
     let series: Vec<Series> = series
-        .iter()
+        .into_iter()
         .filter(|s| s.y.iter().any(|v| v.is_finite()))
-        .cloned()
         .collect();
+    if series.is_empty() {
+        return Ok(());
+    }
     for ext in ["svg", "png"] {
         line_plot(&dir.join(format!("{stem}.{ext}")), spec, &series)?;
     }
+    written.push(stem);
     Ok(())
 }
 
-fn hz_series(label: &str, s: &ScenarioResult, ch: &str) -> Option<Series> {
-    let frf = &s.frf;
-    let c = frf.channel(ch)?;
-    Some(Series {
+fn h_series(label: &str, s: &ScenarioResult, ch: &str) -> Option<Series> {
+    let c = s.frf.channel(ch)?;
+    Some(in_band(Series {
         label: label.to_string(),
-        x: frf.frequency_hz.clone(),
+        x: s.frf.frequency_hz.clone(),
         y: c.magnitude(),
-    })
+    }))
 }
 
-fn loglog(title: &str, y: &str) -> PlotSpec {
+/// |H| against frequency: linear 10–2000 Hz, log |H|.
+fn frf_spec(title: &str, legend: Legend) -> PlotSpec {
     PlotSpec {
         title: title.into(),
         x_label: "Frequency (Hz)".into(),
-        y_label: y.into(),
-        log_x: true,
+        y_label: "|H| (g/g)".into(),
         log_y: true,
+        x_range: Some(BAND),
+        legend,
         ..PlotSpec::default()
     }
 }
 
-/// Write the figures of [`FIGURES`] into `dir` (those whose scenarios exist).
+/// A spectrum: log-log over 10–2000 Hz.
+fn psd_spec(title: &str, legend: Legend) -> PlotSpec {
+    PlotSpec {
+        title: title.into(),
+        x_label: "Frequency (Hz)".into(),
+        y_label: "PSD (g²/Hz)".into(),
+        log_x: true,
+        log_y: true,
+        x_range: Some(BAND),
+        legend,
+        ..PlotSpec::default()
+    }
+}
+
+fn lb_label(s: &ScenarioResult) -> String {
+    s.scenario.masses.first().map_or("no mass".into(), |m| {
+        format!(
+            "{:.0} lb between {} and {}",
+            m.mass_kg / crate::units::LB,
+            m.between[0],
+            m.between[1]
+        )
+    })
+}
+
+/// Write the figures of [`FIGURES`] into `dir` (those whose scenarios exist); returns the stems
+/// written.
 ///
 /// # Errors
 /// [`PlotError`] from drawing or writing.
-pub fn write_figures(dir: &Path, study: &Study) -> Result<(), PlotError> {
-    // Load path.
-    let path_order = ["A", "G", "C", "E", "2", "5"];
-    let series: Vec<Series> = study
-        .scenarios
-        .iter()
-        .map(|s| Series {
-            label: s.scenario.name.clone(),
-            x: (1..=path_order.len()).map(|i| i as f64).collect(),
-            y: path_order
-                .iter()
-                .map(|c| {
-                    s.first_notch_hz
-                        .get(*c)
-                        .copied()
-                        .flatten()
-                        .unwrap_or(f64::NAN)
-                })
-                .collect(),
-        })
-        .collect();
+pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, PlotError> {
+    let mut w = Vec::new();
+    let get = |n: &str| study.get(n);
+    let b = get("baseline");
+
+    // Figs 6-3 / 6-12.
+    if let Some(b) = b {
+        let v = LOAD_PATH
+            .iter()
+            .filter_map(|ch| h_series(ch, b, ch))
+            .collect();
+        plot_both(
+            dir,
+            "load_path_frf",
+            &frf_spec(
+                "Load path, control at 8, no mass: |H| re 8",
+                Legend::LowerLeft,
+            ),
+            v,
+            &mut w,
+        )?;
+    }
+    let pos: Vec<f64> = (1..=LOAD_PATH.len()).map(|i| i as f64).collect();
+    let path_series = |label: String, s: &ScenarioResult| Series {
+        label,
+        x: pos.clone(),
+        y: LOAD_PATH
+            .iter()
+            .map(|c| {
+                s.first_notch_hz
+                    .get(*c)
+                    .copied()
+                    .flatten()
+                    .unwrap_or(f64::NAN)
+            })
+            .collect(),
+    };
+    let mut v = vec![];
+    if let Some(b) = b {
+        v.push(path_series("model, no mass".into(), b));
+    }
+    v.push(Series {
+        label: "measured (thesis, in words)".into(),
+        x: pos.clone(),
+        y: LOAD_PATH
+            .iter()
+            .map(|c| {
+                EXPERIMENT
+                    .iter()
+                    .find(|e| e.0 == *c)
+                    .map_or(f64::NAN, |e| 0.5 * (e.1 + e.2))
+            })
+            .collect(),
+    });
+    for (name, label) in [
+        ("pin-80", "model, pin joint 80 %"),
+        ("pin-120", "model, pin joint 120 %"),
+        ("mass-56lb-5-8", "model, 56 lb between 5 and 8"),
+        ("mass-112lb-5-8", "model, 112 lb between 5 and 8"),
+    ] {
+        if let Some(s) = get(name) {
+            v.push(path_series(label.into(), s));
+        }
+    }
     plot_both(
         dir,
         "first_notch_load_path",
         &PlotSpec {
-            title: "First notch along the load path".into(),
-            x_label: "Load path position: 1 A (shaker), 2 G, 3 C (fixture), 4 E (driver bar), 5 table 2, 6 table 5".into(),
+            title: "First notch along the load path (re control 8)".into(),
+            x_label: "Position: 1 = A (armature), 2 = G, 3 = C (fixture), 4 = E (driver bar), 5 = table 2, 6 = table 5".into(),
             y_label: "First notch (Hz)".into(),
             x_range: Some((0.8, 6.2)),
+            legend: Legend::UpperLeft,
             ..PlotSpec::default()
         },
-        &series,
+        v,
+        &mut w,
     )?;
 
-    if let Some(b) = study.get("baseline") {
+    // Figs 6-10 / 6-11.
+    if let Some(b) = b {
         let r = &b.run;
         let fr = &r.frequency_hz;
-        let main: Vec<usize> = (0..r.loops.len())
-            .filter(|&i| !r.loops[i].pretest)
-            .collect();
-        if let (Some(&i0), Some(&i1)) = (main.first(), main.last()) {
-            plot_both(
-                dir,
-                "drive_update",
-                &loglog(
-                    "Drive spectrum, control at 8: first vs last loop",
-                    "PSD (g²/Hz)",
-                ),
-                &[
-                    Series {
-                        label: format!(
-                            "loop {} ({:+.0} dB)",
-                            r.loops[i0].index, r.loops[i0].level_db
-                        ),
-                        x: fr.clone(),
-                        y: r.history[i0].drive.clone(),
-                    },
-                    Series {
-                        label: format!(
-                            "loop {} ({:+.0} dB)",
-                            r.loops[i1].index, r.loops[i1].level_db
-                        ),
-                        x: fr.clone(),
-                        y: r.history[i1].drive.clone(),
-                    },
-                ],
-            )?;
-            let g = 10f64.powf(r.loops[i1].level_db / 10.0);
-            let band = |db: f64| -> Vec<f64> {
+        let pre: Vec<usize> = (0..r.loops.len()).filter(|&i| r.loops[i].pretest).collect();
+        let flat: Option<Vec<f64>> = (!pre.is_empty()).then(|| {
+            let g = 10f64.powf(-r.loops[pre[0]].level_db / 10.0);
+            (0..fr.len())
+                .map(|k| {
+                    g * pre.iter().map(|&i| r.history[i].control[k]).sum::<f64>() / pre.len() as f64
+                })
+                .collect()
+        });
+        let last = (0..r.loops.len()).rev().find(|&i| !r.loops[i].pretest);
+        if let Some(i1) = last {
+            let l1 = &r.loops[i1];
+            let g = 10f64.powf(l1.level_db / 10.0);
+            let scaled = |db: f64| -> Vec<f64> {
                 r.reference_g2hz
                     .iter()
                     .map(|v| v * g * 10f64.powf(db / 10.0))
                     .collect()
             };
+            let s = |label: &str, y: Vec<f64>| {
+                in_band(Series {
+                    label: label.into(),
+                    x: fr.clone(),
+                    y,
+                })
+            };
+            let mut v = vec![s(
+                &format!("reference ({:+.0} dB)", l1.level_db),
+                scaled(0.0),
+            )];
+            if let Some(f) = &flat {
+                v.push(s("control under a flat drive (= reference)", f.clone()));
+            }
+            v.push(s(
+                &format!("final drive (loop {}, {:+.0} dB)", l1.index, l1.level_db),
+                r.history[i1].drive.clone(),
+            ));
             plot_both(
                 dir,
-                "control_vs_reference",
-                &loglog(
-                    "Control vs reference, control at 8, last loop",
-                    "PSD (g²/Hz)",
+                "drive_update",
+                &psd_spec(
+                    "Drive update, control at 8 (armature acceleration = drive)",
+                    Legend::LowerLeft,
                 ),
-                &[
-                    Series {
-                        label: "control C^E (8)".into(),
-                        x: fr.clone(),
-                        y: r.control_g2hz.clone(),
-                    },
-                    Series {
-                        label: "reference".into(),
-                        x: fr.clone(),
-                        y: band(0.0),
-                    },
-                    Series {
-                        label: "alarm +3 dB".into(),
-                        x: fr.clone(),
-                        y: band(3.0),
-                    },
-                    Series {
-                        label: "alarm -3 dB".into(),
-                        x: fr.clone(),
-                        y: band(-3.0),
-                    },
-                ],
+                v,
+                &mut w,
             )?;
-        }
-        for ch in ["2", "5"] {
             let mut v = vec![];
-            v.extend(hz_series("no mass", b, ch));
-            for name in [
-                "mass-56lb-2-5",
-                "mass-112lb-2-5",
-                "mass-56lb-5-8",
-                "mass-112lb-5-8",
-            ] {
-                if let Some(s) = study.get(name) {
-                    v.extend(hz_series(&s.scenario.description, s, ch));
-                }
+            if let Some(f) = &flat {
+                v.push(s("control under a flat drive", f.clone()));
             }
+            v.push(s(
+                &format!("final control C^E (loop {})", l1.index),
+                r.control_g2hz.clone(),
+            ));
+            v.push(s("reference", scaled(0.0)));
+            v.push(s("alarm +3 dB", scaled(3.0)));
+            v.push(s("alarm −3 dB", scaled(-3.0)));
             plot_both(
                 dir,
-                &format!("mass_effect_{ch}"),
-                &loglog(
-                    &format!("Channel {ch} re control 8: test masses"),
-                    "|H| (g/g)",
+                "control_update",
+                &psd_spec(
+                    "Control spectrum at 8, before and after update",
+                    Legend::UpperLeft,
                 ),
-                &v,
+                v,
+                &mut w,
             )?;
         }
-        let mut v = vec![];
-        for ch in ["C", "2"] {
-            for (name, label) in [
-                ("pin-80", "80 %"),
-                ("baseline", "100 %"),
-                ("pin-120", "120 %"),
-            ] {
-                if let Some(s) = study.get(name) {
-                    v.extend(hz_series(&format!("{ch}, pin joint {label}"), s, ch));
+    }
+
+    // §6.5.1.
+    let loops = |s: &ScenarioResult, f: &dyn Fn(&crate::control::run::LoopRecord) -> f64| {
+        let main: Vec<_> = s.run.loops.iter().filter(|l| !l.pretest).collect();
+        Series {
+            label: format!(
+                "control at {} ({})",
+                s.scenario.control,
+                match s.run.status {
+                    Status::Complete => "complete",
+                    Status::Aborted => "aborted",
                 }
-            }
-        }
-        plot_both(
-            dir,
-            "pin_joint",
-            &loglog(
-                "Pin-joint stiffness ±20 %: channels C and 2 re 8",
-                "|H| (g/g)",
             ),
-            &v,
-        )?;
-        let mut v = vec![];
-        for (name, label) in [
-            ("baseline", "linear joint"),
-            ("slide-bang", "slide-and-bang joint"),
-        ] {
-            if let Some(t) = study.get(name).and_then(|s| s.response.as_ref()) {
-                v.push(Series {
-                    label: format!("{label}, channel {}", t.channel),
-                    x: t.time_s.iter().map(|x| x * 1000.0).collect(),
-                    y: t.accel_g.clone(),
-                });
-            }
+            x: main.iter().map(|l| l.index as f64).collect(),
+            y: main.iter().map(|l| f(l)).collect(),
         }
-        if !v.is_empty() {
-            plot_both(
-                dir,
-                "time_response",
-                &PlotSpec {
-                    title: "Channel 2 acceleration under the final drive of each run".into(),
-                    x_label: "Time (ms)".into(),
-                    y_label: "Acceleration (g)".into(),
-                    ..PlotSpec::default()
-                },
-                &v,
-            )?;
-        }
-    }
-    let mut v = vec![];
-    for name in ["baseline", "control-5", "control-2"] {
-        if let Some(s) = study.get(name) {
-            let main: Vec<_> = s.run.loops.iter().filter(|l| !l.pretest).collect();
-            v.push(Series {
-                label: format!("control at {}", s.scenario.control),
-                x: main.iter().map(|l| l.index as f64).collect(),
-                y: main.iter().map(|l| l.error_rms_db).collect(),
-            });
-        }
-    }
+    };
+    let locs: Vec<&ScenarioResult> = ["baseline", "control-5", "control-2"]
+        .iter()
+        .filter_map(|n| get(n))
+        .collect();
     plot_both(
         dir,
         "control_locations",
         &PlotSpec {
             title: "Control error per loop by control location".into(),
             x_label: "Loop".into(),
-            y_label: "rms control error (dB)".into(),
+            y_label: "rms control error over the lines (dB)".into(),
             ..PlotSpec::default()
         },
-        &v,
+        locs.iter().map(|s| loops(s, &|l| l.error_rms_db)).collect(),
+        &mut w,
     )?;
-    Ok(())
+    plot_both(
+        dir,
+        "control_locations_drive",
+        &PlotSpec {
+            title: "Drive per loop by control location".into(),
+            x_label: "Loop".into(),
+            y_label: "Drive (armature acceleration) rms (g)".into(),
+            log_y: true,
+            bands: vec![HLine {
+                y: study.drive_limit_rms_g,
+                label: format!("drive limit {:.2} g rms", study.drive_limit_rms_g),
+            }],
+            legend: Legend::LowerRight,
+            ..PlotSpec::default()
+        },
+        locs.iter().map(|s| loops(s, &|l| l.drive_rms_g)).collect(),
+        &mut w,
+    )?;
+
+    // §6.5.2, Figs 6-21 / 6-22.
+    let mut v = vec![];
+    for name in [
+        "baseline",
+        "mass-56lb-2-5",
+        "mass-112lb-2-5",
+        "mass-56lb-5-8",
+        "mass-112lb-5-8",
+    ] {
+        if let Some(s) = get(name) {
+            v.push(in_band(Series {
+                label: lb_label(s),
+                x: s.frf.frequency_hz.clone(),
+                y: s.drive_demand.clone(),
+            }));
+        }
+    }
+    plot_both(
+        dir,
+        "mass_drive_demand",
+        &PlotSpec {
+            y_label: "Drive demand |a_A / a_8| (g/g)".into(),
+            ..frf_spec(
+                "Drive needed per unit control acceleration (control at 8)",
+                Legend::UpperLeft,
+            )
+        },
+        v,
+        &mut w,
+    )?;
+    for (stem, ch, masses, legend) in [
+        (
+            "mass_effect_A",
+            "A",
+            ["mass-56lb-5-8", "mass-112lb-5-8"],
+            Legend::LowerRight,
+        ),
+        (
+            "mass_effect_4",
+            "4",
+            ["mass-56lb-5-8", "mass-112lb-5-8"],
+            Legend::LowerLeft,
+        ),
+        (
+            "mass_effect_E",
+            "E",
+            ["mass-56lb-2-5", "mass-112lb-2-5"],
+            Legend::LowerLeft,
+        ),
+    ] {
+        let v = std::iter::once("baseline")
+            .chain(masses)
+            .filter_map(&get)
+            .filter_map(|s| h_series(&lb_label(s), s, ch))
+            .collect();
+        plot_both(
+            dir,
+            stem,
+            &frf_spec(&format!("Channel {ch} re 8: test masses"), legend),
+            v,
+            &mut w,
+        )?;
+    }
+
+    // §6.6, Fig 6-28.
+    for (stem, ch) in [("pin_joint_A", "A"), ("pin_joint_2", "2")] {
+        let v = [
+            ("pin-80", "pin joint 80 %"),
+            ("baseline", "pin joint 100 %"),
+            ("pin-120", "pin joint 120 %"),
+        ]
+        .iter()
+        .filter_map(|(n, label)| h_series(label, get(n)?, ch))
+        .collect();
+        plot_both(
+            dir,
+            stem,
+            &frf_spec(
+                &format!("Channel {ch} re 8: pin-joint stiffness ±20 %"),
+                Legend::LowerLeft,
+            ),
+            v,
+            &mut w,
+        )?;
+    }
+
+    // Figs 6-29 / 6-30.
+    if let Some(t) = &study.time_response {
+        let s = |label: &str, x: &crate::study::thesis::TimeTrace| Series {
+            label: format!("{label} ({:.2} g rms)", x.rms_g),
+            x: x.time_s.iter().map(|v| v * 1000.0).collect(),
+            y: x.accel_g.clone(),
+        };
+        plot_both(
+            dir,
+            "time_response",
+            &PlotSpec {
+                title: format!(
+                    "Channel {} acceleration, same drive, {:.0} Hz sampling",
+                    t.channel, t.fs_hz
+                ),
+                x_label: "Time (ms)".into(),
+                y_label: "Acceleration (g)".into(),
+                ..PlotSpec::default()
+            },
+            vec![
+                s("linear joint", &t.linear),
+                s("slide-and-bang joint", &t.slide_bang),
+            ],
+            &mut w,
+        )?;
+    }
+    let v: Vec<Series> = [
+        ("baseline", "linear joint"),
+        ("slide-bang", "slide-and-bang joint"),
+    ]
+    .iter()
+    .filter_map(|(n, label)| {
+        let r = get(n)?.thesis_run.as_ref()?;
+        let main: Vec<_> = r.loops.iter().filter(|l| !l.pretest).collect();
+        Some(Series {
+            label: label.to_string(),
+            x: main.iter().map(|l| l.index as f64).collect(),
+            y: main.iter().map(|l| l.lines_out_alarm as f64).collect(),
+        })
+    })
+    .collect();
+    plot_both(
+        dir,
+        "slide_bang_tolerance",
+        &PlotSpec {
+            title: "Thesis protocol: lines outside the ±3 dB alarm band".into(),
+            x_label: "Loop (all at full level)".into(),
+            y_label: "Lines outside ±3 dB (of 400)".into(),
+            ..PlotSpec::default()
+        },
+        v,
+        &mut w,
+    )?;
+    Ok(w)
 }
 
 fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("–".into(), |x| format!("{x:.prec$}"))
 }
 
-/// The markdown text of `report.md`.
-pub fn markdown(study: &Study) -> String {
+/// The line of `report.md` that carries the wall time (the only line that differs between two
+/// runs of the same study).
+pub const WALL_LINE_PREFIX: &str = "Wall time:";
+
+/// The markdown text of `report.md`, linking the figures in `figures` (stems).
+pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Thesis study: {}\n", study.model_title);
     let _ = writeln!(
         s,
-        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller). Base seed {}; {} scenarios in {:.1} s wall.\n",
-        study.duration_s,
-        study.seed,
-        study.scenarios.len(),
-        study.wall_s
+        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). Every run uses seed {} (the same drive phases in every scenario). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why.\n",
+        study.duration_s, study.thesis_protocol_s, study.seed
     );
+    let _ = writeln!(
+        s,
+        "{WALL_LINE_PREFIX} {:.1} s for {} scenarios.\n",
+        study.wall_s,
+        study.scenarios.len()
+    );
+
+    let _ = writeln!(s, "## Verdicts\n");
+    let _ = writeln!(s, "| finding | thesis | verdict |\n|---|---|---|");
+    for f in &study.findings {
+        let v = match f.verdict {
+            Verdict::DoesNotHold => "**does not hold**",
+            v => v.as_str(),
+        };
+        let _ = writeln!(s, "| [{}](#{}) | {} | {v} |", f.id, f.id, f.section);
+    }
+    let count = |v: Verdict| study.findings.iter().filter(|f| f.verdict == v).count();
+    let _ = writeln!(
+        s,
+        "\n{} hold, {} do not hold, {} not checkable in an x-only model, {} inconclusive.\n",
+        count(Verdict::Holds),
+        count(Verdict::DoesNotHold),
+        count(Verdict::NotCheckable),
+        count(Verdict::Inconclusive)
+    );
+
     let _ = writeln!(s, "## Scenarios\n");
     let _ = writeln!(
         s,
-        "| scenario | description | run | loops | loops to tolerance | final drive (g rms) | final control error rms (dB) |\n|---|---|---|---|---|---|---|"
+        "| scenario | description | run | loops | loops to tolerance | final level (dB) | final drive (g rms) | final control error rms (dB) |\n|---|---|---|---|---|---|---|---|"
     );
-    for r in &study.scenarios {
-        let last = r.run.loops.iter().rev().find(|l| !l.pretest);
+    let row = |s: &mut String, name: &str, desc: &str, r: &crate::control::RunResult| {
+        let last = r.loops.iter().rev().find(|l| !l.pretest);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            r.scenario.name,
-            r.scenario.description,
-            match r.run.status {
-                crate::control::Status::Complete => "complete",
-                crate::control::Status::Aborted => "**aborted**",
+            "| {name} | {desc} | {} | {} | {} | {} | {} | {} |",
+            match r.status {
+                Status::Complete => "complete",
+                Status::Aborted => "**aborted**",
             },
-            r.run.loops.iter().filter(|l| !l.pretest).count(),
-            r.run
-                .loops_to_tolerance
+            r.loops.iter().filter(|l| !l.pretest).count(),
+            r.loops_to_tolerance
                 .map_or("never".into(), |v| v.to_string()),
+            opt(last.map(|l| l.level_db), 0),
             opt(last.map(|l| l.drive_rms_g), 3),
             opt(last.map(|l| l.error_rms_db), 2),
         );
+    };
+    for r in &study.scenarios {
+        row(&mut s, &r.scenario.name, &r.scenario.description, &r.run);
+        if let Some(t) = &r.thesis_run {
+            row(
+                &mut s,
+                &format!("{} (thesis protocol)", r.scenario.name),
+                "the same, full level from the first loop, no tolerance aborts",
+                t,
+            );
+        }
     }
-    let _ = writeln!(
-        s,
-        "\nAbort reasons: {}\n",
-        study
-            .scenarios
-            .iter()
-            .filter(|r| r.run.status == crate::control::Status::Aborted)
-            .map(|r| format!("{}: {}", r.scenario.name, r.run.reason))
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
+    let aborted: Vec<String> = study
+        .scenarios
+        .iter()
+        .filter(|r| r.run.status == Status::Aborted)
+        .map(|r| format!("{}: {}", r.scenario.name, r.run.reason))
+        .collect();
+    if !aborted.is_empty() {
+        let _ = writeln!(s, "\nAborts: {}.", aborted.join("; "));
+    }
 
-    let _ = writeln!(s, "## First notch, Hz (channel × scenario)\n");
+    let _ = writeln!(s, "\n## First notch, Hz (channel × scenario)\n");
     let _ = writeln!(
         s,
-        "Relative to each scenario's control channel (`ctl` = the control channel itself; `–` = no notch in the band). Test-mass nodes in the last row.\n"
+        "Relative to each scenario's control channel (`ctl` = the control channel itself; `–` = no notch in 10–2000 Hz). Test-mass nodes in the last row.\n"
     );
     let mut head = String::from("| channel |");
     let mut sep = String::from("|---|");
@@ -380,46 +640,65 @@ pub fn markdown(study: &Study) -> String {
     );
     let _ = writeln!(
         s,
-        "The values the thesis states in words (its plots are lost); the error is against the middle of a stated range.\n\n| channel | thesis (Hz) | model (Hz) | error |\n|---|---|---|---|"
+        "The thesis states these in words (its plots are lost); the error is against the middle of a stated range.\n\n| channel | thesis (Hz) | model (Hz) | error |\n|---|---|---|---|"
     );
+    let mut words = vec![];
     for e in &study.experiment {
         let thesis = if e.experiment_hz.0 == e.experiment_hz.1 {
             format!("≈ {:.0}", e.experiment_hz.0)
         } else {
             format!("≈ {:.0}–{:.0}", e.experiment_hz.0, e.experiment_hz.1)
         };
+        let err = e.error_pct.map_or("–".into(), |v| format!("{v:+.1} %"));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} |",
+            "| {} | {thesis} | {} | {err} |",
             e.channel,
-            thesis,
             opt(e.model_hz, 1),
-            e.error_pct.map_or("–".into(), |v| format!("{v:+.1} %"))
         );
+        words.push(format!(
+            "{} at {} Hz against {thesis} Hz ({err})",
+            e.channel,
+            opt(e.model_hz, 1)
+        ));
+    }
+    if !words.is_empty() {
+        let _ = writeln!(s, "\nIn words: the model puts {}.", words.join(", "));
     }
 
     let _ = writeln!(s, "\n## Findings of §6 and §7.1\n");
     for f in &study.findings {
         let _ = writeln!(
             s,
-            "### {} ({})\n\n{}\n\n**Verdict: {}.** {}\n",
+            "### {}\n\n{} — {}\n\n**Verdict: {}.** {}.",
             f.id,
             f.section,
             f.statement,
             f.verdict.as_str(),
             f.evidence
         );
+        if let Some(e) = &f.explanation {
+            let _ = writeln!(s, "\n*Why:* {e}.");
+        }
+        let _ = writeln!(s);
     }
     let _ = writeln!(s, "## Figures\n");
     for (stem, caption) in FIGURES {
-        let _ = writeln!(
-            s,
-            "![{caption}]({stem}.png)\n\n{caption} ([SVG]({stem}.svg))\n"
-        );
+        if figures.contains(&stem) {
+            let _ = writeln!(
+                s,
+                "![{caption}]({stem}.png)\n\n{caption} ([SVG]({stem}.svg))\n"
+            );
+        }
     }
     let _ = writeln!(
         s,
-        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two k_85/c_85 springs (the damping of the mass springs is not given; c_85 is used).\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number.\n- The time responses drive each run's model with a fresh random-phase realisation of that run's final drive spectrum (same seed rule), without the drive filter."
+        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios scale the joint's springs and dampers together (THESIS-NOTES.md; §6.6 itself speaks of \"spring values\").\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
+        study.test_mass_spring_n_per_m,
+        study
+            .time_response
+            .as_ref()
+            .map_or("not run".into(), |t| t.drive.clone())
     );
     s
 }
@@ -429,8 +708,8 @@ pub fn markdown(study: &Study) -> String {
 /// # Errors
 /// [`PlotError`] from drawing or writing.
 pub fn write_report(dir: &Path, study: &Study) -> Result<(), PlotError> {
-    write_figures(dir, study)?;
+    let figures = write_figures(dir, study)?;
     let path = dir.join("report.md");
-    crate::io::write_atomic(&path, markdown(study).as_bytes())
+    crate::io::write_atomic(&path, markdown(study, &figures).as_bytes())
         .map_err(|source| PlotError::Io { path, source })
 }

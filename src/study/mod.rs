@@ -13,6 +13,6 @@ pub mod calibrate;
 pub mod thesis;
 
 pub use thesis::{
-    Finding, Scenario, ScenarioResult, Study, StudyError, StudyParams, Verdict, run_study,
-    scenario_seed, thesis_scenarios,
+    Finding, Scenario, ScenarioResult, Study, StudyError, StudyParams, TimeResponses,
+    ToleranceStats, Verdict, run_study, thesis_protocol_spec, thesis_scenarios,
 };

@@ -7,14 +7,22 @@
 //! 120 % (§6.6); the slide-and-bang joint (Fig. 5-9, gap by the thesis's rule, DP5(4)).
 //!
 //! For each scenario: the closed-form transfer functions relative to its control channel on
-//! [`StudyParams::band`], every channel's notches (and the test mass node's, if any), and the
-//! closed-loop run ([`crate::control::run_test`]) of the given test spec. Each scenario's seed is
-//! [`scenario_seed`] of the base seed and its name, so a parallel study (rayon) gives exactly the
-//! serial result. [`Study::findings`] then checks each finding of §6 and §7.1 from these numbers;
-//! no verdict is written down in advance.
+//! [`StudyParams::band`], every channel's notches (and the test mass node's, if any), the drive
+//! demand Ẍ_A/Ẍ_c, and the closed-loop run ([`crate::control::run_test`]) of the given test spec.
+//! The baseline and the slide-and-bang scenarios also get a run under the thesis simulation's own
+//! protocol ([`thesis_protocol_spec`]: full level from the first loop, no tolerance aborts, §5.4.3),
+//! which is what §6.6's "jumps in and out of tolerance" describes. After the scenarios, the
+//! channel-2 time response of the linear and the slide-and-bang model under one and the same
+//! drive (the baseline's final drive, Figs 6-29/6-30).
 //!
-//! Units: frequencies in Hz, |H| plain ratios, spectra in g²/Hz (as [`RunResult`]), time
-//! responses in g.
+//! Every run uses the base seed (common random numbers): two scenarios see the same drive phases,
+//! so their differences are the configuration's, not the random draw's, and a parallel study
+//! (rayon) gives exactly the serial result. [`findings`] then checks each finding of §6 and §7.1
+//! from these numbers; no verdict is written down in advance, and the thresholds are constants
+//! of this module that the evidence states.
+//!
+//! Units: frequencies in Hz, |H| plain ratios (g/g), spectra in g²/Hz (as [`RunResult`]), time
+//! responses and drive rms in g, shifts in Hz or % as labelled.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -22,13 +30,36 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::control::run::{RunError, RunResult, Status};
+use crate::control::run::{LoopRecord, RunError, RunResult, Status};
 use crate::control::{RunOptions, Strategy, TestSpec, run_test};
 use crate::dsp::PsdSynth;
 use crate::frf::{Band, ChannelFrf, Frf, FrfError, FrfSolver, Notch, NotchParams, channel_notches};
 use crate::model::Model;
 use crate::sim::{IntegratorKind, JointKind, SimError, SimOptions, simulate};
 use crate::units::{G, LB};
+
+/// The load path of Figs 6-3/6-12, shaker to table centre.
+pub const LOAD_PATH: [&str; 6] = ["A", "G", "C", "E", "2", "5"];
+/// The slip-table channels.
+pub const TABLE: [&str; 9] = ["1", "2", "3", "4", "5", "6", "7", "8", "9"];
+/// Shaker and fixture channels whose notches the pin joint moves (§6.6: A–H without E, F).
+pub const SHAKER_SIDE: [&str; 6] = ["A", "B", "G", "H", "C", "D"];
+/// A notch shift within this, %, counts as "unchanged"; beyond it as "moved".
+pub const UNCHANGED_PCT: f64 = 0.5;
+/// Model-vs-measured first notches within this, %, count as the "quite good" correlation of §7.1.
+pub const CORRELATION_PCT: f64 = 10.0;
+/// "Near" a frequency the thesis names: within this fraction of it.
+pub const NEAR_FRACTION: f64 = 0.10;
+/// Control at 5 is "slower" when it needs at least this factor more loops to tolerance.
+pub const SLOWER_FACTOR: f64 = 1.10;
+/// An |H| above this (6 dB) is a "very large input" or "significant resonance".
+pub const LARGE_H: f64 = 2.0;
+/// A drive demand at least this factor (6 dB) above the baseline's is an induced anti-resonance.
+pub const DEMAND_FACTOR: f64 = 2.0;
+/// "Larger amplitudes": an rms ratio nonlinear / linear above this.
+pub const LARGER_RMS_RATIO: f64 = 1.10;
+/// "Hardly changes the transfer functions": rms difference of the measured H1 at most this, dB.
+pub const FRF_UNCHANGED_DB: f64 = 1.0;
 
 /// A test mass as a scenario places it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -54,8 +85,8 @@ pub struct Scenario {
     pub pin_scale: f64,
     /// Slide-and-bang pin joint (else linear).
     pub slide_bang: bool,
-    /// Also simulate the time response at channel 2 under the run's final drive (Figs 6-29/6-30).
-    pub time_response: bool,
+    /// Also run the test under the thesis simulation's protocol ([`thesis_protocol_spec`]).
+    pub thesis_protocol: bool,
 }
 
 impl Scenario {
@@ -67,7 +98,7 @@ impl Scenario {
             masses: vec![],
             pin_scale: 1.0,
             slide_bang: false,
-            time_response: false,
+            thesis_protocol: false,
         }
     }
 
@@ -111,7 +142,7 @@ impl Scenario {
 pub fn thesis_scenarios() -> Vec<Scenario> {
     let mut v = vec![
         Scenario {
-            time_response: true,
+            thesis_protocol: true,
             ..Scenario::new(
                 "baseline",
                 "control at 8, no mass, nominal linear pin joint",
@@ -154,7 +185,7 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
     }
     v.push(Scenario {
         slide_bang: true,
-        time_response: true,
+        thesis_protocol: true,
         ..Scenario::new(
             "slide-bang",
             "slide-and-bang pin joint (gap: half the linear peak joint deflection), control at 8",
@@ -164,36 +195,31 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
     v
 }
 
-/// The seed of a scenario: a fixed mix (FNV-1a, then SplitMix64) of the base seed and the
-/// scenario's name, independent of thread order.
-pub fn scenario_seed(base: u64, name: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in name.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    let mut z = base ^ h;
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
 /// Parameters of the study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyParams {
-    /// Base seed; each scenario's is [`scenario_seed`]. Default
+    /// Seed of every run's drive phases (common random numbers). Default
     /// [`crate::control::run::DEFAULT_RUN_SEED`].
     pub seed: u64,
     /// Run the scenarios in parallel (rayon). Default true. The result does not depend on it.
     pub parallel: bool,
     /// Band of the closed-form transfer functions. Default 10–2000 Hz at 1 Hz.
     pub band: Band,
-    /// Length of the time-response simulations, s. Default 0.3 s.
+    /// Test time at full level of the thesis-protocol runs, s, at most the spec's. Default 32 s
+    /// (40 loops of Table 4.4): the linear joint needs about 30 loops from a full-level start to
+    /// bring the two lines at the 422 Hz control-point resonance into tolerance, and the
+    /// slide-and-bang DP5(4) plant makes these runs the study's slowest part.
+    pub thesis_protocol_s: f64,
+    /// Length of the time-response simulations, s. Default 0.5 s.
     pub response_s: f64,
-    /// Window of the time response kept for the figure (the last part of the record), s.
-    /// Default 0.05 s.
+    /// Start of the record discarded before the time-response statistics, s. Default 0.1 s.
+    pub settle_s: f64,
+    /// Window of the time response kept for the figure (the end of the record), s. Default
+    /// 0.03 s.
     pub window_s: f64,
+    /// Time responses are sampled at this multiple of the analyzer's rate. Default 4
+    /// (20 480 Hz for Table 4.4), so the traces show the waveform rather than its samples.
+    pub response_oversample: usize,
 }
 
 impl Default for StudyParams {
@@ -206,8 +232,11 @@ impl Default for StudyParams {
                 stop_hz: 2000.0,
                 df_hz: 1.0,
             },
-            response_s: 0.3,
-            window_s: 0.05,
+            thesis_protocol_s: 32.0,
+            response_s: 0.5,
+            settle_s: 0.1,
+            window_s: 0.03,
+            response_oversample: 4,
         }
     }
 }
@@ -256,10 +285,10 @@ pub enum StudyError {
     },
 }
 
-/// Largest |H| of a transfer function over the band.
+/// Largest value of a curve over the band.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Peak {
-    /// max |H|.
+    /// The largest value (|H|, g/g).
     pub magnitude: f64,
     /// Where, Hz.
     pub frequency_hz: f64,
@@ -296,15 +325,39 @@ pub struct MassResponse {
     pub magnitude: Vec<f64>,
 }
 
-/// Acceleration history of one channel (Figs 6-29/6-30).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TimeResponse {
-    /// Channel.
-    pub channel: String,
-    /// Times, s.
-    pub time_s: Vec<f64>,
-    /// Acceleration, g.
-    pub accel_g: Vec<f64>,
+/// In/out of tolerance at full level: a loop is out when a line of its C^E lies outside the
+/// alarm band (pre-test loops excluded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ToleranceStats {
+    /// Loops at full level.
+    pub full_level_loops: usize,
+    /// Of these, loops with a line outside the alarm band.
+    pub loops_out: usize,
+    /// Changes between in and out of tolerance from one full-level loop to the next.
+    pub switches: usize,
+    /// Position (1 = first full-level loop) of the first full-level loop in tolerance.
+    pub first_in: Option<usize>,
+    /// Jumps out of tolerance after having been in it (in → out changes).
+    pub jumps_out: usize,
+}
+
+impl ToleranceStats {
+    /// The statistics of a run.
+    pub fn of(run: &RunResult) -> ToleranceStats {
+        let full: Vec<bool> = run
+            .loops
+            .iter()
+            .filter(|l| !l.pretest && l.level_db >= 0.0)
+            .map(|l| l.lines_out_alarm > 0)
+            .collect();
+        ToleranceStats {
+            full_level_loops: full.len(),
+            loops_out: full.iter().filter(|b| **b).count(),
+            switches: full.windows(2).filter(|w| w[0] != w[1]).count(),
+            first_in: full.iter().position(|out| !out).map(|i| i + 1),
+            jumps_out: full.windows(2).filter(|w| !w[0] && w[1]).count(),
+        }
+    }
 }
 
 /// Everything computed for one scenario.
@@ -312,39 +365,100 @@ pub struct TimeResponse {
 pub struct ScenarioResult {
     /// The scenario.
     pub scenario: Scenario,
-    /// Its seed ([`scenario_seed`]).
+    /// Seed of its runs (the base seed).
     pub seed: u64,
     /// Closed-form transfer functions relative to the scenario's control channel.
     pub frf: Frf,
-    /// Notches per channel (model channel order), ascending.
+    /// Notches per channel, ascending.
     pub notches: BTreeMap<String, Vec<Notch>>,
     /// First notch per channel, Hz (`None`: none in the band, or the control channel).
     pub first_notch_hz: BTreeMap<String, Option<f64>>,
     /// Largest |H| per channel.
     pub peak: BTreeMap<String, Peak>,
+    /// |Ẍ_A / Ẍ_c| on the band's lines: the drive the controller needs per unit control
+    /// acceleration; its peaks are the control point's anti-resonances.
+    pub drive_demand: Vec<f64>,
+    /// Largest drive demand over the band.
+    pub drive_demand_peak: Peak,
     /// The test mass's node, if the scenario has one.
     pub mass: Option<MassResponse>,
-    /// The closed-loop run.
+    /// The closed-loop run (the given test spec).
     pub run: RunResult,
-    /// Channel-2 time response under the run's final drive, if asked for and the model has 2.
-    pub response: Option<TimeResponse>,
+    /// The run under [`thesis_protocol_spec`], if the scenario asks for it.
+    pub thesis_run: Option<RunResult>,
 }
 
 impl ScenarioResult {
-    /// Loops at full level (pre-test excluded) whose C^E has a line outside the alarm band, and
-    /// how often consecutive full-level loops switch between in and out of tolerance.
-    pub fn out_of_tolerance_at_full_level(&self) -> (usize, usize, usize) {
-        let full: Vec<bool> = self
-            .run
-            .loops
-            .iter()
-            .filter(|l| !l.pretest && l.level_db >= 0.0)
-            .map(|l| l.lines_out_alarm > 0)
-            .collect();
-        let out = full.iter().filter(|b| **b).count();
-        let switches = full.windows(2).filter(|w| w[0] != w[1]).count();
-        (full.len(), out, switches)
+    /// |H| of a channel at the band line nearest `f_hz`.
+    pub fn h_at(&self, ch: &str, f_hz: f64) -> Option<f64> {
+        let i = line_index(&self.frf.frequency_hz, f_hz)?;
+        self.frf.channel(ch).map(|c| c.h[i].norm())
     }
+
+    /// Drive demand at the band line nearest `f_hz`.
+    pub fn demand_at(&self, f_hz: f64) -> Option<f64> {
+        line_index(&self.frf.frequency_hz, f_hz).map(|i| self.drive_demand[i])
+    }
+
+    /// Depth of a channel's first notch, dB.
+    pub fn first_notch_depth_db(&self, ch: &str) -> Option<f64> {
+        self.notches.get(ch)?.first().map(|n| n.depth_db)
+    }
+}
+
+fn line_index(f: &[f64], x: f64) -> Option<usize> {
+    (0..f.len()).min_by(|&a, &b| (f[a] - x).abs().total_cmp(&(f[b] - x).abs()))
+}
+
+/// One acceleration history with its statistics.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeTrace {
+    /// Times of the figure window, s.
+    pub time_s: Vec<f64>,
+    /// Acceleration in the figure window, g.
+    pub accel_g: Vec<f64>,
+    /// rms after the settling time, g.
+    pub rms_g: f64,
+    /// Largest |a| after the settling time, g.
+    pub peak_g: f64,
+    /// Kurtosis E[(a − ā)⁴]/σ⁴ after the settling time (3 for a Gaussian signal).
+    pub kurtosis: f64,
+}
+
+impl TimeTrace {
+    fn of(fs: f64, accel_g: &[f64], settle: usize, window: usize) -> TimeTrace {
+        let x = &accel_g[settle.min(accel_g.len())..];
+        let n = x.len().max(1) as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        let m4 = x.iter().map(|v| (v - mean).powi(4)).sum::<f64>() / n;
+        let start = accel_g.len() - window.min(accel_g.len());
+        TimeTrace {
+            time_s: (start..accel_g.len()).map(|k| k as f64 / fs).collect(),
+            accel_g: accel_g[start..].to_vec(),
+            rms_g: (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+            peak_g: x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+            kurtosis: m4 / (var * var),
+        }
+    }
+}
+
+/// Channel-2 responses of the linear and the slide-and-bang model under one drive (Figs
+/// 6-29/6-30).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeResponses {
+    /// Channel.
+    pub channel: String,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+    /// Slide-and-bang gap, m (the slide-and-bang scenario's).
+    pub gap_m: f64,
+    /// Which drive: the baseline run's last drive spectrum, with its level.
+    pub drive: String,
+    /// Linear joint.
+    pub linear: TimeTrace,
+    /// Slide-and-bang joint.
+    pub slide_bang: TimeTrace,
 }
 
 /// A finding's verdict.
@@ -390,12 +504,14 @@ pub struct Finding {
     pub id: String,
     /// Where the thesis says it.
     pub section: String,
-    /// The finding, in the thesis's words (shortened).
+    /// The finding, in the thesis's words (shortened), with the test applied.
     pub statement: String,
     /// Verdict.
     pub verdict: Verdict,
     /// The numbers that check it, in words.
     pub evidence: String,
+    /// Why the model differs, when the finding does not hold (one sentence, from the numbers).
+    pub explanation: Option<String>,
     /// The same numbers, keyed, for scripts.
     pub numbers: BTreeMap<String, f64>,
 }
@@ -418,12 +534,20 @@ pub struct ExperimentRow {
 pub struct Study {
     /// Model title.
     pub model_title: String,
-    /// Base seed.
+    /// Seed of every run.
     pub seed: u64,
     /// Test time at full level of every run, s.
     pub duration_s: f64,
+    /// Test time at full level of the thesis-protocol runs, s.
+    pub thesis_protocol_s: f64,
+    /// Stiffness of each test-mass spring (k_85 in the default), N/m.
+    pub test_mass_spring_n_per_m: f64,
+    /// The runs' drive (armature acceleration) rms limit, g.
+    pub drive_limit_rms_g: f64,
     /// Scenarios, in [`thesis_scenarios`] order.
     pub scenarios: Vec<ScenarioResult>,
+    /// Channel-2 time responses, linear vs slide-and-bang (if both scenarios ran).
+    pub time_response: Option<TimeResponses>,
     /// Checked findings.
     pub findings: Vec<Finding>,
     /// Experimental comparison.
@@ -439,10 +563,25 @@ impl Study {
     }
 }
 
+/// The thesis simulation's test protocol (§5.4.3): the control loop runs at full level from the
+/// first loop (no −12 dB start and 3 dB steps) and is never stopped by the tolerance checks (the
+/// ±6 dB abort band, the Grms abort); the shaker and drive limits still apply. Fast initial
+/// equalization stays as in `spec` (Table 4.4: on). Test time at full level
+/// `min(thesis_protocol_s, spec.duration_s)`; H1 over the last (at most 12) loops.
+pub fn thesis_protocol_spec(spec: &TestSpec, thesis_protocol_s: f64) -> TestSpec {
+    let mut s = spec.clone();
+    s.start_level_db = 0.0;
+    s.abort_lines = usize::MAX;
+    s.grms_abort = f64::INFINITY;
+    s.duration_s = thesis_protocol_s.min(spec.duration_s);
+    s.measure_loops = s.measure_loops.min(12);
+    s
+}
+
 /// Compute one scenario.
 ///
 /// # Errors
-/// As [`Scenario::model`]; [`StudyError::Frf`], [`StudyError::Run`], [`StudyError::Sim`].
+/// As [`Scenario::model`]; [`StudyError::Frf`], [`StudyError::Run`].
 pub fn run_scenario(
     base: &Model,
     spec: &TestSpec,
@@ -450,7 +589,7 @@ pub fn run_scenario(
     params: &StudyParams,
 ) -> Result<ScenarioResult, StudyError> {
     let model = sc.model(base)?;
-    let seed = scenario_seed(params.seed, &sc.name);
+    let seed = params.seed;
     let frf_err = |source| StudyError::Frf {
         scenario: sc.name.clone(),
         source,
@@ -471,6 +610,8 @@ pub fn run_scenario(
         notches.insert(name.to_string(), n);
         peak.insert(name.to_string(), Peak::of(&lines, &ch.magnitude()));
     }
+    let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| v.norm()).collect();
+    let drive_demand_peak = Peak::of(&lines, &drive_demand);
     let mass = match model.test_masses.first() {
         None => None,
         Some(tm) => {
@@ -489,7 +630,7 @@ pub fn run_scenario(
     let mut s = spec.clone();
     s.control = vec![sc.control.clone()];
     s.strategy = Strategy::Single;
-    let opts = RunOptions {
+    let mut opts = RunOptions {
         seed,
         integrator: if sc.slide_bang {
             IntegratorKind::Dp54
@@ -503,15 +644,20 @@ pub fn run_scenario(
         },
         ..RunOptions::default()
     };
-    let run = run_test(&model, &s, &opts, |_| {}).map_err(|source| StudyError::Run {
+    let run_err = |source| StudyError::Run {
         scenario: sc.name.clone(),
         source,
-    })?;
-    let response = match (sc.time_response, model.channel_index("2")) {
-        (true, Some(ci)) => Some(time_response(
-            &model, &s, &run, &opts, ci, seed, params, &sc.name,
-        )?),
-        _ => None,
+    };
+    let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
+    let thesis_run = if sc.thesis_protocol {
+        if let Some(g) = run.joint_gap_m {
+            // The same joint as the Table 4.4 run.
+            opts.joint = JointKind::SlideBang { gap_m: Some(g) };
+        }
+        let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
+        Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
+    } else {
+        None
     };
     Ok(ScenarioResult {
         scenario: sc.clone(),
@@ -520,45 +666,53 @@ pub fn run_scenario(
         notches,
         first_notch_hz: first,
         peak,
+        drive_demand,
+        drive_demand_peak,
         mass,
         run,
-        response,
+        thesis_run,
     })
 }
 
-/// Simulate `params.response_s` of a drive with the run's final drive spectrum (random phases
-/// from `seed`) through the run's plant; keep the last `params.window_s` at channel `ci`.
-#[allow(clippy::too_many_arguments)] // one private helper; the arguments are the scenario's parts
-fn time_response(
+/// Channel-2 acceleration of `model` under a drive with the PSD `drive_g2hz` on the test's
+/// control lines (random phases from `seed`), at `params.response_oversample` × the analyzer's
+/// rate, without the drive filter.
+fn channel_response(
     model: &Model,
     spec: &TestSpec,
-    run: &RunResult,
-    opts: &RunOptions,
-    ci: usize,
-    seed: u64,
+    drive_g2hz: &[f64],
+    joint: JointKind,
     params: &StudyParams,
+    seed: u64,
     name: &str,
-) -> Result<TimeResponse, StudyError> {
-    let fs = spec.fs();
-    let n = spec.frame_len();
+) -> Result<(f64, TimeTrace), StudyError> {
+    let r = params.response_oversample.max(1);
+    let fs = spec.fs() * r as f64;
+    let n = spec.frame_len() * r;
     let mut grid = vec![0.0; n / 2 + 1];
-    for (k, d) in run.drive_g2hz.iter().enumerate().take(spec.lines) {
+    for (k, d) in drive_g2hz.iter().enumerate().take(spec.lines) {
         grid[k + 1] = d * G * G;
     }
     let samples = (params.response_s * fs).round().max(2.0) as usize;
-    let drive = PsdSynth::new(fs, &grid, seed ^ 0x7)
+    let drive = PsdSynth::new(fs, &grid, seed)
         .map(|mut s| s.next_samples(samples))
         .map_err(|e| StudyError::Run {
             scenario: name.into(),
             source: RunError::Dsp(e),
         })?;
+    let ci = model
+        .channel_index("2")
+        .ok_or_else(|| StudyError::UnknownNode {
+            scenario: name.into(),
+            node: "2".into(),
+        })?;
     let sim = SimOptions {
         fs,
-        integrator: opts.integrator,
-        joint: match run.joint_gap_m {
-            None => JointKind::Linear,
-            Some(g) => JointKind::SlideBang { gap_m: Some(g) },
+        integrator: match joint {
+            JointKind::Linear => IntegratorKind::Exact,
+            JointKind::SlideBang { .. } => IntegratorKind::Dp54,
         },
+        joint,
         outputs: vec![model.channels[ci].node],
         ..SimOptions::default()
     };
@@ -566,13 +720,71 @@ fn time_response(
         scenario: name.into(),
         source,
     })?;
-    let keep = ((params.window_s * fs).round() as usize).min(samples);
-    let start = samples - keep;
-    Ok(TimeResponse {
-        channel: model.channels[ci].name.clone(),
-        time_s: (start..samples).map(|k| k as f64 / fs).collect(),
-        accel_g: out.accel[0][start..].iter().map(|a| a / G).collect(),
-    })
+    let a: Vec<f64> = out.accel[0].iter().map(|v| v / G).collect();
+    let settle = (params.settle_s * fs).round() as usize;
+    let window = (params.window_s * fs).round() as usize;
+    Ok((fs, TimeTrace::of(fs, &a, settle, window)))
+}
+
+/// The time responses of Figs 6-29/6-30: the baseline's last drive through the linear and the
+/// slide-and-bang model (the slide-and-bang scenario's gap), same phases.
+fn time_responses(
+    base: &Model,
+    spec: &TestSpec,
+    params: &StudyParams,
+    scenarios: &[ScenarioResult],
+) -> Result<Option<TimeResponses>, StudyError> {
+    let get = |n: &str| scenarios.iter().find(|s| s.scenario.name == n);
+    let (Some(b), Some(sb)) = (get("baseline"), get("slide-bang")) else {
+        return Ok(None);
+    };
+    let (Some(gap), Some(last)) = (sb.run.joint_gap_m, b.run.loops.last()) else {
+        return Ok(None);
+    };
+    if base.channel_index("2").is_none() || b.run.drive_g2hz.is_empty() {
+        return Ok(None);
+    }
+    let model = b.scenario.model(base)?;
+    let d = &b.run.drive_g2hz;
+    let lin = || {
+        channel_response(
+            &model,
+            spec,
+            d,
+            JointKind::Linear,
+            params,
+            params.seed,
+            "baseline",
+        )
+    };
+    let nl = || {
+        channel_response(
+            &model,
+            spec,
+            d,
+            JointKind::SlideBang { gap_m: Some(gap) },
+            params,
+            params.seed,
+            "slide-bang",
+        )
+    };
+    let (l, n) = if params.parallel {
+        rayon::join(lin, nl)
+    } else {
+        (lin(), nl())
+    };
+    let ((fs, linear), (_, slide_bang)) = (l?, n?);
+    Ok(Some(TimeResponses {
+        channel: "2".into(),
+        fs_hz: fs,
+        gap_m: gap,
+        drive: format!(
+            "the baseline run's last drive spectrum (loop {}, {:+.0} dB)",
+            last.index, last.level_db
+        ),
+        linear,
+        slide_bang,
+    }))
 }
 
 /// Run every scenario of [`thesis_scenarios`] on `base` with test `spec` and check the findings.
@@ -592,22 +804,34 @@ pub fn run_study(
     for sc in &list {
         sc.model(base)?;
     }
-    let one = |sc: &Scenario| {
-        let r = run_scenario(base, spec, sc, params);
-        progress(&sc.name);
-        r
+    let one = |&i: &usize| {
+        let r = run_scenario(base, spec, &list[i], params);
+        progress(&list[i].name);
+        (i, r)
     };
-    let results: Vec<Result<ScenarioResult, StudyError>> = if params.parallel {
-        list.par_iter().map(one).collect()
+    // The slide-and-bang scenario (DP5(4), two runs) is by far the longest: start it first.
+    let mut order: Vec<usize> = (0..list.len()).collect();
+    order.sort_by_key(|&i| !list[i].slide_bang);
+    let mut results: Vec<(usize, Result<ScenarioResult, StudyError>)> = if params.parallel {
+        order.par_iter().map(one).collect()
     } else {
-        list.iter().map(one).collect()
+        order.iter().map(one).collect()
     };
-    let scenarios = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    results.sort_by_key(|(i, _)| *i);
+    let scenarios = results
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect::<Result<Vec<_>, _>>()?;
+    let time_response = time_responses(base, spec, params, &scenarios)?;
     let mut study = Study {
         model_title: base.title.clone(),
         seed: params.seed,
         duration_s: spec.duration_s,
+        thesis_protocol_s: params.thesis_protocol_s.min(spec.duration_s),
+        test_mass_spring_n_per_m: base.test_mass_default.0,
+        drive_limit_rms_g: spec.limits.drive_rms / G,
         scenarios,
+        time_response,
         findings: vec![],
         experiment: vec![],
         wall_s: 0.0,
@@ -655,7 +879,7 @@ fn hz(v: Option<f64>) -> String {
 /// Channels inboard of a mass hung between `pair` (thesis layout): shaker, fixture and driver
 /// bar, and the table rows strictly inboard of both attachment nodes (the attachment nodes' own
 /// rows are at the attachment location, not inboard of it).
-fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
+pub fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
     let mut v = vec!["A", "B", "K", "G", "H", "L", "C", "D", "E", "F"];
     let row = |n: &str| match n {
         "1" | "2" | "3" => 0,
@@ -670,512 +894,1211 @@ fn inboard_of(pair: &[String; 2]) -> Vec<&'static str> {
     v
 }
 
+fn fnotch(s: &ScenarioResult, ch: &str) -> Option<f64> {
+    s.first_notch_hz.get(ch).copied().flatten()
+}
+
+fn last_main(r: &RunResult) -> Option<&LoopRecord> {
+    r.loops.iter().rev().find(|l| !l.pretest)
+}
+
+/// Local maxima of `y` above `floor` on the lines `f`: (f, y).
+fn local_maxima(f: &[f64], y: &[f64], floor: f64) -> Vec<(f64, f64)> {
+    (1..y.len().saturating_sub(1))
+        .filter(|&i| y[i] > y[i - 1] && y[i] >= y[i + 1] && y[i] > floor)
+        .map(|i| (f[i], y[i]))
+        .collect()
+}
+
+fn nums(v: &[(&str, f64)]) -> BTreeMap<String, f64> {
+    v.iter().map(|(k, x)| (k.to_string(), *x)).collect()
+}
+
+/// A finding under construction.
+struct Check {
+    id: &'static str,
+    section: &'static str,
+    statement: String,
+}
+
+impl Check {
+    fn new(id: &'static str, section: &'static str, statement: &str) -> Check {
+        Check {
+            id,
+            section,
+            statement: statement.into(),
+        }
+    }
+    fn done(
+        self,
+        verdict: Verdict,
+        evidence: String,
+        explanation: Option<String>,
+        numbers: BTreeMap<String, f64>,
+    ) -> Finding {
+        Finding {
+            id: self.id.into(),
+            section: self.section.into(),
+            statement: self.statement,
+            verdict,
+            evidence,
+            explanation: if verdict == Verdict::DoesNotHold {
+                explanation
+            } else {
+                None
+            },
+            numbers,
+        }
+    }
+    fn missing(self, what: &str) -> Finding {
+        self.done(
+            Verdict::Inconclusive,
+            format!("not computed: {what}"),
+            None,
+            BTreeMap::new(),
+        )
+    }
+}
+
 /// Check every finding of §6 and §7.1 against the study's numbers.
 pub fn findings(study: &Study) -> Vec<Finding> {
-    let mut out = Vec::new();
-    let mk = |id: &str,
-              section: &str,
-              statement: &str,
-              verdict: Verdict,
-              evidence: String,
-              numbers: BTreeMap<String, f64>| Finding {
-        id: id.into(),
-        section: section.into(),
-        statement: statement.into(),
-        verdict,
-        evidence,
-        numbers,
+    vec![
+        f_rises_outboard(study),
+        f_largest_steps(study),
+        f_side_channels(study),
+        f_side_only_notch(study),
+        f_channel_2(study),
+        f_uncontrolled(study),
+        f_correlation(study),
+        f_control_5_slower(study),
+        f_control_5_overdriven(study),
+        f_control_2_aborts(study),
+        f_control_harder_inboard(study),
+        f_mass_driven_peak(study),
+        f_masses_lower(study),
+        f_heavier(study),
+        f_outboard_notch(study),
+        f_outboard_resonance(study),
+        f_pin_table(study),
+        f_pin_moves(study),
+        f_pin_depth(study),
+        f_nl_response(study),
+        f_nl_jumps(study),
+        f_nl_frf(study),
+        f_nl_shutdown(study),
+        Check::new(
+            "rocking-and-out-of-axis",
+            "§6.2.3, §6.2.4, §6.5.4, §7.1",
+            "Rocking modes near 140 and 275 Hz (left–right reversed notches on A/B and 7/9); y and z motion insignificant below 80 Hz and approaching the x motion above it.",
+        )
+        .done(
+            Verdict::NotCheckable,
+            "the model has one (x) degree of freedom per node: no rocking, pitch or yaw modes and no y or z response".into(),
+            None,
+            BTreeMap::new(),
+        ),
+    ]
+}
+
+fn f_rises_outboard(study: &Study) -> Finding {
+    let c = Check::new(
+        "first-notch-rises-outboard",
+        "§6.2.2, §6.4.2, §7.1",
+        "The first notch (anti-resonance) frequency rises along the load path, A < G < C < E < 2 < 5 (re control 8): the point farthest from the shaker has the highest first notch.",
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
     };
-    let get = |n: &str| study.get(n);
-    let fnotch = |s: &ScenarioResult, ch: &str| s.first_notch_hz.get(ch).copied().flatten();
+    let vals: Vec<Option<f64>> = LOAD_PATH.iter().map(|ch| fnotch(b, ch)).collect();
+    let ok =
+        vals.iter().all(Option::is_some) && vals.windows(2).all(|w| w[0].unwrap() < w[1].unwrap());
+    let mut ev = String::from("first notch re control 8: ");
+    let mut n = BTreeMap::new();
+    for (i, (ch, v)) in LOAD_PATH.iter().zip(&vals).enumerate() {
+        if i > 0 {
+            ev.push_str(match (vals[i - 1], *v) {
+                (Some(a), Some(b)) if a < b => " < ",
+                _ => " ≥ ",
+            });
+        }
+        ev.push_str(&format!("{ch} {} Hz", hz(*v)));
+        if let Some(v) = v {
+            n.insert(format!("first_notch_hz.{ch}"), *v);
+        }
+    }
+    c.done(
+        Verdict::of(ok),
+        ev,
+        Some("the load path's first notches are not in ascending order in the model".into()),
+        n,
+    )
+}
 
-    // 1. First notch rises outboard.
-    if let Some(b) = get("baseline") {
-        let order = ["A", "G", "C", "E", "2", "5"];
-        let vals: Vec<Option<f64>> = order.iter().map(|c| fnotch(b, c)).collect();
-        let ok = vals.iter().all(Option::is_some)
-            && vals.windows(2).all(|w| w[0].unwrap() < w[1].unwrap());
-        let mut ev = String::from("first notch re control 8: ");
-        let mut nums = BTreeMap::new();
-        for (i, (c, v)) in order.iter().zip(&vals).enumerate() {
-            if i > 0 {
-                let rel = match (vals[i - 1], *v) {
-                    (Some(a), Some(b)) if a < b => " < ",
-                    _ => " ≥ ",
-                };
-                ev.push_str(rel);
-            }
-            ev.push_str(&format!("{c} {} Hz", hz(*v)));
-            if let Some(v) = v {
-                nums.insert(format!("first_notch_hz.{c}"), *v);
+fn f_largest_steps(study: &Study) -> Finding {
+    let c = Check::new(
+        "largest-steps-c-e-and-2-5",
+        "§6.4.2",
+        "Along the load path the largest changes of first-notch frequency occur from C to E and from 2 to 5.",
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let vals: Option<Vec<f64>> = LOAD_PATH.iter().map(|ch| fnotch(b, ch)).collect();
+    let Some(vals) = vals else {
+        return c.missing("a load-path channel has no first notch");
+    };
+    let mut steps: Vec<(String, f64)> = (1..vals.len())
+        .map(|i| {
+            (
+                format!("{}→{}", LOAD_PATH[i - 1], LOAD_PATH[i]),
+                vals[i] - vals[i - 1],
+            )
+        })
+        .collect();
+    let n = steps
+        .iter()
+        .map(|(k, v)| (format!("step_hz.{k}"), *v))
+        .collect();
+    let ev = steps
+        .iter()
+        .map(|(k, v)| format!("{k} {v:+.1} Hz"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    steps.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let top: Vec<&str> = steps.iter().take(2).map(|s| s.0.as_str()).collect();
+    let ok = top.contains(&"C→E") && top.contains(&"2→5");
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "first-notch steps re control 8: {ev}; the two largest: {}",
+            top.join(" and ")
+        ),
+        Some(format!(
+            "in the model the two largest steps are {}",
+            top.join(" and ")
+        )),
+        n,
+    )
+}
+
+fn f_side_channels(study: &Study) -> Finding {
+    let c = Check::new(
+        "side-channels-lack-first-notch",
+        "§6.2.3",
+        "The side channels 1, 3, 4 and 6 do not show the first notch of the centre channels 2 and 5 (no notch within 5 % of it).",
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut n = BTreeMap::new();
+    for (centre, sides) in [("2", ["1", "3"]), ("5", ["4", "6"])] {
+        let Some(fc) = fnotch(b, centre) else {
+            return c.missing(&format!("channel {centre} has no first notch"));
+        };
+        for s in sides {
+            let near = b.notches.get(s).and_then(|list| {
+                list.iter()
+                    .map(|n| n.frequency_hz)
+                    .min_by(|a, b| (a - fc).abs().total_cmp(&(b - fc).abs()))
+            });
+            ok &= near.is_none_or(|f| (f - fc).abs() > 0.05 * fc);
+            ev.push(format!(
+                "{s}: nearest notch to {centre}'s first ({fc:.1} Hz) {}",
+                near.map_or("none".into(), |f| format!("{f:.1} Hz"))
+            ));
+            if let Some(f) = near {
+                n.insert(format!("{s}.nearest_notch_hz"), f);
             }
         }
-        out.push(mk(
-            "first-notch-rises-outboard",
-            "§6.3, §7.1",
-            "The first notch (anti-resonance) frequency rises along the load path, A < G < C < E < 2 < 5: the point farthest from the shaker has the highest first notch.",
-            Verdict::of(ok),
-            ev,
-            nums,
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some("a side channel notches within 5 % of its centre channel's first notch".into()),
+        n,
+    )
+}
+
+fn f_side_only_notch(study: &Study) -> Finding {
+    let lo = 1700.0 * (1.0 - NEAR_FRACTION);
+    let hi = 1700.0 * (1.0 + NEAR_FRACTION);
+    let c = Check::new(
+        "side-only-notch-near-1700",
+        "§6.2.3",
+        &format!(
+            "Near 1700 Hz there is a second, reversed mode: every side channel (1, 3, 4, 6) has a notch in {lo:.0}–{hi:.0} Hz that neither centre channel (2, 5) has within 2 %."
+        ),
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let centre: Vec<f64> = ["2", "5"]
+        .iter()
+        .flat_map(|ch| b.notches.get(*ch).into_iter().flatten())
+        .map(|n| n.frequency_hz)
+        .collect();
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut off = vec![];
+    let mut n = BTreeMap::new();
+    for s in ["1", "3", "4", "6"] {
+        let only: Vec<f64> = b
+            .notches
+            .get(s)
+            .into_iter()
+            .flatten()
+            .map(|n| n.frequency_hz)
+            .filter(|f| centre.iter().all(|c| (c - f).abs() > 0.02 * f))
+            .collect();
+        let hit = only.iter().find(|f| (lo..=hi).contains(*f));
+        ok &= hit.is_some();
+        if hit.is_none() {
+            off.push(s);
+        }
+        ev.push(format!(
+            "{s}: side-only notches {}",
+            if only.is_empty() {
+                "none".to_string()
+            } else {
+                only.iter()
+                    .map(|f| format!("{f:.1} Hz"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        ));
+        if let Some(f) = hit {
+            n.insert(format!("{s}.side_only_notch_hz"), *f);
+        }
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some(format!(
+            "the model does have notches the centre line lacks (the reversed mode), but for channel(s) {} none falls in {lo:.0}–{hi:.0} Hz; above 1500 Hz the modes are dense and the thesis itself calls mode matching there approximate (§6.3)",
+            off.join(", ")
+        )),
+        n,
+    )
+}
+
+fn f_channel_2(study: &Study) -> Finding {
+    let c = Check::new(
+        "channel-2-two-notches-no-resonance",
+        "§6.2.1",
+        &format!(
+            "Under control at 8, channel 2 shows two notches and no resonance of significant amplitude (|H| ≤ {LARGE_H}) except a minor one near 1600 Hz (1500–1700 Hz)."
+        ),
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let Some(ch) = b.frf.channel("2") else {
+        return c.missing("no channel 2");
+    };
+    let f = &b.frf.frequency_hz;
+    let m = ch.magnitude();
+    let (fo, mo): (Vec<f64>, Vec<f64>) = f
+        .iter()
+        .zip(&m)
+        .filter(|(x, _)| !(1500.0..=1700.0).contains(*x))
+        .map(|(x, y)| (*x, *y))
+        .unzip();
+    let p = Peak::of(&fo, &mo);
+    let list: Vec<f64> = b
+        .notches
+        .get("2")
+        .into_iter()
+        .flatten()
+        .map(|n| n.frequency_hz)
+        .collect();
+    let ok = list.len() == 2 && p.magnitude <= LARGE_H;
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "|H| of 2 re 8: {} notches ({}), largest |H| outside 1500–1700 Hz {:.2} at {:.0} Hz",
+            list.len(),
+            list.iter()
+                .map(|f| format!("{f:.1} Hz"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p.magnitude,
+            p.frequency_hz
+        ),
+        Some(format!(
+            "the model's extra notch(es) and its {:.2} peak at {:.0} Hz lie above 1500 Hz, where its modes are dense and its damping is the thesis's rough estimate (Table 5.11; §6.4.3 finds magnitudes the model's weakest point)",
+            p.magnitude, p.frequency_hz
+        )),
+        nums(&[
+            ("notches", list.len() as f64),
+            ("peak_outside_1500_1700", p.magnitude),
+            ("peak_hz", p.frequency_hz),
+        ]),
+    )
+}
+
+fn f_uncontrolled(study: &Study) -> Finding {
+    let c = Check::new(
+        "uncontrolled-resonances-400-1800",
+        "§6.4.1",
+        &format!(
+            "Uncontrolled (drive = reference), the control point 8 resonates near 400 and near 1800 Hz: |Ẍ_8/Ẍ_A| has a local maximum above 1 within {:.0} % of each.",
+            100.0 * NEAR_FRACTION
+        ),
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let t: Vec<f64> = b.frf.control_response.iter().map(|v| v.norm()).collect();
+    let pk = local_maxima(&b.frf.frequency_hz, &t, 1.0);
+    let mut ok = true;
+    let mut n = BTreeMap::new();
+    for target in [400.0, 1800.0] {
+        let near = pk
+            .iter()
+            .filter(|(f, _)| (f - target).abs() <= NEAR_FRACTION * target)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        ok &= near.is_some();
+        if let Some((f, m)) = near {
+            n.insert(format!("near_{target:.0}.frequency_hz"), *f);
+            n.insert(format!("near_{target:.0}.magnitude"), *m);
+        }
+    }
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "local maxima of |Ẍ_8/Ẍ_A| above 1: {}",
+            pk.iter()
+                .map(|(f, m)| format!("{m:.2} at {f:.0} Hz"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Some("the model's fixed-base resonances seen at 8 lie elsewhere".into()),
+        n,
+    )
+}
+
+fn f_correlation(study: &Study) -> Finding {
+    let c = Check::new(
+        "notch-frequency-correlation",
+        "§6.4.3, §7.1",
+        &format!(
+            "Notch-frequency correlation with the experiment is quite good: every first notch the thesis states (A, G, C, E, 2, 5) within ±{CORRELATION_PCT:.0} %."
+        ),
+    );
+    if study.experiment.is_empty() || study.experiment.iter().any(|e| e.error_pct.is_none()) {
+        return c.missing("a stated channel has no model notch");
+    }
+    let bad: Vec<&ExperimentRow> = study
+        .experiment
+        .iter()
+        .filter(|e| e.error_pct.unwrap().abs() > CORRELATION_PCT)
+        .collect();
+    let ev = study
+        .experiment
+        .iter()
+        .map(|e| format!("{} {:+.1} %", e.channel, e.error_pct.unwrap()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let n = study
+        .experiment
+        .iter()
+        .map(|e| (format!("{}.error_pct", e.channel), e.error_pct.unwrap()))
+        .collect();
+    let sens = study
+        .get("pin-80")
+        .zip(study.get("baseline"))
+        .and_then(|(p, b)| Some(100.0 * (fnotch(p, "C")? / fnotch(b, "C")? - 1.0)));
+    let shaker_side = bad
+        .iter()
+        .all(|e| ["A", "G", "C"].contains(&e.channel.as_str()));
+    let explanation = if shaker_side {
+        format!(
+            "only the shaker-side notches ({}) miss; those are set by the pin-joint stiffness{}, which the thesis tuned to the measured ≈ 380 Hz C/D notch (§5.2.2), while the values of Table 5.10 put them higher",
+            bad.iter()
+                .map(|e| e.channel.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            sens.map_or(String::new(), |s| format!(
+                " (C moves {s:+.1} % with the joint at 80 %)"
+            ))
+        )
+    } else {
+        "the model's mass and stiffness estimates (§6.4.3: solid interfaces, lumped masses) put these notches off".into()
+    };
+    c.done(
+        Verdict::of(bad.is_empty()),
+        format!("model − stated, against the middle of a stated range: {ev}"),
+        Some(explanation),
+        n,
+    )
+}
+
+fn f_control_5_slower(study: &Study) -> Finding {
+    let c = Check::new(
+        "control-at-5-slower",
+        "§6.5.1",
+        &format!(
+            "With control at 5 the drive takes longer to equalize than with control at 8: at least {:.0} % more loops to tolerance at full level (or never, where 8 gets there).",
+            100.0 * (SLOWER_FACTOR - 1.0)
+        ),
+    );
+    let (Some(b), Some(c5)) = (study.get("baseline"), study.get("control-5")) else {
+        return c.missing("no baseline or control-5");
+    };
+    let lt = |s: &ScenarioResult| s.run.loops_to_tolerance;
+    let show = |v: Option<usize>| v.map_or("never".to_string(), |v| v.to_string());
+    let (l8, l5) = (lt(b), lt(c5));
+    if l8.is_none() {
+        return c.done(
+            Verdict::Inconclusive,
+            format!(
+                "control at 8 never reached tolerance at full level ({}); control at 5: {}",
+                b.run.reason,
+                show(l5)
+            ),
+            None,
+            BTreeMap::new(),
+        );
+    }
+    let l8v = l8.unwrap() as f64;
+    let slower = l5.is_none_or(|a| a as f64 >= SLOWER_FACTOR * l8v && a as f64 > l8v);
+    let err = |s: &ScenarioResult| {
+        let v: Vec<f64> = s
+            .run
+            .loops
+            .iter()
+            .filter(|l| !l.pretest)
+            .take(l8.unwrap())
+            .map(|l| l.error_rms_db)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let mut n = nums(&[
+        ("baseline.loops_to_tolerance", l8v),
+        ("baseline.mean_error_rms_db", err(b)),
+        ("control-5.mean_error_rms_db", err(c5)),
+    ]);
+    if let Some(v) = l5 {
+        n.insert("control-5.loops_to_tolerance".into(), v as f64);
+    }
+    c.done(
+        Verdict::of(slower),
+        format!(
+            "loops to tolerance (from the −12 dB start): control 8 {}, control 5 {}; mean rms control error over those first {} loops: control 8 {:.2} dB, control 5 {:.2} dB",
+            show(l8),
+            show(l5),
+            l8.unwrap(),
+            err(b),
+            err(c5)
+        ),
+        Some(
+            "for a linear plant the update D_i = D^E_(i−1)·R/C^E_i (Eqs 4.1–4.3) converges at a rate set by P = 8 alone, whatever |H| is at the control point, so in the model the control location changes how hard the shaker works, not how fast it equalizes; the slower equalization the thesis saw needs what the model leaves out (the 3.4 s update lag, measurement noise in 5's deeper anti-resonance, nonlinearity)".into(),
+        ),
+        n,
+    )
+}
+
+fn f_control_5_overdriven(study: &Study) -> Finding {
+    let c = Check::new(
+        "control-at-5-overdriven",
+        "§6.5.1",
+        &format!(
+            "With control at 5 the system is overdriven at 5's anti-resonance: at the peak of the drive demand |Ẍ_A/Ẍ_5|, channels 2 and 8 see |H| > {LARGE_H} re 5."
+        ),
+    );
+    let Some(c5) = study.get("control-5") else {
+        return c.missing("no control-5");
+    };
+    let p = c5.drive_demand_peak;
+    let (Some(h2), Some(h8)) = (c5.h_at("2", p.frequency_hz), c5.h_at("8", p.frequency_hz)) else {
+        return c.missing("no channel 2 or 8");
+    };
+    let ok = h2 > LARGE_H && h8 > LARGE_H;
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "drive demand peak {:.2} at {:.0} Hz; there |H| re 5: channel 2 {h2:.2}, channel 8 {h8:.2}",
+            p.magnitude, p.frequency_hz
+        ),
+        Some("in the model 5's anti-resonance is too shallow to overdrive 2 and 8".into()),
+        nums(&[
+            ("control-5.drive_demand_peak", p.magnitude),
+            ("control-5.drive_demand_peak_hz", p.frequency_hz),
+            ("h2", h2),
+            ("h8", h8),
+        ]),
+    )
+}
+
+fn f_control_2_aborts(study: &Study) -> Finding {
+    let c = Check::new(
+        "control-at-2-aborts",
+        "§6.5.1, §7.1",
+        "With control at 2 too much energy is required, limits are exceeded and the test shuts down before full level.",
+    );
+    let Some(c2) = study.get("control-2") else {
+        return c.missing("no control-2");
+    };
+    let r = &c2.run;
+    let aborted = r.status == Status::Aborted;
+    let loops = r.loops.iter().filter(|l| !l.pretest).count();
+    c.done(
+        Verdict::of(aborted && !r.full_level_reached),
+        format!(
+            "control at 2: {} after {loops} loops, full level {}; {}",
+            if aborted { "aborted" } else { "completed" },
+            if r.full_level_reached {
+                "reached"
+            } else {
+                "not reached"
+            },
+            r.reason
+        ),
+        Some(format!(
+            "the model's shaker could feed 2's anti-resonance (drive demand peak {:.1} at {:.0} Hz) within its limits",
+            c2.drive_demand_peak.magnitude, c2.drive_demand_peak.frequency_hz
+        )),
+        nums(&[
+            ("control-2.aborted", aborted as u8 as f64),
+            (
+                "control-2.full_level_reached",
+                r.full_level_reached as u8 as f64,
+            ),
+            ("control-2.loops", loops as f64),
+        ]),
+    )
+}
+
+fn f_control_harder_inboard(study: &Study) -> Finding {
+    let c = Check::new(
+        "control-harder-inboard",
+        "§6.5.1, §7.1",
+        "Control becomes more difficult as the control accelerometer moves inboard (8 → 5 → 2): the control point's anti-resonance needs ever more drive (peak drive demand |Ẍ_A/Ẍ_c| rises) and the run's drive, scaled to full level, rises.",
+    );
+    let list: Option<Vec<&ScenarioResult>> = ["baseline", "control-5", "control-2"]
+        .iter()
+        .map(|n| study.get(n))
+        .collect();
+    let Some(list) = list else {
+        return c.missing("a control-location scenario is missing");
+    };
+    let demand: Vec<f64> = list.iter().map(|s| s.drive_demand_peak.magnitude).collect();
+    let drive: Vec<f64> = list
+        .iter()
+        .map(|s| {
+            last_main(&s.run).map_or(f64::NAN, |l| l.drive_rms_g / 10f64.powf(l.level_db / 20.0))
+        })
+        .collect();
+    let inc = |v: &[f64]| v.windows(2).all(|w| w[0] < w[1]);
+    let ok = inc(&demand) && inc(&drive);
+    let mut n = BTreeMap::new();
+    let mut ev = vec![];
+    for ((s, d), r) in list.iter().zip(&demand).zip(&drive) {
+        let ch = &s.scenario.control;
+        n.insert(format!("control-{ch}.drive_demand_peak"), *d);
+        n.insert(format!("control-{ch}.drive_rms_full_level_g"), *r);
+        ev.push(format!(
+            "control {ch}: demand peak {d:.2} at {:.0} Hz, last drive {r:.2} g rms at full level",
+            s.drive_demand_peak.frequency_hz
         ));
     }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; ")
+            + " (the last drive of an aborted run is scaled from its level to full level)",
+        Some("in the model the drive needed does not grow monotonically inboard".into()),
+        n,
+    )
+}
 
-    // 2. Control at 2 aborts; 3. control at 5 equalizes more slowly.
-    if let (Some(b), Some(c2), Some(c5)) = (get("baseline"), get("control-2"), get("control-5")) {
-        let r = &c2.run;
-        let aborted = r.status == Status::Aborted;
-        let mut nums = BTreeMap::new();
-        nums.insert("control-2.aborted".into(), aborted as u8 as f64);
-        nums.insert(
-            "control-2.full_level_reached".into(),
-            r.full_level_reached as u8 as f64,
-        );
-        nums.insert(
-            "control-2.loops".into(),
-            r.loops.iter().filter(|l| !l.pretest).count() as f64,
-        );
-        out.push(mk(
-            "control-at-2-aborts",
-            "§6.5.1, §7.1",
-            "With control at 2 the alarm limits are exceeded and the test shuts down before full level.",
-            Verdict::of(aborted && !r.full_level_reached),
-            format!(
-                "control at 2: {} after {} loops, full level {}; reason: {}",
-                if aborted { "aborted" } else { "completed" },
-                r.loops.iter().filter(|l| !l.pretest).count(),
-                if r.full_level_reached {
-                    "reached"
-                } else {
-                    "not reached"
-                },
-                r.reason
-            ),
-            nums,
-        ));
-        let drms = |s: &ScenarioResult| {
-            s.run
-                .loops
-                .iter()
-                .rev()
-                .find(|l| !l.pretest)
-                .map_or(f64::NAN, |l| l.drive_rms_g)
+const MASS_SCENARIOS: [&str; 4] = [
+    "mass-56lb-2-5",
+    "mass-112lb-2-5",
+    "mass-56lb-5-8",
+    "mass-112lb-5-8",
+];
+
+fn f_mass_driven_peak(study: &Study) -> Finding {
+    let c = Check::new(
+        "mass-driven-peak",
+        "§6.5.2, §6.5.3, §7.1",
+        &format!(
+            "A mass induces an anti-resonance at the control point 8, which control compensates, overdriving the rest of the table: at the peak f* of the drive demand |Ẍ_A/Ẍ_8| the demand is at least {DEMAND_FACTOR}× the baseline's at f*, and a table channel has |H| > 1 and above the baseline's there."
+        ),
+    );
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let mut ok = true;
+    let mut any = false;
+    let mut ev = vec![];
+    let mut n = BTreeMap::new();
+    let table_max = |s: &ScenarioResult, f: f64| {
+        TABLE
+            .iter()
+            .filter(|ch| **ch != s.scenario.control)
+            .filter_map(|ch| Some((s.h_at(ch, f)?, *ch)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    for name in MASS_SCENARIOS {
+        let Some(s) = study.get(name) else { continue };
+        any = true;
+        let f = s.drive_demand_peak.frequency_hz;
+        let d = s.drive_demand_peak.magnitude;
+        let d0 = b.demand_at(f).unwrap_or(f64::NAN);
+        let (Some((h, ch)), Some((h0, _))) = (table_max(s, f), table_max(b, f)) else {
+            ok = false;
+            continue;
         };
-        let lt = |s: &ScenarioResult| s.run.loops_to_tolerance;
-        let show = |v: Option<usize>| v.map_or("never".to_string(), |v| v.to_string());
-        let slower = match (lt(c5), lt(b)) {
-            (Some(a), Some(b)) => a > b,
-            (None, Some(_)) => true,
-            _ => false,
-        };
-        let mut nums = BTreeMap::new();
-        if let Some(v) = lt(b) {
-            nums.insert("baseline.loops_to_tolerance".into(), v as f64);
-        }
-        if let Some(v) = lt(c5) {
-            nums.insert("control-5.loops_to_tolerance".into(), v as f64);
-        }
-        nums.insert("baseline.drive_rms_g".into(), drms(b));
-        nums.insert("control-5.drive_rms_g".into(), drms(c5));
-        out.push(mk(
-            "control-at-5-slower",
-            "§6.5.1",
-            "With control at 5 the controller equalizes more slowly than with control at 8.",
-            Verdict::of(slower),
-            format!(
-                "loops to tolerance: control 8 {}, control 5 {} ({}); final drive rms: control 8 {:.3} g, control 5 {:.3} g; control 5 {}",
-                show(lt(b)),
-                show(lt(c5)),
-                if slower {
-                    "5 is slower"
-                } else {
-                    "5 is not slower"
-                },
-                drms(b),
-                drms(c5),
-                c5.run.reason
-            ),
-            nums,
+        ok &= d >= DEMAND_FACTOR * d0 && h > 1.0 && h > h0;
+        ev.push(format!(
+            "{name}: demand {d:.2} at {f:.0} Hz (baseline {d0:.2}), table |H| there {h:.2} (channel {ch}; baseline {h0:.2})"
         ));
+        n.insert(format!("{name}.demand_peak"), d);
+        n.insert(format!("{name}.demand_peak_hz"), f);
+        n.insert(format!("{name}.baseline_demand"), d0);
+        n.insert(format!("{name}.table_h"), h);
+        n.insert(format!("{name}.baseline_table_h"), h0);
     }
+    if !any {
+        return c.missing("no mass scenario");
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some("a mass's induced anti-resonance at 8 is not strong enough in the model to overdrive the table".into()),
+        n,
+    )
+}
 
-    // 4–6. Masses.
-    let masses = [
+/// (pair label, inboard channels, per channel (baseline, 56 lb, 112 lb) first notches).
+type MassShifts = (String, Vec<(String, f64, f64, f64)>);
+
+fn mass_shifts(study: &Study) -> Vec<MassShifts> {
+    let Some(b) = study.get("baseline") else {
+        return vec![];
+    };
+    let mut out = vec![];
+    for (light, heavy) in [
         ("mass-56lb-2-5", "mass-112lb-2-5"),
         ("mass-56lb-5-8", "mass-112lb-5-8"),
-    ];
-    if let Some(b) = get("baseline") {
-        let mut lower_ok = true;
-        let mut heavier_ok = true;
-        let mut ev_lower = vec![];
-        let mut ev_heavier = vec![];
-        let mut n_lower = BTreeMap::new();
-        let mut n_heavier = BTreeMap::new();
-        let mut any = false;
-        for (light, heavy) in masses {
-            let (Some(l), Some(h)) = (get(light), get(heavy)) else {
-                continue;
-            };
-            any = true;
-            let inboard = inboard_of(&l.scenario.masses[0].between);
-            let mut worst = (f64::NEG_INFINITY, String::new()); // largest shift (least lowering)
-            let mut worst_h = (f64::NEG_INFINITY, String::new());
-            let mut count = 0;
-            let (mut sum_l, mut sum_h) = (0.0, 0.0);
-            for &ch in &inboard {
-                if ch == b.scenario.control {
-                    continue;
-                }
-                let (Some(f0), Some(f1), Some(f2)) = (fnotch(b, ch), fnotch(l, ch), fnotch(h, ch))
-                else {
-                    continue;
-                };
-                count += 1;
-                let (d1, d2) = (f1 - f0, f2 - f0);
-                sum_l += d1;
-                sum_h += d2;
-                if d1.max(d2) > worst.0 {
-                    worst = (d1.max(d2), ch.to_string());
-                }
-                if f2 - f1 > worst_h.0 {
-                    worst_h = (f2 - f1, ch.to_string());
-                }
-            }
-            if count == 0 {
-                lower_ok = false;
-                heavier_ok = false;
-                continue;
-            }
-            let pair = l.scenario.masses[0].between.join("–");
-            lower_ok &= worst.0 < 0.0;
-            heavier_ok &= worst_h.0 < 0.0;
-            let (ml, mh) = (sum_l / count as f64, sum_h / count as f64);
-            ev_lower.push(format!(
-                "mass between {pair}: over the {count} inboard channels the first notch moves by {ml:+.1} Hz on average with 56 lb and {mh:+.1} Hz with 112 lb; the smallest lowering is {:+.1} Hz (channel {})",
-                worst.0, worst.1
-            ));
-            ev_heavier.push(format!(
-                "mass between {pair}: 112 lb minus 56 lb first notch is at most {:+.1} Hz (channel {}); mean shift 56 lb {ml:+.1} Hz, 112 lb {mh:+.1} Hz",
-                worst_h.0, worst_h.1
-            ));
-            n_lower.insert(format!("{light}.mean_shift_hz"), ml);
-            n_lower.insert(format!("{heavy}.mean_shift_hz"), mh);
-            n_lower.insert(format!("{pair}.smallest_lowering_hz"), worst.0);
-            n_heavier.insert(format!("{pair}.max_heavy_minus_light_hz"), worst_h.0);
-        }
-        if any {
-            out.push(mk(
-                "masses-lower-inboard-notches",
-                "§6.5.2, §7.1",
-                "Attaching a mass lowers the first notch of every channel inboard of it.",
-                Verdict::of(lower_ok),
-                ev_lower.join("; "),
-                n_lower,
-            ));
-            out.push(mk(
-                "heavier-mass-lowers-more",
-                "§6.5.2, §7.1",
-                "A heavier mass changes the notches more than a lighter one.",
-                Verdict::of(heavier_ok),
-                ev_heavier.join("; "),
-                n_heavier,
-            ));
-        }
-
-        // Driven peak on the table channels.
-        let table = ["1", "2", "3", "4", "5", "6", "7", "8", "9"];
-        let table_peak = |s: &ScenarioResult| {
-            let mut best = (
-                Peak {
-                    magnitude: f64::NAN,
-                    frequency_hz: f64::NAN,
-                },
-                String::new(),
-            );
-            for ch in table {
-                if ch == s.scenario.control {
-                    continue;
-                }
-                if let Some(p) = s.peak.get(ch)
-                    && (best.0.magnitude.is_nan() || p.magnitude > best.0.magnitude)
-                {
-                    best = (*p, ch.to_string());
-                }
-            }
-            best
+    ] {
+        let (Some(l), Some(h)) = (study.get(light), study.get(heavy)) else {
+            continue;
         };
-        let (bp, bch) = table_peak(b);
-        let mut ok = true;
-        let mut ev = vec![format!(
-            "baseline: largest table |H| {:.3} at {:.0} Hz (channel {bch})",
-            bp.magnitude, bp.frequency_hz
-        )];
-        let mut nums = BTreeMap::new();
-        nums.insert("baseline.table_peak".into(), bp.magnitude);
-        for name in [
-            "mass-56lb-2-5",
-            "mass-112lb-2-5",
-            "mass-56lb-5-8",
-            "mass-112lb-5-8",
-        ] {
-            let Some(s) = get(name) else { continue };
-            let (p, ch) = table_peak(s);
-            ok &= p.magnitude > 1.0 && p.magnitude > bp.magnitude;
-            ev.push(format!(
-                "{name}: {:.3} at {:.0} Hz (channel {ch})",
-                p.magnitude, p.frequency_hz
-            ));
-            nums.insert(format!("{name}.table_peak"), p.magnitude);
-        }
-        out.push(mk(
-            "mass-driven-peak",
-            "§6.5.2, §7.1",
-            "A mass induces an anti-resonance at the control point, which control compensates, overdriving the table: a driven peak (|H| > 1) on table channels.",
-            Verdict::of(ok),
-            ev.join("; ") + " (holds if every mass scenario has a table |H| > 1 above the baseline's)",
-            nums,
-        ));
-
-        // Outboard placement.
-        let mut hi_ok = true;
-        let mut small_ok = true;
-        let mut ev_hi = vec![];
-        let mut ev_small = vec![];
-        let mut n_hi = BTreeMap::new();
-        let mut n_small = BTreeMap::new();
-        let mut any = false;
-        for lb in ["56lb", "112lb"] {
-            let (Some(i), Some(o)) = (
-                get(&format!("mass-{lb}-2-5")),
-                get(&format!("mass-{lb}-5-8")),
-            ) else {
-                continue;
-            };
-            let (Some(mi), Some(mo)) = (&i.mass, &o.mass) else {
-                continue;
-            };
-            any = true;
-            let ok = matches!((mi.first_notch_hz, mo.first_notch_hz), (Some(a), Some(b)) if b > a);
-            hi_ok &= ok;
-            small_ok &= mo.peak.magnitude < mi.peak.magnitude;
-            ev_hi.push(format!(
-                "{lb}: mass node {} first notch {} Hz, {} {} Hz",
-                mi.name,
-                hz(mi.first_notch_hz),
-                mo.name,
-                hz(mo.first_notch_hz)
-            ));
-            ev_small.push(format!(
-                "{lb}: mass node peak |H| {:.3} at {:.0} Hz ({}), {:.3} at {:.0} Hz ({})",
-                mi.peak.magnitude,
-                mi.peak.frequency_hz,
-                mi.name,
-                mo.peak.magnitude,
-                mo.peak.frequency_hz,
-                mo.name
-            ));
-            if let Some(v) = mi.first_notch_hz {
-                n_hi.insert(format!("mass-{lb}-2-5.mass_first_notch_hz"), v);
-            }
-            if let Some(v) = mo.first_notch_hz {
-                n_hi.insert(format!("mass-{lb}-5-8.mass_first_notch_hz"), v);
-            }
-            n_small.insert(format!("mass-{lb}-2-5.mass_peak"), mi.peak.magnitude);
-            n_small.insert(format!("mass-{lb}-5-8.mass_peak"), mo.peak.magnitude);
-        }
-        if any {
-            out.push(mk(
-                "outboard-mass-higher-notch",
-                "§6.5.2, §7.1",
-                "Outboard attachment (between 5 and 8) gives the mass a higher first notch than inboard attachment (between 2 and 5).",
-                Verdict::of(hi_ok),
-                ev_hi.join("; "),
-                n_hi,
-            ));
-            out.push(mk(
-                "outboard-mass-smaller-resonance",
-                "§7.1",
-                "Outboard attachment gives a smaller resonance in the mass's transfer function than inboard attachment.",
-                Verdict::of(small_ok),
-                ev_small.join("; "),
-                n_small,
-            ));
-        }
-
-        // Pin joint ±20 %.
-        if let (Some(p8), Some(p12)) = (get("pin-80"), get("pin-120")) {
-            let rel = |s: &ScenarioResult, ch: &str| match (fnotch(b, ch), fnotch(s, ch)) {
-                (Some(f0), Some(f1)) => Some(100.0 * (f1 - f0) / f0),
-                _ => None,
-            };
-            let max_rel = |chs: &[&str]| {
-                let mut m = (0.0f64, String::new());
-                for &ch in chs {
-                    for s in [p8, p12] {
-                        if let Some(r) = rel(s, ch)
-                            && r.abs() >= m.0.abs()
-                        {
-                            m = (r, format!("{ch} at {:.0} %", s.scenario.pin_scale * 100.0));
-                        }
-                    }
-                }
-                m
-            };
-            let tchs: Vec<&str> = table
-                .iter()
-                .copied()
-                .filter(|c| *c != b.scenario.control)
-                .collect();
-            let (tmax, twhere) = max_rel(&tchs);
-            let shaker = ["A", "B", "G", "H", "C", "D"];
-            let moved: Vec<(String, f64, f64)> = shaker
-                .iter()
-                .filter_map(|&c| Some((c.to_string(), rel(p8, c)?, rel(p12, c)?)))
-                .collect();
-            let ev_moves = moved
-                .iter()
-                .map(|(c, a, b)| format!("{c} {a:+.2} % / {b:+.2} %"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            let e_moves = match (rel(p8, "E"), rel(p12, "E")) {
-                (Some(a), Some(b)) => format!("; E {a:+.2} % / {b:+.2} %"),
-                _ => String::new(),
-            };
-            let mut nums = BTreeMap::new();
-            nums.insert("table.max_abs_shift_pct".into(), tmax.abs());
-            out.push(mk(
-                "pin-joint-table-unchanged",
-                "§6.6, §7.1",
-                "Changing the pin-joint stiffness by ±20 % has little effect on the table: the first notches of channels 1–9 stay within 0.5 %.",
-                Verdict::of(tmax.abs() <= 0.5 && !tchs.is_empty()),
-                format!(
-                    "largest first-notch shift over the table channels at 80 % and 120 %: {:+.3} % ({twhere})",
-                    tmax
-                ),
-                nums,
-            ));
-            let min_moved = moved
-                .iter()
-                .map(|(_, a, b)| a.abs().max(b.abs()))
-                .fold(f64::INFINITY, f64::min);
-            let mut nums = BTreeMap::new();
-            for (c, a, b) in &moved {
-                nums.insert(format!("{c}.shift_pct_80"), *a);
-                nums.insert(format!("{c}.shift_pct_120"), *b);
-            }
-            out.push(mk(
-                "pin-joint-moves-shaker-fixture",
-                "§6.6",
-                "The ±20 % pin joint does move the notches of the shaker and fixture channels (A, B, G, H, C, D).",
-                Verdict::of(!moved.is_empty() && min_moved > 0.5),
-                format!(
-                    "first-notch shift at 80 % / 120 %: {ev_moves}{e_moves} (holds if every one moves more than 0.5 %)"
-                ),
-                nums,
-            ));
-        }
-
-        // Slide-and-bang.
-        if let Some(sb) = get("slide-bang") {
-            let (nl, ol, sl) = b.out_of_tolerance_at_full_level();
-            let (ns, os, ss) = sb.out_of_tolerance_at_full_level();
-            let mut nums = BTreeMap::new();
-            nums.insert("linear.full_level_loops".into(), nl as f64);
-            nums.insert("linear.loops_out_of_tolerance".into(), ol as f64);
-            nums.insert("linear.switches".into(), sl as f64);
-            nums.insert("slide-bang.full_level_loops".into(), ns as f64);
-            nums.insert("slide-bang.loops_out_of_tolerance".into(), os as f64);
-            nums.insert("slide-bang.switches".into(), ss as f64);
-            let verdict = if ns == 0 {
-                Verdict::DoesNotHold
-            } else {
-                Verdict::of(os > ol && ss >= 2)
-            };
-            out.push(mk(
-                "nonlinear-joint-tolerance-jumps",
-                "§6.6, §7.1",
-                "The slide-and-bang joint makes the control jump in and out of tolerance (erratic behaviour).",
-                verdict,
-                format!(
-                    "loops at full level with lines outside the alarm band: slide-and-bang {os} of {ns} ({ss} switches in/out), linear {ol} of {nl} ({sl} switches); slide-and-bang run {}, gap {}",
-                    sb.run.reason,
-                    sb.run
-                        .joint_gap_m
-                        .map_or("-".into(), |g| format!("{g:.3e} m"))
-                ),
-                nums,
-            ));
-            out.push(frf_change(b, sb));
-        }
+        let pair = &l.scenario.masses[0].between;
+        let rows = inboard_of(pair)
+            .into_iter()
+            .filter(|ch| *ch != b.scenario.control)
+            .filter_map(|ch| {
+                Some((
+                    ch.to_string(),
+                    fnotch(b, ch)?,
+                    fnotch(l, ch)?,
+                    fnotch(h, ch)?,
+                ))
+            })
+            .collect();
+        out.push((pair.join("–"), rows));
     }
-
-    // Side channels.
-    if let Some(b) = get("baseline") {
-        let mut ok = true;
-        let mut ev = vec![];
-        let mut nums = BTreeMap::new();
-        for (centre, sides) in [("2", ["1", "3"]), ("5", ["4", "6"])] {
-            let Some(fc) = fnotch(b, centre) else {
-                ok = false;
-                continue;
-            };
-            for s in sides {
-                let Some(list) = b.notches.get(s) else {
-                    continue;
-                };
-                let near = list
-                    .iter()
-                    .map(|n| n.frequency_hz)
-                    .min_by(|a, b| (a - fc).abs().total_cmp(&(b - fc).abs()));
-                let far = near.is_none_or(|f| (f - fc).abs() > 0.05 * fc);
-                ok &= far;
-                ev.push(format!(
-                    "{s}: nearest notch to {centre}'s first ({fc:.1} Hz) {}",
-                    near.map_or("none".into(), |f| format!("{f:.1} Hz"))
-                ));
-                if let Some(f) = near {
-                    nums.insert(format!("{s}.nearest_notch_hz"), f);
-                }
-            }
-        }
-        out.push(mk(
-            "side-channels-lack-first-notch",
-            "§6.3",
-            "The side channels 1, 3, 4 and 6 lack the first notch of 2 and 5.",
-            Verdict::of(ok),
-            ev.join("; ") + " (holds if none lies within 5 %)",
-            nums,
-        ));
-    }
-
-    out.push(mk(
-        "rocking-modes",
-        "§6.3, §7.1",
-        "Rocking modes near 140 and 275 Hz (y/z coupling, pitch and yaw) show in the x response; out-of-axis responses approach the x response above 80 Hz.",
-        Verdict::NotCheckable,
-        "the model has one (x) degree of freedom per node, so it has no rocking, pitch or yaw modes".into(),
-        BTreeMap::new(),
-    ));
     out
 }
 
-/// Measured H1 of the slide-and-bang run against the linear (baseline) run, away from notches.
-fn frf_change(lin: &ScenarioResult, nl: &ScenarioResult) -> Finding {
-    let statement = "The nonlinear joint hardly changes the transfer functions.";
-    let mut nums = BTreeMap::new();
-    if lin.run.frf.is_empty() || nl.run.frf.is_empty() {
-        return Finding {
-            id: "nonlinear-joint-frf-unchanged".into(),
-            section: "§6.6".into(),
-            statement: statement.into(),
-            verdict: Verdict::Inconclusive,
-            evidence: "a run did not hold full level long enough to measure H1".into(),
-            numbers: nums,
-        };
+fn f_masses_lower(study: &Study) -> Finding {
+    let c = Check::new(
+        "masses-lower-inboard-notches",
+        "§6.5.2, §6.5.3, §7.1",
+        "Attaching a mass (56 or 112 lb) lowers the first notch of every channel inboard of it (shaker, fixture, driver bar, and the table rows inboard of the attachment row).",
+    );
+    let sh = mass_shifts(study);
+    if sh.is_empty() || sh.iter().any(|(_, r)| r.is_empty()) {
+        return c.missing("no mass scenarios with inboard notches");
     }
-    let f = &lin.run.frf_frequency_hz;
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut raised = vec![];
+    let mut n = BTreeMap::new();
+    for (pair, rows) in &sh {
+        let mut parts = vec![];
+        for (ch, f0, f1, f2) in rows {
+            ok &= f1 < f0 && f2 < f0;
+            if f1 >= f0 {
+                raised.push(format!(
+                    "{ch} by {:+.1} Hz with 56 lb between {pair}",
+                    f1 - f0
+                ));
+            }
+            if f2 >= f0 {
+                raised.push(format!(
+                    "{ch} by {:+.1} Hz with 112 lb between {pair}",
+                    f2 - f0
+                ));
+            }
+            parts.push(format!("{ch} {:+.1}/{:+.1}", f1 - f0, f2 - f0));
+            n.insert(format!("{pair}.{ch}.shift_56lb_hz"), f1 - f0);
+            n.insert(format!("{pair}.{ch}.shift_112lb_hz"), f2 - f0);
+        }
+        ev.push(format!(
+            "mass between {pair}, first-notch shift 56 lb/112 lb (Hz): {}",
+            parts.join(", ")
+        ));
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some(format!(
+            "the plate hangs on two {:.4e} N/m springs, which also join its two table nodes through a stiff path (two springs in series) in parallel with the table; where that stiffening outweighs the added mass the notch rises — here {}",
+            study.test_mass_spring_n_per_m,
+            raised.join(", ")
+        )),
+        n,
+    )
+}
+
+fn f_heavier(study: &Study) -> Finding {
+    let c = Check::new(
+        "heavier-mass-lowers-more",
+        "§6.5.2, §7.1",
+        "A heavier mass (112 lb) lowers the first notches of the inboard channels more than a lighter one (56 lb).",
+    );
+    let sh = mass_shifts(study);
+    if sh.is_empty() || sh.iter().any(|(_, r)| r.is_empty()) {
+        return c.missing("no mass scenarios with inboard notches");
+    }
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut n = BTreeMap::new();
+    let mut not = vec![];
+    for (pair, rows) in &sh {
+        let worst = rows
+            .iter()
+            .map(|(ch, _, f1, f2)| (f2 - f1, ch.as_str()))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("non-empty");
+        ok &= worst.0 < 0.0;
+        if worst.0 >= 0.0 {
+            not.push(format!("{} between {pair}", worst.1));
+        }
+        ev.push(format!(
+            "mass between {pair}: 112 lb minus 56 lb first notch is at most {:+.1} Hz (channel {}) over {} inboard channels",
+            worst.0,
+            worst.1,
+            rows.len()
+        ));
+        n.insert(format!("{pair}.max_heavy_minus_light_hz"), worst.0);
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some(format!(
+            "the heavier plate does not lower every inboard notch further ({}), the attachment springs' stiffening being the same for both",
+            not.join(", ")
+        )),
+        n,
+    )
+}
+
+fn mass_pairs(study: &Study) -> Vec<(&'static str, &ScenarioResult, &ScenarioResult)> {
+    ["56lb", "112lb"]
+        .into_iter()
+        .filter_map(|lb| {
+            let i = study.get(&format!("mass-{lb}-2-5"))?;
+            let o = study.get(&format!("mass-{lb}-5-8"))?;
+            (i.mass.is_some() && o.mass.is_some()).then_some((lb, i, o))
+        })
+        .collect()
+}
+
+fn f_outboard_notch(study: &Study) -> Finding {
+    let c = Check::new(
+        "outboard-mass-higher-notch",
+        "§7.1",
+        "Outboard attachment (between 5 and 8) gives the mass a higher first notch than inboard attachment (between 2 and 5).",
+    );
+    let pairs = mass_pairs(study);
+    if pairs.is_empty() {
+        return c.missing("no mass scenarios");
+    }
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut n = BTreeMap::new();
+    for (lb, i, o) in &pairs {
+        let (mi, mo) = (i.mass.as_ref().unwrap(), o.mass.as_ref().unwrap());
+        ok &= matches!((mi.first_notch_hz, mo.first_notch_hz), (Some(a), Some(b)) if b > a);
+        ev.push(format!(
+            "{lb}: mass node {} first notch {} Hz, {} {} Hz",
+            mi.name,
+            hz(mi.first_notch_hz),
+            mo.name,
+            hz(mo.first_notch_hz)
+        ));
+        if let Some(v) = mi.first_notch_hz {
+            n.insert(format!("mass-{lb}-2-5.mass_first_notch_hz"), v);
+        }
+        if let Some(v) = mo.first_notch_hz {
+            n.insert(format!("mass-{lb}-5-8.mass_first_notch_hz"), v);
+        }
+    }
+    c.done(
+        Verdict::of(ok),
+        ev.join("; "),
+        Some("in the model the outboard mass's first notch is not the higher one".into()),
+        n,
+    )
+}
+
+fn f_outboard_resonance(study: &Study) -> Finding {
+    let c = Check::new(
+        "outboard-mass-smaller-resonance",
+        "§7.1",
+        "Outboard attachment gives a smaller resonance in the mass's transfer function (largest |H| of the mass node re 8 over 10–2000 Hz) than inboard attachment.",
+    );
+    let pairs = mass_pairs(study);
+    if pairs.is_empty() {
+        return c.missing("no mass scenarios");
+    }
+    let mut ok = true;
+    let mut ev = vec![];
+    let mut n = BTreeMap::new();
+    let mut why = vec![];
+    let edge = |s: &ScenarioResult, p: &Peak| {
+        if s.frf.frequency_hz.last() == Some(&p.frequency_hz) {
+            " (band edge: the resonance lies above the band)"
+        } else {
+            ""
+        }
+    };
+    for (lb, i, o) in &pairs {
+        let (mi, mo) = (i.mass.as_ref().unwrap(), o.mass.as_ref().unwrap());
+        let smaller = mo.peak.magnitude < mi.peak.magnitude;
+        ok &= smaller;
+        ev.push(format!(
+            "{lb}: mass-node peak |H| {:.2} at {:.0} Hz{} between 2–5, {:.2} at {:.0} Hz{} between 5–8",
+            mi.peak.magnitude,
+            mi.peak.frequency_hz,
+            edge(i, &mi.peak),
+            mo.peak.magnitude,
+            mo.peak.frequency_hz,
+            edge(o, &mo.peak),
+        ));
+        n.insert(format!("mass-{lb}-2-5.mass_peak"), mi.peak.magnitude);
+        n.insert(format!("mass-{lb}-5-8.mass_peak"), mo.peak.magnitude);
+        let coincide = (o.drive_demand_peak.frequency_hz - mo.peak.frequency_hz).abs()
+            <= 0.02 * mo.peak.frequency_hz;
+        if !smaller && !coincide {
+            why.push(format!(
+                "with {lb} between 5 and 8 the mass's resonance ({:.0} Hz) is larger in the model",
+                mo.peak.frequency_hz
+            ));
+        } else if !smaller {
+            why.push(format!(
+                "with {lb} between 5 and 8 the mass's mode ({:.0} Hz) pins the adjacent control point 8 into an anti-resonance (drive demand {:.1} at {:.0} Hz, against {:.1} for the inboard mass), and the controller overdrives the mass to fill it",
+                mo.peak.frequency_hz,
+                o.drive_demand_peak.magnitude,
+                o.drive_demand_peak.frequency_hz,
+                i.drive_demand_peak.magnitude
+            ));
+        }
+    }
+    c.done(Verdict::of(ok), ev.join("; "), Some(why.join("; ")), n)
+}
+
+/// First-notch shift of `ch`, scenario vs baseline, %.
+fn shift_pct(b: &ScenarioResult, s: &ScenarioResult, ch: &str) -> Option<f64> {
+    Some(100.0 * (fnotch(s, ch)? - fnotch(b, ch)?) / fnotch(b, ch)?)
+}
+
+fn f_pin_table(study: &Study) -> Finding {
+    let c = Check::new(
+        "pin-joint-table-unchanged",
+        "§6.6, §7.1",
+        &format!(
+            "Pin-joint springs at 80 % and 120 % make little difference to channels 1–9, E and F: their first notches move by at most {UNCHANGED_PCT} %."
+        ),
+    );
+    let (Some(b), Some(p8), Some(p12)) = (
+        study.get("baseline"),
+        study.get("pin-80"),
+        study.get("pin-120"),
+    ) else {
+        return c.missing("no baseline or pin scenarios");
+    };
+    let chs: Vec<&str> = TABLE
+        .iter()
+        .chain(["E", "F"].iter())
+        .copied()
+        .filter(|ch| *ch != b.scenario.control)
+        .collect();
+    let mut worst = (0.0f64, String::new());
+    let mut count = 0;
+    for ch in &chs {
+        for s in [p8, p12] {
+            if let Some(r) = shift_pct(b, s, ch) {
+                count += 1;
+                if r.abs() >= worst.0.abs() {
+                    worst = (r, format!("{ch} at {:.0} %", s.scenario.pin_scale * 100.0));
+                }
+            }
+        }
+    }
+    if count == 0 {
+        return c.missing("no table notches");
+    }
+    c.done(
+        Verdict::of(worst.0.abs() <= UNCHANGED_PCT),
+        format!(
+            "largest first-notch shift over {} at 80 % and 120 %: {} ({})",
+            chs.join(", "),
+            if worst.0.abs() < 5e-4 {
+                "below 0.001 %".to_string()
+            } else {
+                format!("{:+.3} %", worst.0)
+            },
+            worst.1
+        ),
+        Some("in the model the table sees the joint's stiffness".into()),
+        nums(&[("table.max_abs_shift_pct", worst.0.abs())]),
+    )
+}
+
+fn f_pin_moves(study: &Study) -> Finding {
+    let c = Check::new(
+        "pin-joint-moves-shaker-fixture",
+        "§6.6",
+        &format!(
+            "In the shaker and fixture (A, B, G, H, C, D) the weaker joint (80 %) lowers and the stiffer joint (120 %) raises the first notch, each by more than {UNCHANGED_PCT} %."
+        ),
+    );
+    let (Some(b), Some(p8), Some(p12)) = (
+        study.get("baseline"),
+        study.get("pin-80"),
+        study.get("pin-120"),
+    ) else {
+        return c.missing("no baseline or pin scenarios");
+    };
+    let moved: Vec<(&str, f64, f64)> = SHAKER_SIDE
+        .iter()
+        .filter_map(|&ch| Some((ch, shift_pct(b, p8, ch)?, shift_pct(b, p12, ch)?)))
+        .collect();
+    if moved.is_empty() {
+        return c.missing("no shaker-side notches");
+    }
+    let ok = moved
+        .iter()
+        .all(|(_, a, b)| *a < -UNCHANGED_PCT && *b > UNCHANGED_PCT);
+    let mut n = BTreeMap::new();
+    for (ch, a, b) in &moved {
+        n.insert(format!("{ch}.shift_pct_80"), *a);
+        n.insert(format!("{ch}.shift_pct_120"), *b);
+    }
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "first-notch shift at 80 % / 120 %: {}",
+            moved
+                .iter()
+                .map(|(c, a, b)| format!("{c} {a:+.2} % / {b:+.2} %"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Some("in the model these notches do not follow the joint stiffness both ways".into()),
+        n,
+    )
+}
+
+fn f_pin_depth(study: &Study) -> Finding {
+    let c = Check::new(
+        "pin-joint-softer-deeper-notch",
+        "§6.6",
+        "The magnitude (depth) of the notch at A increases as the joint stiffness is reduced: first-notch depth at 80 % > 100 % > 120 %.",
+    );
+    let list: Option<Vec<f64>> = ["pin-80", "baseline", "pin-120"]
+        .iter()
+        .map(|n| study.get(n)?.first_notch_depth_db("A"))
+        .collect();
+    let Some(d) = list else {
+        return c.missing("no pin scenarios or no notch at A");
+    };
+    let ok = d[0] > d[1] && d[1] > d[2];
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "depth of A's first notch re 8: {:.2} dB at 80 %, {:.2} dB at 100 %, {:.2} dB at 120 %",
+            d[0], d[1], d[2]
+        ),
+        Some(
+            "A's first notch is the control point's resonance (|H_A8| = 1/|Ẍ_8/Ẍ_A|), whose depth follows that mode's damping ratio; with the joint's dampers scaled together with its springs, as in these scenarios, that ratio and so the depth barely change".into(),
+        ),
+        nums(&[
+            ("depth_db_80", d[0]),
+            ("depth_db_100", d[1]),
+            ("depth_db_120", d[2]),
+        ]),
+    )
+}
+
+fn f_nl_response(study: &Study) -> Finding {
+    let c = Check::new(
+        "nonlinear-joint-larger-response",
+        "§6.6",
+        &format!(
+            "Under the same drive, the slide-and-bang joint gives channel 2 much larger and more erratic motion than the linear joint: rms ratio > {LARGER_RMS_RATIO} and a larger kurtosis (more, and larger, spikes)."
+        ),
+    );
+    let Some(t) = &study.time_response else {
+        return c.missing("no time responses");
+    };
+    let ratio = t.slide_bang.rms_g / t.linear.rms_g;
+    let ok = ratio > LARGER_RMS_RATIO && t.slide_bang.kurtosis > t.linear.kurtosis;
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "channel 2 under {}, gap {:.3e} m: linear {:.3} g rms, {:.2} g peak, kurtosis {:.2}; slide-and-bang {:.3} g rms, {:.2} g peak, kurtosis {:.2} (rms ratio {ratio:.2})",
+            t.drive,
+            t.gap_m,
+            t.linear.rms_g,
+            t.linear.peak_g,
+            t.linear.kurtosis,
+            t.slide_bang.rms_g,
+            t.slide_bang.peak_g,
+            t.slide_bang.kurtosis
+        ),
+        Some(
+            "in the model the banging joint does not enlarge channel 2's motion under this drive".into(),
+        ),
+        nums(&[
+            ("linear.rms_g", t.linear.rms_g),
+            ("linear.kurtosis", t.linear.kurtosis),
+            ("slide-bang.rms_g", t.slide_bang.rms_g),
+            ("slide-bang.kurtosis", t.slide_bang.kurtosis),
+            ("rms_ratio", ratio),
+        ]),
+    )
+}
+
+fn f_nl_jumps(study: &Study) -> Finding {
+    let c = Check::new(
+        "nonlinear-joint-tolerance-jumps",
+        "§6.6, §7.1",
+        "With the slide-and-bang joint the controller cannot hold a flat control spectrum: run as the thesis's simulation ran (full level from the first loop, no tolerance aborts), it converges to the reference, jumps out, converges and jumps out again — at least 2 jumps out of tolerance, more than the linear joint under the same protocol.",
+    );
+    let (Some(lr), Some(nr)) = (
+        study.get("baseline").and_then(|s| s.thesis_run.as_ref()),
+        study.get("slide-bang").and_then(|s| s.thesis_run.as_ref()),
+    ) else {
+        return c.missing("no thesis-protocol runs");
+    };
+    let (l, s) = (ToleranceStats::of(lr), ToleranceStats::of(nr));
+    if s.full_level_loops == 0 {
+        return c.done(
+            Verdict::Inconclusive,
+            format!(
+                "the slide-and-bang thesis-protocol run held no loop at full level: {}",
+                nr.reason
+            ),
+            None,
+            BTreeMap::new(),
+        );
+    }
+    let ok = s.first_in.is_some() && s.jumps_out >= 2 && s.jumps_out > l.jumps_out;
+    let (above, below) = match (nr.history.last(), nr.loops.last()) {
+        (Some(h), Some(last)) => {
+            let g = 10f64.powf(last.level_db / 10.0);
+            let a3 = 10f64.powf(0.3);
+            let above = h
+                .control_avg
+                .iter()
+                .zip(&nr.reference_g2hz)
+                .filter(|(c, r)| **c > **r * g * a3)
+                .count();
+            let below = h
+                .control_avg
+                .iter()
+                .zip(&nr.reference_g2hz)
+                .filter(|(c, r)| **c < **r * g / a3)
+                .count();
+            (above, below)
+        }
+        _ => (0, 0),
+    };
+    let grms = nr.loops.last().map_or(f64::NAN, |l| l.control_grms_g);
+    let ref_grms = (nr.reference_g2hz.iter().sum::<f64>()
+        * nr.frequency_hz.first().copied().unwrap_or(f64::NAN))
+    .sqrt();
+    let show = |t: &ToleranceStats| {
+        format!(
+            "{} of {} full-level loops out of tolerance, first in tolerance {}, {} jumps out",
+            t.loops_out,
+            t.full_level_loops,
+            t.first_in
+                .map_or("never".into(), |v| format!("at loop {v}")),
+            t.jumps_out
+        )
+    };
+    let explanation = if s.first_in.is_none() {
+        let side = if below == 0 && above > 0 {
+            format!(
+                "every line outside the band at the end lies above the reference ({above} lines; C^E {grms:.2} Grms against {ref_grms:.2} Grms), consistent with the pin's impacts putting energy on lines the drive does not command, which the per-line update D·R/C cannot take out"
+            )
+        } else {
+            format!("at the end {above} lines lie above +3 dB and {below} below −3 dB")
+        };
+        format!(
+            "in the model the controller never converges at all — worse than in the thesis, where it reached the reference between excursions; {side}"
+        )
+    } else {
+        "once converged the slide-and-bang run stays in tolerance about as well as the linear one"
+            .into()
+    };
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "thesis protocol, {:.0} s at full level: slide-and-bang {}; linear {}; slide-and-bang last loop {grms:.2} Grms (reference {ref_grms:.2} Grms), {above} lines above +3 dB, {below} below −3 dB",
+            study.thesis_protocol_s,
+            show(&s),
+            show(&l)
+        ),
+        Some(explanation),
+        nums(&[
+            ("slide-bang.full_level_loops", s.full_level_loops as f64),
+            ("slide-bang.loops_out", s.loops_out as f64),
+            ("slide-bang.jumps_out", s.jumps_out as f64),
+            ("slide-bang.first_in", s.first_in.map_or(f64::NAN, |v| v as f64)),
+            ("linear.full_level_loops", l.full_level_loops as f64),
+            ("linear.loops_out", l.loops_out as f64),
+            ("linear.jumps_out", l.jumps_out as f64),
+        ]),
+    )
+}
+
+fn f_nl_frf(study: &Study) -> Finding {
+    let c = Check::new(
+        "nonlinear-joint-frf-unchanged",
+        "§6.6",
+        &format!(
+            "Despite the erratic control, the nonlinear joint has little effect on the measured transfer functions: H1 re 8 of slide-and-bang vs linear (thesis protocol, lines more than 25 Hz from a notch with coherence ≥ 0.9 in both) differ by at most {FRF_UNCHANGED_DB} dB rms."
+        ),
+    );
+    let (Some(lin), Some(nl)) = (study.get("baseline"), study.get("slide-bang")) else {
+        return c.missing("no baseline or slide-bang");
+    };
+    let (Some(lr), Some(nr)) = (&lin.thesis_run, &nl.thesis_run) else {
+        return c.missing("no thesis-protocol runs");
+    };
+    if lr.frf.is_empty() || nr.frf.is_empty() {
+        return c.done(
+            Verdict::Inconclusive,
+            "a thesis-protocol run measured no H1 (it did not hold full level long enough)".into(),
+            None,
+            BTreeMap::new(),
+        );
+    }
+    let f = &lr.frf_frequency_hz;
     let mut diffs = vec![];
     let mut worst = (0.0f64, String::new(), 0.0);
-    for ((ch, a), (_, b)) in lin.run.frf.iter().zip(&nl.run.frf) {
+    for ((ch, a), (_, b)) in lr.frf.iter().zip(&nr.frf) {
         if *ch == lin.scenario.control {
             continue;
         }
@@ -1199,83 +2122,142 @@ fn frf_change(lin: &ScenarioResult, nl: &ScenarioResult) -> Finding {
         }
     }
     let n = diffs.len();
-    let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / n.max(1) as f64).sqrt();
+    let total = f.len() * lr.frf.len().saturating_sub(1);
+    if n == 0 {
+        return c.done(
+            Verdict::Inconclusive,
+            format!("no channel-line has coherence ≥ 0.9 in both runs (of {total})"),
+            None,
+            BTreeMap::new(),
+        );
+    }
+    let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
     let mut abs: Vec<f64> = diffs.iter().map(|d| d.abs()).collect();
     abs.sort_by(f64::total_cmp);
-    let p95 = if n == 0 {
-        f64::NAN
-    } else {
-        abs[((0.95 * n as f64) as usize).min(n - 1)]
-    };
-    nums.insert("lines_compared".into(), n as f64);
-    nums.insert("rms_db".into(), rms);
-    nums.insert("p95_abs_db".into(), p95);
-    nums.insert("max_abs_db".into(), worst.0.abs());
-    Finding {
-        id: "nonlinear-joint-frf-unchanged".into(),
-        section: "§6.6".into(),
-        statement: statement.into(),
-        verdict: if n == 0 {
-            Verdict::Inconclusive
-        } else {
-            Verdict::of(rms <= 1.0)
-        },
-        evidence: format!(
-            "measured H1 (re 8) slide-and-bang vs linear over {n} channel-lines more than 25 Hz from a notch with coherence ≥ 0.9 in both: rms difference {rms:.2} dB, 95th percentile {p95:.2} dB, largest {:+.2} dB (channel {} at {:.0} Hz) (holds if rms ≤ 1 dB)",
+    let p95 = abs[((0.95 * n as f64) as usize).min(n - 1)];
+    c.done(
+        Verdict::of(rms <= FRF_UNCHANGED_DB),
+        format!(
+            "{n} of {total} channel-lines compared: rms difference {rms:.2} dB, 95th percentile {p95:.2} dB, largest {:+.2} dB (channel {} at {:.0} Hz)",
             worst.0, worst.1, worst.2
         ),
-        numbers: nums,
-    }
+        Some(
+            "in the model the slipping joint changes the measured transfer functions re 8 by more than that".into(),
+        ),
+        nums(&[
+            ("lines_compared", n as f64),
+            ("rms_db", rms),
+            ("p95_abs_db", p95),
+            ("max_abs_db", worst.0.abs()),
+        ]),
+    )
 }
 
-/// The numbers of a study as JSON (`study.json`): per scenario the first notches, peaks, the
-/// mass node's response and the run's figures; the findings; the experimental comparison.
-/// With `with_wall_times` false the wall times are left out, so two runs compare equal.
+fn f_nl_shutdown(study: &Study) -> Finding {
+    let c = Check::new(
+        "nonlinear-joint-shuts-down",
+        "§6.6, §7.1",
+        "A real controller (update lag, tolerance aborts) would probably be unable to cope with the slide-and-bang joint and the test would shut down: the Table 4.4 run of the slide-and-bang scenario aborts while the linear baseline completes.",
+    );
+    let (Some(b), Some(sb)) = (study.get("baseline"), study.get("slide-bang")) else {
+        return c.missing("no baseline or slide-bang");
+    };
+    let ok = sb.run.status == Status::Aborted && b.run.status == Status::Complete;
+    c.done(
+        Verdict::of(ok),
+        format!(
+            "slide-and-bang (gap {}): {}; linear baseline: {}",
+            sb.run
+                .joint_gap_m
+                .map_or("-".into(), |g| format!("{g:.3e} m")),
+            sb.run.reason,
+            b.run.reason
+        ),
+        Some("the model's controller copes with the joint under the Table 4.4 protocol".into()),
+        nums(&[
+            (
+                "slide-bang.aborted",
+                (sb.run.status == Status::Aborted) as u8 as f64,
+            ),
+            (
+                "baseline.aborted",
+                (b.run.status == Status::Aborted) as u8 as f64,
+            ),
+        ]),
+    )
+}
+
+fn run_json(r: &RunResult, with_wall_times: bool) -> serde_json::Value {
+    use serde_json::json;
+    let last = last_main(r);
+    let t = ToleranceStats::of(r);
+    let mut run = json!({
+        "status": r.status,
+        "reason": r.reason,
+        "loops": r.loops.iter().filter(|l| !l.pretest).count(),
+        "full_level_reached": r.full_level_reached,
+        "loops_to_tolerance": r.loops_to_tolerance,
+        "final_level_db": last.map(|l| l.level_db),
+        "final_drive_rms_g": last.map(|l| l.drive_rms_g),
+        "final_control_grms_g": last.map(|l| l.control_grms_g),
+        "final_error_rms_db": last.map(|l| l.error_rms_db),
+        "final_error_max_db": last.map(|l| l.error_max_db),
+        "full_level_loops": t.full_level_loops,
+        "full_level_loops_out_of_tolerance": t.loops_out,
+        "tolerance_switches": t.switches,
+        "first_in_tolerance": t.first_in,
+        "jumps_out_of_tolerance": t.jumps_out,
+        "joint_gap_m": r.joint_gap_m,
+        "simulated_s": r.simulated_s,
+    });
+    if with_wall_times {
+        run["wall_s"] = json!(r.wall_s);
+    }
+    run
+}
+
+/// The numbers of a study as JSON (`study.json`): per scenario the first notches, peaks, drive
+/// demand, the mass node's response and the runs' figures; the time-response statistics; the
+/// findings; the experimental comparison. With `with_wall_times` false the wall times are left
+/// out, so two runs compare equal.
 pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
     use serde_json::json;
     let mut sc = serde_json::Map::new();
     for s in &study.scenarios {
-        let r = &s.run;
-        let last = r.loops.iter().rev().find(|l| !l.pretest);
-        let (nf, no, ns) = s.out_of_tolerance_at_full_level();
-        let mut run = json!({
-            "status": r.status,
-            "reason": r.reason,
-            "loops": r.loops.iter().filter(|l| !l.pretest).count(),
-            "full_level_reached": r.full_level_reached,
-            "loops_to_tolerance": r.loops_to_tolerance,
-            "final_drive_rms_g": last.map(|l| l.drive_rms_g),
-            "final_error_rms_db": last.map(|l| l.error_rms_db),
-            "final_error_max_db": last.map(|l| l.error_max_db),
-            "full_level_loops": nf,
-            "full_level_loops_out_of_tolerance": no,
-            "tolerance_switches": ns,
-            "joint_gap_m": r.joint_gap_m,
-            "simulated_s": r.simulated_s,
+        let mut v = json!({
+            "description": s.scenario.description,
+            "control": s.scenario.control,
+            "seed": s.seed,
+            "first_notch_hz": s.first_notch_hz,
+            "first_notch_depth_db": s.notches.iter().map(|(k, v)| (k.clone(), v.first().map(|n| n.depth_db))).collect::<BTreeMap<_, _>>(),
+            "notches_hz": s.notches.iter().map(|(k, v)| (k.clone(), v.iter().map(|n| n.frequency_hz).collect::<Vec<_>>())).collect::<BTreeMap<_, _>>(),
+            "peak": s.peak,
+            "drive_demand_peak": s.drive_demand_peak,
+            "mass": s.mass.as_ref().map(|m| json!({
+                "name": m.name, "first_notch_hz": m.first_notch_hz, "peak": m.peak
+            })),
+            "run": run_json(&s.run, with_wall_times),
         });
-        if with_wall_times {
-            run["wall_s"] = json!(r.wall_s);
+        if let Some(t) = &s.thesis_run {
+            v["run_thesis_protocol"] = run_json(t, with_wall_times);
         }
-        sc.insert(
-            s.scenario.name.clone(),
-            json!({
-                "description": s.scenario.description,
-                "control": s.scenario.control,
-                "seed": s.seed,
-                "first_notch_hz": s.first_notch_hz,
-                "peak": s.peak,
-                "mass": s.mass.as_ref().map(|m| json!({
-                    "name": m.name, "first_notch_hz": m.first_notch_hz, "peak": m.peak
-                })),
-                "run": run,
-            }),
-        );
+        sc.insert(s.scenario.name.clone(), v);
     }
+    let tr = study.time_response.as_ref().map(|t| {
+        let st =
+            |x: &TimeTrace| json!({"rms_g": x.rms_g, "peak_g": x.peak_g, "kurtosis": x.kurtosis});
+        json!({
+            "channel": t.channel, "fs_hz": t.fs_hz, "gap_m": t.gap_m, "drive": t.drive,
+            "linear": st(&t.linear), "slide_bang": st(&t.slide_bang),
+        })
+    });
     let mut v = json!({
         "model": study.model_title,
         "seed": study.seed,
         "duration_s": study.duration_s,
+        "thesis_protocol_s": study.thesis_protocol_s,
         "scenarios": sc,
+        "time_response": tr,
         "findings": study.findings,
         "experiment": study.experiment,
     });
