@@ -267,9 +267,9 @@ impl Eom {
     }
 }
 
-/// out = A·z for column-major A (`np` rows per column), as axpys over the columns. For up to
+/// out = A·z for column-major A (`np` rows per column), through [`dense_matvec`]. For up to
 /// eight SIMD vectors of rows the accumulators are a fixed-size array that stays in registers
-/// (two sets, even and odd columns, added at the end); larger systems accumulate in `out`.
+/// (two sets, even and odd columns, added at the end).
 struct DenseMatVec<'a> {
     a: &'a [f64],
     np: usize,
@@ -315,28 +315,56 @@ impl pulp::WithSimd for DenseMatVec<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let np = self.np;
         let (out, _) = S::as_mut_simd_f64s(self.out);
-        let (a, z) = (self.a, self.z);
-        match out.len() {
-            1 => matvec_fixed::<S, 1>(simd, a, np, z, out),
-            2 => matvec_fixed::<S, 2>(simd, a, np, z, out),
-            3 => matvec_fixed::<S, 3>(simd, a, np, z, out),
-            4 => matvec_fixed::<S, 4>(simd, a, np, z, out),
-            5 => matvec_fixed::<S, 5>(simd, a, np, z, out),
-            6 => matvec_fixed::<S, 6>(simd, a, np, z, out),
-            7 => matvec_fixed::<S, 7>(simd, a, np, z, out),
-            8 => matvec_fixed::<S, 8>(simd, a, np, z, out),
-            _ => {
-                let zero = simd.splat_f64s(0.0);
-                out.iter_mut().for_each(|v| *v = zero);
-                for (j, &zj) in z.iter().enumerate() {
-                    let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
-                    let s = simd.splat_f64s(zj);
-                    for (o, &cv) in out.iter_mut().zip(c) {
-                        *o = simd.mul_add_e_f64s(cv, s, *o);
-                    }
+        dense_matvec(simd, self.a, self.np, self.z, out);
+    }
+}
+
+/// out = A·z for column-major A with `np` rows per column (np a multiple of 4; `out` holds
+/// np/lanes vectors). Each element sums its even columns and its odd columns in column order
+/// and then adds the two, whatever the instruction set or the caller's blocking, so a given CPU
+/// always gives the same bits.
+#[inline(always)]
+pub(crate) fn dense_matvec<S: pulp::Simd>(
+    simd: S,
+    a: &[f64],
+    np: usize,
+    z: &[f64],
+    out: &mut [S::f64s],
+) {
+    match out.len() {
+        1 => matvec_fixed::<S, 1>(simd, a, np, z, out),
+        2 => matvec_fixed::<S, 2>(simd, a, np, z, out),
+        3 => matvec_fixed::<S, 3>(simd, a, np, z, out),
+        4 => matvec_fixed::<S, 4>(simd, a, np, z, out),
+        5 => matvec_fixed::<S, 5>(simd, a, np, z, out),
+        6 => matvec_fixed::<S, 6>(simd, a, np, z, out),
+        7 => matvec_fixed::<S, 7>(simd, a, np, z, out),
+        8 => matvec_fixed::<S, 8>(simd, a, np, z, out),
+        _ => {
+            let zero = simd.splat_f64s(0.0);
+            let mut odd = vec![zero; out.len()];
+            out.iter_mut().for_each(|v| *v = zero);
+            for (pair, zz) in a.chunks_exact(2 * np).zip(z.chunks_exact(2)) {
+                let (c0, c1) = pair.split_at(np);
+                let (c0, _) = S::as_simd_f64s(c0);
+                let (c1, _) = S::as_simd_f64s(c1);
+                let (s0, s1) = (simd.splat_f64s(zz[0]), simd.splat_f64s(zz[1]));
+                for (((e, o), &a0), &a1) in out.iter_mut().zip(odd.iter_mut()).zip(c0).zip(c1) {
+                    *e = simd.mul_add_e_f64s(a0, s0, *e);
+                    *o = simd.mul_add_e_f64s(a1, s1, *o);
                 }
+            }
+            if z.len() % 2 == 1 {
+                let j = z.len() - 1;
+                let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+                let s0 = simd.splat_f64s(z[j]);
+                for (e, &a0) in out.iter_mut().zip(c) {
+                    *e = simd.mul_add_e_f64s(a0, s0, *e);
+                }
+            }
+            for (e, o) in out.iter_mut().zip(&odd) {
+                *e = simd.add_f64s(*e, *o);
             }
         }
     }

@@ -11,7 +11,6 @@
 //! requested nodes, from structure-of-arrays buffers without per-sample allocation.
 
 use faer::linalg::solvers::DenseSolveCore;
-use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Mat, c64};
 
 use super::drive::Base;
@@ -31,12 +30,10 @@ enum Add {
 /// tail.
 const PAD: usize = 4;
 
-/// From this many output rows on, [`ExactPlant::advance`] computes the rows of a block of
-/// samples as one matrix product instead of a dot product per row and sample (measured: about
-/// 4× faster for the default's 20 rows; the per-sample path is its slow twin in the tests).
-const GEMM_MIN_ROWS: usize = 6;
-/// Samples per block of the matrix-product path.
-const GEMM_BLOCK: usize = 512;
+/// From this many output rows on, [`ExactPlant::advance`] computes all rows of a sample as one
+/// matrix-vector product vectorized over the rows instead of a dot product per row (the
+/// per-row path is its slow twin in the tests).
+const MATVEC_MIN_ROWS: usize = 6;
 
 /// The exact-discretization plant.
 #[derive(Debug, Clone)]
@@ -59,12 +56,14 @@ pub struct ExactPlant {
     add: Vec<Add>,
     /// Padded mode count.
     mp: usize,
-    /// [Re c; −Im c] per row as a (2·mp × rows) matrix, for the matrix-product path.
-    cmat: Mat<f64>,
-    /// Scratch of the matrix-product path: states and base terms of a block.
+    /// [Re c; −Im c]ᵀ column-major: column i holds coefficient i of every row, padded with
+    /// zeros to `rows_pad` rows (the matrix-vector path).
+    cmat_t: Vec<f64>,
+    rows_pad: usize,
+    /// Scratch of the matrix-vector path: [Re p; Im p] and the rows.
     scratch_p: Vec<f64>,
-    scratch_b: Vec<[f64; 3]>,
-    /// Force the per-sample path (the slow twin of the matrix-product path; tests only).
+    scratch_y: Vec<f64>,
+    /// Force the per-sample path (the slow twin of the matrix-vector path; tests only).
     pub per_sample_rows: bool,
     n_out: usize,
     want_v: bool,
@@ -257,10 +256,14 @@ impl ExactPlant {
             acc * lam[j]
         };
         make(&force, eom.m_driven, Add::None);
-        let cmat = Mat::from_fn(2 * mp, adds.len(), |i, r| {
+        let rows_pad = adds.len().div_ceil(PAD) * PAD;
+        let mut cmat_t = vec![0.0; 2 * mp * rows_pad];
+        for r in 0..adds.len() {
             let row = &c[2 * r * mp..2 * (r + 1) * mp];
-            if i < mp { row[i] } else { -row[i] }
-        });
+            for i in 0..2 * mp {
+                cmat_t[i * rows_pad + r] = if i < mp { row[i] } else { -row[i] };
+            }
+        }
         Ok(ExactPlant {
             p_re: vec![0.0; mp],
             p_im: vec![0.0; mp],
@@ -272,9 +275,10 @@ impl ExactPlant {
             g1_im: padded(g1_im),
             c,
             d,
-            cmat,
-            scratch_p: Vec::new(),
-            scratch_b: Vec::new(),
+            cmat_t,
+            rows_pad,
+            scratch_p: vec![0.0; 2 * mp],
+            scratch_y: vec![0.0; rows_pad],
             per_sample_rows: false,
             add: adds,
             mp,
@@ -298,15 +302,15 @@ struct Stream<'a, 'b> {
     plant: &'a mut ExactPlant,
     drive: &'a [f64],
     dest: &'a mut [&'b mut [f64]],
-    /// Instead of the rows: store each sample's state [Re p; Im p] (2·mp values per sample)
-    /// and its base terms [a, v_d, x_d], for [`ExactPlant::advance`]'s matrix product.
-    states: Option<(&'a mut [f64], &'a mut [[f64; 3]])>,
+    /// `Some`: every row of a sample by one matrix-vector product over the rows (see
+    /// [`ExactPlant::advance`]); `None`: a dot product per row.
+    states: Option<()>,
 }
 
 impl pulp::WithSimd for Stream<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(mut self, simd: S) {
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
         let pl = self.plant;
         let mp = pl.mp;
         let (fr, _) = S::as_simd_f64s(&pl.phi_re);
@@ -338,13 +342,23 @@ impl pulp::WithSimd for Stream<'_, '_> {
             }
             pl.base.push(u);
             let (vd, xd) = (pl.base.vd, pl.base.xd);
-            if let Some((ps, bs)) = &mut self.states {
-                let (sr, si) = ps[2 * k * mp..2 * (k + 1) * mp].split_at_mut(mp);
-                let (sr, _) = S::as_mut_simd_f64s(sr);
-                let (si, _) = S::as_mut_simd_f64s(si);
-                sr.copy_from_slice(pr);
-                si.copy_from_slice(pi);
-                bs[k] = [u, vd, xd];
+            if self.states.is_some() {
+                let zs = &mut pl.scratch_p[..2 * mp];
+                let (zr, zi) = zs.split_at_mut(mp);
+                S::as_mut_simd_f64s(zr).0.copy_from_slice(pr);
+                S::as_mut_simd_f64s(zi).0.copy_from_slice(pi);
+                let ys = &mut pl.scratch_y[..];
+                let (yv, _) = S::as_mut_simd_f64s(ys);
+                super::eom::dense_matvec(simd, &pl.cmat_t, pl.rows_pad, zs, yv);
+                for (r, row) in self.dest.iter_mut().enumerate() {
+                    row[k] = pl.d[r] * u
+                        + ys[r]
+                        + match pl.add[r] {
+                            Add::None => 0.0,
+                            Add::BaseVelocity => vd,
+                            Add::BaseDisplacement => xd,
+                        };
+                }
                 continue;
             }
             for (r, row) in self.dest.iter_mut().enumerate() {
@@ -400,7 +414,7 @@ impl Plant for ExactPlant {
         let r = grow(&mut out.force);
         dest.push(&mut out.force[r]);
         debug_assert_eq!(dest.len(), self.d.len());
-        if dest.len() < GEMM_MIN_ROWS || self.per_sample_rows {
+        if dest.len() < MATVEC_MIN_ROWS || self.per_sample_rows {
             pulp::Arch::new().dispatch(Stream {
                 plant: self,
                 drive,
@@ -409,49 +423,14 @@ impl Plant for ExactPlant {
             });
             return Ok(());
         }
-        // Many rows: the states of a block of samples, then all rows at once as one matrix
-        // product Y = Pᵀ·[Re c; −Im c] (faer, sequential), plus the feedthrough and base terms.
-        let (mp2, rows) = (2 * self.mp, dest.len());
-        let mut ps = std::mem::take(&mut self.scratch_p);
-        let mut bs = std::mem::take(&mut self.scratch_b);
-        let mut y = Mat::<f64>::zeros(GEMM_BLOCK, rows);
-        for (b, blk) in drive.chunks(GEMM_BLOCK).enumerate() {
-            let l = blk.len();
-            ps.resize(mp2 * l, 0.0);
-            bs.resize(l, [0.0; 3]);
-            pulp::Arch::new().dispatch(Stream {
-                plant: self,
-                drive: blk,
-                dest: &mut [],
-                states: Some((&mut ps[..mp2 * l], &mut bs[..l])),
-            });
-            let p = faer::MatRef::from_column_major_slice(&ps[..mp2 * l], mp2, l);
-            let mut yb = y.as_mut().subrows_mut(0, l);
-            faer::linalg::matmul::matmul(
-                yb.rb_mut(),
-                faer::Accum::Replace,
-                p.transpose(),
-                self.cmat.as_ref(),
-                1.0,
-                faer::Par::Seq,
-            );
-            let k0 = b * GEMM_BLOCK;
-            for (r, row) in dest.iter_mut().enumerate() {
-                let (d, add) = (self.d[r], self.add[r]);
-                let col = yb.rb().col(r);
-                for (j, base) in bs[..l].iter().enumerate() {
-                    row[k0 + j] = d * base[0]
-                        + col[j]
-                        + match add {
-                            Add::None => 0.0,
-                            Add::BaseVelocity => base[1],
-                            Add::BaseDisplacement => base[2],
-                        };
-                }
-            }
-        }
-        self.scratch_p = ps;
-        self.scratch_b = bs;
+        // Many rows: all rows of a sample at once, as the matrix-vector product
+        // [Re c; −Im c]ᵀ·[Re p; Im p] vectorized over the rows.
+        pulp::Arch::new().dispatch(Stream {
+            plant: self,
+            drive,
+            dest: &mut dest,
+            states: Some(()),
+        });
         Ok(())
     }
     fn time(&self) -> f64 {
@@ -483,11 +462,11 @@ mod tests {
     use crate::model::Model;
     use crate::sim::{SimOptions, drive};
 
-    /// The matrix-product path equals its slow twin, the per-sample dot products, for every
+    /// The matrix-vector path equals its slow twin, the per-sample dot products, for every
     /// row (accelerations, velocities, displacements, force) across block and call boundaries.
     /// Tolerance 1e-12 of each row's rms: the two sum the same products in different orders.
     #[test]
-    fn matrix_product_rows_equal_per_sample_rows() {
+    fn matrix_vector_rows_equal_per_sample_rows() {
         let m = Model::los_alamos();
         let opts = SimOptions {
             outputs: m.channels.iter().map(|c| c.node).collect(),
