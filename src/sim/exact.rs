@@ -292,22 +292,38 @@ impl ExactPlant {
     }
 }
 
+/// Which output path [`Stream`] compiles.
+trait Rows {
+    const MANY: bool;
+}
+/// A dot product per row.
+struct PerRow;
+/// One matrix-vector product over all rows.
+struct AllRows;
+impl Rows for PerRow {
+    const MANY: bool = false;
+}
+impl Rows for AllRows {
+    const MANY: bool = true;
+}
+
 /// The streaming loop as a [`pulp::WithSimd`] operation, monomorphized per instruction set and
 /// run inside pulp's `#[target_feature]` function. Per sample: the modal update
 /// p ← e^{λh} p + γ a_prev (or the rest state p = −g1 a₀ at the first sample), then every output
 /// row y = d·a + Re(cᵀp) + base term, written at `dest[row][k]`. The lanes are independent modes;
 /// each row's dot product is reduced by the instruction set's fixed reduction, so a given CPU
 /// always gives the same bits.
-struct Stream<'a, 'b> {
+struct Stream<'a, 'b, M: Rows> {
     plant: &'a mut ExactPlant,
     drive: &'a [f64],
     dest: &'a mut [&'b mut [f64]],
-    /// `Some`: every row of a sample by one matrix-vector product over the rows (see
-    /// [`ExactPlant::advance`]); `None`: a dot product per row.
-    states: Option<()>,
+    /// Every row of a sample by one matrix-vector product over the rows (see
+    /// [`ExactPlant::advance`]) instead of a dot product per row. A type parameter so that each
+    /// path is compiled on its own.
+    _many: std::marker::PhantomData<M>,
 }
 
-impl pulp::WithSimd for Stream<'_, '_> {
+impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
@@ -342,7 +358,7 @@ impl pulp::WithSimd for Stream<'_, '_> {
             }
             pl.base.push(u);
             let (vd, xd) = (pl.base.vd, pl.base.xd);
-            if self.states.is_some() {
+            if M::MANY {
                 let zs = &mut pl.scratch_p[..2 * mp];
                 let (zr, zi) = zs.split_at_mut(mp);
                 S::as_mut_simd_f64s(zr).0.copy_from_slice(pr);
@@ -419,7 +435,7 @@ impl Plant for ExactPlant {
                 plant: self,
                 drive,
                 dest: &mut dest,
-                states: None,
+                _many: std::marker::PhantomData::<PerRow>,
             });
             return Ok(());
         }
@@ -429,7 +445,7 @@ impl Plant for ExactPlant {
             plant: self,
             drive,
             dest: &mut dest,
-            states: Some(()),
+            _many: std::marker::PhantomData::<AllRows>,
         });
         Ok(())
     }
