@@ -561,6 +561,15 @@ impl Study {
     pub fn get(&self, name: &str) -> Option<&ScenarioResult> {
         self.scenarios.iter().find(|s| s.scenario.name == name)
     }
+
+    /// Several scenarios by name, or `None` if any is missing.
+    pub fn get_all<const N: usize>(&self, names: [&str; N]) -> Option<[&ScenarioResult; N]> {
+        let mut out = [None; N];
+        for (o, n) in out.iter_mut().zip(names) {
+            *o = Some(self.get(n)?);
+        }
+        Some(out.map(|o| o.expect("filled above")))
+    }
 }
 
 /// The thesis simulation's test protocol (§5.4.3): the control loop runs at full level from the
@@ -1344,7 +1353,7 @@ fn f_control_5_slower(study: &Study) -> Finding {
             100.0 * (SLOWER_FACTOR - 1.0)
         ),
     );
-    let (Some(b), Some(c5)) = (study.get("baseline"), study.get("control-5")) else {
+    let Some([b, c5]) = study.get_all(["baseline", "control-5"]) else {
         return c.missing("no baseline or control-5");
     };
     let lt = |s: &ScenarioResult| s.run.loops_to_tolerance;
@@ -1818,11 +1827,7 @@ fn f_pin_table(study: &Study) -> Finding {
             "Pin-joint springs at 80 % and 120 % make little difference to channels 1–9, E and F: their first notches move by at most {UNCHANGED_PCT} %."
         ),
     );
-    let (Some(b), Some(p8), Some(p12)) = (
-        study.get("baseline"),
-        study.get("pin-80"),
-        study.get("pin-120"),
-    ) else {
+    let Some([b, p8, p12]) = study.get_all(["baseline", "pin-80", "pin-120"]) else {
         return c.missing("no baseline or pin scenarios");
     };
     let chs: Vec<&str> = TABLE
@@ -1871,11 +1876,7 @@ fn f_pin_moves(study: &Study) -> Finding {
             "In the shaker and fixture (A, B, G, H, C, D) the weaker joint (80 %) lowers and the stiffer joint (120 %) raises the first notch, each by more than {UNCHANGED_PCT} %."
         ),
     );
-    let (Some(b), Some(p8), Some(p12)) = (
-        study.get("baseline"),
-        study.get("pin-80"),
-        study.get("pin-120"),
-    ) else {
+    let Some([b, p8, p12]) = study.get_all(["baseline", "pin-80", "pin-120"]) else {
         return c.missing("no baseline or pin scenarios");
     };
     let moved: Vec<(&str, f64, f64)> = SHAKER_SIDE
@@ -2081,7 +2082,7 @@ fn f_nl_frf(study: &Study) -> Finding {
             "Despite the erratic control, the nonlinear joint has little effect on the measured transfer functions: H1 re 8 of slide-and-bang vs linear (thesis protocol, lines more than 25 Hz from a notch with coherence ≥ 0.9 in both) differ by at most {FRF_UNCHANGED_DB} dB rms."
         ),
     );
-    let (Some(lin), Some(nl)) = (study.get("baseline"), study.get("slide-bang")) else {
+    let Some([lin, nl]) = study.get_all(["baseline", "slide-bang"]) else {
         return c.missing("no baseline or slide-bang");
     };
     let (Some(lr), Some(nr)) = (&lin.thesis_run, &nl.thesis_run) else {
@@ -2159,7 +2160,7 @@ fn f_nl_shutdown(study: &Study) -> Finding {
         "§6.6, §7.1",
         "A real controller (update lag, tolerance aborts) would probably be unable to cope with the slide-and-bang joint and the test would shut down: the Table 4.4 run of the slide-and-bang scenario aborts while the linear baseline completes.",
     );
-    let (Some(b), Some(sb)) = (study.get("baseline"), study.get("slide-bang")) else {
+    let Some([b, sb]) = study.get_all(["baseline", "slide-bang"]) else {
         return c.missing("no baseline or slide-bang");
     };
     let ok = sb.run.status == Status::Aborted && b.run.status == Status::Complete;
