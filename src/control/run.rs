@@ -213,7 +213,7 @@ struct Chain {
     /// Oversampling factor of the plant.
     r: usize,
     /// Anti-alias filters, one per plant output (accelerations, then force).
-    aa: Vec<SosFilter>,
+    aa: SosBank,
     /// Decimated, anti-alias-filtered outputs at fs: accelerations then force.
     dec: Vec<Vec<f64>>,
     /// Welch at the plant rate (drive spectrum).
@@ -272,7 +272,7 @@ impl Chain {
         }
         self.out.clear();
         self.plant.advance(drive, &mut self.out)?;
-        decimate(&mut self.aa, &self.out, self.r, &mut self.dec);
+        decimate(&mut self.aa, &mut self.out, self.r, &mut self.dec);
         Ok(())
     }
 
@@ -293,19 +293,15 @@ impl Chain {
     }
 }
 
-/// Anti-alias filter every acceleration of `out` and keep every r-th sample (the force is used
-/// only at the plant rate, for its rms).
-fn decimate(aa: &mut [SosFilter], out: &SimOutput, r: usize, dec: &mut Vec<Vec<f64>>) {
+/// Anti-alias filter every acceleration of `out` in place and keep every r-th sample in `dec`
+/// (the force is used only at the plant rate, for its rms).
+fn decimate(aa: &mut SosBank, out: &mut SimOutput, r: usize, dec: &mut Vec<Vec<f64>>) {
+    let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
+    aa.process_in_place(&mut views);
     dec.resize(out.accel.len(), Vec::new());
-    for ((f, x), d) in aa.iter_mut().zip(&out.accel).zip(dec.iter_mut()) {
+    for (d, x) in dec.iter_mut().zip(&out.accel) {
         d.clear();
-        d.extend_from_slice(x);
-        f.process_in_place(d);
-        let m = d.len().div_ceil(r);
-        for i in 0..m {
-            d[i] = d[i * r];
-        }
-        d.truncate(m);
+        d.extend(x.iter().step_by(r));
     }
 }
 
@@ -414,7 +410,7 @@ pub fn run_test(
         n,
         lines,
         r,
-        aa: (0..control.len()).map(|_| SosFilter::new(&aa)).collect(),
+        aa: SosBank::new(&aa, control.len()),
         dec: Vec::new(),
         welch_sim,
         scratch_sim: vec![0.0; n * r / 2 + 1],
@@ -613,10 +609,10 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
-            let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
-            bank.process_in_place(&mut views);
-            for (a, x) in acc.iter_mut().zip(&out.accel) {
-                a.extend(x.iter().step_by(2 * r));
+            let mut dec = Vec::new();
+            decimate(bank, out, 2 * r, &mut dec);
+            for (a, d) in acc.iter_mut().zip(dec) {
+                a.extend(d);
             }
         }
         let c = control_psd(&mut chain);
