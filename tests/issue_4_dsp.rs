@@ -653,25 +653,29 @@ fn psd_on_fft_grid_interpolates_linearly_and_is_zero_outside() {
 #[test]
 fn sos_bank_equals_one_filter_per_channel() {
     use slipsim::dsp::{BandType, SosBank, SosFilter, butter};
-    let sos = butter(8, BandType::Lowpass(2400.0), 20480.0).unwrap();
-    let channels = 7;
-    let series: Vec<Vec<f64>> = (0..channels)
-        .map(|c| {
-            (0..3000)
-                .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64)
-                .collect()
-        })
-        .collect();
-    let mut bank = SosBank::new(&sos, channels);
-    let mut singles: Vec<SosFilter> = (0..channels).map(|_| SosFilter::new(&sos)).collect();
-    let (mut got, mut want) = (series.clone(), series.clone());
-    for (a, b) in [(0, 1000), (1000, 1001), (1001, 3000)] {
-        let mut views: Vec<&mut [f64]> = got.iter_mut().map(|x| &mut x[a..b]).collect();
-        bank.process_in_place(&mut views);
-        for (f, x) in singles.iter_mut().zip(want.iter_mut()) {
-            f.process_in_place(&mut x[a..b]);
+    // One channel, channels inside one SIMD vector, and channels across vectors with padding;
+    // one, four and five sections (a partial group of sections after a full one). Blocks cross
+    // the bank's interleaving blocks (128 samples).
+    for (order, channels) in [(2, 1), (8, 7), (10, 17)] {
+        let sos = butter(order, BandType::Lowpass(2400.0), 20480.0).unwrap();
+        let series: Vec<Vec<f64>> = (0..channels)
+            .map(|c| {
+                (0..3000)
+                    .map(|k| ((k * (c + 3)) as f64 * 0.37).sin() + 0.1 * c as f64)
+                    .collect()
+            })
+            .collect();
+        let mut bank = SosBank::new(&sos, channels);
+        let mut singles: Vec<SosFilter> = (0..channels).map(|_| SosFilter::new(&sos)).collect();
+        let (mut got, mut want) = (series.clone(), series.clone());
+        for (a, b) in [(0, 1000), (1000, 1001), (1001, 3000)] {
+            let mut views: Vec<&mut [f64]> = got.iter_mut().map(|x| &mut x[a..b]).collect();
+            bank.process_in_place(&mut views);
+            for (f, x) in singles.iter_mut().zip(want.iter_mut()) {
+                f.process_in_place(&mut x[a..b]);
+            }
         }
+        assert_eq!(got, want, "order {order}, {channels} channels");
+        assert_ne!(got, series, "the filter did something");
     }
-    assert_eq!(got, want);
-    assert_ne!(got, series, "the filter did something");
 }

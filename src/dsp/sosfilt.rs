@@ -78,17 +78,29 @@ impl SosFilter {
 
 /// One cascade of second-order sections applied to many channels at once, each with its own
 /// state: the channels are interleaved so that every section's update runs across channels in
-/// SIMD lanes (AVX2 where the CPU has it). Channel c's output equals
+/// SIMD lanes (AVX2 or AVX-512 where the CPU has it). Channel c's output equals
 /// `SosFilter::new(sos).process(x_c)` fed the same blocks, to the bit (the same operations per
 /// channel; the fused multiply-add is not used).
+///
+/// The series are interleaved in blocks of [`BANK_BLOCK`] samples (a block stays in the L1
+/// cache), and each vector of channels runs through up to four sections with their state in
+/// registers, sample-major, as [`SosFilter::process_in_place`] does for one channel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SosBank {
     sos: Vec<[f64; 6]>,
     channels: usize,
-    /// State per section: z0 of every channel, then z1 of every channel.
+    /// Channels padded to a multiple of [`BANK_LANES`] (the padding channels filter zeros).
+    cp: usize,
+    /// State per section: z0 of every (padded) channel, then z1 of every channel.
     state: Vec<Vec<f64>>,
     scratch: Vec<f64>,
 }
+
+/// Samples per interleaved block of [`SosBank`].
+const BANK_BLOCK: usize = 128;
+/// The widest SIMD vector pulp dispatches to, in f64 lanes (AVX-512); every narrower width
+/// divides it.
+const BANK_LANES: usize = 8;
 
 impl SosBank {
     /// `channels` filters at rest.
@@ -100,11 +112,13 @@ impl SosBank {
             sos.iter().all(|s| s[3] == 1.0),
             "second-order sections must have a0 = 1"
         );
+        let cp = channels.div_ceil(BANK_LANES).max(1) * BANK_LANES;
         SosBank {
             sos: sos.to_vec(),
             channels,
-            state: vec![vec![0.0; 2 * channels]; sos.len()],
-            scratch: Vec::new(),
+            cp,
+            state: vec![vec![0.0; 2 * cp]; sos.len()],
+            scratch: vec![0.0; BANK_BLOCK * cp],
         }
     }
 
@@ -113,59 +127,101 @@ impl SosBank {
     /// # Panics
     /// If the number or the lengths of the series do not match.
     pub fn process_in_place(&mut self, xs: &mut [&mut [f64]]) {
-        let c = self.channels;
+        let (c, cp) = (self.channels, self.cp);
         assert_eq!(xs.len(), c, "one series per channel");
         let len = xs.first().map_or(0, |x| x.len());
         assert!(xs.iter().all(|x| x.len() == len), "series of equal length");
         let mut buf = std::mem::take(&mut self.scratch);
-        buf.clear();
-        buf.resize(len * c, 0.0);
-        for (ch, x) in xs.iter().enumerate() {
-            for (k, v) in x.iter().enumerate() {
-                buf[k * c + ch] = *v;
+        let mut k0 = 0;
+        while k0 < len {
+            let k1 = (k0 + BANK_BLOCK).min(len);
+            let blk = &mut buf[..(k1 - k0) * cp];
+            for (ch, x) in xs.iter().enumerate() {
+                for (frame, v) in blk.chunks_exact_mut(cp).zip(&x[k0..k1]) {
+                    frame[ch] = *v;
+                }
             }
-        }
-        pulp::Arch::new().dispatch(BankRun {
-            sos: &self.sos,
-            state: &mut self.state,
-            buf: &mut buf,
-            c,
-        });
-        for (ch, x) in xs.iter_mut().enumerate() {
-            for (k, v) in x.iter_mut().enumerate() {
-                *v = buf[k * c + ch];
+            pulp::Arch::new().dispatch(BankRun {
+                sos: &self.sos,
+                state: &mut self.state,
+                buf: blk,
+                cp,
+            });
+            for (ch, x) in xs.iter_mut().enumerate() {
+                for (frame, v) in blk.chunks_exact(cp).zip(&mut x[k0..k1]) {
+                    *v = frame[ch];
+                }
             }
+            k0 = k1;
         }
         self.scratch = buf;
     }
 }
 
-/// The sample-major, channel-inner loop of [`SosBank::process_in_place`].
+/// The sample-major loops of [`SosBank::process_in_place`] over one interleaved block.
 struct BankRun<'a> {
     sos: &'a [[f64; 6]],
     state: &'a mut [Vec<f64>],
     buf: &'a mut [f64],
-    c: usize,
+    cp: usize,
 }
 
 impl pulp::WithSimd for BankRun<'_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        let c = self.c;
-        for frame in self.buf.chunks_exact_mut(c) {
-            for (s, z) in self.sos.iter().zip(self.state.iter_mut()) {
-                let [b0, b1, b2, _, a1, a2] = *s;
-                let (z0, z1) = z.split_at_mut(c);
-                for ((v, z0), z1) in frame.iter_mut().zip(z0).zip(z1) {
-                    let xin = *v;
-                    let y = b0 * xin + *z0;
-                    *z0 = b1 * xin - a1 * y + *z1;
-                    *z1 = b2 * xin - a2 * y;
-                    *v = y;
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+        let cp = self.cp;
+        for g in (0..cp).step_by(lanes) {
+            for (sos, state) in self.sos.chunks(GROUP).zip(self.state.chunks_mut(GROUP)) {
+                match sos.len() {
+                    1 => bank_group::<S, 1>(simd, sos, state, self.buf, cp, g),
+                    2 => bank_group::<S, 2>(simd, sos, state, self.buf, cp, g),
+                    3 => bank_group::<S, 3>(simd, sos, state, self.buf, cp, g),
+                    _ => bank_group::<S, GROUP>(simd, sos, state, self.buf, cp, g),
                 }
             }
         }
+    }
+}
+
+/// `K` sections over the vector of channels starting at `g` in every frame of `buf` (frames of
+/// `cp` channels), with the state in registers: the arithmetic of [`filter_group`], lane-wise.
+#[inline(always)]
+fn bank_group<S: pulp::Simd, const K: usize>(
+    simd: S,
+    sos: &[[f64; 6]],
+    state: &mut [Vec<f64>],
+    buf: &mut [f64],
+    cp: usize,
+    g: usize,
+) {
+    let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+    let c: [[S::f64s; 6]; K] = std::array::from_fn(|j| sos[j].map(|v| simd.splat_f64s(v)));
+    let load = |x: &[f64]| S::as_simd_f64s(&x[..lanes]).0[0];
+    let mut z: [[S::f64s; 2]; K] = std::array::from_fn(|j| {
+        let (z0, z1) = state[j].split_at(cp);
+        [load(&z0[g..]), load(&z1[g..])]
+    });
+    for frame in buf.chunks_exact_mut(cp) {
+        let v = &mut S::as_mut_simd_f64s(&mut frame[g..g + lanes]).0[0];
+        let mut xin = *v;
+        for j in 0..K {
+            let [b0, b1, b2, _, a1, a2] = c[j];
+            let y = simd.add_f64s(simd.mul_f64s(b0, xin), z[j][0]);
+            z[j][0] = simd.add_f64s(
+                simd.sub_f64s(simd.mul_f64s(b1, xin), simd.mul_f64s(a1, y)),
+                z[j][1],
+            );
+            z[j][1] = simd.sub_f64s(simd.mul_f64s(b2, xin), simd.mul_f64s(a2, y));
+            xin = y;
+        }
+        *v = xin;
+    }
+    for (j, zj) in z.iter().enumerate() {
+        let (z0, z1) = state[j].split_at_mut(cp);
+        S::as_mut_simd_f64s(&mut z0[g..g + lanes]).0[0] = zj[0];
+        S::as_mut_simd_f64s(&mut z1[g..g + lanes]).0[0] = zj[1];
     }
 }
 

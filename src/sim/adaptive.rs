@@ -27,10 +27,10 @@ const EVENT_EPS: f64 = 1e-9;
 /// Shortest step to an event, as a fraction of the step it was found in.
 const EVENT_MIN_FRACTION: f64 = 1e-6;
 
-/// Everything a step needs besides the stepper's own buffers.
-pub struct Ctx<'a> {
-    /// Equations of motion.
-    pub eom: &'a Eom,
+/// The drive across one sample interval: u(τ) = u0 + slope·τ, with the driven nodes' velocity
+/// and displacement at its start.
+#[derive(Debug, Clone, Copy)]
+pub struct Interval {
     /// Drive at the start of the sample interval, m/s².
     pub u0: f64,
     /// Drive slope across the interval, m/s³.
@@ -39,12 +39,38 @@ pub struct Ctx<'a> {
     pub vd0: f64,
     /// Driven-node displacement at the interval start, m.
     pub xd0: f64,
-    /// Joint regions (frozen for the step).
-    pub regions: &'a [i8],
-    /// Absolute tolerance per state component.
-    pub atol: &'a [f64],
+}
+
+/// Error tolerances: `atol_y` (m) on every relative displacement, `atol_v` (m/s) on every
+/// relative velocity, and `rtol`.
+#[derive(Debug, Clone, Copy)]
+pub struct Tol {
+    /// Absolute tolerance of the displacement components, m.
+    pub atol_y: f64,
+    /// Absolute tolerance of the velocity components, m/s.
+    pub atol_v: f64,
     /// Relative tolerance.
     pub rtol: f64,
+}
+
+impl Tol {
+    /// Absolute tolerance of state component `i` of a state of `n` components.
+    #[inline(always)]
+    pub fn atol(&self, i: usize, n: usize) -> f64 {
+        if i < n / 2 { self.atol_y } else { self.atol_v }
+    }
+}
+
+/// Everything a step needs besides the stepper's own buffers.
+pub struct Ctx<'a> {
+    /// Equations of motion.
+    pub eom: &'a Eom,
+    /// Joint regions (frozen for the step).
+    pub regions: &'a [i8],
+    /// The drive across the current sample interval.
+    pub iv: Interval,
+    /// Tolerances.
+    pub tol: Tol,
 }
 
 impl Ctx<'_> {
@@ -52,23 +78,32 @@ impl Ctx<'_> {
     #[inline(always)]
     pub fn f(&self, tau: f64, z: &[f64], dz: &mut [f64]) {
         self.eom
-            .rhs(z, self.u0 + self.slope * tau, self.regions, dz)
+            .rhs(z, self.iv.u0 + self.iv.slope * tau, self.regions, dz)
     }
 
     /// Driven-node (acceleration, velocity, displacement) at local time `tau`.
     #[inline]
     pub fn base(&self, tau: f64) -> (f64, f64, f64) {
-        let (u0, s) = (self.u0, self.slope);
+        let Interval {
+            u0,
+            slope: s,
+            vd0,
+            xd0,
+        } = self.iv;
         (
             u0 + s * tau,
-            self.vd0 + tau * (u0 + 0.5 * s * tau),
-            self.xd0 + tau * (self.vd0 + tau * (0.5 * u0 + s * tau / 6.0)),
+            vd0 + tau * (u0 + 0.5 * s * tau),
+            xd0 + tau * (vd0 + tau * (0.5 * u0 + s * tau / 6.0)),
         )
     }
 }
 
 /// One-step method with error estimate and dense output.
 pub trait Stepper {
+    /// Split what is left of a sample interval into equal steps no longer than the proposal
+    /// (true), or take the proposal and clip the last step to the interval's end (false, the
+    /// thesis's `odeint`).
+    const EQUAL_STEPS: bool;
     /// Try a step of `h` from (`tau`, `z`) with ż(`tau`) = `f0`; keep the result internally and
     /// return the scaled error (≤ 1: acceptable). `first` is true for the first try of a step.
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64;
@@ -91,8 +126,7 @@ pub struct AdaptivePlant<S: Stepper> {
     z: Vec<f64>,
     f: Vec<f64>,
     regions: Vec<i8>,
-    atol: Vec<f64>,
-    rtol: f64,
+    tol: Tol,
     h: f64,
     f_valid: bool,
     base: Base,
@@ -108,17 +142,17 @@ impl<S: Stepper> AdaptivePlant<S> {
             .fold(0.0, f64::max);
         let hs = 1.0 / opts.fs;
         let h = if wmax > 0.0 { (0.5 / wmax).min(hs) } else { hs };
-        let mut atol = vec![opts.atol; 2 * n];
-        for a in &mut atol[n..] {
-            *a *= std::f64::consts::PI * opts.fs;
-        }
+        let tol = Tol {
+            atol_y: opts.atol,
+            atol_v: opts.atol * std::f64::consts::PI * opts.fs,
+            rtol: opts.rtol,
+        };
         let regions = vec![0; eom.springs.len()];
         AdaptivePlant {
             z: vec![0.0; 2 * n],
             f: vec![0.0; 2 * n],
             regions,
-            atol,
-            rtol: opts.rtol,
+            tol,
             h,
             f_valid: false,
             base: Base::new(opts.fs),
@@ -139,8 +173,12 @@ impl<S: Stepper> AdaptivePlant<S> {
         let hs = 1.0 / fs;
         let floor = MIN_STEP_FRACTION * hs;
         let t0 = self.base.time();
-        let slope = (u1 - u0) * fs;
-        let (vd0, xd0) = (self.base.vd, self.base.xd);
+        let iv = Interval {
+            u0,
+            slope: (u1 - u0) * fs,
+            vd0: self.base.vd,
+            xd0: self.base.xd,
+        };
         let gap = self.eom.gap;
         let eps = gap.map_or(0.0, |g| EVENT_EPS * g);
         let mut tau = 0.0;
@@ -150,13 +188,9 @@ impl<S: Stepper> AdaptivePlant<S> {
         if !self.f_valid {
             let ctx = Ctx {
                 eom: &self.eom,
-                u0,
-                slope,
-                vd0,
-                xd0,
                 regions: &self.regions,
-                atol: &self.atol,
-                rtol: self.rtol,
+                iv,
+                tol: self.tol,
             };
             ctx.f(0.0, &self.z, &mut self.f);
             self.stats.rhs_evals += 1;
@@ -167,6 +201,10 @@ impl<S: Stepper> AdaptivePlant<S> {
             let h_before = self.h;
             let mut h = if tau + 1.01 * self.h >= hs {
                 rem
+            } else if S::EQUAL_STEPS {
+                // Equal steps to the end of the interval, none longer than the proposal: no
+                // short last step to waste.
+                rem / (rem / self.h).ceil()
             } else {
                 self.h
             };
@@ -192,13 +230,9 @@ impl<S: Stepper> AdaptivePlant<S> {
                 }
                 let ctx = Ctx {
                     eom: &self.eom,
-                    u0,
-                    slope,
-                    vd0,
-                    xd0,
                     regions: &self.regions,
-                    atol: &self.atol,
-                    rtol: self.rtol,
+                    iv,
+                    tol: self.tol,
                 };
                 let err = self.stepper.attempt(&ctx, tau, &self.z, &self.f, h, first);
                 first = false;
@@ -221,13 +255,9 @@ impl<S: Stepper> AdaptivePlant<S> {
             self.stats.accepted += 1;
             let ctx = Ctx {
                 eom: &self.eom,
-                u0,
-                slope,
-                vd0,
-                xd0,
                 regions: &self.regions,
-                atol: &self.atol,
-                rtol: self.rtol,
+                iv,
+                tol: self.tol,
             };
             let mut h_used = h;
             if let Some(g) = gap {
@@ -259,13 +289,9 @@ impl<S: Stepper> AdaptivePlant<S> {
                 if switched {
                     let ctx = Ctx {
                         eom: &self.eom,
-                        u0,
-                        slope,
-                        vd0,
-                        xd0,
                         regions: &self.regions,
-                        atol: &self.atol,
-                        rtol: self.rtol,
+                        iv,
+                        tol: self.tol,
                     };
                     ctx.f(tau, &self.z, &mut self.f);
                     self.stats.rhs_evals += 1;

@@ -74,11 +74,30 @@ fn max_abs2(a: &[f64], b: &[f64]) -> f64 {
     if q > p { q } else { p }
 }
 
+/// Σ xᵢ² in four lanes (lane l takes i ≡ l mod 4), combined in a fixed order.
+#[inline(always)]
+fn sum_sq(x: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let c = x.chunks_exact(4);
+    let r = c.remainder();
+    for v in c {
+        for l in 0..4 {
+            m[l] += v[l] * v[l];
+        }
+    }
+    for (l, v) in r.iter().enumerate() {
+        m[l] += v * v;
+    }
+    (m[0] + m[1]) + (m[2] + m[3])
+}
+
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
+/// Floor of the remembered error (and its initial value).
+const FACOLD_MIN: f64 = 1e-4;
 
 /// Dormand–Prince 5(4) stepper state.
 #[derive(Debug, Clone, Default)]
@@ -92,7 +111,8 @@ pub struct Dp54 {
     tmp: Vec<f64>,
     y1: Vec<f64>,
     rc: [Vec<f64>; 5],
-    facold: f64,
+    /// facold^β of Hairer's PI control (facold = the last accepted error, at least 1e-4).
+    facold_beta: f64,
     last_rejected: bool,
     evals: u64,
 }
@@ -101,7 +121,7 @@ impl Dp54 {
     /// A fresh stepper (buffers sized on first use).
     pub fn new() -> Dp54 {
         Dp54 {
-            facold: 1e-4,
+            facold_beta: FACOLD_MIN.powf(BETA),
             ..Dp54::default()
         }
     }
@@ -128,6 +148,8 @@ impl Dp54 {
 }
 
 impl Stepper for Dp54 {
+    const EQUAL_STEPS: bool = true;
+
     #[inline(always)]
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, _first: bool) -> f64 {
         let n = z.len();
@@ -185,26 +207,26 @@ impl Stepper for Dp54 {
         let half = n / 2;
         let gy = max_abs2(&z[..half], &y1[..half]);
         let gv = max_abs2(&z[half..], &y1[half..]);
-        let atol = &ctx.atol[..n];
-        // Four partial sums (lane l takes i ≡ l mod 4), combined in a fixed order.
-        let mut acc = [0.0f64; 4];
+        // The scale is one number per half, so the error sums its squares per half and scales
+        // once: no division per component.
         for i in 0..n {
-            let e =
+            tmp[i] =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sk = atol[i] + ctx.rtol * if i < half { gy } else { gv };
-            let r = e / sk;
-            acc[i % 4] += r * r;
         }
-        let acc = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
+        let sv = 1.0 / (ctx.tol.atol_v + ctx.tol.rtol * gv);
+        let acc = sy * sy * sum_sq(&tmp[..half]) + sv * sv * sum_sq(&tmp[half..]);
         (acc / n as f64).sqrt()
     }
 
     #[inline(always)]
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
-        let fac11 = err.powf(EXPO1);
+        // err^α = exp(α ln err): one logarithm serves both powers of an accepted step.
+        let ln_err = err.ln();
+        let fac11 = (EXPO1 * ln_err).exp();
         if accepted {
-            let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            self.facold = err.max(1e-4);
+            let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            self.facold_beta = (BETA * ln_err.max(FACOLD_MIN.ln())).exp();
             let hn = h / fac;
             if std::mem::replace(&mut self.last_rejected, false) {
                 hn.min(h)

@@ -17,6 +17,11 @@ pub enum OutNode {
     Driven,
 }
 
+/// Padding of every SIMD array (rows of the dense right-hand side, modes of the exact plant):
+/// a multiple of every width pulp dispatches to (1 lane scalar, 4 lanes AVX2, 8 lanes AVX-512),
+/// so no loop has a tail.
+pub(crate) const SIMD_PAD: usize = 8;
+
 /// Largest padded DOF count for the dense SIMD right-hand side (larger models use the CSR rows).
 const DENSE_MAX: usize = 64;
 
@@ -113,7 +118,7 @@ impl Eom {
             }
             row_start.push(ents.len());
         }
-        let np = n.div_ceil(4) * 4;
+        let np = n.div_ceil(SIMD_PAD) * SIMD_PAD;
         let np = if np <= DENSE_MAX { np } else { 0 };
         let mut a_cols = vec![0.0; np * 2 * n];
         if np > 0 {
@@ -183,7 +188,6 @@ impl Eom {
         let n = self.n;
         let (y, v) = z[..2 * n].split_at(n);
         let (dy, dv) = dz[..2 * n].split_at_mut(n);
-        dy.copy_from_slice(v);
         if self.np > 0 {
             // Dense −M⁻¹[K C]·z as column axpys in SIMD (AVX2 where the CPU has it): about
             // ten times faster than the CSR rows for the default 17 DOFs (measured).
@@ -194,10 +198,14 @@ impl Eom {
                 z: &z[..2 * n],
                 out: &mut b[..self.np],
             });
-            for (d, a) in dv.iter_mut().zip(&b) {
-                *d = a - u;
+            // One loop for both halves (a lone copy becomes a memmove call, ~5 % of a dp54
+            // step for 17 DOFs).
+            for i in 0..n {
+                dy[i] = v[i];
+                dv[i] = b[i] - u;
             }
         } else {
+            dy.copy_from_slice(v);
             for (i, d) in dv.iter_mut().enumerate() {
                 *d = self.row(i, y, v) - u;
             }
@@ -317,6 +325,106 @@ impl pulp::WithSimd for DenseMatVec<'_> {
     fn with_simd<S: pulp::Simd>(self, simd: S) {
         let (out, _) = S::as_mut_simd_f64s(self.out);
         dense_matvec(simd, self.a, self.np, self.z, out);
+    }
+}
+
+/// `out[s] = A·z[s]` for a block of vectors `z[s] = zs[s·zlen..(s+1)·zlen]` (`out` holds
+/// np/lanes vectors per sample), each element summed exactly as [`dense_matvec`] sums it (even
+/// columns, odd columns, then the two), so the block's results equal one call per sample to
+/// the bit. Several samples share each column load and give the CPU independent chains.
+#[inline(always)]
+pub(crate) fn dense_matvec_block<S: pulp::Simd>(
+    simd: S,
+    a: &[f64],
+    np: usize,
+    zs: &[f64],
+    zlen: usize,
+    out: &mut [S::f64s],
+) {
+    let nv = np / (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
+    let samples = zs.len() / zlen;
+    debug_assert_eq!(out.len(), nv * samples);
+    // Accumulators: 2·NV·NS vectors; four samples at a time while that fits the 32 AVX-512
+    // (or 16 AVX2) registers with room for the column loads.
+    let wide = std::mem::size_of::<S::f64s>() >= 64;
+    let mut s0 = 0;
+    macro_rules! run {
+        ($nv:literal, $ns:literal) => {{
+            while s0 + $ns <= samples {
+                matvec_multi::<S, $nv, $ns>(
+                    simd,
+                    a,
+                    np,
+                    &zs[s0 * zlen..(s0 + $ns) * zlen],
+                    zlen,
+                    &mut out[s0 * nv..(s0 + $ns) * nv],
+                );
+                s0 += $ns;
+            }
+        }};
+    }
+    match (nv, wide) {
+        (1, _) => run!(1, 4),
+        (2, true) => run!(2, 4),
+        (3, true) => run!(3, 2),
+        (2, false) => run!(2, 2),
+        _ => {}
+    }
+    while s0 < samples {
+        dense_matvec(
+            simd,
+            a,
+            np,
+            &zs[s0 * zlen..(s0 + 1) * zlen],
+            &mut out[s0 * nv..(s0 + 1) * nv],
+        );
+        s0 += 1;
+    }
+}
+
+/// [`matvec_fixed`] for `NS` vectors at once.
+#[inline(always)]
+fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
+    simd: S,
+    a: &[f64],
+    np: usize,
+    zs: &[f64],
+    zlen: usize,
+    out: &mut [S::f64s],
+) {
+    let zero = simd.splat_f64s(0.0);
+    let mut e = [[zero; NV]; NS];
+    let mut o = [[zero; NV]; NS];
+    let z: [&[f64]; NS] = std::array::from_fn(|s| &zs[s * zlen..(s + 1) * zlen]);
+    for (p, pair) in a[..(zlen / 2) * 2 * np].chunks_exact(2 * np).enumerate() {
+        let (c0, c1) = pair.split_at(np);
+        let (c0, _) = S::as_simd_f64s(c0);
+        let (c1, _) = S::as_simd_f64s(c1);
+        for s in 0..NS {
+            let (s0, s1) = (
+                simd.splat_f64s(z[s][2 * p]),
+                simd.splat_f64s(z[s][2 * p + 1]),
+            );
+            for r in 0..NV {
+                e[s][r] = simd.mul_add_e_f64s(c0[r], s0, e[s][r]);
+                o[s][r] = simd.mul_add_e_f64s(c1[r], s1, o[s][r]);
+            }
+        }
+    }
+    if zlen % 2 == 1 {
+        let j = zlen - 1;
+        let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+        for s in 0..NS {
+            let s0 = simd.splat_f64s(z[s][j]);
+            for r in 0..NV {
+                e[s][r] = simd.mul_add_e_f64s(c[r], s0, e[s][r]);
+            }
+        }
+    }
+    for s in 0..NS {
+        for r in 0..NV {
+            out[s * NV + r] = simd.add_f64s(e[s][r], o[s][r]);
+        }
     }
 }
 

@@ -26,14 +26,18 @@ enum Add {
 }
 
 /// The modal arrays are padded with inert modes (φ = γ = c = 0) to a multiple of this, so that
-/// the SIMD widths pulp dispatches to (1 lane scalar, 4 lanes AVX2) divide them and no loop has a
-/// tail.
-const PAD: usize = 4;
+/// the SIMD widths pulp dispatches to divide them and no loop has a tail.
+const PAD: usize = super::eom::SIMD_PAD;
 
 /// From this many output rows on, [`ExactPlant::advance`] computes all rows of a sample as one
-/// matrix-vector product vectorized over the rows instead of a dot product per row (the
-/// per-row path is its slow twin in the tests).
-const MATVEC_MIN_ROWS: usize = 6;
+/// matrix-vector product vectorized over the rows, for blocks of samples at once, instead of a
+/// dot product per row (the per-row path is its slow twin in the tests). Measured with two rows
+/// (control and force, criterion `sim/exact`): 25.2 M samples/s against 18.5 M per row, so every
+/// plant takes it.
+const MATVEC_MIN_ROWS: usize = 1;
+/// Samples per block of the matrix-vector path: the modal states of a block are kept and the
+/// rows computed for several samples at once.
+const ROW_BLOCK: usize = 64;
 
 /// The exact-discretization plant.
 #[derive(Debug, Clone)]
@@ -60,9 +64,13 @@ pub struct ExactPlant {
     /// zeros to `rows_pad` rows (the matrix-vector path).
     cmat_t: Vec<f64>,
     rows_pad: usize,
-    /// Scratch of the matrix-vector path: [Re p; Im p] and the rows.
+    /// Modes in the matrix-vector path's columns (the kept modes, rounded up to even).
+    me: usize,
+    /// Scratch of the matrix-vector path over a block of samples: [Re p; Im p] per sample,
+    /// the rows per sample, and (drive, base velocity, base displacement) per sample.
     scratch_p: Vec<f64>,
     scratch_y: Vec<f64>,
+    scratch_u: Vec<[f64; 3]>,
     /// Force the per-sample path (the slow twin of the matrix-vector path; tests only).
     pub per_sample_rows: bool,
     n_out: usize,
@@ -257,11 +265,15 @@ impl ExactPlant {
         };
         make(&force, eom.m_driven, Add::None);
         let rows_pad = adds.len().div_ceil(PAD) * PAD;
-        let mut cmat_t = vec![0.0; 2 * mp * rows_pad];
+        // Columns: Re p of the first `me` modes, then Im p of the same; the inert padding
+        // modes beyond `me` are left out (their p stays 0).
+        let me = m.div_ceil(2) * 2;
+        let mut cmat_t = vec![0.0; 2 * me * rows_pad];
         for r in 0..adds.len() {
             let row = &c[2 * r * mp..2 * (r + 1) * mp];
-            for i in 0..2 * mp {
-                cmat_t[i * rows_pad + r] = if i < mp { row[i] } else { -row[i] };
+            for i in 0..me {
+                cmat_t[i * rows_pad + r] = row[i];
+                cmat_t[(me + i) * rows_pad + r] = -row[mp + i];
             }
         }
         Ok(ExactPlant {
@@ -277,8 +289,10 @@ impl ExactPlant {
             d,
             cmat_t,
             rows_pad,
-            scratch_p: vec![0.0; 2 * mp],
-            scratch_y: vec![0.0; rows_pad],
+            me,
+            scratch_p: vec![0.0; 2 * me * ROW_BLOCK + PAD],
+            scratch_y: vec![0.0; rows_pad * ROW_BLOCK],
+            scratch_u: vec![[0.0; 3]; ROW_BLOCK],
             per_sample_rows: false,
             add: adds,
             mp,
@@ -336,6 +350,11 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
         let (pr, _) = S::as_mut_simd_f64s(&mut pl.p_re);
         let (pi, _) = S::as_mut_simd_f64s(&mut pl.p_im);
         let nv = pr.len();
+        let me = pl.me;
+        // The matrix-vector path fills a block of modal states, then does the rows of the
+        // whole block; `kb` is the sample index within the block.
+        let mut kb = 0;
+        let len = self.drive.len();
         for (k, &u) in self.drive.iter().enumerate() {
             if pl.base.started() {
                 let u0 = simd.splat_f64s(pl.base.u_prev);
@@ -359,21 +378,48 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
             pl.base.push(u);
             let (vd, xd) = (pl.base.vd, pl.base.xd);
             if M::MANY {
-                let zs = &mut pl.scratch_p[..2 * mp];
-                let (zr, zi) = zs.split_at_mut(mp);
-                S::as_mut_simd_f64s(zr).0.copy_from_slice(pr);
-                S::as_mut_simd_f64s(zi).0.copy_from_slice(pi);
-                let ys = &mut pl.scratch_y[..];
-                let (yv, _) = S::as_mut_simd_f64s(ys);
-                super::eom::dense_matvec(simd, &pl.cmat_t, pl.rows_pad, zs, yv);
-                for (r, row) in self.dest.iter_mut().enumerate() {
-                    row[k] = pl.d[r] * u
-                        + ys[r]
-                        + match pl.add[r] {
-                            Add::None => 0.0,
-                            Add::BaseVelocity => vd,
-                            Add::BaseDisplacement => xd,
-                        };
+                // [Re p; Im p] of the first `me` modes, by whole-vector stores: the last
+                // vector of Re p spills inert zeros into Im p's place (overwritten next) and
+                // Im p's into the next sample's (overwritten then; the buffer has a vector
+                // of slack). A slice copy here was a memmove call per sample.
+                let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+                let zs = &mut pl.scratch_p[2 * me * kb..];
+                for (half, src) in [(0, &*pr), (me, &*pi)] {
+                    for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
+                        let at = half + v * lanes;
+                        S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
+                    }
+                }
+                pl.scratch_u[kb] = [u, vd, xd];
+                kb += 1;
+                if kb == ROW_BLOCK || k + 1 == len {
+                    let k0 = k + 1 - kb;
+                    let ys = &mut pl.scratch_y[..pl.rows_pad * kb];
+                    let (yv, _) = S::as_mut_simd_f64s(ys);
+                    super::eom::dense_matvec_block(
+                        simd,
+                        &pl.cmat_t,
+                        pl.rows_pad,
+                        &pl.scratch_p[..2 * me * kb],
+                        2 * me,
+                        yv,
+                    );
+                    for (r, row) in self.dest.iter_mut().enumerate() {
+                        let (d, add) = (pl.d[r], pl.add[r]);
+                        let ys = pl.scratch_y[r..].iter().step_by(pl.rows_pad);
+                        for ((o, y), &[u, vd, xd]) in
+                            row[k0..k0 + kb].iter_mut().zip(ys).zip(&pl.scratch_u)
+                        {
+                            *o = d * u
+                                + y
+                                + match add {
+                                    Add::None => 0.0,
+                                    Add::BaseVelocity => vd,
+                                    Add::BaseDisplacement => xd,
+                                };
+                        }
+                    }
+                    kb = 0;
                 }
                 continue;
             }
@@ -483,11 +529,18 @@ mod tests {
     /// Tolerance 1e-12 of each row's rms: the two sum the same products in different orders.
     #[test]
     fn matrix_vector_rows_equal_per_sample_rows() {
+        // 18 rows (the samples-in-blocks kernel) and 52 rows (one sample at a time).
+        for all in [false, true] {
+            rows_agree(all);
+        }
+    }
+
+    fn rows_agree(all: bool) {
         let m = Model::los_alamos();
         let opts = SimOptions {
             outputs: m.channels.iter().map(|c| c.node).collect(),
-            want_velocity: true,
-            want_displacement: true,
+            want_velocity: all,
+            want_displacement: all,
             ..SimOptions::default()
         };
         let eom = Eom::new(&m, &opts, None).unwrap();
@@ -508,7 +561,8 @@ mod tests {
             v
         };
         let (sa, sb) = (series(&a), series(&b));
-        assert_eq!(sa.len(), 3 * m.channels.len() + 1);
+        let per = if all { 3 } else { 1 };
+        assert_eq!(sa.len(), per * m.channels.len() + 1);
         for (x, y) in sa.iter().zip(&sb) {
             assert_eq!(x.len(), u.len());
             let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();

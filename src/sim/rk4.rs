@@ -98,6 +98,8 @@ fn rk4_step(
 }
 
 impl Stepper for Rk4 {
+    const EQUAL_STEPS: bool = false;
+
     #[inline(always)]
     fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64 {
         let n = z.len();
@@ -112,7 +114,7 @@ impl Stepper for Rk4 {
                 } else {
                     (z[i] + vd, f0[i] + u)
                 };
-                self.xscal[i] = x.abs() + (h * dx).abs() + ctx.atol[i];
+                self.xscal[i] = x.abs() + (h * dx).abs() + ctx.tol.atol(i, n);
             }
         }
         let hh = 0.5 * h;
@@ -159,7 +161,7 @@ impl Stepper for Rk4 {
         }
         self.f1_valid = false;
         self.h = h;
-        errmax / ctx.rtol
+        errmax / ctx.tol.rtol
     }
 
     #[inline(always)]
