@@ -21,6 +21,12 @@ fn bench(c: &mut Criterion) {
         ("exact", IntegratorKind::Exact, JointKind::Linear),
         ("dp54 rtol 1e-6", IntegratorKind::Dp54, JointKind::Linear),
         ("rk4 eps 1e-6", IntegratorKind::Rk4, JointKind::Linear),
+        // The thesis's own accuracy (its driver calls odeint with eps = 1.0e-2, Appendix A).
+        (
+            "rk4 eps 1e-2 (thesis)",
+            IntegratorKind::Rk4,
+            JointKind::Linear,
+        ),
         (
             "dp54 slide-bang",
             IntegratorKind::Dp54,
@@ -35,6 +41,7 @@ fn bench(c: &mut Criterion) {
             integrator,
             joint,
             outputs: vec![control],
+            rtol: if name.contains("1e-2") { 1e-2 } else { 1e-6 },
             ..SimOptions::default()
         };
         let run = || {

@@ -90,17 +90,64 @@ impl FrameMaker {
         self.spec[0] = Complex64::new(0.0, 0.0);
         self.spec[last] = Complex64::new(0.0, 0.0);
         for (s, &a) in self.spec[1..last].iter_mut().zip(&half_amp[1..last]) {
-            let phi = 2.0 * PI * rng.random::<f64>();
-            // Lines outside the PSD's support skip the (costly) sin/cos, not the draw.
+            // φ = 2π·u, u uniform on [0, 1).
+            let u = rng.random::<f64>();
+            // Lines outside the PSD's support skip the sin/cos, not the draw.
             *s = if a == 0.0 {
                 Complex64::new(0.0, 0.0)
             } else {
-                Complex64::from_polar(a, phi)
+                let (sn, cs) = sincos_turns(u);
+                Complex64::new(a * cs, a * sn)
             };
         }
         self.ifft
             .process_with_scratch(&mut self.spec, out, &mut self.scratch)
             .expect("buffer lengths come from the plan and DC/Nyquist are real");
+    }
+}
+
+/// (sin 2πu, cos 2πu) for u in [0, 1), within 1e-15 of the standard library's sin and cos of
+/// the rounded 2π·u (whose rounding alone is up to 7e-16; tested): the argument is reduced exactly in turns (t = 4u, nearest quarter k,
+/// f = t − k exact), then r = f·π/2 in [−π/4, π/4] goes through Taylor polynomials to r¹⁷ and
+/// r¹⁸ (truncation below 1e-19). About four times faster than `f64::sin_cos` here, and the same
+/// bits on every platform (no libm).
+#[inline]
+pub(crate) fn sincos_turns(u: f64) -> (f64, f64) {
+    let t = 4.0 * u;
+    let k = t.round();
+    let r = (t - k) * (0.5 * PI);
+    let r2 = r * r;
+    // sin r = r·Σ (−r²)ⁿ/(2n+1)!,  cos r = Σ (−r²)ⁿ/(2n)!  (Horner from the top term).
+    const S: [f64; 9] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
+    ];
+    const C: [f64; 10] = [
+        1.0,
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 87_178_291_200.0,
+        1.0 / 20_922_789_888_000.0,
+        -1.0 / 6_402_373_705_728_000.0,
+    ];
+    let sr = r * S.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
+    let cr = C.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
+    match (k as i64) & 3 {
+        0 => (sr, cr),
+        1 => (cr, -sr),
+        2 => (-sr, -cr),
+        _ => (-cr, sr),
     }
 }
 
@@ -273,4 +320,45 @@ pub fn psd_on_fft_grid(freq_hz: &[f64], psd: &[f64], fs: f64, n: usize) -> Vec<f
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The polynomial sin/cos against the standard library (its slow twin). Tolerance 1e-15:
+    /// the reference rounds 2π·u first (up to 2π·2⁻⁵³ ≈ 7e-16 of argument error near u = 1),
+    /// the polynomial's own error is a few 1e-17. Also |e^{iφ}| = 1 within 4e-16.
+    #[test]
+    fn sincos_turns_matches_std() {
+        let mut rng = ChaCha20Rng::seed_from_u64(11);
+        let special = [
+            0.0,
+            0.125,
+            0.25,
+            0.375,
+            0.5,
+            0.625,
+            0.75,
+            0.875,
+            1.0 - f64::EPSILON,
+        ];
+        let randoms = (0..200_000).map(|_| rng.random::<f64>());
+        let (mut worst, mut norm, mut norm_std) = (0.0f64, 0.0f64, 0.0f64);
+        for u in special.into_iter().chain(randoms) {
+            let (s, c) = sincos_turns(u);
+            let (rs, rc) = (2.0 * PI * u).sin_cos();
+            worst = worst.max((s - rs).abs()).max((c - rc).abs());
+            norm = norm.max((s * s + c * c - 1.0).abs());
+            norm_std = norm_std.max((rs * rs + rc * rc - 1.0).abs());
+        }
+        assert!(worst < 1e-15, "worst {worst:e}");
+        // |e^{iφ}| − 1 no worse than the standard library's (both include the rounding of
+        // s² + c² itself, up to ~3.3e-16).
+        assert!(norm <= norm_std.max(4.5e-16), "{norm:e} vs {norm_std:e}");
+        eprintln!("sincos_turns: worst {worst:.2e}, norm {norm:.2e} (std {norm_std:.2e})");
+        assert_eq!(sincos_turns(0.25), (1.0, 0.0));
+        assert_eq!(sincos_turns(0.5).1, -1.0);
+    }
 }

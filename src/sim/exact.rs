@@ -31,10 +31,10 @@ const PAD: usize = super::eom::SIMD_PAD;
 
 /// From this many output rows on, [`ExactPlant::advance`] computes all rows of a sample as one
 /// matrix-vector product vectorized over the rows, for blocks of samples at once, instead of a
-/// dot product per row (the per-row path is its slow twin in the tests). Measured with two rows
-/// (control and force, criterion `sim/exact`): 25.2 M samples/s against 18.5 M per row, so every
-/// plant takes it.
-const MATVEC_MIN_ROWS: usize = 1;
+/// dot product per row (the per-row path is its slow twin in the tests). Measured on the
+/// default model, both paths in one process, best of 15: 2 rows 17.3 (block) vs 20.5 M
+/// samples/s (per row), 3 rows 16.0 vs 14.7, 6 rows 11.9 vs 8.8, 18 rows 5.4 vs 3.3.
+const MATVEC_MIN_ROWS: usize = 3;
 /// Samples per block of the matrix-vector path: the modal states of a block are kept and the
 /// rows computed for several samples at once.
 const ROW_BLOCK: usize = 64;
