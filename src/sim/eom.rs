@@ -277,7 +277,7 @@ impl Eom {
 
 /// out = A·z for column-major A (`np` rows per column), through [`dense_matvec`]. For up to
 /// eight SIMD vectors of rows the accumulators are a fixed-size array that stays in registers
-/// (two sets, even and odd columns, added at the end).
+/// (one set per chain of columns, added at the end).
 struct DenseMatVec<'a> {
     a: &'a [f64],
     np: usize,
@@ -293,30 +293,7 @@ fn matvec_fixed<S: pulp::Simd, const NV: usize>(
     z: &[f64],
     out: &mut [S::f64s],
 ) {
-    let zero = simd.splat_f64s(0.0);
-    let mut e = [zero; NV];
-    let mut o = [zero; NV];
-    for (pair, zz) in a.chunks_exact(2 * np).zip(z.chunks_exact(2)) {
-        let (c0, c1) = pair.split_at(np);
-        let (c0, _) = S::as_simd_f64s(c0);
-        let (c1, _) = S::as_simd_f64s(c1);
-        let (s0, s1) = (simd.splat_f64s(zz[0]), simd.splat_f64s(zz[1]));
-        for r in 0..NV {
-            e[r] = simd.mul_add_e_f64s(c0[r], s0, e[r]);
-            o[r] = simd.mul_add_e_f64s(c1[r], s1, o[r]);
-        }
-    }
-    if z.len() % 2 == 1 {
-        let j = z.len() - 1;
-        let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
-        let s0 = simd.splat_f64s(z[j]);
-        for r in 0..NV {
-            e[r] = simd.mul_add_e_f64s(c[r], s0, e[r]);
-        }
-    }
-    for r in 0..NV {
-        out[r] = simd.add_f64s(e[r], o[r]);
-    }
+    matvec_multi::<S, NV, 1>(simd, a, np, z, z.len(), out);
 }
 
 impl pulp::WithSimd for DenseMatVec<'_> {
@@ -329,8 +306,7 @@ impl pulp::WithSimd for DenseMatVec<'_> {
 }
 
 /// `out[s] = A·z[s]` for a block of vectors `z[s] = zs[s·zlen..(s+1)·zlen]` (`out` holds
-/// np/lanes vectors per sample), each element summed exactly as [`dense_matvec`] sums it (even
-/// columns, odd columns, then the two), so the block's results equal one call per sample to
+/// np/lanes vectors per sample), each element summed exactly as [`dense_matvec`] sums it, so the block's results equal one call per sample to
 /// the bit. Several samples share each column load and give the CPU independent chains.
 #[inline(always)]
 pub(crate) fn dense_matvec_block<S: pulp::Simd>(
@@ -344,8 +320,9 @@ pub(crate) fn dense_matvec_block<S: pulp::Simd>(
     let nv = np / (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
     let samples = zs.len() / zlen;
     debug_assert_eq!(out.len(), nv * samples);
-    // Accumulators: 2·NV·NS vectors; four samples at a time while that fits the 32 AVX-512
-    // (or 16 AVX2) registers with room for the column loads.
+    // Accumulators: 4·NV·NS vectors; samples at a time as many as fit the 32 AVX-512 (or 16
+    // AVX2) registers with room for the column loads (three or more row vectors: one sample
+    // at a time, the four chains give the independent work).
     let wide = std::mem::size_of::<S::f64s>() >= 64;
     let mut s0 = 0;
     macro_rules! run {
@@ -364,10 +341,9 @@ pub(crate) fn dense_matvec_block<S: pulp::Simd>(
         }};
     }
     match (nv, wide) {
-        (1, _) => run!(1, 4),
-        (2, true) => run!(2, 4),
-        (3, true) => run!(3, 2),
-        (2, false) => run!(2, 2),
+        (1, true) => run!(1, 4),
+        (1, false) => run!(1, 2),
+        (2, true) => run!(2, 2),
         _ => {}
     }
     while s0 < samples {
@@ -382,7 +358,13 @@ pub(crate) fn dense_matvec_block<S: pulp::Simd>(
     }
 }
 
-/// [`matvec_fixed`] for `NS` vectors at once.
+/// Columns summed apart per element: column j goes to chain j mod [`CHAINS`], and the chains
+/// are added as (c0 + c1) + (c2 + c3) at the end. Four independent chains hide the
+/// multiply-add latency (the 17-DOF right-hand side has 34 columns).
+const CHAINS: usize = 4;
+
+/// A·z for `NS` vectors z at once, accumulators in registers: the one kernel behind
+/// [`dense_matvec`] and [`dense_matvec_block`], so both give the same bits.
 #[inline(always)]
 fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
     simd: S,
@@ -393,45 +375,49 @@ fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
     out: &mut [S::f64s],
 ) {
     let zero = simd.splat_f64s(0.0);
-    let mut e = [[zero; NV]; NS];
-    let mut o = [[zero; NV]; NS];
+    let mut acc = [[[zero; NV]; CHAINS]; NS];
     let z: [&[f64]; NS] = std::array::from_fn(|s| &zs[s * zlen..(s + 1) * zlen]);
-    for (p, pair) in a[..(zlen / 2) * 2 * np].chunks_exact(2 * np).enumerate() {
-        let (c0, c1) = pair.split_at(np);
-        let (c0, _) = S::as_simd_f64s(c0);
-        let (c1, _) = S::as_simd_f64s(c1);
+    let full = zlen / CHAINS;
+    for (q, quad) in a[..full * CHAINS * np]
+        .chunks_exact(CHAINS * np)
+        .enumerate()
+    {
+        let cols: [&[S::f64s]; CHAINS] =
+            std::array::from_fn(|c| S::as_simd_f64s(&quad[c * np..(c + 1) * np]).0);
         for s in 0..NS {
-            let (s0, s1) = (
-                simd.splat_f64s(z[s][2 * p]),
-                simd.splat_f64s(z[s][2 * p + 1]),
-            );
-            for r in 0..NV {
-                e[s][r] = simd.mul_add_e_f64s(c0[r], s0, e[s][r]);
-                o[s][r] = simd.mul_add_e_f64s(c1[r], s1, o[s][r]);
+            for c in 0..CHAINS {
+                let zc = simd.splat_f64s(z[s][CHAINS * q + c]);
+                for r in 0..NV {
+                    acc[s][c][r] = simd.mul_add_e_f64s(cols[c][r], zc, acc[s][c][r]);
+                }
             }
         }
     }
-    if zlen % 2 == 1 {
-        let j = zlen - 1;
-        let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+    for j in full * CHAINS..zlen {
+        let (col, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
+        let c = j % CHAINS;
         for s in 0..NS {
-            let s0 = simd.splat_f64s(z[s][j]);
+            let zc = simd.splat_f64s(z[s][j]);
             for r in 0..NV {
-                e[s][r] = simd.mul_add_e_f64s(c[r], s0, e[s][r]);
+                acc[s][c][r] = simd.mul_add_e_f64s(col[r], zc, acc[s][c][r]);
             }
         }
     }
     for s in 0..NS {
         for r in 0..NV {
-            out[s * NV + r] = simd.add_f64s(e[s][r], o[s][r]);
+            let a = &acc[s];
+            out[s * NV + r] = simd.add_f64s(
+                simd.add_f64s(a[0][r], a[1][r]),
+                simd.add_f64s(a[2][r], a[3][r]),
+            );
         }
     }
 }
 
-/// out = A·z for column-major A with `np` rows per column (np a multiple of 4; `out` holds
-/// np/lanes vectors). Each element sums its even columns and its odd columns in column order
-/// and then adds the two, whatever the instruction set or the caller's blocking, so a given CPU
-/// always gives the same bits.
+/// out = A·z for column-major A with `np` rows per column (np a multiple of the SIMD width;
+/// `out` holds np/lanes vectors). Each element sums its columns in [`CHAINS`] chains by column
+/// index in column order and then adds the chains in a fixed order, whatever the instruction
+/// set or the caller's blocking, so a given CPU always gives the same bits.
 #[inline(always)]
 pub(crate) fn dense_matvec<S: pulp::Simd>(
     simd: S,
@@ -450,29 +436,60 @@ pub(crate) fn dense_matvec<S: pulp::Simd>(
         7 => matvec_fixed::<S, 7>(simd, a, np, z, out),
         8 => matvec_fixed::<S, 8>(simd, a, np, z, out),
         _ => {
+            // Any row count: the same chains as `matvec_multi`, accumulators in memory.
             let zero = simd.splat_f64s(0.0);
-            let mut odd = vec![zero; out.len()];
-            out.iter_mut().for_each(|v| *v = zero);
-            for (pair, zz) in a.chunks_exact(2 * np).zip(z.chunks_exact(2)) {
-                let (c0, c1) = pair.split_at(np);
-                let (c0, _) = S::as_simd_f64s(c0);
-                let (c1, _) = S::as_simd_f64s(c1);
-                let (s0, s1) = (simd.splat_f64s(zz[0]), simd.splat_f64s(zz[1]));
-                for (((e, o), &a0), &a1) in out.iter_mut().zip(odd.iter_mut()).zip(c0).zip(c1) {
-                    *e = simd.mul_add_e_f64s(a0, s0, *e);
-                    *o = simd.mul_add_e_f64s(a1, s1, *o);
+            let nv = out.len();
+            let mut acc = vec![zero; CHAINS * nv];
+            for (j, col) in a[..z.len() * np].chunks_exact(np).enumerate() {
+                let (col, _) = S::as_simd_f64s(col);
+                let zc = simd.splat_f64s(z[j]);
+                let c = j % CHAINS;
+                for (e, &x) in acc[c * nv..(c + 1) * nv].iter_mut().zip(col) {
+                    *e = simd.mul_add_e_f64s(x, zc, *e);
                 }
             }
-            if z.len() % 2 == 1 {
-                let j = z.len() - 1;
-                let (c, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
-                let s0 = simd.splat_f64s(z[j]);
-                for (e, &a0) in out.iter_mut().zip(c) {
-                    *e = simd.mul_add_e_f64s(a0, s0, *e);
-                }
+            for (r, o) in out.iter_mut().enumerate() {
+                *o = simd.add_f64s(
+                    simd.add_f64s(acc[r], acc[nv + r]),
+                    simd.add_f64s(acc[2 * nv + r], acc[3 * nv + r]),
+                );
             }
-            for (e, o) in out.iter_mut().zip(&odd) {
-                *e = simd.add_f64s(*e, *o);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::SimOptions;
+
+    /// The dense SIMD right-hand side against its slow twin, the CSR rows (np = 0), on random
+    /// states of the default model: within 1e-13 of the largest |ż| component (the two sum the
+    /// same products in different orders; 34 terms of rounding 1.1e-16 each).
+    #[test]
+    fn dense_rhs_equals_csr_rows() {
+        use rand::{RngExt, SeedableRng};
+        let m = Model::los_alamos();
+        let fast = Eom::new(&m, &SimOptions::default(), None).unwrap();
+        assert!(fast.np > 0, "the default model takes the dense path");
+        let mut slow = fast.clone();
+        slow.np = 0;
+        let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(7);
+        let n = fast.n;
+        let (mut a, mut b) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+        for _ in 0..100 {
+            let z: Vec<f64> = (0..2 * n)
+                .map(|i| (rng.random::<f64>() - 0.5) * if i < n { 1e-6 } else { 1e-2 })
+                .collect();
+            let u = rng.random::<f64>() * 10.0;
+            fast.rhs(&z, u, &[], &mut a);
+            slow.rhs(&z, u, &[], &mut b);
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x - y).abs() <= 1e-13 * scale,
+                    "{x} vs {y} (scale {scale:e})"
+                );
             }
         }
     }
