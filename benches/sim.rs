@@ -18,30 +18,37 @@ fn bench(c: &mut Criterion) {
     let drive = drive::white_noise((secs * FS) as usize, FS, 10.0, 2000.0, G, SEED);
     let gap = default_gap(&m, FS, &drive).unwrap();
     let cases = [
-        ("exact", IntegratorKind::Exact, JointKind::Linear),
-        ("dp54 rtol 1e-6", IntegratorKind::Dp54, JointKind::Linear),
-        ("rk4 eps 1e-6", IntegratorKind::Rk4, JointKind::Linear),
+        ("exact", IntegratorKind::Exact, JointKind::Linear, 1e-6),
+        (
+            "dp54 rtol 1e-6",
+            IntegratorKind::Dp54,
+            JointKind::Linear,
+            1e-6,
+        ),
+        ("rk4 eps 1e-6", IntegratorKind::Rk4, JointKind::Linear, 1e-6),
         // The thesis's own accuracy (its driver calls odeint with eps = 1.0e-2, Appendix A).
         (
             "rk4 eps 1e-2 (thesis)",
             IntegratorKind::Rk4,
             JointKind::Linear,
+            1e-2,
         ),
         (
             "dp54 slide-bang",
             IntegratorKind::Dp54,
             JointKind::SlideBang { gap_m: Some(gap) },
+            1e-6,
         ),
     ];
     let mut g = c.benchmark_group("sim");
     g.throughput(Throughput::Elements(drive.len() as u64));
     g.sample_size(10);
-    for (name, integrator, joint) in cases {
+    for (name, integrator, joint, rtol) in cases {
         let opts = SimOptions {
             integrator,
             joint,
             outputs: vec![control],
-            rtol: if name.contains("1e-2") { 1e-2 } else { 1e-6 },
+            rtol,
             ..SimOptions::default()
         };
         let run = || {

@@ -306,8 +306,9 @@ impl pulp::WithSimd for DenseMatVec<'_> {
 }
 
 /// `out[s] = A·z[s]` for a block of vectors `z[s] = zs[s·zlen..(s+1)·zlen]` (`out` holds
-/// np/lanes vectors per sample), each element summed exactly as [`dense_matvec`] sums it, so the block's results equal one call per sample to
-/// the bit. Several samples share each column load and give the CPU independent chains.
+/// np/lanes vectors per sample), each element summed exactly as [`dense_matvec`] sums it, so
+/// the block's results equal one call per sample to the bit. Several samples share each column
+/// load and give the CPU independent chains.
 #[inline(always)]
 pub(crate) fn dense_matvec_block<S: pulp::Simd>(
     simd: S,
