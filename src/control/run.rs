@@ -323,16 +323,31 @@ fn rms(x: &[f64]) -> f64 {
 /// the first-order hold's images near fs_plant − f is sampled without folding onto f and the
 /// anti-alias filter removes it. At the control plant's own rate those images fold back: about
 /// −0.9 dB on channel C and −1 dB on the armature (A, B) near 1900 Hz at 2× oversampling.
+///
+/// The anti-alias filter acts on the drive when the plant is linear: a linear time-invariant
+/// plant and the filter commute, so one filter on the drive replaces one per channel, and the
+/// plant then computes its outputs only at the decimated samples. With the nonlinear joint the
+/// filters act on every channel's output.
 struct Measurement {
     plant: Box<dyn Plant>,
     out: SimOutput,
-    /// Anti-alias filters of every channel, run together.
-    bank: SosBank,
+    /// Where the anti-alias filter acts.
+    aa: MeasureAa,
+    /// The plant outputs only every decimated sample.
+    strided: bool,
     acc: Vec<Vec<f64>>,
     /// The last drive sample of the previous loop.
     prev: f64,
     /// The drive at the measurement rate.
     drive: Vec<f64>,
+}
+
+/// The measurement's anti-alias filtering (see [`Measurement`]).
+enum MeasureAa {
+    /// On the drive (linear plant).
+    Drive(SosFilter),
+    /// On every channel's output, run together.
+    Outputs(SosBank),
 }
 
 /// Run the test `spec` on `model`. A progress callback sees every loop as it ends.
@@ -574,15 +589,26 @@ pub fn run_test(
                 ..sim_opts.clone()
             };
             let aa2 = aa_filter(spec, 2.0 * fs_sim)?;
-            let pl = plant(model, &o).map_err(|e| RunError::Sim {
+            let mut pl = plant(model, &o).map_err(|e| RunError::Sim {
                 loop_index: index,
                 level_db,
                 source: e,
             })?;
+            let (aa, strided) = match o.joint {
+                JointKind::Linear => (
+                    MeasureAa::Drive(SosFilter::new(&aa2)),
+                    pl.set_output_stride(2 * r),
+                ),
+                JointKind::SlideBang { .. } => (
+                    MeasureAa::Outputs(SosBank::new(&aa2, all_nodes.len())),
+                    false,
+                ),
+            };
             meas = Some(Measurement {
                 plant: pl,
                 out: SimOutput::for_options(&o),
-                bank: SosBank::new(&aa2, all_nodes.len()),
+                aa,
+                strided,
                 acc: vec![Vec::new(); all_nodes.len()],
                 prev: 0.0,
                 drive: Vec::with_capacity(2 * loop_len),
@@ -591,7 +617,8 @@ pub fn run_test(
         if let Some(Measurement {
             plant: pl,
             out,
-            bank,
+            aa,
+            strided,
             acc,
             prev,
             drive,
@@ -603,16 +630,29 @@ pub fn run_test(
                 drive.push(u);
                 *prev = u;
             }
+            if let MeasureAa::Drive(f) = aa {
+                f.process_in_place(drive);
+            }
             out.clear();
             pl.advance(drive, out).map_err(|e| RunError::Sim {
                 loop_index: index,
                 level_db,
                 source: e,
             })?;
-            let mut dec = Vec::new();
-            decimate(bank, out, 2 * r, &mut dec);
-            for (a, d) in acc.iter_mut().zip(dec) {
-                a.extend(d);
+            match aa {
+                MeasureAa::Outputs(bank) => {
+                    let mut dec = Vec::new();
+                    decimate(bank, out, 2 * r, &mut dec);
+                    for (a, d) in acc.iter_mut().zip(dec) {
+                        a.extend(d);
+                    }
+                }
+                MeasureAa::Drive(_) => {
+                    let step = if *strided { 1 } else { 2 * r };
+                    for (a, x) in acc.iter_mut().zip(&out.accel) {
+                        a.extend(x.iter().step_by(step));
+                    }
+                }
             }
         }
         let c = control_psd(&mut chain);

@@ -60,19 +60,25 @@ pub struct ExactPlant {
     add: Vec<Add>,
     /// Padded mode count.
     mp: usize,
-    /// [Re c; −Im c]ᵀ column-major: column i holds coefficient i of every row, padded with
-    /// zeros to `rows_pad` rows (the matrix-vector path).
+    /// [Re c; −Im c; d; v; x]ᵀ column-major (the matrix-vector path): column i holds coefficient
+    /// i of every row, padded with zeros to `rows_pad` rows; the last three columns multiply the
+    /// drive, the base velocity and the base displacement (d, and 1 where a row adds them).
     cmat_t: Vec<f64>,
     rows_pad: usize,
     /// Modes in the matrix-vector path's columns (the kept modes, rounded up to even).
     me: usize,
-    /// Scratch of the matrix-vector path over a block of samples: [Re p; Im p] per sample,
-    /// the rows per sample, and (drive, base velocity, base displacement) per sample.
+    /// Scratch of the matrix-vector path over a block of samples: [Re p; Im p; a; v; x] per
+    /// sample (2·`me` + 3 values) and the rows per sample.
     scratch_p: Vec<f64>,
     scratch_y: Vec<f64>,
-    scratch_u: Vec<[f64; 3]>,
     /// Force the per-sample path (the slow twin of the matrix-vector path; tests only).
     pub per_sample_rows: bool,
+    /// Output every `stride`-th sample of the stream only (1: every sample); see
+    /// [`Plant::set_output_stride`].
+    stride: usize,
+    /// In the per-sample path, use the generic loop over runtime sizes instead of the one
+    /// with sizes fixed at compile time (its slow twin; tests only).
+    pub generic_rows: bool,
     n_out: usize,
     want_v: bool,
     want_x: bool,
@@ -268,12 +274,22 @@ impl ExactPlant {
         // Columns: Re p of the first `me` modes, then Im p of the same; the inert padding
         // modes beyond `me` are left out (their p stays 0).
         let me = m.div_ceil(2) * 2;
-        let mut cmat_t = vec![0.0; 2 * me * rows_pad];
+        let zlen = 2 * me + 3;
+        let mut cmat_t = vec![0.0; zlen * rows_pad];
         for r in 0..adds.len() {
             let row = &c[2 * r * mp..2 * (r + 1) * mp];
             for i in 0..me {
                 cmat_t[i * rows_pad + r] = row[i];
                 cmat_t[(me + i) * rows_pad + r] = -row[mp + i];
+            }
+            cmat_t[2 * me * rows_pad + r] = d[r];
+            let at = match adds[r] {
+                Add::None => None,
+                Add::BaseVelocity => Some(2 * me + 1),
+                Add::BaseDisplacement => Some(2 * me + 2),
+            };
+            if let Some(j) = at {
+                cmat_t[j * rows_pad + r] = 1.0;
             }
         }
         Ok(ExactPlant {
@@ -290,10 +306,11 @@ impl ExactPlant {
             cmat_t,
             rows_pad,
             me,
-            scratch_p: vec![0.0; 2 * me * ROW_BLOCK + PAD],
+            scratch_p: vec![0.0; zlen * ROW_BLOCK + PAD],
             scratch_y: vec![0.0; rows_pad * ROW_BLOCK],
-            scratch_u: vec![[0.0; 3]; ROW_BLOCK],
             per_sample_rows: false,
+            generic_rows: false,
+            stride: 1,
             add: adds,
             mp,
             n_out: eom.outputs.len(),
@@ -342,6 +359,22 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
         let pl = self.plant;
+        if !pl.generic_rows {
+            let nv = pl.mp / (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
+            macro_rules! fixed {
+                ($($nv:literal),*) => {
+                    match (nv, self.dest.len(), M::MANY) {
+                        $(
+                            ($nv, 1, false) => return per_row_fixed::<S, $nv, 1>(simd, pl, self.drive, self.dest),
+                            ($nv, 2, false) => return per_row_fixed::<S, $nv, 2>(simd, pl, self.drive, self.dest),
+                            ($nv, _, true) => return all_rows_fixed::<S, $nv>(simd, pl, self.drive, self.dest),
+                        )*
+                        _ => {}
+                    }
+                };
+            }
+            fixed!(1, 2, 3, 4, 5, 6, 7, 8);
+        }
         let mp = pl.mp;
         let (fr, _) = S::as_simd_f64s(&pl.phi_re);
         let (fi, _) = S::as_simd_f64s(&pl.phi_im);
@@ -353,7 +386,8 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
         let me = pl.me;
         // The matrix-vector path fills a block of modal states, then does the rows of the
         // whole block; `kb` is the sample index within the block.
-        let mut kb = 0;
+        let (mut kb, mut j) = (0, 0);
+        let mut emit = Emit::new(pl.base.k, pl.stride);
         let len = self.drive.len();
         for (k, &u) in self.drive.iter().enumerate() {
             if pl.base.started() {
@@ -377,50 +411,43 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
             }
             pl.base.push(u);
             let (vd, xd) = (pl.base.vd, pl.base.xd);
+            let out = emit.take(k);
             if M::MANY {
                 // [Re p; Im p] of the first `me` modes, by whole-vector stores: the last
                 // vector of Re p spills inert zeros into Im p's place (overwritten next) and
                 // Im p's into the next sample's (overwritten then; the buffer has a vector
                 // of slack). A slice copy here was a memmove call per sample.
                 let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
-                let zs = &mut pl.scratch_p[2 * me * kb..];
-                for (half, src) in [(0, &*pr), (me, &*pi)] {
-                    for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
-                        let at = half + v * lanes;
-                        S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
+                let zl = 2 * me + 3;
+                if out {
+                    let zs = &mut pl.scratch_p[zl * kb..];
+                    for (half, src) in [(0, &*pr), (me, &*pi)] {
+                        for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
+                            let at = half + v * lanes;
+                            S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
+                        }
                     }
+                    zs[2 * me..zl].copy_from_slice(&[u, vd, xd]);
+                    kb += 1;
                 }
-                pl.scratch_u[kb] = [u, vd, xd];
-                kb += 1;
-                if kb == ROW_BLOCK || k + 1 == len {
-                    let k0 = k + 1 - kb;
+                if kb == ROW_BLOCK || (k + 1 == len && kb > 0) {
                     let ys = &mut pl.scratch_y[..pl.rows_pad * kb];
                     let (yv, _) = S::as_mut_simd_f64s(ys);
                     super::eom::dense_matvec_block(
                         simd,
                         &pl.cmat_t,
                         pl.rows_pad,
-                        &pl.scratch_p[..2 * me * kb],
-                        2 * me,
+                        &pl.scratch_p[..zl * kb],
+                        zl,
                         yv,
                     );
-                    for (r, row) in self.dest.iter_mut().enumerate() {
-                        let (d, add) = (pl.d[r], pl.add[r]);
-                        let ys = pl.scratch_y[r..].iter().step_by(pl.rows_pad);
-                        for ((o, y), &[u, vd, xd]) in
-                            row[k0..k0 + kb].iter_mut().zip(ys).zip(&pl.scratch_u)
-                        {
-                            *o = d * u
-                                + y
-                                + match add {
-                                    Add::None => 0.0,
-                                    Add::BaseVelocity => vd,
-                                    Add::BaseDisplacement => xd,
-                                };
-                        }
-                    }
+                    write_rows(&pl.scratch_y, pl.rows_pad, self.dest, j, kb);
+                    j += kb;
                     kb = 0;
                 }
+                continue;
+            }
+            if !out {
                 continue;
             }
             for (r, row) in self.dest.iter_mut().enumerate() {
@@ -433,7 +460,7 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
                         simd.sub_f64s(simd.mul_f64s(cr[i], pr[i]), simd.mul_f64s(ci[i], pi[i])),
                     );
                 }
-                row[k] = pl.d[r] * u
+                row[j] = pl.d[r] * u
                     + simd.reduce_sum_f64s(acc)
                     + match pl.add[r] {
                         Add::None => 0.0,
@@ -441,6 +468,251 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
                         Add::BaseDisplacement => xd,
                     };
             }
+            j += 1;
+        }
+    }
+}
+
+/// Which samples of one `advance` call are output: those whose index in the whole stream is a
+/// multiple of the output stride.
+struct Emit {
+    next: usize,
+    stride: usize,
+}
+
+impl Emit {
+    /// For a call whose first sample has stream index `k`.
+    fn new(k: u64, stride: usize) -> Emit {
+        let s = stride as u64;
+        Emit {
+            next: ((s - k % s) % s) as usize,
+            stride,
+        }
+    }
+
+    /// How many of `len` samples starting at stream index `k` are output.
+    fn count(k: u64, len: usize, stride: usize) -> usize {
+        let first = Emit::new(k, stride).next;
+        if first >= len {
+            0
+        } else {
+            (len - 1 - first) / stride + 1
+        }
+    }
+
+    /// Whether local sample `i` (called in order) is output.
+    #[inline(always)]
+    fn take(&mut self, i: usize) -> bool {
+        if i == self.next {
+            self.next += self.stride;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// The modal state and its update coefficients for `NV` SIMD vectors of modes, held in
+/// registers for a whole stream.
+struct Modal<S: pulp::Simd, const NV: usize> {
+    fr: [S::f64s; NV],
+    /// −Im e^{λh}.
+    nfi: [S::f64s; NV],
+    fi: [S::f64s; NV],
+    gr: [S::f64s; NV],
+    gi: [S::f64s; NV],
+    pr: [S::f64s; NV],
+    pi: [S::f64s; NV],
+}
+
+/// `NV` SIMD vectors from the start of `x`.
+#[inline(always)]
+fn load<S: pulp::Simd, const NV: usize>(x: &[f64]) -> [S::f64s; NV] {
+    let (v, _) = S::as_simd_f64s(x);
+    std::array::from_fn(|i| v[i])
+}
+
+impl<S: pulp::Simd, const NV: usize> Modal<S, NV> {
+    #[inline(always)]
+    fn new(simd: S, pl: &ExactPlant) -> Self {
+        let fi = load::<S, NV>(&pl.phi_im);
+        Modal {
+            fr: load::<S, NV>(&pl.phi_re),
+            nfi: std::array::from_fn(|i| simd.neg_f64s(fi[i])),
+            fi,
+            gr: load::<S, NV>(&pl.gam_re),
+            gi: load::<S, NV>(&pl.gam_im),
+            pr: load::<S, NV>(&pl.p_re),
+            pi: load::<S, NV>(&pl.p_im),
+        }
+    }
+
+    /// The state at rest before the first sample `a0`: q = 0, so p = −g1 a₀.
+    #[inline(always)]
+    fn rest(&mut self, simd: S, pl: &ExactPlant, a0: f64) {
+        let (g1r, g1i) = (load::<S, NV>(&pl.g1_re), load::<S, NV>(&pl.g1_im));
+        let mu = simd.splat_f64s(-a0);
+        for i in 0..NV {
+            self.pr[i] = simd.mul_f64s(g1r[i], mu);
+            self.pi[i] = simd.mul_f64s(g1i[i], mu);
+        }
+    }
+
+    /// p ← e^{λh} p + γ a_prev, by fused multiply-adds (the state's dependency chain is two
+    /// of them per sample).
+    #[inline(always)]
+    fn step(&mut self, simd: S, a_prev: f64) {
+        let u0 = simd.splat_f64s(a_prev);
+        for i in 0..NV {
+            let (a, b) = (self.pr[i], self.pi[i]);
+            let re = simd.mul_add_f64s(self.nfi[i], b, simd.mul_f64s(self.gr[i], u0));
+            let im = simd.mul_add_f64s(self.fi[i], a, simd.mul_f64s(self.gi[i], u0));
+            self.pr[i] = simd.mul_add_f64s(self.fr[i], a, re);
+            self.pi[i] = simd.mul_add_f64s(self.fr[i], b, im);
+        }
+    }
+
+    /// Write the state back to the plant.
+    #[inline(always)]
+    fn store(&self, pl: &mut ExactPlant) {
+        S::as_mut_simd_f64s(&mut pl.p_re).0[..NV].copy_from_slice(&self.pr);
+        S::as_mut_simd_f64s(&mut pl.p_im).0[..NV].copy_from_slice(&self.pi);
+    }
+}
+
+/// The base term of an output row.
+#[inline(always)]
+fn base_term(add: Add, base: &Base) -> f64 {
+    match add {
+        Add::None => 0.0,
+        Add::BaseVelocity => base.vd,
+        Add::BaseDisplacement => base.xd,
+    }
+}
+
+/// The per-row path with the mode vectors (`NV` SIMD vectors) and the `R` output rows fixed at
+/// compile time, so that the modal state and every coefficient stay in registers for the whole
+/// stream. The generic loop of [`Stream`] is its slow twin.
+#[inline(always)]
+fn per_row_fixed<S: pulp::Simd, const NV: usize, const R: usize>(
+    simd: S,
+    pl: &mut ExactPlant,
+    drive: &[f64],
+    dest: &mut [&mut [f64]],
+) {
+    let len = drive.len();
+    if len == 0 {
+        return;
+    }
+    let mp = pl.mp;
+    let mut modal = Modal::<S, NV>::new(simd, pl);
+    let cr: [[S::f64s; NV]; R] = std::array::from_fn(|r| load::<S, NV>(&pl.c[2 * r * mp..]));
+    let nci: [[S::f64s; NV]; R] = std::array::from_fn(|r| {
+        let ci = load::<S, NV>(&pl.c[(2 * r + 1) * mp..]);
+        std::array::from_fn(|i| simd.neg_f64s(ci[i]))
+    });
+    let d: [f64; R] = std::array::from_fn(|r| pl.d[r]);
+    let add: [Add; R] = std::array::from_fn(|r| pl.add[r]);
+    let rows: [&mut [f64]; R] = {
+        let n = Emit::count(pl.base.k, len, pl.stride);
+        let mut it = dest.iter_mut();
+        std::array::from_fn(|_| &mut it.next().expect("R rows")[..n])
+    };
+    if !pl.base.started() {
+        modal.rest(simd, pl, drive[0]);
+    }
+    let mut base = pl.base.clone();
+    let mut emit = Emit::new(base.k, pl.stride);
+    let mut j = 0;
+    for (k, &u) in drive.iter().enumerate() {
+        if base.started() {
+            modal.step(simd, base.u_prev);
+        }
+        base.push(u);
+        if !emit.take(k) {
+            continue;
+        }
+        for r in 0..R {
+            let mut acc = simd.splat_f64s(0.0);
+            for i in 0..NV {
+                acc = simd.mul_add_f64s(cr[r][i], modal.pr[i], acc);
+                acc = simd.mul_add_f64s(nci[r][i], modal.pi[i], acc);
+            }
+            rows[r][j] = d[r] * u + simd.reduce_sum_f64s(acc) + base_term(add[r], &base);
+        }
+        j += 1;
+    }
+    pl.base = base;
+    modal.store(pl);
+}
+
+/// The matrix-vector path (see [`ExactPlant::advance`]) with the mode vectors fixed at compile
+/// time: the modal state stays in registers, [Re p; Im p] of a block of samples is stored and
+/// all rows of the block are computed by [`super::eom::dense_matvec_block`].
+#[inline(always)]
+fn all_rows_fixed<S: pulp::Simd, const NV: usize>(
+    simd: S,
+    pl: &mut ExactPlant,
+    drive: &[f64],
+    dest: &mut [&mut [f64]],
+) {
+    let len = drive.len();
+    if len == 0 {
+        return;
+    }
+    let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+    let me = pl.me;
+    let zl = 2 * me + 3;
+    let mut modal = Modal::<S, NV>::new(simd, pl);
+    if !pl.base.started() {
+        modal.rest(simd, pl, drive[0]);
+    }
+    let mut base = pl.base.clone();
+    let mut emit = Emit::new(base.k, pl.stride);
+    let (mut kb, mut j0) = (0, 0);
+    for (k, &u) in drive.iter().enumerate() {
+        if base.started() {
+            modal.step(simd, base.u_prev);
+        }
+        base.push(u);
+        if emit.take(k) {
+            // [Re p; Im p] of the first `me` modes by whole-vector stores (see `Stream`).
+            let zs = &mut pl.scratch_p[zl * kb..];
+            for (half, src) in [(0, &modal.pr), (me, &modal.pi)] {
+                for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
+                    let at = half + v * lanes;
+                    S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
+                }
+            }
+            zs[2 * me..zl].copy_from_slice(&[u, base.vd, base.xd]);
+            kb += 1;
+        }
+        if kb == ROW_BLOCK || (k + 1 == len && kb > 0) {
+            let (yv, _) = S::as_mut_simd_f64s(&mut pl.scratch_y[..pl.rows_pad * kb]);
+            super::eom::dense_matvec_block(
+                simd,
+                &pl.cmat_t,
+                pl.rows_pad,
+                &pl.scratch_p[..zl * kb],
+                zl,
+                yv,
+            );
+            write_rows(&pl.scratch_y, pl.rows_pad, dest, j0, kb);
+            j0 += kb;
+            kb = 0;
+        }
+    }
+    pl.base = base;
+    modal.store(pl);
+}
+
+/// Rows of a block of `kn` samples from the matrix-vector scratch (`ys`: `rows_pad` values per
+/// sample, every term included) into `dest[..][k0..k0 + kn]`.
+#[inline(always)]
+fn write_rows(ys: &[f64], rows_pad: usize, dest: &mut [&mut [f64]], k0: usize, kn: usize) {
+    for (r, row) in dest.iter_mut().enumerate() {
+        for (o, y) in row[k0..k0 + kn].iter_mut().zip(ys.chunks_exact(rows_pad)) {
+            *o = y[r];
         }
     }
 }
@@ -448,7 +720,7 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
 impl Plant for ExactPlant {
     fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
         self.base.check(drive)?;
-        let len = drive.len();
+        let len = Emit::count(self.base.k, drive.len(), self.stride);
         let grow = |v: &mut Vec<f64>| -> std::ops::Range<usize> {
             let start = v.len();
             v.resize(start + len, 0.0);
@@ -498,6 +770,10 @@ impl Plant for ExactPlant {
     fn time(&self) -> f64 {
         self.base.time()
     }
+    fn set_output_stride(&mut self, stride: usize) -> bool {
+        self.stride = stride.max(1);
+        true
+    }
 
     fn stats(&self) -> StepStats {
         StepStats {
@@ -531,22 +807,77 @@ mod tests {
     fn matrix_vector_rows_equal_per_sample_rows() {
         // 18 rows (the samples-in-blocks kernel) and 52 rows (one sample at a time).
         for all in [false, true] {
-            rows_agree(all);
+            rows_agree(all, |p| p.per_sample_rows = true);
         }
     }
 
-    fn rows_agree(all: bool) {
+    /// The stream loops with their sizes fixed at compile time (registers, fused multiply-adds)
+    /// equal the generic loop over runtime sizes: the per-row path (2 rows: one channel and the
+    /// force) and the matrix-vector path (18 and 52 rows). Same tolerance as above: fused and
+    /// separate multiply-adds round differently.
+    #[test]
+    fn fixed_size_streams_equal_the_generic_loop() {
+        rows_agree_with(&[7], false, |p| p.generic_rows = true);
+        for all in [false, true] {
+            rows_agree(all, |p| p.generic_rows = true);
+        }
+    }
+
+    /// Output stride k gives exactly every k-th sample of the full stream (from the stream's
+    /// sample 0, across calls whose lengths are not multiples of k), on every path: per row
+    /// (2 rows), matrix-vector (18 rows), and the generic loops of both.
+    #[test]
+    fn output_stride_equals_every_kth_sample() {
         let m = Model::los_alamos();
+        let all: Vec<usize> = m.channels.iter().map(|c| c.node).collect();
+        for (nodes, generic) in [
+            (vec![7], false),
+            (vec![7], true),
+            (all.clone(), false),
+            (all, true),
+        ] {
+            let opts = SimOptions {
+                outputs: nodes,
+                ..SimOptions::default()
+            };
+            let eom = Eom::new(&m, &opts, None).unwrap();
+            let mut full = ExactPlant::new(&eom).unwrap();
+            full.generic_rows = generic;
+            let mut strided = full.clone();
+            assert!(strided.set_output_stride(3));
+            let u = drive::white_noise(2000, opts.fs, 10.0, 2000.0, crate::units::G, 4);
+            let (mut a, mut b) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
+            for blk in u.chunks(700) {
+                full.advance(blk, &mut a).unwrap();
+                strided.advance(blk, &mut b).unwrap();
+            }
+            let every = |x: &[f64]| x.iter().step_by(3).copied().collect::<Vec<f64>>();
+            assert_eq!(b.force.len(), 667);
+            assert_eq!(b.force, every(&a.force));
+            for (x, y) in a.accel.iter().zip(&b.accel) {
+                assert_eq!(*y, every(x));
+            }
+        }
+    }
+
+    fn rows_agree(all: bool, twin: impl Fn(&mut ExactPlant)) {
+        let m = Model::los_alamos();
+        let nodes: Vec<usize> = m.channels.iter().map(|c| c.node).collect();
+        rows_agree_with(&nodes, all, twin);
+    }
+
+    fn rows_agree_with(nodes: &[usize], all: bool, twin: impl Fn(&mut ExactPlant)) {
         let opts = SimOptions {
-            outputs: m.channels.iter().map(|c| c.node).collect(),
+            outputs: nodes.to_vec(),
             want_velocity: all,
             want_displacement: all,
             ..SimOptions::default()
         };
+        let m = Model::los_alamos();
         let eom = Eom::new(&m, &opts, None).unwrap();
         let mut fast = ExactPlant::new(&eom).unwrap();
         let mut slow = fast.clone();
-        slow.per_sample_rows = true;
+        twin(&mut slow);
         let u = drive::white_noise(3000, opts.fs, 10.0, 2000.0, crate::units::G, 3);
         let (mut a, mut b) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
         for blk in u.chunks(700) {
@@ -562,7 +893,7 @@ mod tests {
         };
         let (sa, sb) = (series(&a), series(&b));
         let per = if all { 3 } else { 1 };
-        assert_eq!(sa.len(), per * m.channels.len() + 1);
+        assert_eq!(sa.len(), per * nodes.len() + 1);
         for (x, y) in sa.iter().zip(&sb) {
             assert_eq!(x.len(), u.len());
             let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();

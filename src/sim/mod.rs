@@ -278,6 +278,13 @@ pub trait Plant {
     fn stats(&self) -> StepStats;
     /// Number of samples produced so far.
     fn samples(&self) -> u64;
+    /// From now on append only the samples whose index in the whole stream (from 0) is a
+    /// multiple of `stride` (decimation without filtering; the state still advances every
+    /// sample). Returns false, and changes nothing, if the plant cannot do this; then it keeps
+    /// appending every sample.
+    fn set_output_stride(&mut self, _stride: usize) -> bool {
+        false
+    }
 }
 
 /// Build a streaming plant for `model`.
