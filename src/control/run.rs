@@ -825,8 +825,9 @@ pub fn run_test(
             frf_frequency_hz = freqs.clone();
             let ci = model.channel_index(&spec.control[0]).expect("checked");
             let cref = &acc[ci][skip..];
-            for (k, ch) in model.channels.iter().enumerate() {
-                let est = crate::dsp::TransferEstimate::estimate(&mut w, cref, &acc[k][skip..])?;
+            let outs: Vec<&[f64]> = acc.iter().map(|a| &a[skip..]).collect();
+            let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
+            for (ch, est) in model.channels.iter().zip(ests) {
                 let on_lines =
                     |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
                 let magnitude = on_lines(est.h1_magnitude());

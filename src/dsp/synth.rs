@@ -15,7 +15,7 @@
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use realfft::{ComplexToReal, RealFftPlanner};
 
@@ -71,6 +71,12 @@ struct FrameMaker {
     ifft: Arc<dyn ComplexToReal<f64>>,
     spec: Vec<Complex64>,
     scratch: Vec<Complex64>,
+    /// The frame's random bytes, its uniform draws and their sin and cos (interior lines,
+    /// padded with zeros to a multiple of 8 for the SIMD lanes).
+    raw: Vec<u8>,
+    u: Vec<f64>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
 }
 
 impl FrameMaker {
@@ -80,23 +86,49 @@ impl FrameMaker {
             spec: ifft.make_input_vec(),
             scratch: ifft.make_scratch_vec(),
             ifft,
+            raw: Vec::new(),
+            u: Vec::new(),
+            sin: Vec::new(),
+            cos: Vec::new(),
         }
     }
 
     /// Fill `out` (length N) with a fresh frame. One phase is drawn for every interior line,
     /// zero or not, so the random sequence does not depend on the PSD's shape.
+    ///
+    /// The draws are `rng.random::<f64>()` one per line in line order, taken in bulk: the bytes
+    /// of as many `next_u64` words, then u = (word >> 11)·2⁻⁵³ exactly as rand does it (the same
+    /// values; tested against the one-at-a-time draws).
     fn make(&mut self, half_amp: &[f64], rng: &mut ChaCha20Rng, out: &mut [f64]) {
         let last = half_amp.len() - 1;
+        let m = last - 1;
+        let mp = m.div_ceil(8) * 8;
+        self.raw.resize(8 * m, 0);
+        self.u.resize(mp, 0.0);
+        self.sin.resize(mp, 0.0);
+        self.cos.resize(mp, 0.0);
+        rng.fill_bytes(&mut self.raw);
+        for (u, w) in self.u.iter_mut().zip(self.raw.chunks_exact(8)) {
+            let word = u64::from_le_bytes(w.try_into().expect("8 bytes"));
+            *u = (word >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        }
+        pulp::Arch::new().dispatch(SinCosTurns {
+            u: &self.u,
+            sin: &mut self.sin,
+            cos: &mut self.cos,
+        });
         self.spec[0] = Complex64::new(0.0, 0.0);
         self.spec[last] = Complex64::new(0.0, 0.0);
-        for (s, &a) in self.spec[1..last].iter_mut().zip(&half_amp[1..last]) {
-            // φ = 2π·u, u uniform on [0, 1).
-            let u = rng.random::<f64>();
-            // Lines outside the PSD's support skip the sin/cos, not the draw.
+        for (((s, &a), &sn), &cs) in self.spec[1..last]
+            .iter_mut()
+            .zip(&half_amp[1..last])
+            .zip(&self.sin)
+            .zip(&self.cos)
+        {
+            // φ = 2π·u; lines outside the PSD's support are exactly zero (their draw is made).
             *s = if a == 0.0 {
                 Complex64::new(0.0, 0.0)
             } else {
-                let (sn, cs) = sincos_turns(u);
                 Complex64::new(a * cs, a * sn)
             };
         }
@@ -106,48 +138,95 @@ impl FrameMaker {
     }
 }
 
+/// sin r = r·Σ (−r²)ⁿ/(2n+1)! to r¹⁷ (Horner from the top term).
+const SIN_TAYLOR: [f64; 9] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+/// cos r = Σ (−r²)ⁿ/(2n)! to r¹⁸.
+const COS_TAYLOR: [f64; 10] = [
+    1.0,
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+    -1.0 / 6_402_373_705_728_000.0,
+];
+/// 1.5·2⁵²: adding and subtracting it rounds |x| < 2⁵¹ to the nearest integer (ties to even).
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
 /// (sin 2πu, cos 2πu) for u in [0, 1), within 1e-15 of the standard library's sin and cos of
-/// the rounded 2π·u (whose rounding alone is up to 7e-16; tested): the argument is reduced exactly in turns (t = 4u, nearest quarter k,
-/// f = t − k exact), then r = f·π/2 in [−π/4, π/4] goes through Taylor polynomials to r¹⁷ and
-/// r¹⁸ (truncation below 1e-19). About four times faster than `f64::sin_cos` here, and the same
-/// bits on every platform (no libm).
-#[inline]
-pub(crate) fn sincos_turns(u: f64) -> (f64, f64) {
+/// the rounded 2π·u (whose rounding alone is up to 7e-16; tested). The argument is reduced
+/// exactly in turns: t = 4u, the nearest quarter q = k + 2 with k = round(t − 2) in −2..=2
+/// (by `ROUND_MAGIC`, no libm call), f = t − q exact; r = f·π/2 in [−π/4, π/4] goes through
+/// Taylor polynomials to r¹⁷ and r¹⁸ (truncation below 1e-19); then
+/// sin(r + qπ/2) = sin r·A + cos r·B, cos(r + qπ/2) = cos r·A − sin r·B with A = cos(qπ/2) =
+/// |k| − 1 and B = sin(qπ/2) = −k·(2 − |k|), both in {−1, 0, 1}, so the rotation is exact and
+/// needs no branch. The same bits on every platform. The scalar form is the slow twin (tests
+/// only) of [`SinCosTurns`], which the synthesis uses.
+#[cfg(test)]
+fn sincos_turns(u: f64) -> (f64, f64) {
     let t = 4.0 * u;
-    let k = t.round();
-    let r = (t - k) * (0.5 * PI);
+    let k = ((t - 2.0) + ROUND_MAGIC) - ROUND_MAGIC;
+    let r = (t - (k + 2.0)) * (0.5 * PI);
     let r2 = r * r;
-    // sin r = r·Σ (−r²)ⁿ/(2n+1)!,  cos r = Σ (−r²)ⁿ/(2n)!  (Horner from the top term).
-    const S: [f64; 9] = [
-        1.0,
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362_880.0,
-        -1.0 / 39_916_800.0,
-        1.0 / 6_227_020_800.0,
-        -1.0 / 1_307_674_368_000.0,
-        1.0 / 355_687_428_096_000.0,
-    ];
-    const C: [f64; 10] = [
-        1.0,
-        -1.0 / 2.0,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40_320.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 479_001_600.0,
-        -1.0 / 87_178_291_200.0,
-        1.0 / 20_922_789_888_000.0,
-        -1.0 / 6_402_373_705_728_000.0,
-    ];
-    let sr = r * S.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
-    let cr = C.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
-    match (k as i64) & 3 {
-        0 => (sr, cr),
-        1 => (cr, -sr),
-        2 => (-sr, -cr),
-        _ => (-cr, sr),
+    let sr = r * SIN_TAYLOR.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
+    let cr = COS_TAYLOR.iter().rev().fold(0.0, |acc, &c| acc * r2 + c);
+    let a = k.abs() - 1.0;
+    let b = -k * (2.0 - k.abs());
+    (sr * a + cr * b, cr * a - sr * b)
+}
+
+/// [`sincos_turns`] over slices, in SIMD lanes (the same operations in the same order, so the
+/// same bits): `sin[i], cos[i]` of `u[i]`. All three slices have one length, a multiple of 8.
+pub(crate) struct SinCosTurns<'a> {
+    pub u: &'a [f64],
+    pub sin: &'a mut [f64],
+    pub cos: &'a mut [f64],
+}
+
+impl pulp::WithSimd for SinCosTurns<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let (us, _) = S::as_simd_f64s(self.u);
+        let (ss, _) = S::as_mut_simd_f64s(self.sin);
+        let (cs, _) = S::as_mut_simd_f64s(self.cos);
+        let c = |x: f64| simd.splat_f64s(x);
+        for ((&u, s), co) in us.iter().zip(ss.iter_mut()).zip(cs.iter_mut()) {
+            let t = simd.mul_f64s(c(4.0), u);
+            let k = simd.sub_f64s(
+                simd.add_f64s(simd.sub_f64s(t, c(2.0)), c(ROUND_MAGIC)),
+                c(ROUND_MAGIC),
+            );
+            let r = simd.mul_f64s(simd.sub_f64s(t, simd.add_f64s(k, c(2.0))), c(0.5 * PI));
+            let r2 = simd.mul_f64s(r, r);
+            let mut ps = c(0.0);
+            for &k in SIN_TAYLOR.iter().rev() {
+                ps = simd.add_f64s(simd.mul_f64s(ps, r2), c(k));
+            }
+            let sr = simd.mul_f64s(r, ps);
+            let mut cr = c(0.0);
+            for &k in COS_TAYLOR.iter().rev() {
+                cr = simd.add_f64s(simd.mul_f64s(cr, r2), c(k));
+            }
+            let ka = simd.abs_f64s(k);
+            let a = simd.sub_f64s(ka, c(1.0));
+            let b = simd.mul_f64s(simd.neg_f64s(k), simd.sub_f64s(c(2.0), ka));
+            *s = simd.add_f64s(simd.mul_f64s(sr, a), simd.mul_f64s(cr, b));
+            *co = simd.sub_f64s(simd.mul_f64s(cr, a), simd.mul_f64s(sr, b));
+        }
     }
 }
 
@@ -325,7 +404,7 @@ pub fn psd_on_fft_grid(freq_hz: &[f64], psd: &[f64], fs: f64, n: usize) -> Vec<f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
+    use rand::{RngExt, SeedableRng};
 
     /// The polynomial sin/cos against the standard library (its slow twin). Tolerance 1e-15:
     /// the reference rounds 2π·u first (up to 2π·2⁻⁵³ ≈ 7e-16 of argument error near u = 1),
@@ -360,5 +439,51 @@ mod tests {
         eprintln!("sincos_turns: worst {worst:.2e}, norm {norm:.2e} (std {norm_std:.2e})");
         assert_eq!(sincos_turns(0.25), (1.0, 0.0));
         assert_eq!(sincos_turns(0.5).1, -1.0);
+    }
+
+    /// The SIMD sin/cos equals the scalar one to the bit (quarter ties and edges included).
+    #[test]
+    fn simd_sincos_equals_scalar() {
+        let mut rng = ChaCha20Rng::seed_from_u64(12);
+        let mut u: Vec<f64> = [0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1e-300]
+            .into_iter()
+            .chain((0..4087).map(|_| rng.random::<f64>()))
+            .chain([1.0 - f64::EPSILON / 2.0, 1.0 - f64::EPSILON])
+            .collect();
+        u.resize(u.len().div_ceil(8) * 8, 0.3);
+        let (mut sn, mut cs) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+        pulp::Arch::new().dispatch(SinCosTurns {
+            u: &u,
+            sin: &mut sn,
+            cos: &mut cs,
+        });
+        for (i, &x) in u.iter().enumerate() {
+            let (s, c) = sincos_turns(x);
+            assert_eq!(
+                (sn[i].to_bits(), cs[i].to_bits()),
+                (s.to_bits(), c.to_bits()),
+                "u = {x:e}"
+            );
+        }
+    }
+
+    /// A frame's bulk draws are rand's `random::<f64>()` draws, one per interior line in order,
+    /// and the generator ends in the same state (frame after frame, odd line counts too).
+    #[test]
+    fn bulk_draws_equal_one_at_a_time_draws() {
+        for lines in [513, 1025, 6] {
+            let n = 2 * (lines - 1);
+            let mut fm = FrameMaker::new(n);
+            let amp = vec![1.0; lines];
+            let mut out = vec![0.0; n];
+            let mut bulk = ChaCha20Rng::seed_from_u64(3);
+            let mut one = ChaCha20Rng::seed_from_u64(3);
+            for _ in 0..3 {
+                fm.make(&amp, &mut bulk, &mut out);
+                let want: Vec<f64> = (0..lines - 2).map(|_| one.random::<f64>()).collect();
+                assert_eq!(&fm.u[..lines - 2], &want[..]);
+            }
+            assert_eq!(bulk.random::<u64>(), one.random::<u64>());
+        }
     }
 }

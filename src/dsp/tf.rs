@@ -46,13 +46,31 @@ impl TransferEstimate {
     /// Estimate with a planned [`Welch`]: input `x`, output `y`.
     pub fn estimate(welch: &mut Welch, x: &[f64], y: &[f64]) -> Result<Self, DspError> {
         let spectra = welch.cross_spectra(x, y)?;
-        Ok(TransferEstimate {
+        Ok(Self::from_spectra(welch, spectra))
+    }
+
+    /// [`TransferEstimate::estimate`] of each output in `ys` against the one input `x`, each
+    /// segment of `x` transformed once (the same results to the bit).
+    pub fn estimate_many(
+        welch: &mut Welch,
+        x: &[f64],
+        ys: &[&[f64]],
+    ) -> Result<Vec<Self>, DspError> {
+        let spectra = welch.cross_spectra_many(x, ys)?;
+        Ok(spectra
+            .into_iter()
+            .map(|s| Self::from_spectra(welch, s))
+            .collect())
+    }
+
+    fn from_spectra(welch: &Welch, spectra: CrossSpectra) -> Self {
+        TransferEstimate {
             frequency_hz: welch.frequencies(),
             h1: h1(&spectra),
             h2: h2(&spectra),
             coherence: coherence(&spectra),
             spectra,
-        })
+        }
     }
 
     /// `|H1|` per line.

@@ -217,7 +217,18 @@ impl Welch {
 
     /// `S_xx`, `S_yy` and `S_xy` in one pass over the segments.
     pub fn cross_spectra(&mut self, x: &[f64], y: &[f64]) -> Result<CrossSpectra, DspError> {
-        if x.len() != y.len() {
+        Ok(self.cross_spectra_many(x, &[y])?.pop().expect("one output"))
+    }
+
+    /// [`Welch::cross_spectra`] of one input `x` against each of `ys`, in one pass over the
+    /// segments: each segment of `x` is transformed once for all outputs. Element `i` equals
+    /// `cross_spectra(x, ys[i])` to the bit (the same sums in the same order).
+    pub fn cross_spectra_many(
+        &mut self,
+        x: &[f64],
+        ys: &[&[f64]],
+    ) -> Result<Vec<CrossSpectra>, DspError> {
+        if let Some(y) = ys.iter().find(|y| y.len() != x.len()) {
             return Err(DspError::LengthMismatch {
                 a: x.len(),
                 b: y.len(),
@@ -226,43 +237,57 @@ impl Welch {
         let nseg = self.check_len(x.len())?;
         let step = self.nperseg - self.noverlap;
         let n = self.n_lines();
-        let (mut sxx, mut syy) = (vec![0.0; n], vec![0.0; n]);
-        let mut sxy = vec![Complex64::new(0.0, 0.0); n];
+        let mut sxx = vec![0.0; n];
+        let mut out: Vec<CrossSpectra> = ys
+            .iter()
+            .map(|_| CrossSpectra {
+                sxx: Vec::new(),
+                syy: vec![0.0; n],
+                sxy: vec![Complex64::new(0.0, 0.0); n],
+                n_segments: nseg,
+            })
+            .collect();
         for s in 0..nseg {
             let r = s * step..s * step + self.nperseg;
             prepare(&x[r.clone()], &self.window, self.detrend, &mut self.seg_x);
-            prepare(&y[r], &self.window, self.detrend, &mut self.seg_y);
             self.fft
                 .process_with_scratch(&mut self.seg_x, &mut self.spec_x, &mut self.scratch)
                 .expect("buffer lengths come from the plan");
-            self.fft
-                .process_with_scratch(&mut self.seg_y, &mut self.spec_y, &mut self.scratch)
-                .expect("buffer lengths come from the plan");
-            for k in 0..n {
-                let (a, b) = (self.spec_x[k], self.spec_y[k]);
-                sxx[k] += a.norm_sqr();
-                syy[k] += b.norm_sqr();
-                sxy[k] += a.conj() * b;
+            for (a, v) in sxx.iter_mut().zip(&self.spec_x) {
+                *a += v.norm_sqr();
+            }
+            for (o, y) in out.iter_mut().zip(ys) {
+                prepare(&y[r.clone()], &self.window, self.detrend, &mut self.seg_y);
+                self.fft
+                    .process_with_scratch(&mut self.seg_y, &mut self.spec_y, &mut self.scratch)
+                    .expect("buffer lengths come from the plan");
+                for k in 0..n {
+                    let (a, b) = (self.spec_x[k], self.spec_y[k]);
+                    o.syy[k] += b.norm_sqr();
+                    o.sxy[k] += a.conj() * b;
+                }
             }
         }
         let scale = self.scale / nseg as f64;
         let nyq = self.nyquist_line();
-        for k in 0..n {
-            let f = if k == 0 || Some(k) == nyq {
+        let factor = |k: usize| {
+            if k == 0 || Some(k) == nyq {
                 scale
             } else {
                 2.0 * scale
-            };
-            sxx[k] *= f;
-            syy[k] *= f;
-            sxy[k] *= f;
+            }
+        };
+        for (k, v) in sxx.iter_mut().enumerate() {
+            *v *= factor(k);
         }
-        Ok(CrossSpectra {
-            sxx,
-            syy,
-            sxy,
-            n_segments: nseg,
-        })
+        for o in &mut out {
+            for k in 0..n {
+                o.syy[k] *= factor(k);
+                o.sxy[k] *= factor(k);
+            }
+            o.sxx = sxx.clone();
+        }
+        Ok(out)
     }
 
     /// The Nyquist line (not doubled) exists only for even `nperseg`.
@@ -300,4 +325,45 @@ pub fn csd(
     let mut w = Welch::new(fs, params)?;
     let p = w.csd(x, y)?;
     Ok((w.frequencies(), p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One input against several outputs in one pass equals one call per output, to the bit
+    /// (the input's segments are transformed once; the sums are the same).
+    #[test]
+    fn cross_spectra_many_equals_one_call_per_output() {
+        let x: Vec<f64> = (0..5000)
+            .map(|i| (0.37 * i as f64).sin() + 0.1 * (i % 7) as f64)
+            .collect();
+        let y1: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * 0.5 + (0.011 * i as f64).cos())
+            .collect();
+        let y2: Vec<f64> = x.iter().rev().copied().collect();
+        let params = WelchParams {
+            nperseg: 512,
+            noverlap: Some(256),
+            ..WelchParams::default()
+        };
+        let mut w = Welch::new(1000.0, &params).unwrap();
+        let many = w.cross_spectra_many(&x, &[&y1, &y2, &x]).unwrap();
+        assert_eq!(many[0], w.cross_spectra(&x, &y1).unwrap());
+        assert_eq!(many[1], w.cross_spectra(&x, &y2).unwrap());
+        // Against the separate PSD path: S_yy of each output, and S_xx = S_xy(x, x).
+        let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+        for (o, y) in many.iter().zip([&y1, &y2, &x]) {
+            let p = w.psd(y).unwrap();
+            let top = p.iter().fold(0.0f64, |m, v| m.max(*v));
+            assert!(o.syy.iter().zip(&p).all(|(a, b)| close(*a, *b, top)));
+        }
+        let top = many[2].sxx.iter().fold(0.0f64, |m, v| m.max(*v));
+        for (xy, xx) in many[2].sxy.iter().zip(&many[2].sxx) {
+            assert!(close(xy.re, *xx, top) && xy.im.abs() <= 1e-12 * top);
+        }
+        assert!(w.cross_spectra_many(&x, &[&y1[..4000]]).is_err());
+    }
 }
