@@ -32,8 +32,10 @@ const PAD: usize = super::eom::SIMD_PAD;
 /// From this many output rows on, [`ExactPlant::advance`] computes all rows of a sample as one
 /// matrix-vector product vectorized over the rows, for blocks of samples at once, instead of a
 /// dot product per row (the per-row path is its slow twin in the tests). Measured on the
-/// default model, both paths in one process, best of 15: 2 rows 17.3 (block) vs 20.5 M
-/// samples/s (per row), 3 rows 16.0 vs 14.7, 6 rows 11.9 vs 8.8, 18 rows 5.4 vs 3.3.
+/// default model with the generic loops, both paths in one process, best of 15: 2 rows 17.3
+/// (block) vs 20.5 M samples/s (per row), 3 rows 16.0 vs 14.7, 6 rows 11.9 vs 8.8, 18 rows 5.4
+/// vs 3.3. With the sizes fixed at compile time the per-row path (1 or 2 rows) runs the
+/// 2-row control plant at 45–72 M samples/s (`per_row_fixed`).
 const MATVEC_MIN_ROWS: usize = 3;
 /// Samples per block of the matrix-vector path: the modal states of a block are kept and the
 /// rows computed for several samples at once.
