@@ -3,7 +3,9 @@
 //! scipy's default odd-extension padding and steady-state initial conditions).
 //!
 //! Each section is the transposed direct form II
-//! `y = b0·x + z0;  z0 ← b1·x − a1·y + z1;  z1 ← b2·x − a2·y`, with `a0 = 1`.
+//! `y = b0·x + z0;  z0 ← b1·x − a1·y + z1;  z1 ← b2·x − a2·y`, with `a0 = 1`, evaluated with
+//! fused multiply-adds as `y = fma(b0, x, z0)`, `z0 ← fma(−a1, y, fma(b1, x, z1))`,
+//! `z1 ← fma(−a2, y, b2·x)` (each correctly rounded, so the same bits on every CPU).
 
 use super::DspError;
 
@@ -58,14 +60,11 @@ impl SosFilter {
     /// form, so the output is the same to the bit, but the CPU overlaps the sections'
     /// recursions instead of waiting on one at a time.
     pub fn process_in_place(&mut self, x: &mut [f64]) {
-        for (sos, state) in self.sos.chunks(GROUP).zip(self.state.chunks_mut(GROUP)) {
-            match sos.len() {
-                1 => filter_group::<1>(sos, state, x),
-                2 => filter_group::<2>(sos, state, x),
-                3 => filter_group::<3>(sos, state, x),
-                _ => filter_group::<GROUP>(sos, state, x),
-            }
-        }
+        pulp::Arch::new().dispatch(FilterRun {
+            sos: &self.sos,
+            state: &mut self.state,
+            x,
+        });
     }
 
     /// Filter `x` into a new vector, continuing from the current state.
@@ -79,8 +78,8 @@ impl SosFilter {
 /// One cascade of second-order sections applied to many channels at once, each with its own
 /// state: the channels are interleaved so that every section's update runs across channels in
 /// SIMD lanes (AVX2 or AVX-512 where the CPU has it). Channel c's output equals
-/// `SosFilter::new(sos).process(x_c)` fed the same blocks, to the bit (the same operations per
-/// channel; the fused multiply-add is not used).
+/// `SosFilter::new(sos).process(x_c)` fed the same blocks, to the bit (the same fused
+/// operations per channel).
 ///
 /// The series are interleaved in blocks of [`BANK_BLOCK`] samples (a block stays in the L1
 /// cache), and each vector of channels runs through up to four sections with their state in
@@ -197,7 +196,11 @@ fn bank_group<S: pulp::Simd, const K: usize>(
     g: usize,
 ) {
     let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
-    let c: [[S::f64s; 6]; K] = std::array::from_fn(|j| sos[j].map(|v| simd.splat_f64s(v)));
+    // Coefficients with −a1 and −a2 in their places (the fused form of `filter_group`).
+    let c: [[S::f64s; 6]; K] = std::array::from_fn(|j| {
+        let [b0, b1, b2, a0, a1, a2] = sos[j];
+        [b0, b1, b2, a0, -a1, -a2].map(|v| simd.splat_f64s(v))
+    });
     let load = |x: &[f64]| S::as_simd_f64s(&x[..lanes]).0[0];
     let mut z: [[S::f64s; 2]; K] = std::array::from_fn(|j| {
         let (z0, z1) = state[j].split_at(cp);
@@ -207,13 +210,10 @@ fn bank_group<S: pulp::Simd, const K: usize>(
         let v = &mut S::as_mut_simd_f64s(&mut frame[g..g + lanes]).0[0];
         let mut xin = *v;
         for j in 0..K {
-            let [b0, b1, b2, _, a1, a2] = c[j];
-            let y = simd.add_f64s(simd.mul_f64s(b0, xin), z[j][0]);
-            z[j][0] = simd.add_f64s(
-                simd.sub_f64s(simd.mul_f64s(b1, xin), simd.mul_f64s(a1, y)),
-                z[j][1],
-            );
-            z[j][1] = simd.sub_f64s(simd.mul_f64s(b2, xin), simd.mul_f64s(a2, y));
+            let [b0, b1, b2, _, na1, na2] = c[j];
+            let y = simd.mul_add_f64s(b0, xin, z[j][0]);
+            z[j][0] = simd.mul_add_f64s(na1, y, simd.mul_add_f64s(b1, xin, z[j][1]));
+            z[j][1] = simd.mul_add_f64s(na2, y, simd.mul_f64s(b2, xin));
             xin = y;
         }
         *v = xin;
@@ -222,6 +222,30 @@ fn bank_group<S: pulp::Simd, const K: usize>(
         let (z0, z1) = state[j].split_at_mut(cp);
         S::as_mut_simd_f64s(&mut z0[g..g + lanes]).0[0] = zj[0];
         S::as_mut_simd_f64s(&mut z1[g..g + lanes]).0[0] = zj[1];
+    }
+}
+
+/// [`SosFilter::process_in_place`] inside pulp's dispatch, so that `f64::mul_add` is the CPU's
+/// fused multiply-add instruction (elsewhere, the same correctly rounded result from libm).
+struct FilterRun<'a> {
+    sos: &'a [[f64; 6]],
+    state: &'a mut [[f64; 2]],
+    x: &'a mut [f64],
+}
+
+impl pulp::WithSimd for FilterRun<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let x = self.x;
+        for (sos, state) in self.sos.chunks(GROUP).zip(self.state.chunks_mut(GROUP)) {
+            match sos.len() {
+                1 => filter_group::<1>(sos, state, x),
+                2 => filter_group::<2>(sos, state, x),
+                3 => filter_group::<3>(sos, state, x),
+                _ => filter_group::<GROUP>(sos, state, x),
+            }
+        }
     }
 }
 
@@ -237,9 +261,10 @@ fn filter_group<const K: usize>(sos: &[[f64; 6]], state: &mut [[f64; 2]], x: &mu
         let mut xin = *v;
         for j in 0..K {
             let [b0, b1, b2, _, a1, a2] = c[j];
-            let y = b0 * xin + z[j][0];
-            z[j][0] = b1 * xin - a1 * y + z[j][1];
-            z[j][1] = b2 * xin - a2 * y;
+            // Fused: the recursion z0 → y → z0 is two multiply-adds long.
+            let y = b0.mul_add(xin, z[j][0]);
+            z[j][0] = (-a1).mul_add(y, b1.mul_add(xin, z[j][1]));
+            z[j][1] = (-a2).mul_add(y, b2 * xin);
             xin = y;
         }
         *v = xin;
