@@ -415,35 +415,16 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
             let (vd, xd) = (pl.base.vd, pl.base.xd);
             let out = emit.take(k);
             if M::MANY {
-                // [Re p; Im p] of the first `me` modes, by whole-vector stores: the last
-                // vector of Re p spills inert zeros into Im p's place (overwritten next) and
-                // Im p's into the next sample's (overwritten then; the buffer has a vector
-                // of slack). A slice copy here was a memmove call per sample.
-                let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
                 let zl = 2 * me + 3;
                 if out {
                     let zs = &mut pl.scratch_p[zl * kb..];
-                    for (half, src) in [(0, &*pr), (me, &*pi)] {
-                        for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
-                            let at = half + v * lanes;
-                            S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
-                        }
-                    }
-                    zs[2 * me..zl].copy_from_slice(&[u, vd, xd]);
+                    store_state::<S>(zs, me, pr, pi, [u, vd, xd]);
                     kb += 1;
                 }
                 if kb == ROW_BLOCK || (k + 1 == len && kb > 0) {
-                    let ys = &mut pl.scratch_y[..pl.rows_pad * kb];
-                    let (yv, _) = S::as_mut_simd_f64s(ys);
-                    super::eom::dense_matvec_block(
-                        simd,
-                        &pl.cmat_t,
-                        pl.rows_pad,
-                        &pl.scratch_p[..zl * kb],
-                        zl,
-                        yv,
-                    );
-                    write_rows(&pl.scratch_y, pl.rows_pad, self.dest, j, kb);
+                    let (cm, rp) = (&pl.cmat_t, pl.rows_pad);
+                    let (zs, ys) = (&pl.scratch_p[..zl * kb], &mut pl.scratch_y);
+                    flush_rows(simd, cm, rp, zs, zl, ys, self.dest, j, kb);
                     j += kb;
                     kb = 0;
                 }
@@ -662,7 +643,6 @@ fn all_rows_fixed<S: pulp::Simd, const NV: usize>(
     if len == 0 {
         return;
     }
-    let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
     let me = pl.me;
     let zl = 2 * me + 3;
     let mut modal = Modal::<S, NV>::new(simd, pl);
@@ -678,34 +658,63 @@ fn all_rows_fixed<S: pulp::Simd, const NV: usize>(
         }
         base.push(u);
         if emit.take(k) {
-            // [Re p; Im p] of the first `me` modes by whole-vector stores (see `Stream`).
             let zs = &mut pl.scratch_p[zl * kb..];
-            for (half, src) in [(0, &modal.pr), (me, &modal.pi)] {
-                for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
-                    let at = half + v * lanes;
-                    S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
-                }
-            }
-            zs[2 * me..zl].copy_from_slice(&[u, base.vd, base.xd]);
+            store_state::<S>(zs, me, &modal.pr, &modal.pi, [u, base.vd, base.xd]);
             kb += 1;
         }
         if kb == ROW_BLOCK || (k + 1 == len && kb > 0) {
-            let (yv, _) = S::as_mut_simd_f64s(&mut pl.scratch_y[..pl.rows_pad * kb]);
-            super::eom::dense_matvec_block(
-                simd,
-                &pl.cmat_t,
-                pl.rows_pad,
-                &pl.scratch_p[..zl * kb],
-                zl,
-                yv,
-            );
-            write_rows(&pl.scratch_y, pl.rows_pad, dest, j0, kb);
+            let (cm, rp) = (&pl.cmat_t, pl.rows_pad);
+            let (zs, ys) = (&pl.scratch_p[..zl * kb], &mut pl.scratch_y);
+            flush_rows(simd, cm, rp, zs, zl, ys, dest, j0, kb);
             j0 += kb;
             kb = 0;
         }
     }
     pl.base = base;
     modal.store(pl);
+}
+
+/// One sample's column of the matrix-vector path, [Re p; Im p; a; v; x], into the start of `zs`:
+/// the first `me` modes by whole-vector stores. The last vector of Re p spills inert zeros
+/// into Im p's place (overwritten next) and Im p's into the next sample's (overwritten then;
+/// the buffer has a vector of slack); `ext` is written last. A slice copy here was a memmove
+/// call per sample.
+#[inline(always)]
+fn store_state<S: pulp::Simd>(
+    zs: &mut [f64],
+    me: usize,
+    pr: &[S::f64s],
+    pi: &[S::f64s],
+    ext: [f64; 3],
+) {
+    let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+    for (half, src) in [(0, pr), (me, pi)] {
+        for (v, x) in src.iter().take(me.div_ceil(lanes)).enumerate() {
+            let at = half + v * lanes;
+            S::as_mut_simd_f64s(&mut zs[at..at + lanes]).0[0] = *x;
+        }
+    }
+    zs[2 * me..2 * me + 3].copy_from_slice(&ext);
+}
+
+/// All rows of the `kn` stored columns `zs` (`zl` values each) by one block matrix-vector
+/// product with `cmat_t`, written to `dest[..][j0..j0 + kn]`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn flush_rows<S: pulp::Simd>(
+    simd: S,
+    cmat_t: &[f64],
+    rows_pad: usize,
+    zs: &[f64],
+    zl: usize,
+    ys: &mut [f64],
+    dest: &mut [&mut [f64]],
+    j0: usize,
+    kn: usize,
+) {
+    let (yv, _) = S::as_mut_simd_f64s(&mut ys[..rows_pad * kn]);
+    super::eom::dense_matvec_block(simd, cmat_t, rows_pad, zs, zl, yv);
+    write_rows(ys, rows_pad, dest, j0, kn);
 }
 
 /// Rows of a block of `kn` samples from the matrix-vector scratch (`ys`: `rows_pad` values per
