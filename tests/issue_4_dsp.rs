@@ -653,9 +653,10 @@ fn psd_on_fft_grid_interpolates_linearly_and_is_zero_outside() {
 #[test]
 fn sos_bank_equals_one_filter_per_channel() {
     use slipsim::dsp::{BandType, SosBank, SosFilter, butter};
-    // One channel, channels inside one SIMD vector, and channels across vectors with padding;
-    // one, four and five sections (a partial group of sections after a full one). Blocks cross
-    // the bank's interleaving blocks (128 samples).
+    // One channel (the bank is then a plain filter), channels inside one SIMD vector, and
+    // channels across vectors with padding; one, four and five sections (a partial group of
+    // sections after a full one; four sections also run the single filter's wavefront). Blocks
+    // cross the bank's interleaving blocks (128 samples).
     for (order, channels) in [(2, 1), (8, 7), (10, 17)] {
         let sos = butter(order, BandType::Lowpass(2400.0), 20480.0).unwrap();
         let series: Vec<Vec<f64>> = (0..channels)

@@ -190,12 +190,7 @@ fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError
     Ok((1.0 / dt, a))
 }
 
-fn rms(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return 0.0;
-    }
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
-}
+use crate::dsp::reduce::rms;
 
 /// Run `slipsim simulate`.
 pub fn run(args: &SimulateArgs) -> CliResult {

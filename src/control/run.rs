@@ -15,6 +15,7 @@ use serde::Serialize;
 
 use super::equalize::Equalizer;
 use super::spec::{Strategy, TestSpec};
+use crate::dsp::reduce::rms;
 use crate::dsp::{BandType, PsdSynth, SosBank, SosFilter, Welch, WelchParams, butter};
 use crate::model::Model;
 use crate::sim::{IntegratorKind, JointKind, Plant, SimOptions, SimOutput, plant};
@@ -311,10 +312,6 @@ fn aa_filter(spec: &TestSpec, fs_sim: f64) -> Result<crate::dsp::Sos, crate::dsp
     butter(8, BandType::Lowpass(1.2 * spec.bandwidth_hz), fs_sim)
 }
 
-fn rms(x: &[f64]) -> f64 {
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
-}
-
 /// The second plant that records every channel over the last loops at full level, its
 /// anti-alias decimation filters and the decimated accelerations accumulated so far.
 ///
@@ -335,7 +332,10 @@ struct Measurement {
     aa: MeasureAa,
     /// The plant outputs only every decimated sample.
     strided: bool,
+    /// The decimated accelerations of the loops after the warm-up, one series per channel.
     acc: Vec<Vec<f64>>,
+    /// Warm-up loops still to run before recording (the filters and the plant settle).
+    warmup_left: usize,
     /// The last drive sample of the previous loop.
     prev: f64,
     /// The drive at the measurement rate.
@@ -429,7 +429,8 @@ pub fn run_test(
         dec: Vec::new(),
         welch_sim,
         scratch_sim: vec![0.0; n * r / 2 + 1],
-        synth: PsdSynth::new(fs_sim, &vec![0.0; n * r / 2 + 1], opts.seed)?,
+        // The drive has power on the control lines only (`Chain::grid`).
+        synth: PsdSynth::band_limited(fs_sim, &vec![0.0; n * r / 2 + 1], opts.seed, lines)?,
         synthesis: opts.synthesis,
         seed_counter: 0,
         seed: opts.seed,
@@ -483,7 +484,7 @@ pub fn run_test(
     // Measure one loop's drive and force figures; returns (record without error fields, drive psd).
     let figures = |chain: &mut Chain, drive: &[f64]| {
         let drive_rms = rms(drive);
-        let drive_peak = drive.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let drive_peak = crate::dsp::reduce::lane_max_abs(drive);
         let force_rms = rms(&chain.out.force);
         let dpsd = chain.drive_psd(drive);
         let var_disp: f64 = dpsd
@@ -609,7 +610,8 @@ pub fn run_test(
                 out: SimOutput::for_options(&o),
                 aa,
                 strided,
-                acc: vec![Vec::new(); all_nodes.len()],
+                acc: vec![Vec::with_capacity(measure * loop_len / r); all_nodes.len()],
+                warmup_left: warmup,
                 prev: 0.0,
                 drive: Vec::with_capacity(2 * loop_len),
             });
@@ -620,6 +622,7 @@ pub fn run_test(
             aa,
             strided,
             acc,
+            warmup_left,
             prev,
             drive,
         }) = &mut meas
@@ -639,20 +642,28 @@ pub fn run_test(
                 level_db,
                 source: e,
             })?;
+            let record = *warmup_left == 0;
+            *warmup_left = warmup_left.saturating_sub(1);
             match aa {
                 MeasureAa::Outputs(bank) => {
                     let mut dec = Vec::new();
                     decimate(bank, out, 2 * r, &mut dec);
-                    for (a, d) in acc.iter_mut().zip(dec) {
-                        a.extend(d);
+                    if record {
+                        for (a, d) in acc.iter_mut().zip(dec) {
+                            a.extend(d);
+                        }
                     }
                 }
-                MeasureAa::Drive(_) => {
-                    let step = if *strided { 1 } else { 2 * r };
+                MeasureAa::Drive(_) if record => {
                     for (a, x) in acc.iter_mut().zip(&out.accel) {
-                        a.extend(x.iter().step_by(step));
+                        if *strided {
+                            a.extend_from_slice(x);
+                        } else {
+                            a.extend(x.iter().step_by(2 * r));
+                        }
                     }
                 }
+                MeasureAa::Drive(_) => {}
             }
         }
         let c = control_psd(&mut chain);
@@ -804,13 +815,13 @@ pub fn run_test(
     if status == Status::Complete
         && let Some(Measurement { acc, .. }) = &meas
     {
-        let skip = warmup * loop_len / r;
+        // `acc` holds the loops after the warm-up only.
         // The transfer functions are measured with frames of H1_ZOOM·N (a finer resolution
         // than the control loop's, as an analyzer's zoom would) and reported on the control
         // lines (every H1_ZOOM-th bin): the Hann window's leakage from a sharp resonance of the
         // control channel then biases H1 only within a few hertz of it instead of ±25 Hz. A
         // record too short for that falls back to frames of N.
-        let avail = acc[0].len().saturating_sub(skip);
+        let avail = acc[0].len();
         let zoom = if avail >= 4 * H1_ZOOM * n { H1_ZOOM } else { 1 };
         if avail > n {
             let nz = zoom * n;
@@ -824,8 +835,8 @@ pub fn run_test(
             )?;
             frf_frequency_hz = freqs.clone();
             let ci = model.channel_index(&spec.control[0]).expect("checked");
-            let cref = &acc[ci][skip..];
-            let outs: Vec<&[f64]> = acc.iter().map(|a| &a[skip..]).collect();
+            let cref = &acc[ci][..];
+            let outs: Vec<&[f64]> = acc.iter().map(|a| &a[..]).collect();
             let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
             for (ch, est) in model.channels.iter().zip(ests) {
                 let on_lines =

@@ -35,6 +35,7 @@
 //! ```
 
 pub mod butter;
+pub mod reduce;
 pub mod sosfilt;
 pub mod synth;
 pub mod tf;
@@ -127,5 +128,15 @@ pub enum DspError {
         index: usize,
         /// The value.
         value: f64,
+    },
+    /// A band-limited synthesizer given power above its last line.
+    #[error("PSD value {value} at line {index} is above the synthesizer's last line {last_line}")]
+    OutsideBand {
+        /// Line index.
+        index: usize,
+        /// The value.
+        value: f64,
+        /// The last line that gets a phase.
+        last_line: usize,
     },
 }

@@ -60,6 +60,21 @@ impl SosFilter {
     /// form, so the output is the same to the bit, but the CPU overlaps the sections'
     /// recursions instead of waiting on one at a time.
     pub fn process_in_place(&mut self, x: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.sos.len() == GROUP
+            && let Some(v3) = pulp::x86::V3::try_new()
+        {
+            pulp::Simd::vectorize(
+                v3,
+                Wavefront {
+                    v3,
+                    sos: &self.sos,
+                    state: &mut self.state,
+                    x,
+                },
+            );
+            return;
+        }
         pulp::Arch::new().dispatch(FilterRun {
             sos: &self.sos,
             state: &mut self.state,
@@ -84,9 +99,14 @@ impl SosFilter {
 /// The series are interleaved in blocks of [`BANK_BLOCK`] samples (a block stays in the L1
 /// cache), and each vector of channels runs through up to four sections with their state in
 /// registers, sample-major, as [`SosFilter::process_in_place`] does for one channel.
+///
+/// A bank of one channel is a [`SosFilter`] (no lanes to fill, so no interleaving and no
+/// padding channels).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SosBank {
     sos: Vec<[f64; 6]>,
+    /// The filter itself when there is one channel.
+    single: Option<SosFilter>,
     channels: usize,
     /// Channels padded to a multiple of [`BANK_LANES`] (the padding channels filter zeros).
     cp: usize,
@@ -111,9 +131,20 @@ impl SosBank {
             sos.iter().all(|s| s[3] == 1.0),
             "second-order sections must have a0 = 1"
         );
+        if channels == 1 {
+            return SosBank {
+                sos: sos.to_vec(),
+                single: Some(SosFilter::new(sos)),
+                channels,
+                cp: 0,
+                state: Vec::new(),
+                scratch: Vec::new(),
+            };
+        }
         let cp = channels.div_ceil(BANK_LANES).max(1) * BANK_LANES;
         SosBank {
             sos: sos.to_vec(),
+            single: None,
             channels,
             cp,
             state: vec![vec![0.0; 2 * cp]; sos.len()],
@@ -130,6 +161,10 @@ impl SosBank {
         assert_eq!(xs.len(), c, "one series per channel");
         let len = xs.first().map_or(0, |x| x.len());
         assert!(xs.iter().all(|x| x.len() == len), "series of equal length");
+        if let Some(f) = &mut self.single {
+            f.process_in_place(xs[0]);
+            return;
+        }
         let mut buf = std::mem::take(&mut self.scratch);
         let mut k0 = 0;
         while k0 < len {
@@ -252,6 +287,80 @@ impl pulp::WithSimd for FilterRun<'_> {
 /// Sections filtered together by [`SosFilter::process_in_place`].
 const GROUP: usize = 4;
 
+/// Four sections as a wavefront in the four lanes of one AVX2 vector: at step t, lane j runs
+/// section j on sample t − j, whose input is lane j − 1's output of the step before (a lane
+/// shift) and, for lane 0, the new sample. Every section does exactly the fused operations of
+/// [`filter_group`] on the same values, so the output is the same to the bit (tested); but one
+/// step is one vector update whose loop-carried chain is two multiply-adds, instead of four
+/// sections' worth of scalar work per sample. The three steps at each end, where some lanes
+/// have no sample, keep those lanes' state unchanged.
+#[cfg(target_arch = "x86_64")]
+struct Wavefront<'a> {
+    v3: pulp::x86::V3,
+    sos: &'a [[f64; 6]],
+    state: &'a mut [[f64; 2]],
+    x: &'a mut [f64],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::WithSimd for Wavefront<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        use core::arch::x86_64::__m256d;
+        use pulp::bytemuck::cast;
+        use pulp::f64x4;
+        let v = self.v3;
+        let lane = |f: &dyn Fn(usize) -> f64| f64x4(f(0), f(1), f(2), f(3));
+        let b0 = lane(&|j| self.sos[j][0]);
+        let b1 = lane(&|j| self.sos[j][1]);
+        let b2 = lane(&|j| self.sos[j][2]);
+        let na1 = lane(&|j| -self.sos[j][4]);
+        let na2 = lane(&|j| -self.sos[j][5]);
+        let mut z0 = lane(&|j| self.state[j][0]);
+        let mut z1 = lane(&|j| self.state[j][1]);
+        let x = self.x;
+        let n = x.len();
+        // Lane j's section number, for the masks of the end steps.
+        let js = f64x4(0.0, 1.0, 2.0, 3.0);
+        let mut y = v.splat_f64x4(0.0);
+        // Step t: the input is [x[t], y₀, y₁, y₂] of the previous step.
+        let input = |y: f64x4, xt: f64| -> f64x4 {
+            let up: __m256d = v.avx2._mm256_permute4x64_pd::<0b10_01_00_00>(cast(y));
+            cast(v.avx._mm256_blend_pd::<0b0001>(up, cast(v.splat_f64x4(xt))))
+        };
+        let last = |y: f64x4| -> f64 { y.3 };
+        for t in 0..n + 3 {
+            let xt = if t < n { x[t] } else { 0.0 };
+            let xin = input(y, xt);
+            let yn = v.mul_add_f64x4(b0, xin, z0);
+            let z0n = v.mul_add_f64x4(na1, yn, v.mul_add_f64x4(b1, xin, z1));
+            let z1n = v.mul_add_f64x4(na2, yn, v.mul_f64x4(b2, xin));
+            if t >= 3 && t < n {
+                (y, z0, z1) = (yn, z0n, z1n);
+            } else {
+                // Lanes with a sample: 0 ≤ t − j < n.
+                let d = v.sub_f64x4(v.splat_f64x4(t as f64), js);
+                let on = v.and_m64x4(
+                    v.cmp_ge_f64x4(d, v.splat_f64x4(0.0)),
+                    v.cmp_lt_f64x4(d, v.splat_f64x4(n as f64)),
+                );
+                y = v.select_f64x4(on, yn, y);
+                z0 = v.select_f64x4(on, z0n, z0);
+                z1 = v.select_f64x4(on, z1n, z1);
+            }
+            if t >= 3 {
+                x[t - 3] = last(y);
+            }
+        }
+        let zs0: [f64; 4] = cast(z0);
+        let zs1: [f64; 4] = cast(z1);
+        for (j, st) in self.state.iter_mut().enumerate() {
+            *st = [zs0[j], zs1[j]];
+        }
+    }
+}
+
 /// `K` sections (coefficients and state in registers) over `x`, sample-major.
 #[inline(always)]
 fn filter_group<const K: usize>(sos: &[[f64; 6]], state: &mut [[f64; 2]], x: &mut [f64]) {
@@ -330,4 +439,48 @@ pub fn sosfiltfilt(sos: &[[f64; 6]], x: &[f64]) -> Result<Vec<f64>, DspError> {
     SosFilter::with_state(sos, scaled(ext[0])).process_in_place(&mut ext);
     ext.reverse();
     Ok(ext[edge..edge + n].to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dsp::{BandType, butter};
+
+    /// The four-section wavefront equals the sample-major scalar sections ([`FilterRun`], its
+    /// slow twin) to the bit, with the state carried across blocks of every length around the
+    /// wavefront's three-step ends (0 to 5 samples) and long ones; for a low-pass and a
+    /// band-pass design and a nonzero initial state.
+    #[test]
+    fn wavefront_equals_scalar_sections() {
+        let designs = [
+            butter(8, BandType::Lowpass(2400.0), 10240.0).unwrap(),
+            butter(4, BandType::Bandpass(10.0, 2000.0), 10240.0).unwrap(),
+        ];
+        for sos in designs {
+            assert_eq!(sos.len(), GROUP);
+            let x: Vec<f64> = (0..4000)
+                .map(|k| ((k * 13) as f64 * 0.21).sin() + 0.3 * ((k * 5) as f64 * 0.07).cos())
+                .collect();
+            let zi: Vec<[f64; 2]> = (0..GROUP).map(|j| [0.1 * j as f64, -0.05]).collect();
+            let mut fast = SosFilter::with_state(&sos, zi.clone());
+            let mut slow_state = zi;
+            let (mut got, mut want) = (x.clone(), x.clone());
+            let mut a = 0;
+            for len in [0, 1, 2, 3, 4, 5, 1000, 3, 2982] {
+                let b = a + len;
+                fast.process_in_place(&mut got[a..b]);
+                pulp::Arch::new().dispatch(FilterRun {
+                    sos: &sos,
+                    state: &mut slow_state,
+                    x: &mut want[a..b],
+                });
+                assert_eq!(fast.state(), &slow_state[..], "state after {b} samples");
+                a = b;
+            }
+            assert_eq!(a, x.len());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want));
+            assert_ne!(got, x, "the filter did something");
+        }
+    }
 }

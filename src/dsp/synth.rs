@@ -3,8 +3,9 @@
 //! Each frame of `N` samples is a random-phase multisine on the lines `f_k = k·fs/N`:
 //! `x_n = Σ_k A_k cos(2πkn/N + φ_k)` with `A_k = √(2·G_k·Δf)`, so its mean square is
 //! `Σ_k G_k·Δf`, and phases `φ_k` uniform on [0, 2π) drawn from a `ChaCha20Rng` seeded with a
-//! caller-chosen `u64` (the same seed gives bit-identical samples on every platform). The frame
-//! is made by an inverse real FFT. DC and Nyquist lines are not synthesized (a random phase is
+//! caller-chosen `u64` (the same seed gives bit-identical samples on every platform), one per
+//! interior line in line order (or per line up to a declared last line, above which the PSD
+//! must stay zero: [`PsdSynth::band_limited`]). The frame is made by an inverse real FFT. DC and Nyquist lines are not synthesized (a random phase is
 //! not defined there); their PSD values are ignored and the signal has zero mean.
 //!
 //! [`PsdSynth`] gives a **continuous, non-periodic** stream: frames are multiplied by a
@@ -41,6 +42,24 @@ fn frame_len_for(psd: &[f64]) -> Result<usize, DspError> {
         return Err(DspError::BadPsd { index, value });
     }
     Ok(2 * (psd.len() - 1))
+}
+
+/// No power on the interior lines above `last_line` (Nyquist is ignored, as everywhere).
+fn check_band(psd: &[f64], last_line: usize) -> Result<(), DspError> {
+    let interior = &psd[..psd.len() - 1];
+    match interior
+        .iter()
+        .enumerate()
+        .skip(last_line + 1)
+        .find(|(_, v)| **v != 0.0)
+    {
+        None => Ok(()),
+        Some((index, &value)) => Err(DspError::OutsideBand {
+            index,
+            value,
+            last_line,
+        }),
+    }
 }
 
 fn check_fs(fs: f64) -> Result<(), DspError> {
@@ -93,48 +112,71 @@ impl FrameMaker {
         }
     }
 
-    /// Fill `out` (length N) with a fresh frame. One phase is drawn for every interior line,
+    /// Fill `out` (length N) with a fresh frame whose phases are drawn for the interior lines
+    /// `1..=drawn`; every other line is zero. One phase is drawn for every one of those lines,
     /// zero or not, so the random sequence does not depend on the PSD's shape.
     ///
     /// The draws are `rng.random::<f64>()` one per line in line order, taken in bulk: the bytes
     /// of as many `next_u64` words, then u = (word >> 11)·2⁻⁵³ exactly as rand does it (the same
     /// values; tested against the one-at-a-time draws).
-    fn make(&mut self, half_amp: &[f64], rng: &mut ChaCha20Rng, out: &mut [f64]) {
+    fn make(&mut self, half_amp: &[f64], drawn: usize, rng: &mut ChaCha20Rng, out: &mut [f64]) {
         let last = half_amp.len() - 1;
-        let m = last - 1;
+        debug_assert!(drawn < last && half_amp[drawn + 1..last].iter().all(|&a| a == 0.0));
+        let m = drawn;
         let mp = m.div_ceil(8) * 8;
         self.raw.resize(8 * m, 0);
         self.u.resize(mp, 0.0);
         self.sin.resize(mp, 0.0);
         self.cos.resize(mp, 0.0);
         rng.fill_bytes(&mut self.raw);
-        for (u, w) in self.u.iter_mut().zip(self.raw.chunks_exact(8)) {
-            let word = u64::from_le_bytes(w.try_into().expect("8 bytes"));
-            *u = (word >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-        }
-        pulp::Arch::new().dispatch(SinCosTurns {
-            u: &self.u,
+        pulp::Arch::new().dispatch(Phases {
+            raw: &self.raw,
+            u: &mut self.u,
             sin: &mut self.sin,
             cos: &mut self.cos,
         });
-        self.spec[0] = Complex64::new(0.0, 0.0);
-        self.spec[last] = Complex64::new(0.0, 0.0);
-        for (((s, &a), &sn), &cs) in self.spec[1..last]
+        self.spec.fill(Complex64::new(0.0, 0.0));
+        for (((s, &a), &sn), &cs) in self.spec[1..=m]
             .iter_mut()
-            .zip(&half_amp[1..last])
+            .zip(&half_amp[1..=m])
             .zip(&self.sin)
             .zip(&self.cos)
         {
             // φ = 2π·u; lines outside the PSD's support are exactly zero (their draw is made).
-            *s = if a == 0.0 {
-                Complex64::new(0.0, 0.0)
-            } else {
-                Complex64::new(a * cs, a * sn)
-            };
+            if a != 0.0 {
+                *s = Complex64::new(a * cs, a * sn);
+            }
         }
         self.ifft
             .process_with_scratch(&mut self.spec, out, &mut self.scratch)
             .expect("buffer lengths come from the plan and DC/Nyquist are real");
+    }
+}
+
+/// The uniform draws u = (word >> 11)·2⁻⁵³ of the little-endian words in `raw`, then
+/// [`SinCosTurns`] of them, inside one SIMD dispatch (so that the integer conversion is the
+/// CPU's vector instruction where it has one; the value is exact either way, below 2⁵³).
+struct Phases<'a> {
+    raw: &'a [u8],
+    u: &'a mut [f64],
+    sin: &'a mut [f64],
+    cos: &'a mut [f64],
+}
+
+impl pulp::WithSimd for Phases<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        for (u, w) in self.u.iter_mut().zip(self.raw.chunks_exact(8)) {
+            let word = u64::from_le_bytes(w.try_into().expect("8 bytes"));
+            *u = (word >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        }
+        SinCosTurns {
+            u: self.u,
+            sin: self.sin,
+            cos: self.cos,
+        }
+        .with_simd(simd);
     }
 }
 
@@ -247,6 +289,8 @@ pub struct PsdSynth {
     seed: u64,
     n: usize,
     half_amp: Vec<f64>,
+    /// Lines `1..=drawn` get a phase (every interior line unless band-limited).
+    drawn: usize,
     rng: ChaCha20Rng,
     window: Vec<f64>,
     maker: FrameMaker,
@@ -273,13 +317,38 @@ impl PsdSynth {
     ///
     /// The stream is primed with one frame, so its variance is constant from the first sample.
     pub fn new(fs: f64, psd: &[f64], seed: u64) -> Result<Self, DspError> {
+        let last_line = psd.len().saturating_sub(2);
+        Self::band_limited(fs, psd, seed, last_line)
+    }
+
+    /// As [`PsdSynth::new`], for a PSD that is zero above line `last_line` now and after every
+    /// [`PsdSynth::set_psd`]: phases are drawn for the lines `1..=last_line` only, which saves
+    /// the draws (and their sines and cosines) of the lines that can never carry power. The
+    /// stream then depends on `last_line` as well as on the seed; `last_line = N/2 − 1` (every
+    /// interior line) is [`PsdSynth::new`].
+    ///
+    /// Errors: those of [`PsdSynth::new`]; `last_line` not in `1..N/2`; power above `last_line`.
+    pub fn band_limited(
+        fs: f64,
+        psd: &[f64],
+        seed: u64,
+        last_line: usize,
+    ) -> Result<Self, DspError> {
         check_fs(fs)?;
         let n = frame_len_for(psd)?;
+        if last_line == 0 || last_line >= n / 2 {
+            return Err(DspError::BadSegment {
+                nperseg: n,
+                reason: "the last synthesized line must be an interior line (1 ..= N/2 − 1)",
+            });
+        }
+        check_band(psd, last_line)?;
         let mut s = PsdSynth {
             fs,
             seed,
             n,
             half_amp: half_amplitudes(psd, fs / n as f64),
+            drawn: last_line,
             rng: ChaCha20Rng::seed_from_u64(seed),
             window: sqrt_hann(n),
             maker: FrameMaker::new(n),
@@ -320,6 +389,7 @@ impl PsdSynth {
                 b: self.half_amp.len(),
             });
         }
+        check_band(psd, self.drawn)?;
         self.half_amp = half_amplitudes(psd, self.fs / n as f64);
         Ok(())
     }
@@ -329,10 +399,18 @@ impl PsdSynth {
     fn next_frame(&mut self) {
         let h = self.n / 2;
         self.maker
-            .make(&self.half_amp, &mut self.rng, &mut self.frame);
-        for i in 0..h {
-            self.ready[i] = self.tail[i] + self.window[i] * self.frame[i];
-            self.tail[i] = self.window[h + i] * self.frame[h + i];
+            .make(&self.half_amp, self.drawn, &mut self.rng, &mut self.frame);
+        let (w0, w1) = self.window.split_at(h);
+        let (f0, f1) = self.frame.split_at(h);
+        for (((r, t), (&wa, &fa)), (&wb, &fb)) in self
+            .ready
+            .iter_mut()
+            .zip(self.tail.iter_mut())
+            .zip(w0.iter().zip(f0))
+            .zip(w1.iter().zip(f1))
+        {
+            *r = *t + wa * fa;
+            *t = wb * fb;
         }
         self.pos = 0;
     }
@@ -373,7 +451,7 @@ pub fn from_psd_periodic(
     let half_amp = half_amplitudes(psd, fs / n as f64);
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
     let mut block = vec![0.0; n];
-    FrameMaker::new(n).make(&half_amp, &mut rng, &mut block);
+    FrameMaker::new(n).make(&half_amp, n / 2 - 1, &mut rng, &mut block);
     Ok(block.iter().copied().cycle().take(n_samples).collect())
 }
 
@@ -467,23 +545,87 @@ mod tests {
         }
     }
 
-    /// A frame's bulk draws are rand's `random::<f64>()` draws, one per interior line in order,
-    /// and the generator ends in the same state (frame after frame, odd line counts too).
+    /// A frame's bulk draws are rand's `random::<f64>()` draws, one per drawn line in order,
+    /// and the generator ends in the same state (frame after frame, odd line counts too, every
+    /// interior line or a band up to a last line).
     #[test]
     fn bulk_draws_equal_one_at_a_time_draws() {
-        for lines in [513, 1025, 6] {
+        for (lines, drawn) in [(513, 511), (1025, 1023), (6, 4), (1025, 400), (513, 7)] {
             let n = 2 * (lines - 1);
             let mut fm = FrameMaker::new(n);
-            let amp = vec![1.0; lines];
+            let mut amp = vec![1.0; lines];
+            amp[drawn + 1..lines - 1].fill(0.0);
             let mut out = vec![0.0; n];
             let mut bulk = ChaCha20Rng::seed_from_u64(3);
             let mut one = ChaCha20Rng::seed_from_u64(3);
             for _ in 0..3 {
-                fm.make(&amp, &mut bulk, &mut out);
-                let want: Vec<f64> = (0..lines - 2).map(|_| one.random::<f64>()).collect();
-                assert_eq!(&fm.u[..lines - 2], &want[..]);
+                fm.make(&amp, drawn, &mut bulk, &mut out);
+                let want: Vec<f64> = (0..drawn).map(|_| one.random::<f64>()).collect();
+                assert_eq!(&fm.u[..drawn], &want[..], "{lines} lines, {drawn} drawn");
             }
             assert_eq!(bulk.random::<u64>(), one.random::<u64>());
         }
+    }
+
+    /// A band-limited stream: its frames are the inverse FFT of the band's lines only (checked
+    /// against a direct sum of cosines with the same draws, within 1e-12 of the frame's peak;
+    /// the FFT's rounding is ~1e-15 relative), its mean square is the target's (a frame of a
+    /// multisine has exactly Σ A²/2 = Σ G·Δf: within 1e-12), and power above the last line is
+    /// refused, at construction and on update.
+    #[test]
+    fn band_limited_stream() {
+        let (fs, lines, last) = (1024.0, 129, 40);
+        let n = 2 * (lines - 1);
+        let mut psd = vec![0.0; lines];
+        psd[3..=last].fill(0.01);
+        let seed = 21;
+        let mut s = PsdSynth::band_limited(fs, &psd, seed, last).unwrap();
+        // The primed frame, rebuilt from the first `last` draws.
+        let mut rng = ChaCha20Rng::seed_from_u64(seed);
+        let u: Vec<f64> = (0..last).map(|_| rng.random::<f64>()).collect();
+        let df = fs / n as f64;
+        let direct: Vec<f64> = (0..n)
+            .map(|t| {
+                (1..=last)
+                    .map(|k| {
+                        let a = (2.0 * psd[k] * df).sqrt();
+                        let ph = 2.0 * PI * (k * t) as f64 / n as f64 + 2.0 * PI * u[k - 1];
+                        a * ph.cos()
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        let peak = direct.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = s
+            .frame
+            .iter()
+            .zip(&direct)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(err < 1e-12 * peak, "frame error {err:e} of peak {peak:e}");
+        let ms = s.frame.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let want = s.target_rms().powi(2);
+        assert!((ms / want - 1.0).abs() < 1e-12, "{ms} vs {want}");
+        // The stream goes on; more power above the last line is refused.
+        assert_eq!(s.next_samples(1000).len(), 1000);
+        let mut above = psd.clone();
+        above[last + 1] = 0.01;
+        assert!(matches!(
+            s.set_psd(&above),
+            Err(DspError::OutsideBand { index, .. }) if index == last + 1
+        ));
+        assert!(matches!(
+            PsdSynth::band_limited(fs, &above, seed, last),
+            Err(DspError::OutsideBand { index, .. }) if index == last + 1
+        ));
+        assert!(PsdSynth::band_limited(fs, &psd, seed, lines - 1).is_err());
+        assert!(PsdSynth::band_limited(fs, &psd, seed, 0).is_err());
+        // Every interior line is `new`'s stream (Nyquist's value is ignored by both).
+        let mut full = psd.clone();
+        full[lines - 1] = 0.5;
+        let a = PsdSynth::new(fs, &full, seed).unwrap().next_samples(700);
+        let b = PsdSynth::band_limited(fs, &full, seed, lines - 2)
+            .unwrap()
+            .next_samples(700);
+        assert_eq!(a, b);
     }
 }

@@ -261,10 +261,15 @@ impl Welch {
                 self.fft
                     .process_with_scratch(&mut self.seg_y, &mut self.spec_y, &mut self.scratch)
                     .expect("buffer lengths come from the plan");
-                for k in 0..n {
-                    let (a, b) = (self.spec_x[k], self.spec_y[k]);
-                    o.syy[k] += b.norm_sqr();
-                    o.sxy[k] += a.conj() * b;
+                for (((syy, sxy), a), b) in o
+                    .syy
+                    .iter_mut()
+                    .zip(o.sxy.iter_mut())
+                    .zip(&self.spec_x)
+                    .zip(&self.spec_y)
+                {
+                    *syy += b.norm_sqr();
+                    *sxy += a.conj() * b;
                 }
             }
         }
@@ -300,7 +305,7 @@ impl Welch {
 fn prepare(seg: &[f64], window: &[f64], detrend: Detrend, out: &mut [f64]) {
     let mean = match detrend {
         Detrend::None => 0.0,
-        Detrend::Constant => seg.iter().sum::<f64>() / seg.len() as f64,
+        Detrend::Constant => super::reduce::lane_sum(seg) / seg.len() as f64,
     };
     for ((o, &v), &w) in out.iter_mut().zip(seg).zip(window) {
         *o = (v - mean) * w;

@@ -616,11 +616,13 @@ fn per_row_fixed<S: pulp::Simd, const NV: usize, const R: usize>(
             continue;
         }
         for r in 0..R {
-            let mut acc = simd.splat_f64s(0.0);
-            for i in 0..NV {
+            let mut acc = simd.mul_f64s(cr[r][0], modal.pr[0]);
+            let mut acc2 = simd.mul_f64s(nci[r][0], modal.pi[0]);
+            for i in 1..NV {
                 acc = simd.mul_add_f64s(cr[r][i], modal.pr[i], acc);
-                acc = simd.mul_add_f64s(nci[r][i], modal.pi[i], acc);
+                acc2 = simd.mul_add_f64s(nci[r][i], modal.pi[i], acc2);
             }
+            let acc = simd.add_f64s(acc, acc2);
             rows[r][j] = d[r] * u + simd.reduce_sum_f64s(acc) + base_term(add[r], &base);
         }
         j += 1;
