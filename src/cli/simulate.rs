@@ -15,6 +15,7 @@ use serde::Serialize;
 
 use super::common::{ModelArgs, to_json};
 use super::{CliResult, bad_msg, failed_msg};
+use crate::dsp::reduce::rms;
 use crate::sim::{
     IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap, plant,
 };
@@ -189,8 +190,6 @@ fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError
     }
     Ok((1.0 / dt, a))
 }
-
-use crate::dsp::reduce::rms;
 
 /// Run `slipsim simulate`.
 pub fn run(args: &SimulateArgs) -> CliResult {

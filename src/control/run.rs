@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use super::equalize::Equalizer;
 use super::spec::{Strategy, TestSpec};
-use crate::dsp::reduce::rms;
+use crate::dsp::reduce::{lane_max_abs, rms};
 use crate::dsp::{BandType, PsdSynth, SosBank, SosFilter, Welch, WelchParams, butter};
 use crate::model::Model;
 use crate::sim::{IntegratorKind, JointKind, Plant, SimOptions, SimOutput, plant};
@@ -484,7 +484,7 @@ pub fn run_test(
     // Measure one loop's drive and force figures; returns (record without error fields, drive psd).
     let figures = |chain: &mut Chain, drive: &[f64]| {
         let drive_rms = rms(drive);
-        let drive_peak = crate::dsp::reduce::lane_max_abs(drive);
+        let drive_peak = lane_max_abs(drive);
         let force_rms = rms(&chain.out.force);
         let dpsd = chain.drive_psd(drive);
         let var_disp: f64 = dpsd
@@ -835,8 +835,8 @@ pub fn run_test(
             )?;
             frf_frequency_hz = freqs.clone();
             let ci = model.channel_index(&spec.control[0]).expect("checked");
-            let cref = &acc[ci][..];
-            let outs: Vec<&[f64]> = acc.iter().map(|a| &a[..]).collect();
+            let cref = acc[ci].as_slice();
+            let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
             let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
             for (ch, est) in model.channels.iter().zip(ests) {
                 let on_lines =

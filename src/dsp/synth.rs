@@ -5,8 +5,9 @@
 //! `Σ_k G_k·Δf`, and phases `φ_k` uniform on [0, 2π) drawn from a `ChaCha20Rng` seeded with a
 //! caller-chosen `u64` (the same seed gives bit-identical samples on every platform), one per
 //! interior line in line order (or per line up to a declared last line, above which the PSD
-//! must stay zero: [`PsdSynth::band_limited`]). The frame is made by an inverse real FFT. DC and Nyquist lines are not synthesized (a random phase is
-//! not defined there); their PSD values are ignored and the signal has zero mean.
+//! must stay zero: [`PsdSynth::band_limited`]). The frame is made by an inverse real FFT. DC
+//! and Nyquist lines are not synthesized (a random phase is not defined there); their PSD
+//! values are ignored and the signal has zero mean.
 //!
 //! [`PsdSynth`] gives a **continuous, non-periodic** stream: frames are multiplied by a
 //! √(periodic Hann) window and overlap-added at 50 % (hop `N/2`). Since `hann(n) + hann(n+N/2) = 1`,

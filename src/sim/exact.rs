@@ -616,6 +616,7 @@ fn per_row_fixed<S: pulp::Simd, const NV: usize, const R: usize>(
             continue;
         }
         for r in 0..R {
+            // Re c·Re p and −Im c·Im p in two chains, added at the end (half the latency).
             let mut acc = simd.mul_f64s(cr[r][0], modal.pr[0]);
             let mut acc2 = simd.mul_f64s(nci[r][0], modal.pi[0]);
             for i in 1..NV {
