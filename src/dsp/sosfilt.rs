@@ -329,7 +329,6 @@ impl pulp::WithSimd for Wavefront<'_> {
             let up: __m256d = v.avx2._mm256_permute4x64_pd::<0b10_01_00_00>(cast(y));
             cast(v.avx._mm256_blend_pd::<0b0001>(up, cast(v.splat_f64x4(xt))))
         };
-        let last = |y: f64x4| -> f64 { y.3 };
         for t in 0..n + 3 {
             let xt = if t < n { x[t] } else { 0.0 };
             let xin = input(y, xt);
@@ -350,7 +349,8 @@ impl pulp::WithSimd for Wavefront<'_> {
                 z1 = v.select_f64x4(on, z1n, z1);
             }
             if t >= 3 {
-                x[t - 3] = last(y);
+                // Lane 3 holds the cascade's output for sample t − 3.
+                x[t - 3] = y.3;
             }
         }
         let zs0: [f64; 4] = cast(z0);

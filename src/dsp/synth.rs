@@ -620,13 +620,16 @@ mod tests {
         ));
         assert!(PsdSynth::band_limited(fs, &psd, seed, lines - 1).is_err());
         assert!(PsdSynth::band_limited(fs, &psd, seed, 0).is_err());
-        // Every interior line is `new`'s stream (Nyquist's value is ignored by both).
-        let mut full = psd.clone();
-        full[lines - 1] = 0.5;
-        let a = PsdSynth::new(fs, &full, seed).unwrap().next_samples(700);
-        let b = PsdSynth::band_limited(fs, &full, seed, lines - 2)
-            .unwrap()
-            .next_samples(700);
-        assert_eq!(a, b);
+        // Nyquist's value is ignored (not power above the band), by both constructors.
+        let mut nyq = psd.clone();
+        nyq[lines - 1] = 0.5;
+        for last_line in [last, lines - 2] {
+            let with = PsdSynth::band_limited(fs, &nyq, seed, last_line).unwrap();
+            let without = PsdSynth::band_limited(fs, &psd, seed, last_line).unwrap();
+            assert_eq!(with.frame, without.frame, "last line {last_line}");
+        }
+        let with = PsdSynth::new(fs, &nyq, seed).unwrap().next_samples(700);
+        let without = PsdSynth::new(fs, &psd, seed).unwrap().next_samples(700);
+        assert_eq!(with, without);
     }
 }
