@@ -54,15 +54,19 @@ pub struct Tol {
 }
 
 impl Tol {
-    /// Absolute tolerance of state component `i` of a state of `n` components.
+    /// Absolute tolerance of state component `i` for `n` DOFs.
     #[inline(always)]
     pub fn atol(&self, i: usize, n: usize) -> f64 {
-        if i < n / 2 { self.atol_y } else { self.atol_v }
+        if i < n { self.atol_y } else { self.atol_v }
     }
 }
 
-/// Everything a step needs besides the stepper's own buffers.
-pub struct Ctx<'a> {
+/// Everything a step needs besides the stepper's own buffers. `simd` is the instruction set
+/// that the whole sample loop was compiled for ([`pulp::Simd`]), so the right-hand side inlines
+/// into it.
+pub struct Ctx<'a, T> {
+    /// The instruction set.
+    pub simd: T,
     /// Equations of motion.
     pub eom: &'a Eom,
     /// Joint regions (frozen for the step).
@@ -73,12 +77,18 @@ pub struct Ctx<'a> {
     pub tol: Tol,
 }
 
-impl Ctx<'_> {
-    /// ż at local time `tau` in the interval.
+impl<T: pulp::Simd> Ctx<'_, T> {
+    /// ż at local time `tau` in the interval: one call into the right-hand side compiled for
+    /// `simd` (inlining it at every stage would multiply the code by its fixed-size variants).
     #[inline(always)]
     pub fn f(&self, tau: f64, z: &[f64], dz: &mut [f64]) {
-        self.eom
-            .rhs(z, self.iv.u0 + self.iv.slope * tau, self.regions, dz)
+        self.simd.vectorize(Rhs {
+            eom: self.eom,
+            z,
+            u: self.iv.u0 + self.iv.slope * tau,
+            regions: self.regions,
+            dz,
+        })
     }
 
     /// Driven-node (acceleration, velocity, displacement) at local time `tau`.
@@ -98,6 +108,23 @@ impl Ctx<'_> {
     }
 }
 
+/// [`Eom::rhs`] as a [`pulp::WithSimd`] operation.
+pub(crate) struct Rhs<'a> {
+    pub(crate) eom: &'a Eom,
+    pub(crate) z: &'a [f64],
+    pub(crate) u: f64,
+    pub(crate) regions: &'a [i8],
+    pub(crate) dz: &'a mut [f64],
+}
+
+impl pulp::WithSimd for Rhs<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        self.eom.rhs(simd, self.z, self.u, self.regions, self.dz)
+    }
+}
+
 /// One-step method with error estimate and dense output.
 pub trait Stepper {
     /// Split what is left of a sample interval into equal steps no longer than the proposal
@@ -106,15 +133,39 @@ pub trait Stepper {
     const EQUAL_STEPS: bool;
     /// Try a step of `h` from (`tau`, `z`) with ż(`tau`) = `f0`; keep the result internally and
     /// return the scaled error (≤ 1: acceptable). `first` is true for the first try of a step.
-    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64;
+    fn attempt<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau: f64,
+        z: &[f64],
+        f0: &[f64],
+        h: f64,
+        first: bool,
+    ) -> f64;
     /// Next step size after a try of `h` with error `err`.
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64;
-    /// Build the dense output of the last try (start state `z`, `f0`).
-    fn prepare_dense(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64);
-    /// Component `i` of the dense output at fraction `theta` of the last try.
-    fn dense(&self, theta: f64, i: usize) -> f64;
+    /// Build the dense output of the last try (start state `z`, `f0`), if it needs more than
+    /// the try's stages.
+    fn prepare_dense<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau: f64,
+        z: &[f64],
+        f0: &[f64],
+        h: f64,
+    );
+    /// Component `i` of the dense output of the last try (start state `z`, `f0`, step `h`;
+    /// after [`Stepper::prepare_dense`]) as a polynomial in the fraction θ of the step:
+    /// coefficients of θ⁰ … θ⁴.
+    fn dense_poly(&self, z: &[f64], f0: &[f64], h: f64, i: usize) -> [f64; 5];
     /// Move the last try's end state into `z` and its derivative into `f`.
-    fn commit(&mut self, ctx: &Ctx, tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>);
+    fn commit<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau_end: f64,
+        z: &mut Vec<f64>,
+        f: &mut Vec<f64>,
+    );
     /// Right-hand-side evaluations so far.
     fn rhs_evals(&self) -> u64;
 }
@@ -126,6 +177,8 @@ pub struct AdaptivePlant<S: Stepper> {
     z: Vec<f64>,
     f: Vec<f64>,
     regions: Vec<i8>,
+    /// Scratch: each joint spring's deflection over the last step, as a polynomial in θ.
+    deflections: Vec<[f64; 5]>,
     tol: Tol,
     h: f64,
     f_valid: bool,
@@ -136,7 +189,7 @@ pub struct AdaptivePlant<S: Stepper> {
 impl<S: Stepper> AdaptivePlant<S> {
     /// At rest, with an initial step of half the period of the stiffest node's own frequency.
     pub fn new(eom: Eom, stepper: S, opts: &SimOptions) -> Self {
-        let n = eom.n;
+        let (n, len) = (eom.n, eom.state_len());
         let wmax = (0..n)
             .map(|i| (eom.k_ff[i][i] / eom.m[i]).abs().sqrt())
             .fold(0.0, f64::max);
@@ -148,10 +201,12 @@ impl<S: Stepper> AdaptivePlant<S> {
             rtol: opts.rtol,
         };
         let regions = vec![0; eom.springs.len()];
+        let deflections = vec![[0.0; 5]; eom.springs.len()];
         AdaptivePlant {
-            z: vec![0.0; 2 * n],
-            f: vec![0.0; 2 * n],
+            z: vec![0.0; len],
+            f: vec![0.0; len],
             regions,
+            deflections,
             tol,
             h,
             f_valid: false,
@@ -168,7 +223,7 @@ impl<S: Stepper> AdaptivePlant<S> {
 
     /// Integrate across one sample interval, drive u0 → u1.
     #[inline(always)]
-    fn interval(&mut self, u0: f64, u1: f64) -> Result<(), SimError> {
+    fn interval<T: pulp::Simd>(&mut self, simd: T, u0: f64, u1: f64) -> Result<(), SimError> {
         let fs = self.base.fs;
         let hs = 1.0 / fs;
         let floor = MIN_STEP_FRACTION * hs;
@@ -187,6 +242,7 @@ impl<S: Stepper> AdaptivePlant<S> {
         // only the very first interval needs it computed.
         if !self.f_valid {
             let ctx = Ctx {
+                simd,
                 eom: &self.eom,
                 regions: &self.regions,
                 iv,
@@ -229,6 +285,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                     });
                 }
                 let ctx = Ctx {
+                    simd,
                     eom: &self.eom,
                     regions: &self.regions,
                     iv,
@@ -254,6 +311,7 @@ impl<S: Stepper> AdaptivePlant<S> {
             };
             self.stats.accepted += 1;
             let ctx = Ctx {
+                simd,
                 eom: &self.eom,
                 regions: &self.regions,
                 iv,
@@ -262,7 +320,16 @@ impl<S: Stepper> AdaptivePlant<S> {
             let mut h_used = h;
             if let Some(g) = gap {
                 self.stepper.prepare_dense(&ctx, tau, &self.z, &self.f, h);
-                if let Some(theta) = first_exit(&self.stepper, &self.eom, &self.regions, g, eps) {
+                for (p, s) in self.deflections.iter_mut().zip(&self.eom.springs) {
+                    let at = |i: Option<usize>| {
+                        i.map_or([0.0; 5], |i| {
+                            self.stepper.dense_poly(&self.z, &self.f, h, i)
+                        })
+                    };
+                    let (a, b) = (at(s.a), at(s.b));
+                    *p = std::array::from_fn(|k| a[k] - b[k]);
+                }
+                if let Some(theta) = first_exit(&self.deflections, &self.regions, g, eps) {
                     // Redo the step up to the exit so the region switches on the solution.
                     // A floor on the fraction guarantees progress when the state sits on the
                     // threshold to rounding; it overshoots the kink by a negligible δ̇·1e-6·h.
@@ -287,7 +354,9 @@ impl<S: Stepper> AdaptivePlant<S> {
                     }
                 }
                 if switched {
+                    self.eom.set_regions(&self.regions);
                     let ctx = Ctx {
+                        simd,
                         eom: &self.eom,
                         regions: &self.regions,
                         iv,
@@ -309,12 +378,12 @@ impl<S: Stepper> AdaptivePlant<S> {
 }
 
 /// Earliest fraction θ ∈ (0, 1] of the last step at which a joint spring has left its region by
-/// more than `eps`, or `None`.
-fn first_exit<S: Stepper>(st: &S, eom: &Eom, regions: &[i8], g: f64, eps: f64) -> Option<f64> {
+/// more than `eps`, or `None`; `deflections` are the springs' deflections over the step as
+/// polynomials in θ (coefficients of θ⁰ … θ⁴).
+fn first_exit(deflections: &[[f64; 5]], regions: &[i8], g: f64, eps: f64) -> Option<f64> {
     let out = |theta: f64| -> bool {
-        eom.springs.iter().zip(regions).any(|(s, &r)| {
-            let d =
-                s.a.map_or(0.0, |i| st.dense(theta, i)) - s.b.map_or(0.0, |i| st.dense(theta, i));
+        deflections.iter().zip(regions).any(|(c, &r)| {
+            let d = (((c[4] * theta + c[3]) * theta + c[2]) * theta + c[1]) * theta + c[0];
             inside(r, d, g) < -eps
         })
     };
@@ -350,12 +419,12 @@ struct Advance<'a, S: Stepper> {
 impl<S: Stepper> pulp::WithSimd for Advance<'_, S> {
     type Output = Result<(), SimError>;
     #[inline(always)]
-    fn with_simd<T: pulp::Simd>(self, _simd: T) -> Self::Output {
+    fn with_simd<T: pulp::Simd>(self, simd: T) -> Self::Output {
         let p = self.plant;
         for &u in self.drive {
             if p.base.started() {
                 let u0 = p.base.u_prev;
-                p.interval(u0, u)?;
+                p.interval(simd, u0, u)?;
             }
             p.base.push(u);
             p.eom.write_outputs(&p.z, u, p.base.vd, p.base.xd, self.out);
@@ -387,5 +456,83 @@ impl<S: Stepper> Plant for AdaptivePlant<S> {
 
     fn samples(&self) -> u64 {
         self.base.k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use crate::sim::{dp54::Dp54, rk4::Rk4};
+
+    /// Each stepper's dense output, as the polynomial `dense_poly` gives, against steps taken
+    /// to the same fractions θ of the step from the same start (an independent evaluation of
+    /// the same solution): at θ = 1 it is the step's end to rounding, and at θ = ¼, ½, ¾ it
+    /// agrees with the shorter steps within a fraction of the motion over the step: 1e-4 for
+    /// dp54's 4th-order continuous extension (measured 1.4e-5) and 1e-2 for rk4's Hermite cubic
+    /// (measured 2.3e-3: its error is about (ωh)³ of the stiffest mode, with the step here
+    /// 1/40 of that mode's period). A wrong coefficient gives a discrepancy of the order of the
+    /// motion.
+    #[test]
+    fn dense_polynomials_follow_the_steps() {
+        fn check<S: Stepper>(mut st: S, label: &str, tol: f64) {
+            let m = Model::los_alamos();
+            let opts = SimOptions::default();
+            let eom = Eom::new(&m, &opts, None).unwrap();
+            let n = eom.state_len();
+            let mut z = vec![0.0; n];
+            for i in 0..2 * eom.n {
+                z[i] = ((i as f64) * 0.7).sin() * if i < eom.n { 1e-6 } else { 1e-2 };
+            }
+            let ctx = Ctx {
+                simd: pulp::Scalar::new(),
+                eom: &eom,
+                regions: &[],
+                iv: Interval {
+                    u0: 3.0,
+                    slope: 2e4,
+                    vd0: 0.0,
+                    xd0: 0.0,
+                },
+                tol: Tol {
+                    atol_y: 1e-15,
+                    atol_v: 1e-11,
+                    rtol: 1e-6,
+                },
+            };
+            let mut f0 = vec![0.0; n];
+            ctx.f(0.0, &z, &mut f0);
+            let h = 0.025 / 20.04e3;
+            let end = |st: &mut S, hh: f64| {
+                st.attempt(&ctx, 0.0, &z, &f0, hh, true);
+                let (mut ze, mut fe) = (z.clone(), f0.clone());
+                st.commit(&ctx, hh, &mut ze, &mut fe);
+                ze
+            };
+            let y1 = end(&mut st, h);
+            st.attempt(&ctx, 0.0, &z, &f0, h, true);
+            st.prepare_dense(&ctx, 0.0, &z, &f0, h);
+            let polys: Vec<[f64; 5]> = (0..n).map(|i| st.dense_poly(&z, &f0, h, i)).collect();
+            let at = |p: &[f64; 5], t: f64| (((p[4] * t + p[3]) * t + p[2]) * t + p[1]) * t + p[0];
+            for (i, p) in polys.iter().enumerate() {
+                assert!(
+                    (at(p, 1.0) - y1[i]).abs() <= 1e-13 * y1[i].abs().max(1e-20),
+                    "{label} θ=1 [{i}]"
+                );
+            }
+            for theta in [0.25, 0.5, 0.75] {
+                let yt = end(&mut st, theta * h);
+                for (i, p) in polys.iter().enumerate().take(2 * eom.n) {
+                    let motion = (yt[i] - z[i]).abs();
+                    let d = (at(p, theta) - yt[i]).abs();
+                    assert!(
+                        d <= tol * motion,
+                        "{label} θ={theta} [{i}]: {d:e} of {motion:e}"
+                    );
+                }
+            }
+        }
+        check(Dp54::new(), "dp54", 1e-4);
+        check(Rk4::new(), "rk4", 1e-2);
     }
 }

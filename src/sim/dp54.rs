@@ -91,6 +91,36 @@ fn sum_sq(x: &[f64]) -> f64 {
     (m[0] + m[1]) + (m[2] + m[3])
 }
 
+/// out = z + h·Σ_k c_k·s_k (z = 0 for `None`) over whole SIMD vectors (every state length is a
+/// multiple of every SIMD width, [`super::eom::Eom::state_len`]): fused multiply-adds in a
+/// fixed order.
+#[inline(always)]
+fn combo<T: pulp::Simd, const K: usize>(
+    simd: T,
+    out: &mut [f64],
+    z: Option<&[f64]>,
+    h: f64,
+    c: [f64; K],
+    s: [&[f64]; K],
+) {
+    let (out, _) = T::as_mut_simd_f64s(out);
+    let m = out.len();
+    let s: [&[T::f64s]; K] = std::array::from_fn(|k| &T::as_simd_f64s(s[k]).0[..m]);
+    let c: [T::f64s; K] = std::array::from_fn(|k| simd.splat_f64s(c[k]));
+    let hs = simd.splat_f64s(h);
+    let z = z.map(|z| &T::as_simd_f64s(z).0[..m]);
+    for (r, o) in out.iter_mut().enumerate() {
+        let mut acc = simd.mul_f64s(c[0], s[0][r]);
+        for k in 1..K {
+            acc = simd.mul_add_e_f64s(c[k], s[k][r], acc);
+        }
+        *o = match z {
+            Some(z) => simd.mul_add_e_f64s(hs, acc, z[r]),
+            None => simd.mul_f64s(hs, acc),
+        };
+    }
+}
+
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
@@ -110,7 +140,6 @@ pub struct Dp54 {
     k7: Vec<f64>,
     tmp: Vec<f64>,
     y1: Vec<f64>,
-    rc: [Vec<f64>; 5],
     /// facold^β of Hairer's PI control (facold = the last accepted error, at least 1e-4).
     facold_beta: f64,
     last_rejected: bool,
@@ -140,9 +169,6 @@ impl Dp54 {
             ] {
                 *v = vec![0.0; n];
             }
-            for v in &mut self.rc {
-                *v = vec![0.0; n];
-            }
         }
     }
 }
@@ -151,7 +177,15 @@ impl Stepper for Dp54 {
     const EQUAL_STEPS: bool = true;
 
     #[inline(always)]
-    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, _first: bool) -> f64 {
+    fn attempt<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau: f64,
+        z: &[f64],
+        f0: &[f64],
+        h: f64,
+        _first: bool,
+    ) -> f64 {
         let n = z.len();
         self.size(n);
         // Re-slice everything to n so the loops compile without bounds checks and vectorize.
@@ -167,56 +201,51 @@ impl Stepper for Dp54 {
             y1,
             ..
         } = self;
+        let simd = ctx.simd;
         let tmp = &mut tmp[..n];
-        for i in 0..n {
-            tmp[i] = z[i] + h * A21 * k1[i];
-        }
+        combo(simd, tmp, Some(z), h, [A21], [k1]);
         ctx.f(tau + C2 * h, tmp, k2);
         let k2 = &k2[..n];
-        for i in 0..n {
-            tmp[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i]);
-        }
+        combo(simd, tmp, Some(z), h, [A31, A32], [k1, k2]);
         ctx.f(tau + C3 * h, tmp, k3);
         let k3 = &k3[..n];
-        for i in 0..n {
-            tmp[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        }
+        combo(simd, tmp, Some(z), h, [A41, A42, A43], [k1, k2, k3]);
         ctx.f(tau + C4 * h, tmp, k4);
         let k4 = &k4[..n];
-        for i in 0..n {
-            tmp[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        }
+        combo(
+            simd,
+            tmp,
+            Some(z),
+            h,
+            [A51, A52, A53, A54],
+            [k1, k2, k3, k4],
+        );
         ctx.f(tau + C5 * h, tmp, k5);
         let k5 = &k5[..n];
-        for i in 0..n {
-            tmp[i] =
-                z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        }
+        let c6 = [A61, A62, A63, A64, A65];
+        combo(simd, tmp, Some(z), h, c6, [k1, k2, k3, k4, k5]);
         ctx.f(tau + h, tmp, k6);
         let k6 = &k6[..n];
         let y1 = &mut y1[..n];
-        for i in 0..n {
-            y1[i] =
-                z[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-        }
+        let c7 = [A71, A73, A74, A75, A76];
+        combo(simd, y1, Some(z), h, c7, [k1, k3, k4, k5, k6]);
         ctx.f(tau + h, y1, k7);
         let k7 = &k7[..n];
         self.evals += 6;
         // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
         // at either end of the step, so that rtol is relative to the response amplitude.
-        let half = n / 2;
+        // The n DOFs' displacements, then their velocities (then zero padding).
+        let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
         let gy = max_abs2(&z[..half], &y1[..half]);
-        let gv = max_abs2(&z[half..], &y1[half..]);
+        let gv = max_abs2(&z[half..dofs], &y1[half..dofs]);
         // The scale is one number per half, so the error sums its squares per half and scales
         // once: no division per component.
-        for i in 0..n {
-            tmp[i] =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        }
+        let ce = [E1, E3, E4, E5, E6, E7];
+        combo(simd, tmp, None, h, ce, [k1, k3, k4, k5, k6, k7]);
         let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
         let sv = 1.0 / (ctx.tol.atol_v + ctx.tol.rtol * gv);
-        let acc = sy * sy * sum_sq(&tmp[..half]) + sv * sv * sum_sq(&tmp[half..]);
-        (acc / n as f64).sqrt()
+        let acc = sy * sy * sum_sq(&tmp[..half]) + sv * sv * sum_sq(&tmp[half..dofs]);
+        (acc / dofs as f64).sqrt()
     }
 
     #[inline(always)]
@@ -240,34 +269,41 @@ impl Stepper for Dp54 {
     }
 
     #[inline(always)]
-    fn prepare_dense(&mut self, _ctx: &Ctx, _tau: f64, z: &[f64], f0: &[f64], h: f64) {
-        let n = z.len();
-        for i in 0..n {
-            let d = self.y1[i] - z[i];
-            let r3 = h * f0[i] - d;
-            self.rc[0][i] = z[i];
-            self.rc[1][i] = d;
-            self.rc[2][i] = r3;
-            self.rc[3][i] = d - h * self.k7[i] - r3;
-            self.rc[4][i] = h
-                * (D1 * f0[i]
-                    + D3 * self.k3[i]
-                    + D4 * self.k4[i]
-                    + D5 * self.k5[i]
-                    + D6 * self.k6[i]
-                    + D7 * self.k7[i]);
-        }
+    fn prepare_dense<T: pulp::Simd>(
+        &mut self,
+        _ctx: &Ctx<T>,
+        _tau: f64,
+        _z: &[f64],
+        _f0: &[f64],
+        _h: f64,
+    ) {
+        // The continuous extension needs only the stages, per component (see dense_poly).
     }
 
     #[inline(always)]
-    fn dense(&self, theta: f64, i: usize) -> f64 {
-        let t1 = 1.0 - theta;
-        let rc = &self.rc;
-        rc[0][i] + theta * (rc[1][i] + t1 * (rc[2][i] + theta * (rc[3][i] + t1 * rc[4][i])))
+    fn dense_poly(&self, z: &[f64], f0: &[f64], h: f64, i: usize) -> [f64; 5] {
+        // Hairer's form r0 + θ(r1 + (1−θ)(r2 + θ(r3 + (1−θ) r4))), expanded in powers of θ.
+        let d = self.y1[i] - z[i];
+        let r2 = h * f0[i] - d;
+        let r3 = d - h * self.k7[i] - r2;
+        let r4 = h
+            * (D1 * f0[i]
+                + D3 * self.k3[i]
+                + D4 * self.k4[i]
+                + D5 * self.k5[i]
+                + D6 * self.k6[i]
+                + D7 * self.k7[i]);
+        [z[i], d + r2, r3 + r4 - r2, -(r3 + 2.0 * r4), r4]
     }
 
     #[inline(always)]
-    fn commit(&mut self, _ctx: &Ctx, _tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
+    fn commit<T: pulp::Simd>(
+        &mut self,
+        _ctx: &Ctx<T>,
+        _tau_end: f64,
+        z: &mut Vec<f64>,
+        f: &mut Vec<f64>,
+    ) {
         std::mem::swap(z, &mut self.y1);
         std::mem::swap(f, &mut self.k7);
     }

@@ -3,6 +3,15 @@
 //! State z = [y; ẏ] of the n free nodes, y = x_f − 1·x_d. With M⁻¹K and M⁻¹C stored sparse
 //! (one row per free node):
 //! ÿ = −M⁻¹(K_ff y + C_ff ẏ + Δ_joint) − a(t).
+//!
+//! The state vector is `[y (n), ẏ (n), zeros]` of length [`Eom::state_len`], a multiple of
+//! every SIMD width so that the steppers work in whole vectors; for the dense SIMD right-hand
+//! side (models up to [`DENSE_MAX`] padded DOFs) it is long enough that ż's velocity half can be
+//! stored as whole vectors of `np` rows at offset n. The padding stays zero in every state and
+//! derivative. With a slide-and-bang joint the dense matrix also holds the
+//! joint's frozen law (see [`Eom::set_regions`]): within a region the correction is linear in
+//! y (slipping) or constant (bearing), so it is a change of four matrix entries or a constant
+//! per spring.
 
 use super::joint::JointSpring;
 use super::{SimError, SimOptions};
@@ -56,10 +65,20 @@ pub struct Eom {
     row_start: Vec<usize>,
     /// CSR entries: column, M⁻¹K (1/s²), M⁻¹C (1/s).
     ents: Vec<Entry>,
-    /// −M⁻¹[K C] column-major, each column padded with zeros to `np` rows (see [`Eom::rhs`]).
+    /// −M⁻¹[K C] column-major, each column padded with zeros to `np` rows (see [`Eom::rhs`]),
+    /// with the joint's frozen law folded in (see [`Eom::set_regions`]).
     a_cols: Vec<f64>,
-    /// Padded row count of `a_cols` (a multiple of 4, ≤ [`DENSE_MAX`]; 0 = use the CSR rows).
+    /// The displacement columns of `a_cols` without the joint (K_ff alone).
+    a_cols_linear: Vec<f64>,
+    /// The joint's constant force per mass for the frozen regions, m/s² (`np` rows).
+    bias: Vec<f64>,
+    /// −1 on the `n` real rows, 0 on the padding (`np` rows): the drive's term in ÿ.
+    neg_ones: Vec<f64>,
+    /// Padded row count of `a_cols` (a multiple of [`SIMD_PAD`], ≤ [`DENSE_MAX`]; 0 = use the
+    /// CSR rows).
     np: usize,
+    /// State length: 2n, or n + np on the dense path, rounded up to [`SIMD_PAD`].
+    len: usize,
     /// Pin-joint springs (used only when `gap` is set).
     pub springs: Vec<JointSpring>,
     /// Slide-and-bang half-width, m; `None` for a linear joint.
@@ -129,6 +148,8 @@ impl Eom {
                 }
             }
         }
+        let len = if np > 0 { n + np } else { 2 * n }.div_ceil(SIMD_PAD) * SIMD_PAD;
+        let neg_ones = (0..np).map(|i| if i < n { -1.0 } else { 0.0 }).collect();
         let springs = model
             .pin_joint
             .iter()
@@ -146,7 +167,7 @@ impl Eom {
             .iter()
             .map(|&i| dof_of[i].map_or(OutNode::Driven, OutNode::Free))
             .collect();
-        Ok(Eom {
+        let mut eom = Eom {
             n,
             free,
             m,
@@ -157,15 +178,65 @@ impl Eom {
             c_colsum,
             row_start,
             ents,
+            a_cols_linear: a_cols[..np * n].to_vec(),
             a_cols,
+            bias: vec![0.0; np],
+            neg_ones,
             np,
+            len,
             springs,
             gap,
             outputs,
             want_velocity: opts.want_velocity,
             want_displacement: opts.want_displacement,
             fs: opts.fs,
-        })
+        };
+        if eom.gap.is_some() {
+            // Every spring starts at rest, in its slip region.
+            eom.set_regions(&vec![0; eom.springs.len()]);
+        }
+        Ok(eom)
+    }
+
+    /// Length of a state vector (see the module doc).
+    pub fn state_len(&self) -> usize {
+        self.len
+    }
+
+    /// Fold the joint's law for frozen `regions` (one per spring) into the dense matrix: the
+    /// correction Δ = −0.9 k s (s = δ in the slip region, ±g beyond) acts −Δ/m_a on ÿ_a and
+    /// +Δ/m_b on ÿ_b, so a slipping spring adds ±0.9 k/m to four entries of the displacement
+    /// columns and a bearing one adds ∓0.9 k g/m to two rows of the bias. Does nothing on the
+    /// CSR path (which applies the springs in [`Eom::rhs`]) or for a linear joint.
+    pub fn set_regions(&mut self, regions: &[i8]) {
+        let (Some(g), np) = (self.gap, self.np) else {
+            return;
+        };
+        if np == 0 {
+            return;
+        }
+        self.a_cols[..np * self.n].copy_from_slice(&self.a_cols_linear);
+        self.bias.fill(0.0);
+        let f = 1.0 - super::joint::SLIP_STIFFNESS_FRACTION;
+        for (s, &r) in self.springs.iter().zip(regions) {
+            // (row, sign of Δ's action on it): −Δ on a, +Δ on b.
+            let ends = [(s.a, -1.0), (s.b, 1.0)];
+            for (row, act) in ends {
+                let Some(i) = row else { continue };
+                // Δ/m_i = −f k s/m_i, acting with sign `act`.
+                let w = -act * f * s.k / self.m[i];
+                if r == 0 {
+                    // s = y_a − y_b.
+                    for (col, sign) in ends.map(|(c, act)| (c, -act)) {
+                        if let Some(j) = col {
+                            self.a_cols[j * np + i] += w * sign;
+                        }
+                    }
+                } else {
+                    self.bias[i] += w * if r > 0 { g } else { -g };
+                }
+            }
+        }
     }
 
     /// Row i of −M⁻¹(K y + C ẏ).
@@ -181,34 +252,29 @@ impl Eom {
         -(ak + ac)
     }
 
-    /// ż = f(z) for base acceleration `u`, with the joint regions frozen (`regions` is ignored
-    /// for a linear joint).
+    /// ż = f(z) for base acceleration `u`, with the joint regions frozen (the CSR path reads
+    /// `regions`; the dense path has them folded in by [`Eom::set_regions`]). `z` and `dz` have
+    /// [`Eom::state_len`] components.
     #[inline(always)]
-    pub fn rhs(&self, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
-        let n = self.n;
+    pub fn rhs<S: pulp::Simd>(&self, simd: S, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
+        let (n, np) = (self.n, self.np);
+        if np > 0 {
+            let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
+            macro_rules! fixed {
+                ($($nv:literal)*) => {
+                    match np / lanes {
+                        $($nv => return self.rhs_dense::<S, $nv>(simd, z, u, dz),)*
+                        _ => return self.rhs_dense::<S, 0>(simd, z, u, dz),
+                    }
+                };
+            }
+            fixed!(1 2 3 4 5 6 7 8);
+        }
         let (y, v) = z[..2 * n].split_at(n);
         let (dy, dv) = dz[..2 * n].split_at_mut(n);
-        if self.np > 0 {
-            // Dense −M⁻¹[K C]·z as column axpys in SIMD (AVX2 where the CPU has it): about
-            // ten times faster than the CSR rows for the default 17 DOFs (measured).
-            let mut b = [0.0f64; DENSE_MAX];
-            pulp::Arch::new().dispatch(DenseMatVec {
-                a: &self.a_cols,
-                np: self.np,
-                z: &z[..2 * n],
-                out: &mut b[..self.np],
-            });
-            // One loop for both halves (a lone copy becomes a memmove call, ~5 % of a dp54
-            // step for 17 DOFs).
-            for i in 0..n {
-                dy[i] = v[i];
-                dv[i] = b[i] - u;
-            }
-        } else {
-            dy.copy_from_slice(v);
-            for (i, d) in dv.iter_mut().enumerate() {
-                *d = self.row(i, y, v) - u;
-            }
+        dy.copy_from_slice(v);
+        for (i, d) in dv.iter_mut().enumerate() {
+            *d = self.row(i, y, v) - u;
         }
         if let Some(g) = self.gap {
             for (s, &r) in self.springs.iter().zip(regions) {
@@ -220,6 +286,41 @@ impl Eom {
                     dv[b] += d / self.m[b];
                 }
             }
+        }
+    }
+
+    /// The dense path of [`Eom::rhs`] for `NV` SIMD vectors of rows (0: any count, loops): ẏ
+    /// is np values copied from offset n (the padding beyond 2n is zero), then ÿ is stored over
+    /// them from offset n as whole vectors: −M⁻¹[K C]·z by column axpys, plus the bias, minus u
+    /// on the real rows.
+    #[inline(always)]
+    fn rhs_dense<S: pulp::Simd, const NV: usize>(
+        &self,
+        simd: S,
+        z: &[f64],
+        u: f64,
+        dz: &mut [f64],
+    ) {
+        let (n, np) = (self.n, self.np);
+        let (src, _) = S::as_simd_f64s(&z[n..n + np]);
+        let (dy, _) = S::as_mut_simd_f64s(&mut dz[..np]);
+        if NV > 0 {
+            // A fixed-length copy (a slice copy of run-time length is a memmove call).
+            dy[..NV].copy_from_slice(&src[..NV]);
+        } else {
+            dy.copy_from_slice(src);
+        }
+        let (dv, _) = S::as_mut_simd_f64s(&mut dz[n..n + np]);
+        if NV > 0 {
+            matvec_fixed::<S, NV>(simd, &self.a_cols, np, &z[..2 * n], &mut dv[..NV]);
+        } else {
+            dense_matvec(simd, &self.a_cols, np, &z[..2 * n], dv);
+        }
+        let (bias, _) = S::as_simd_f64s(&self.bias);
+        let (neg, _) = S::as_simd_f64s(&self.neg_ones);
+        let us = simd.splat_f64s(u);
+        for ((d, &b), &m) in dv.iter_mut().zip(bias).zip(neg) {
+            *d = simd.mul_add_e_f64s(m, us, simd.add_f64s(*d, b));
         }
     }
 
@@ -275,16 +376,8 @@ impl Eom {
     }
 }
 
-/// out = A·z for column-major A (`np` rows per column), through [`dense_matvec`]. For up to
-/// eight SIMD vectors of rows the accumulators are a fixed-size array that stays in registers
-/// (one set per chain of columns, added at the end).
-struct DenseMatVec<'a> {
-    a: &'a [f64],
-    np: usize,
-    z: &'a [f64],
-    out: &'a mut [f64],
-}
-
+/// out = A·z for up to eight SIMD vectors of rows: the accumulators are a fixed-size array
+/// that stays in registers (one set per chain of columns, added at the end).
 #[inline(always)]
 fn matvec_fixed<S: pulp::Simd, const NV: usize>(
     simd: S,
@@ -294,15 +387,6 @@ fn matvec_fixed<S: pulp::Simd, const NV: usize>(
     out: &mut [S::f64s],
 ) {
     matvec_multi::<S, NV, 1>(simd, a, np, z, z.len(), out);
-}
-
-impl pulp::WithSimd for DenseMatVec<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let (out, _) = S::as_mut_simd_f64s(self.out);
-        dense_matvec(simd, self.a, self.np, self.z, out);
-    }
 }
 
 /// `out[s] = A·z[s]` for a block of vectors `z[s] = zs[s·zlen..(s+1)·zlen]` (`out` holds
@@ -464,34 +548,92 @@ mod tests {
     use super::*;
     use crate::sim::SimOptions;
 
-    /// The dense SIMD right-hand side against its slow twin, the CSR rows (np = 0), on random
-    /// states of the default model: within 1e-13 of the largest |ż| component (the two sum the
-    /// same products in different orders; 34 terms of rounding 1.1e-16 each).
+    /// `eom.rhs` on the best instruction set this CPU has.
+    fn rhs(eom: &Eom, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
+        pulp::Arch::new().dispatch(crate::sim::adaptive::Rhs {
+            eom,
+            z,
+            u,
+            regions,
+            dz,
+        })
+    }
+
+    /// The dense SIMD right-hand side against its slow twin, the CSR rows with the joint's
+    /// springs applied one by one (np = 0), on random states of the default model, for the
+    /// linear joint and for a slide-and-bang joint in random regions folded into the matrix:
+    /// within 1e-13 of the largest |ż| component (the two sum the same products in different
+    /// orders; 34 terms of rounding 1.1e-16 each, the folded entries one rounding more). The
+    /// dense state's padding stays zero.
     #[test]
     fn dense_rhs_equals_csr_rows() {
         use rand::{RngExt, SeedableRng};
         let m = Model::los_alamos();
-        let fast = Eom::new(&m, &SimOptions::default(), None).unwrap();
-        assert!(fast.np > 0, "the default model takes the dense path");
-        let mut slow = fast.clone();
-        slow.np = 0;
         let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(7);
-        let n = fast.n;
-        let (mut a, mut b) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
-        for _ in 0..100 {
-            let z: Vec<f64> = (0..2 * n)
-                .map(|i| (rng.random::<f64>() - 0.5) * if i < n { 1e-6 } else { 1e-2 })
-                .collect();
-            let u = rng.random::<f64>() * 10.0;
-            fast.rhs(&z, u, &[], &mut a);
-            slow.rhs(&z, u, &[], &mut b);
-            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for (x, y) in a.iter().zip(&b) {
+        for gap in [None, Some(3e-7)] {
+            let mut fast = Eom::new(&m, &SimOptions::default(), gap).unwrap();
+            assert!(fast.np > 0, "the default model takes the dense path");
+            assert!(!fast.springs.is_empty());
+            let n = fast.n;
+            assert!(fast.state_len() >= n + fast.np && fast.state_len().is_multiple_of(SIMD_PAD));
+            let mut slow = fast.clone();
+            slow.np = 0;
+            slow.len = 2 * n;
+            let (mut a, mut b) = (vec![0.0; fast.state_len()], vec![0.0; 2 * n]);
+            for _ in 0..100 {
+                let regions: Vec<i8> = (0..fast.springs.len())
+                    .map(|_| rng.random_range(-1..=1))
+                    .collect();
+                fast.set_regions(&regions);
+                let z: Vec<f64> = (0..2 * n)
+                    .map(|i| (rng.random::<f64>() - 0.5) * if i < n { 1e-6 } else { 1e-2 })
+                    .collect();
+                let mut zp = z.clone();
+                zp.resize(fast.state_len(), 0.0);
+                let u = rng.random::<f64>() * 10.0;
+                rhs(&fast, &zp, u, &[], &mut a);
+                rhs(&slow, &z, u, &regions, &mut b);
+                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in a.iter().zip(&b) {
+                    assert!(
+                        (x - y).abs() <= 1e-13 * scale,
+                        "{gap:?}: {x} vs {y} (scale {scale:e})"
+                    );
+                }
                 assert!(
-                    (x - y).abs() <= 1e-13 * scale,
-                    "{x} vs {y} (scale {scale:e})"
+                    a[2 * n..].iter().all(|&v| v == 0.0),
+                    "padding {:?}",
+                    &a[2 * n..]
                 );
             }
         }
+    }
+
+    /// Folding is undone exactly: back in the slip region everywhere, then linear-joint
+    /// matrix entries plus the slip terms; every region set twice gives the same matrix.
+    #[test]
+    fn set_regions_is_a_function_of_the_regions() {
+        let m = Model::los_alamos();
+        let mut e = Eom::new(&m, &SimOptions::default(), Some(1e-7)).unwrap();
+        let ns = e.springs.len();
+        let start = (e.a_cols.clone(), e.bias.clone());
+        assert!(
+            start.1.iter().all(|&b| b == 0.0),
+            "at rest all slip: no bias"
+        );
+        assert_ne!(
+            start.0[..e.np * e.n],
+            e.a_cols_linear[..],
+            "slip terms folded in"
+        );
+        e.set_regions(&vec![1; ns]);
+        assert_eq!(
+            e.a_cols[..e.np * e.n],
+            e.a_cols_linear[..],
+            "all bearing: linear K"
+        );
+        assert!(e.bias.iter().any(|&b| b != 0.0));
+        e.set_regions(&vec![0; ns]);
+        assert_eq!((e.a_cols.clone(), e.bias.clone()), start);
     }
 }

@@ -65,8 +65,9 @@ impl Rk4 {
 
 /// One classical RK4 step (the Fortran `rk4`): from x with derivative dxdt, over h, into xout.
 #[allow(clippy::too_many_arguments)] // scratch buffers are passed explicitly to avoid allocation
-fn rk4_step(
-    ctx: &Ctx,
+#[inline(always)]
+fn rk4_step<T: pulp::Simd>(
+    ctx: &Ctx<T>,
     x: &[f64],
     dxdt: &[f64],
     t: f64,
@@ -101,20 +102,29 @@ impl Stepper for Rk4 {
     const EQUAL_STEPS: bool = false;
 
     #[inline(always)]
-    fn attempt(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64, first: bool) -> f64 {
+    fn attempt<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau: f64,
+        z: &[f64],
+        f0: &[f64],
+        h: f64,
+        first: bool,
+    ) -> f64 {
         let n = z.len();
         self.size(n);
+        // The n DOFs' displacements, then their velocities (then zero padding).
+        let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
         if first {
             // The Fortran's state is absolute: add the driven-node motion back.
-            let half = n / 2;
             let (u, vd, xd) = ctx.base(tau);
-            for i in 0..n {
+            for i in 0..dofs {
                 let (x, dx) = if i < half {
                     (z[i] + xd, f0[i] + vd)
                 } else {
                     (z[i] + vd, f0[i] + u)
                 };
-                self.xscal[i] = x.abs() + (h * dx).abs() + ctx.tol.atol(i, n);
+                self.xscal[i] = x.abs() + (h * dx).abs() + ctx.tol.atol(i, half);
             }
         }
         let hh = 0.5 * h;
@@ -154,7 +164,7 @@ impl Stepper for Rk4 {
         );
         self.evals += 10;
         let mut errmax = 0.0f64;
-        for i in 0..n {
+        for i in 0..dofs {
             let d = self.y1[i] - self.xbig[i];
             errmax = errmax.max((d / self.xscal[i]).abs());
             self.y1[i] += d * FCOR;
@@ -176,7 +186,14 @@ impl Stepper for Rk4 {
     }
 
     #[inline(always)]
-    fn prepare_dense(&mut self, ctx: &Ctx, tau: f64, z: &[f64], f0: &[f64], h: f64) {
+    fn prepare_dense<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau: f64,
+        z: &[f64],
+        f0: &[f64],
+        h: f64,
+    ) {
         ctx.f(tau + h, &self.y1, &mut self.f1);
         self.evals += 1;
         self.f1_valid = true;
@@ -185,20 +202,28 @@ impl Stepper for Rk4 {
     }
 
     #[inline(always)]
-    fn dense(&self, theta: f64, i: usize) -> f64 {
-        // Cubic Hermite on [0, 1] with derivatives scaled by h.
-        let t = theta;
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
-        let h10 = t3 - 2.0 * t2 + t;
-        let h01 = -2.0 * t3 + 3.0 * t2;
-        let h11 = t3 - t2;
-        h00 * self.z0[i] + h10 * self.h * self.f0[i] + h01 * self.y1[i] + h11 * self.h * self.f1[i]
+    fn dense_poly(&self, _z: &[f64], _f0: &[f64], _h: f64, i: usize) -> [f64; 5] {
+        // The cubic Hermite on [0, 1] through both ends, derivatives scaled by h, in powers of θ:
+        // (2θ³ − 3θ² + 1) z0 + (θ³ − 2θ² + θ) h f0 + (−2θ³ + 3θ²) y1 + (θ³ − θ²) h f1.
+        let (z0, y1) = (self.z0[i], self.y1[i]);
+        let (d0, d1) = (self.h * self.f0[i], self.h * self.f1[i]);
+        [
+            z0,
+            d0,
+            3.0 * (y1 - z0) - 2.0 * d0 - d1,
+            2.0 * (z0 - y1) + d0 + d1,
+            0.0,
+        ]
     }
 
     #[inline(always)]
-    fn commit(&mut self, ctx: &Ctx, tau_end: f64, z: &mut Vec<f64>, f: &mut Vec<f64>) {
+    fn commit<T: pulp::Simd>(
+        &mut self,
+        ctx: &Ctx<T>,
+        tau_end: f64,
+        z: &mut Vec<f64>,
+        f: &mut Vec<f64>,
+    ) {
         if !self.f1_valid {
             ctx.f(tau_end, &self.y1, &mut self.f1);
             self.evals += 1;
