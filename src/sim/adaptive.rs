@@ -62,8 +62,8 @@ impl Tol {
 }
 
 /// Everything a step needs besides the stepper's own buffers. `simd` is the instruction set
-/// that the whole sample loop was compiled for ([`pulp::Simd`]), so the right-hand side inlines
-/// into it.
+/// that the whole sample loop was compiled for ([`pulp::Simd`]): the stepper's vector sums use
+/// it, and the right-hand side is called compiled for it, without detecting the CPU again.
 pub struct Ctx<'a, T> {
     /// The instruction set.
     pub simd: T,
@@ -144,16 +144,9 @@ pub trait Stepper {
     ) -> f64;
     /// Next step size after a try of `h` with error `err`.
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64;
-    /// Build the dense output of the last try (start state `z`, `f0`), if it needs more than
+    /// Build the dense output of the last try (from `tau`, step `h`), if it needs more than
     /// the try's stages.
-    fn prepare_dense<T: pulp::Simd>(
-        &mut self,
-        ctx: &Ctx<T>,
-        tau: f64,
-        z: &[f64],
-        f0: &[f64],
-        h: f64,
-    );
+    fn prepare_dense<T: pulp::Simd>(&mut self, ctx: &Ctx<T>, tau: f64, h: f64);
     /// Component `i` of the dense output of the last try (start state `z`, `f0`, step `h`;
     /// after [`Stepper::prepare_dense`]) as a polynomial in the fraction θ of the step:
     /// coefficients of θ⁰ … θ⁴.
@@ -319,7 +312,7 @@ impl<S: Stepper> AdaptivePlant<S> {
             };
             let mut h_used = h;
             if let Some(g) = gap {
-                self.stepper.prepare_dense(&ctx, tau, &self.z, &self.f, h);
+                self.stepper.prepare_dense(&ctx, tau, h);
                 for (p, s) in self.deflections.iter_mut().zip(&self.eom.springs) {
                     let at = |i: Option<usize>| {
                         i.map_or([0.0; 5], |i| {
@@ -511,7 +504,7 @@ mod tests {
             };
             let y1 = end(&mut st, h);
             st.attempt(&ctx, 0.0, &z, &f0, h, true);
-            st.prepare_dense(&ctx, 0.0, &z, &f0, h);
+            st.prepare_dense(&ctx, 0.0, h);
             let polys: Vec<[f64; 5]> = (0..n).map(|i| st.dense_poly(&z, &f0, h, i)).collect();
             let at = |p: &[f64; 5], t: f64| (((p[4] * t + p[3]) * t + p[2]) * t + p[1]) * t + p[0];
             for (i, p) in polys.iter().enumerate() {

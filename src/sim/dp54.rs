@@ -269,14 +269,7 @@ impl Stepper for Dp54 {
     }
 
     #[inline(always)]
-    fn prepare_dense<T: pulp::Simd>(
-        &mut self,
-        _ctx: &Ctx<T>,
-        _tau: f64,
-        _z: &[f64],
-        _f0: &[f64],
-        _h: f64,
-    ) {
+    fn prepare_dense<T: pulp::Simd>(&mut self, _ctx: &Ctx<T>, _tau: f64, _h: f64) {
         // The continuous extension needs only the stages, per component (see dense_poly).
     }
 

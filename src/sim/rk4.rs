@@ -30,9 +30,6 @@ pub struct Rk4 {
     y1: Vec<f64>,
     f1: Vec<f64>,
     f1_valid: bool,
-    z0: Vec<f64>,
-    f0: Vec<f64>,
-    h: f64,
     evals: u64,
 }
 
@@ -54,8 +51,6 @@ impl Rk4 {
                 &mut self.xbig,
                 &mut self.y1,
                 &mut self.f1,
-                &mut self.z0,
-                &mut self.f0,
             ] {
                 *v = vec![0.0; n];
             }
@@ -170,7 +165,6 @@ impl Stepper for Rk4 {
             self.y1[i] += d * FCOR;
         }
         self.f1_valid = false;
-        self.h = h;
         errmax / ctx.tol.rtol
     }
 
@@ -186,27 +180,18 @@ impl Stepper for Rk4 {
     }
 
     #[inline(always)]
-    fn prepare_dense<T: pulp::Simd>(
-        &mut self,
-        ctx: &Ctx<T>,
-        tau: f64,
-        z: &[f64],
-        f0: &[f64],
-        h: f64,
-    ) {
+    fn prepare_dense<T: pulp::Simd>(&mut self, ctx: &Ctx<T>, tau: f64, h: f64) {
         ctx.f(tau + h, &self.y1, &mut self.f1);
         self.evals += 1;
         self.f1_valid = true;
-        self.z0.copy_from_slice(z);
-        self.f0.copy_from_slice(f0);
     }
 
     #[inline(always)]
-    fn dense_poly(&self, _z: &[f64], _f0: &[f64], _h: f64, i: usize) -> [f64; 5] {
+    fn dense_poly(&self, z: &[f64], f0: &[f64], h: f64, i: usize) -> [f64; 5] {
         // The cubic Hermite on [0, 1] through both ends, derivatives scaled by h, in powers of θ:
         // (2θ³ − 3θ² + 1) z0 + (θ³ − 2θ² + θ) h f0 + (−2θ³ + 3θ²) y1 + (θ³ − θ²) h f1.
-        let (z0, y1) = (self.z0[i], self.y1[i]);
-        let (d0, d1) = (self.h * self.f0[i], self.h * self.f1[i]);
+        let (z0, y1) = (z[i], self.y1[i]);
+        let (d0, d1) = (h * f0[i], h * self.f1[i]);
         [
             z0,
             d0,
