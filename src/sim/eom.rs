@@ -68,7 +68,8 @@ pub struct Eom {
     /// −M⁻¹[K C] column-major, each column padded with zeros to `np` rows (see [`Eom::rhs`]),
     /// with the joint's frozen law folded in (see [`Eom::set_regions`]).
     a_cols: Vec<f64>,
-    /// The displacement columns of `a_cols` without the joint (K_ff alone).
+    /// The displacement columns of `a_cols` without the joint (K_ff alone); empty for a linear
+    /// joint.
     a_cols_linear: Vec<f64>,
     /// The joint's constant force per mass for the frozen regions, m/s² (`np` rows).
     bias: Vec<f64>,
@@ -178,7 +179,12 @@ impl Eom {
             c_colsum,
             row_start,
             ents,
-            a_cols_linear: a_cols[..np * n].to_vec(),
+            // Only a joint's folding needs them back.
+            a_cols_linear: if gap.is_some() {
+                a_cols[..np * n].to_vec()
+            } else {
+                Vec::new()
+            },
             a_cols,
             bias: vec![0.0; np],
             neg_ones,
