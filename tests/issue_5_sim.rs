@@ -681,3 +681,32 @@ fn h1_from_a_simulated_random_response_matches_the_closed_form() {
         "too few lines checked: {checked:?}"
     );
 }
+
+/// dp54 in modal coordinates (the default for a linear joint) at the bench's rtol 1e-6, against
+/// exact: its error norm is the physical one with its scales taken at the samples instead of
+/// at each step's ends, so it must be about as accurate as dp54 in physical coordinates (scales
+/// at the step ends). At rtol 1e-6 the worst output is one that moves little (the norm's scale
+/// is the largest motion of any node): measured 4.8e-3 of that output's rms (modal) and 4.1e-3
+/// (physical). Asserted: within 1e-2 each, and modal within 1.5× of physical.
+#[test]
+fn dp54_in_modal_coordinates_is_as_accurate_as_in_physical() {
+    let m = Model::los_alamos();
+    let drive = white(0.25, 1.0);
+    let base = SimOptions {
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let exact = simulate(&m, &base, &drive).unwrap();
+    let run = |modal: bool| {
+        let o = SimOptions {
+            integrator: IntegratorKind::Dp54,
+            modal_coordinates: modal,
+            ..base.clone()
+        };
+        simulate(&m, &o, &drive).unwrap()
+    };
+    let modal = compare("exact vs modal dp54", &run(true), &exact, 1e-2);
+    let phys = compare("exact vs physical dp54", &run(false), &exact, 1e-2);
+    eprintln!("exact vs dp54 at rtol 1e-6: modal {modal:.2e}, physical {phys:.2e} of rms");
+    assert!(modal <= 1.5 * phys, "modal {modal:e} vs physical {phys:e}");
+}

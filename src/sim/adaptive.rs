@@ -71,6 +71,11 @@ pub struct Ctx<'a, T> {
     pub eom: &'a Eom,
     /// Joint regions (frozen for the step).
     pub regions: &'a [i8],
+    /// The error norm's scales, if taken at the samples (see [`AdaptivePlant::sample_scale`]):
+    /// the largest |relative displacement| (m) and |relative velocity| (m/s) of any node at
+    /// the interval's start and at the sample before. `None`: the stepper takes them at the
+    /// ends of each step.
+    pub scale: Option<[f64; 2]>,
     /// The drive across the current sample interval.
     pub iv: Interval,
     /// Tolerances.
@@ -131,6 +136,8 @@ pub trait Stepper {
     /// (true), or take the proposal and clip the last step to the interval's end (false, the
     /// thesis's `odeint`).
     const EQUAL_STEPS: bool;
+    /// Whether the stepper works in modal coordinates ([`Eom::is_modal`]).
+    const MODAL: bool;
     /// Try a step of `h` from (`tau`, `z`) with ż(`tau`) = `f0`; keep the result internally and
     /// return the scaled error (≤ 1: acceptable). `first` is true for the first try of a step.
     fn attempt<T: pulp::Simd>(
@@ -169,6 +176,14 @@ pub struct AdaptivePlant<S: Stepper> {
     stepper: S,
     z: Vec<f64>,
     f: Vec<f64>,
+    /// In modal coordinates, the physical state of `z` at the last sample (else empty).
+    zp: Vec<f64>,
+    /// Largest |y|, |ẏ| at the sample before the last.
+    g_prev: [f64; 2],
+    /// Take the error norm's scales at the samples, not at the ends of each step: the default
+    /// in modal coordinates, where the state at a step's end is not physical (and computing
+    /// it would cost as much as the rest of the step); settable for tests.
+    pub(crate) sample_scale: bool,
     regions: Vec<i8>,
     /// Scratch: each joint spring's deflection over the last step, as a polynomial in θ.
     deflections: Vec<[f64; 5]>,
@@ -182,6 +197,10 @@ pub struct AdaptivePlant<S: Stepper> {
 impl<S: Stepper> AdaptivePlant<S> {
     /// At rest, with an initial step of half the period of the stiffest node's own frequency.
     pub fn new(eom: Eom, stepper: S, opts: &SimOptions) -> Self {
+        assert!(
+            S::MODAL || !eom.is_modal(),
+            "stepper without modal coordinates"
+        );
         let (n, len) = (eom.n, eom.state_len());
         let wmax = (0..n)
             .map(|i| (eom.k_ff[i][i] / eom.m[i]).abs().sqrt())
@@ -198,6 +217,16 @@ impl<S: Stepper> AdaptivePlant<S> {
         AdaptivePlant {
             z: vec![0.0; len],
             f: vec![0.0; len],
+            zp: vec![
+                0.0;
+                if eom.is_modal() {
+                    eom.physical_len()
+                } else {
+                    0
+                }
+            ],
+            g_prev: [0.0; 2],
+            sample_scale: eom.is_modal(),
             regions,
             deflections,
             tol,
@@ -210,8 +239,17 @@ impl<S: Stepper> AdaptivePlant<S> {
         }
     }
 
+    /// The physical state.
+    fn physical(&self) -> &[f64] {
+        if self.eom.is_modal() {
+            &self.zp
+        } else {
+            &self.z
+        }
+    }
+
     fn state_norm(&self) -> f64 {
-        self.z.iter().map(|v| v * v).sum::<f64>().sqrt()
+        self.physical().iter().map(|v| v * v).sum::<f64>().sqrt()
     }
 
     /// Integrate across one sample interval, drive u0 → u1.
@@ -229,6 +267,13 @@ impl<S: Stepper> AdaptivePlant<S> {
         };
         let gap = self.eom.gap;
         let eps = gap.map_or(0.0, |g| EVENT_EPS * g);
+        let scale = self.sample_scale.then(|| {
+            let (p, n) = (self.physical(), self.eom.n);
+            let mx = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let g = [mx(&p[..n]), mx(&p[n..2 * n])];
+            let prev = std::mem::replace(&mut self.g_prev, g);
+            [g[0].max(prev[0]), g[1].max(prev[1])]
+        });
         let mut tau = 0.0;
         let mut steps = 0u64;
         // ż at the start: the drive is continuous, so the previous interval's end value holds;
@@ -238,6 +283,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                 simd,
                 eom: &self.eom,
                 regions: &self.regions,
+                scale,
                 iv,
                 tol: self.tol,
             };
@@ -281,6 +327,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                     simd,
                     eom: &self.eom,
                     regions: &self.regions,
+                    scale,
                     iv,
                     tol: self.tol,
                 };
@@ -307,6 +354,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                 simd,
                 eom: &self.eom,
                 regions: &self.regions,
+                scale,
                 iv,
                 tol: self.tol,
             };
@@ -352,6 +400,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                         simd,
                         eom: &self.eom,
                         regions: &self.regions,
+                        scale,
                         iv,
                         tol: self.tol,
                     };
@@ -365,6 +414,9 @@ impl<S: Stepper> AdaptivePlant<S> {
                     step: h_used,
                 });
             }
+        }
+        if self.eom.is_modal() {
+            self.eom.physical1(simd, &self.z, &mut self.zp);
         }
         Ok(())
     }
@@ -420,7 +472,8 @@ impl<S: Stepper> pulp::WithSimd for Advance<'_, S> {
                 p.interval(simd, u0, u)?;
             }
             p.base.push(u);
-            p.eom.write_outputs(&p.z, u, p.base.vd, p.base.xd, self.out);
+            p.eom
+                .write_outputs(p.physical(), u, p.base.vd, p.base.xd, self.out);
         }
         Ok(())
     }
@@ -458,6 +511,49 @@ mod tests {
     use crate::model::Model;
     use crate::sim::{dp54::Dp54, rk4::Rk4};
 
+    /// dp54 in modal coordinates against its slow twin in physical coordinates with the same
+    /// error norm (scales taken at the samples): a Runge–Kutta method commutes with a linear
+    /// change of coordinates, so both take the same steps (counts equal) and give the same
+    /// outputs to rounding, within 1e-10 of each output's rms (measured: see the message).
+    #[test]
+    fn modal_dp54_takes_the_physical_steps() {
+        use crate::sim::{Plant, SimOutput, drive};
+        let m = Model::los_alamos();
+        let opts = SimOptions {
+            integrator: crate::sim::IntegratorKind::Dp54,
+            outputs: (0..m.n()).collect(),
+            ..SimOptions::default()
+        };
+        let u = drive::white_noise(800, opts.fs, 10.0, 2000.0, crate::units::G, 3);
+        let phys = Eom::new(&m, &opts, None).unwrap();
+        let mut modal = phys.clone();
+        let mf = crate::sim::exact::ModalForm::new(&phys).unwrap();
+        assert!(modal.use_modal(&mf));
+        let mut a = AdaptivePlant::new(modal, Dp54::new(), &opts);
+        let mut b = AdaptivePlant::new(phys, Dp54::new(), &opts);
+        assert!(a.sample_scale && !b.sample_scale);
+        b.sample_scale = true;
+        let (mut oa, mut ob) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
+        a.advance(&u, &mut oa).unwrap();
+        b.advance(&u, &mut ob).unwrap();
+        let (sa, sb) = (a.stats(), b.stats());
+        assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+        let mut worst = 0.0f64;
+        for (x, y) in oa
+            .accel
+            .iter()
+            .chain([&oa.force])
+            .zip(ob.accel.iter().chain([&ob.force]))
+        {
+            let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+            for (p, q) in x.iter().zip(y) {
+                worst = worst.max((p - q).abs() / rms);
+            }
+        }
+        eprintln!("modal vs physical dp54: {sa:?}, worst {worst:e} of rms");
+        assert!(worst <= 1e-10, "worst {worst:e} of rms");
+    }
+
     /// Each stepper's dense output, as the polynomial `dense_poly` gives, against steps taken
     /// to the same fractions θ of the step from the same start (an independent evaluation of
     /// the same solution): at θ = 1 it is the step's end to rounding, and at θ = ¼, ½, ¾ it
@@ -481,6 +577,7 @@ mod tests {
                 simd: pulp::Scalar::new(),
                 eom: &eom,
                 regions: &[],
+                scale: None,
                 iv: Interval {
                     u0: 3.0,
                     slope: 2e4,

@@ -6,6 +6,14 @@
 //! the step: nodes bolted stiffly to the armature barely move relative to it, and scaling their
 //! error by their own size would let the 20 kHz mode set the step at four times the stability
 //! limit for no gain in the outputs.
+//!
+//! In modal coordinates ([`super::eom::Eom::use_modal`], the default for a linear joint) the
+//! error estimate is taken back to the physical one by one matrix-vector product per try, so
+//! the norm is the same RMS; but s_i is taken at the samples (the largest value of any node at
+//! the sample interval's start and at the sample before, [`super::adaptive::Ctx::scale`]),
+//! where the physical state is computed anyway for the outputs, because computing it at every
+//! step's end would cost another matrix-vector product, as much as the six modal right-hand
+//! sides together.
 
 use super::adaptive::{Ctx, Stepper};
 
@@ -140,6 +148,8 @@ pub struct Dp54 {
     k7: Vec<f64>,
     tmp: Vec<f64>,
     y1: Vec<f64>,
+    /// In modal coordinates: the physical error estimate of the last try.
+    ep: Vec<f64>,
     /// facold^β of Hairer's PI control (facold = the last accepted error, at least 1e-4).
     facold_beta: f64,
     last_rejected: bool,
@@ -175,6 +185,7 @@ impl Dp54 {
 
 impl Stepper for Dp54 {
     const EQUAL_STEPS: bool = true;
+    const MODAL: bool = true;
 
     #[inline(always)]
     fn attempt<T: pulp::Simd>(
@@ -235,13 +246,27 @@ impl Stepper for Dp54 {
         // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
         // at either end of the step, so that rtol is relative to the response amplitude.
         // The n DOFs' displacements, then their velocities (then zero padding).
-        let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
-        let gy = max_abs2(&z[..half], &y1[..half]);
-        let gv = max_abs2(&z[half..dofs], &y1[half..dofs]);
-        // The scale is one number per half, so the error sums its squares per half and scales
-        // once: no division per component.
         let ce = [E1, E3, E4, E5, E6, E7];
         combo(simd, tmp, None, h, ce, [k1, k3, k4, k5, k6, k7]);
+        // In modal coordinates the error is taken back to the physical one (one
+        // matrix-vector product), so that the norm is the same.
+        let tmp: &[f64] = if ctx.eom.is_modal() {
+            let np = ctx.eom.physical_len();
+            if self.ep.len() != np {
+                self.ep = vec![0.0; np];
+            }
+            ctx.eom.physical1(simd, tmp, &mut self.ep);
+            &self.ep
+        } else {
+            tmp
+        };
+        let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
+        let [gy, gv] = ctx.scale.unwrap_or_else(|| {
+            [
+                max_abs2(&z[..half], &y1[..half]),
+                max_abs2(&z[half..dofs], &y1[half..dofs]),
+            ]
+        });
         let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
         let sv = 1.0 / (ctx.tol.atol_v + ctx.tol.rtol * gv);
         let acc = sy * sy * sum_sq(&tmp[..half]) + sv * sv * sum_sq(&tmp[half..dofs]);

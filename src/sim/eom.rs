@@ -67,7 +67,7 @@ pub struct Eom {
     ents: Vec<Entry>,
     /// −M⁻¹[K C] column-major, each column padded with zeros to `np` rows (see [`Eom::rhs`]),
     /// with the joint's frozen law folded in (see [`Eom::set_regions`]).
-    a_cols: Vec<f64>,
+    a_cols: Aligned,
     /// The displacement columns of `a_cols` without the joint (K_ff alone); empty for a linear
     /// joint.
     a_cols_linear: Vec<f64>,
@@ -80,6 +80,8 @@ pub struct Eom {
     np: usize,
     /// State length: 2n, or n + np on the dense path, rounded up to [`SIMD_PAD`].
     len: usize,
+    /// dp54's modal coordinates, if in use (see [`Eom::use_modal`]).
+    modal: Option<Modal>,
     /// Pin-joint springs (used only when `gap` is set).
     pub springs: Vec<JointSpring>,
     /// Slide-and-bang half-width, m; `None` for a linear joint.
@@ -185,11 +187,12 @@ impl Eom {
             } else {
                 Vec::new()
             },
-            a_cols,
+            a_cols: Aligned::from_slice(&a_cols),
             bias: vec![0.0; np],
             neg_ones,
             np,
             len,
+            modal: None,
             springs,
             gap,
             outputs,
@@ -204,9 +207,72 @@ impl Eom {
         Ok(eom)
     }
 
-    /// Length of a state vector (see the module doc).
+    /// Length of a state vector (see the module doc): the modal state's in modal coordinates.
     pub fn state_len(&self) -> usize {
+        self.modal.as_ref().map_or(self.len, |m| m.len)
+    }
+
+    /// Length of a physical state vector [y (n), ẏ (n), zeros].
+    pub fn physical_len(&self) -> usize {
         self.len
+    }
+
+    /// Whether the state is in modal coordinates.
+    pub fn is_modal(&self) -> bool {
+        self.modal.is_some()
+    }
+
+    /// Switch the state to the modal coordinates of `mf` (see [`Modal`]); only for a linear
+    /// joint on the dense path (returns false, and changes nothing, otherwise).
+    pub(crate) fn use_modal(&mut self, mf: &super::exact::ModalForm) -> bool {
+        if self.gap.is_some() || self.np == 0 {
+            return false;
+        }
+        let n = self.n;
+        let m = mf.keep.len();
+        let mp = m.div_ceil(SIMD_PAD) * SIMD_PAD;
+        let rows = (2 * n).div_ceil(SIMD_PAD) * SIMD_PAD;
+        let pad = |x: Vec<f64>| {
+            let mut x = x;
+            x.resize(mp, 0.0);
+            Aligned::from_slice(&x)
+        };
+        let lam =
+            |f: fn(&faer::c64) -> f64| pad(mf.keep.iter().map(|&(j, _)| f(&mf.lam[j])).collect());
+        let b: Vec<faer::c64> = mf.keep.iter().map(|&(j, _)| mf.input(j)).collect();
+        let mut t = Aligned::zeros(rows * (mp + m));
+        for (c, &(j, w)) in mf.keep.iter().enumerate() {
+            for i in 0..2 * n {
+                // z̃ = [s r y; r ẏ]: physical row i from scaled row i.
+                let scale = if i < n { mf.s * mf.r[i] } else { mf.r[i - n] };
+                let e = mf.v[(i, j)] * (w / scale);
+                t[c * rows + i] = e.re;
+                t[(mp + c) * rows + i] = -e.im;
+            }
+        }
+        self.modal = Some(Modal {
+            m,
+            mp,
+            len: 2 * mp,
+            lr: lam(|l| l.re),
+            li: lam(|l| l.im),
+            nli: lam(|l| -l.im),
+            br: pad(b.iter().map(|b| b.re).collect()),
+            bi: pad(b.iter().map(|b| b.im).collect()),
+            t,
+            rows,
+        });
+        true
+    }
+
+    /// The physical state [y; ẏ] of the modal state `z` into `p` (whole vectors: the first 2n
+    /// rounded up to [`SIMD_PAD`] components are written). Only in modal coordinates.
+    #[inline(always)]
+    pub(crate) fn physical1<S: pulp::Simd>(&self, simd: S, z: &[f64], p: &mut [f64]) {
+        let md = self.modal.as_ref().expect("modal coordinates");
+        let (rows, k) = (md.rows, md.mp + md.m);
+        let (out, _) = S::as_mut_simd_f64s(&mut p[..rows]);
+        dense_matvec(simd, &md.t, rows, &z[..k], out);
     }
 
     /// Fold the joint's law for frozen `regions` (one per spring) into the dense matrix: the
@@ -263,6 +329,9 @@ impl Eom {
     /// [`Eom::state_len`] components.
     #[inline(always)]
     pub fn rhs<S: pulp::Simd>(&self, simd: S, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
+        if let Some(md) = &self.modal {
+            return md.rhs(simd, z, u, dz);
+        }
         let (n, np) = (self.n, self.np);
         if np > 0 {
             let lanes = std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>();
@@ -379,6 +448,55 @@ impl Eom {
             }
         }
         out.force.push(f);
+    }
+}
+
+/// dp54's modal coordinates for a linear joint: the state is q = V⁻¹z̃ of the kept modes
+/// (see [`super::exact`]), as `[Re q, Im q]`, each padded with zeros to mp modes (whole SIMD
+/// vectors at vector boundaries, so that no load straddles two earlier stores), so each mode obeys q̇ = λq + b·a(t) and the right-hand side is 6 operations per SIMD
+/// vector of modes instead of a dense matrix-vector product. The physical state is
+/// z = Re(Σ_j w_j T_j q_j) (w the weights of the kept modes), one matrix-vector product, which
+/// dp54 takes once per step for its error norm (so the norm, the steps and the outputs are
+/// those of the physical coordinates, to rounding). A Runge–Kutta method commutes with a
+/// linear change of coordinates, so the steps are the same as in physical coordinates.
+#[derive(Debug, Clone)]
+struct Modal {
+    m: usize,
+    mp: usize,
+    len: usize,
+    lr: Aligned,
+    li: Aligned,
+    nli: Aligned,
+    br: Aligned,
+    bi: Aligned,
+    /// [Re(wT) | 0 | −Im(wT)] column-major, `rows` rows (the 2n physical rows, padded) by
+    /// mp + m columns (the state's layout up to its last mode).
+    t: Aligned,
+    rows: usize,
+}
+
+impl Modal {
+    /// q̇ = λq + b·u, per SIMD vector of modes.
+    #[inline(always)]
+    fn rhs<S: pulp::Simd>(&self, simd: S, z: &[f64], u: f64, dz: &mut [f64]) {
+        let mp = self.mp;
+        let (re, _) = S::as_simd_f64s(&z[..mp]);
+        let (im, _) = S::as_simd_f64s(&z[mp..2 * mp]);
+        let (lr, _) = S::as_simd_f64s(&self.lr);
+        let (li, _) = S::as_simd_f64s(&self.li);
+        let (nli, _) = S::as_simd_f64s(&self.nli);
+        let (br, _) = S::as_simd_f64s(&self.br);
+        let (bi, _) = S::as_simd_f64s(&self.bi);
+        let us = simd.splat_f64s(u);
+        let (dre, dim) = dz[..2 * mp].split_at_mut(mp);
+        let (dre, _) = S::as_mut_simd_f64s(dre);
+        let (dim, _) = S::as_mut_simd_f64s(dim);
+        for k in 0..dre.len() {
+            let t = simd.mul_add_e_f64s(nli[k], im[k], simd.mul_f64s(br[k], us));
+            dre[k] = simd.mul_add_e_f64s(lr[k], re[k], t);
+            let t = simd.mul_add_e_f64s(lr[k], im[k], simd.mul_f64s(bi[k], us));
+            dim[k] = simd.mul_add_e_f64s(li[k], re[k], t);
+        }
     }
 }
 
@@ -565,6 +683,52 @@ mod tests {
         })
     }
 
+    /// The modal right-hand side against the physical one: for random modal states q (padding
+    /// zero) and drives u, the physical image of q̇ must be ż = f(z) at z = physical(q), within
+    /// 1e-12 of the largest |ż| component (measured 7.5e-15: the eigendecomposition's own
+    /// residual, and 34-term sums of roundings; a wrong eigenvalue, input or column of the
+    /// back-transformation is off by the order of |ż|). The modal derivative's padding stays
+    /// zero.
+    #[test]
+    fn modal_rhs_is_the_physical_rhs() {
+        use rand::{RngExt, SeedableRng};
+        let m = Model::los_alamos();
+        let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(11);
+        let phys = Eom::new(&m, &SimOptions::default(), None).unwrap();
+        let mut modal = phys.clone();
+        let mf = super::super::exact::ModalForm::new(&phys).unwrap();
+        assert!(modal.use_modal(&mf));
+        let md = modal.modal.clone().unwrap();
+        let (n, len, plen) = (phys.n, modal.state_len(), phys.physical_len());
+        let conv = |q: &[f64], p: &mut [f64]| {
+            pulp::Arch::new().dispatch(|| modal.physical1(pulp::Scalar::new(), q, p))
+        };
+        let mut worst = 0.0f64;
+        for _ in 0..100 {
+            let mut q = vec![0.0; len];
+            for k in 0..md.m {
+                q[k] = (rng.random::<f64>() - 0.5) * 1e-4;
+                q[md.mp + k] = (rng.random::<f64>() - 0.5) * 1e-4;
+            }
+            let u = (rng.random::<f64>() - 0.5) * 20.0;
+            let mut z = vec![0.0; plen];
+            conv(&q, &mut z);
+            let (mut dq, mut dz, mut dzq) = (vec![0.0; len], vec![0.0; plen], vec![0.0; plen]);
+            rhs(&modal, &q, u, &[], &mut dq);
+            rhs(&phys, &z, u, &[], &mut dz);
+            conv(&dq, &mut dzq);
+            let scale = dz[..2 * n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..2 * n {
+                worst = worst.max((dzq[i] - dz[i]).abs() / scale);
+            }
+            for k in md.m..md.mp {
+                assert_eq!((dq[k], dq[md.mp + k]), (0.0, 0.0), "padding mode {k}");
+            }
+        }
+        assert!(worst <= 1e-12, "worst {worst:e} of the largest |ż|");
+        assert!(worst > 0.0, "the two paths are independent computations");
+    }
+
     /// The dense SIMD right-hand side against its slow twin, the CSR rows with the joint's
     /// springs applied one by one (np = 0), on random states of the default model, for the
     /// linear joint and for a slide-and-bang joint in random regions folded into the matrix:
@@ -622,7 +786,7 @@ mod tests {
         let m = Model::los_alamos();
         let mut e = Eom::new(&m, &SimOptions::default(), Some(1e-7)).unwrap();
         let ns = e.springs.len();
-        let start = (e.a_cols.clone(), e.bias.clone());
+        let start = (e.a_cols.to_vec(), e.bias.clone());
         assert!(
             start.1.iter().all(|&b| b == 0.0),
             "at rest all slip: no bias"
@@ -640,6 +804,52 @@ mod tests {
         );
         assert!(e.bias.iter().any(|&b| b != 0.0));
         e.set_regions(&vec![0; ns]);
-        assert_eq!((e.a_cols.clone(), e.bias.clone()), start);
+        assert_eq!((e.a_cols.to_vec(), e.bias.clone()), start);
+    }
+}
+
+/// f64 storage whose first element sits on a 64-byte boundary (a cache line, one AVX-512
+/// vector), so that no whole-vector load or store splits across two lines.
+#[derive(Debug)]
+pub(crate) struct Aligned {
+    buf: Vec<f64>,
+    off: usize,
+    len: usize,
+}
+
+impl Aligned {
+    /// `len` zeros.
+    pub(crate) fn zeros(len: usize) -> Aligned {
+        let buf = vec![0.0; len + 7];
+        // Where the address cannot be aligned (never on the targets we build), stay correct.
+        let off = buf.as_ptr().align_offset(64);
+        let off = if off < 8 { off } else { 0 };
+        Aligned { buf, off, len }
+    }
+
+    /// A copy of `s`.
+    pub(crate) fn from_slice(s: &[f64]) -> Aligned {
+        let mut a = Aligned::zeros(s.len());
+        a.copy_from_slice(s);
+        a
+    }
+}
+
+impl Clone for Aligned {
+    fn clone(&self) -> Aligned {
+        Aligned::from_slice(self)
+    }
+}
+
+impl std::ops::Deref for Aligned {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.buf[self.off..self.off + self.len]
+    }
+}
+
+impl std::ops::DerefMut for Aligned {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.buf[self.off..self.off + self.len]
     }
 }

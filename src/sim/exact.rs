@@ -110,9 +110,27 @@ pub fn phi12(x: c64) -> (c64, c64) {
     }
 }
 
-impl ExactPlant {
-    /// Discretize `eom` at its sample rate.
-    pub fn new(eom: &Eom) -> Result<ExactPlant, SimError> {
+/// The complex modal form of the fixed-base system (see the module doc): Ã = V Λ V⁻¹ for the
+/// scaled state z̃ = [s·M^½ y; M^½ ẏ], with one representative kept per conjugate pair. Shared by
+/// [`ExactPlant`] and dp54's modal coordinates ([`Eom::use_modal`]).
+pub(crate) struct ModalForm {
+    /// √m of each free DOF, √kg.
+    pub r: Vec<f64>,
+    /// The displacement scale s = √max K̃_ii, 1/s.
+    pub s: f64,
+    /// Eigenvectors V (columns) of Ã.
+    pub v: Mat<c64>,
+    /// V⁻¹.
+    pub vinv: Mat<c64>,
+    /// Eigenvalues λ, 1/s.
+    pub lam: Vec<c64>,
+    /// The modes kept, with their weights: 2 for one of a conjugate pair, 1 for a real mode.
+    pub keep: Vec<(usize, f64)>,
+}
+
+impl ModalForm {
+    /// Diagonalize `eom`'s fixed-base system, checking the decomposition.
+    pub(crate) fn new(eom: &Eom) -> Result<ModalForm, SimError> {
         let n = eom.n;
         let nn = 2 * n;
         let r: Vec<f64> = eom.m.iter().map(|m| m.sqrt()).collect();
@@ -193,6 +211,36 @@ impl ExactPlant {
                 "the fixed-base system is unstable (eigenvalue {l} 1/s)"
             )));
         }
+        Ok(ModalForm {
+            r,
+            s,
+            v,
+            vinv,
+            lam,
+            keep,
+        })
+    }
+
+    /// b_j = (V⁻¹ B̃)_j, B̃ = [0; −M^½ 1]: mode j's input per unit base acceleration.
+    pub(crate) fn input(&self, j: usize) -> c64 {
+        let n = self.r.len();
+        let mut b = c64::new(0.0, 0.0);
+        for i in 0..n {
+            b -= self.vinv[(j, n + i)] * self.r[i];
+        }
+        b
+    }
+}
+
+impl ExactPlant {
+    /// Discretize `eom` at its sample rate.
+    pub fn new(eom: &Eom) -> Result<ExactPlant, SimError> {
+        let n = eom.n;
+        let mf = ModalForm::new(eom)?;
+        let ModalForm {
+            r, s, v, lam, keep, ..
+        } = &mf;
+        let (s, v, lam) = (*s, v, lam);
         let h = 1.0 / eom.fs;
         let m = keep.len();
         let mp = m.div_ceil(PAD) * PAD;
@@ -203,12 +251,8 @@ impl ExactPlant {
         let mut gam_im = Vec::with_capacity(mp);
         let mut g1_re = Vec::with_capacity(mp);
         let mut g1_im = Vec::with_capacity(mp);
-        for &(j, _) in &keep {
-            // b_j = (V⁻¹ B̃)_j, B̃ = [0; −r].
-            let mut b = c64::new(0.0, 0.0);
-            for i in 0..n {
-                b -= vinv[(j, n + i)] * r[i];
-            }
+        for &(j, _) in keep {
+            let b = mf.input(j);
             let x = lam[j] * h;
             let e = x.exp();
             let (p1, p2) = phi12(x);

@@ -29,7 +29,9 @@
 //!
 //! [`exact`]: exact discretization of the linear system for first-order-hold input in the complex
 //! modal (diagonal) form — the fast default. [`dp54`]: Dormand–Prince 5(4), PI step control,
-//! 4th-order dense output. [`rk4`]: the thesis's `rkqc` (RK4 with step doubling), for fidelity.
+//! 4th-order dense output; with a linear joint it integrates in the same modal coordinates
+//! (a diagonal right-hand side; [`SimOptions::modal_coordinates`]), its error norm on the
+//! physical state. [`rk4`]: the thesis's `rkqc` (RK4 with step doubling), for fidelity.
 //! All three implement [`Plant`] and carry their state across calls, so a controller can feed
 //! one block of drive at a time.
 //!
@@ -111,6 +113,10 @@ pub struct SimOptions {
     pub want_velocity: bool,
     /// Also output absolute displacement, m, of the output nodes. Default false.
     pub want_displacement: bool,
+    /// dp54 with a linear joint integrates in the modal coordinates of the fixed-base system
+    /// (a diagonal right-hand side; the error norm, the steps and the outputs are the physical
+    /// coordinates' to rounding). False: physical coordinates, its slow twin. Default true.
+    pub modal_coordinates: bool,
 }
 
 impl Default for SimOptions {
@@ -124,6 +130,7 @@ impl Default for SimOptions {
             outputs: Vec::new(),
             want_velocity: false,
             want_displacement: false,
+            modal_coordinates: true,
         }
     }
 }
@@ -295,7 +302,7 @@ pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimErro
         JointKind::SlideBang { gap_m: Some(g) } => Some(g),
         JointKind::SlideBang { gap_m: None } => return Err(SimError::GapRequired),
     };
-    let eom = eom::Eom::new(model, opts, gap)?;
+    let mut eom = eom::Eom::new(model, opts, gap)?;
     Ok(match opts.integrator {
         IntegratorKind::Exact => {
             if gap.is_some() {
@@ -306,6 +313,14 @@ pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimErro
             Box::new(exact::ExactPlant::new(&eom)?)
         }
         IntegratorKind::Dp54 => {
+            // Modal coordinates where they apply (a linear joint, a model the dense path
+            // takes, a decomposition that passes its checks); else the physical ones.
+            if gap.is_none()
+                && opts.modal_coordinates
+                && let Ok(mf) = exact::ModalForm::new(&eom)
+            {
+                eom.use_modal(&mf);
+            }
             Box::new(adaptive::AdaptivePlant::new(eom, dp54::Dp54::new(), opts))
         }
         IntegratorKind::Rk4 => Box::new(adaptive::AdaptivePlant::new(eom, rk4::Rk4::new(), opts)),

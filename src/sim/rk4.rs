@@ -95,6 +95,7 @@ fn rk4_step<T: pulp::Simd>(
 
 impl Stepper for Rk4 {
     const EQUAL_STEPS: bool = false;
+    const MODAL: bool = false;
 
     #[inline(always)]
     fn attempt<T: pulp::Simd>(
