@@ -248,8 +248,17 @@ impl<S: Stepper> AdaptivePlant<S> {
         }
     }
 
+    /// |z| of the physical state now (for error reports: in modal coordinates `zp` holds the
+    /// last sample's, so the current one is computed).
     fn state_norm(&self) -> f64 {
-        self.physical().iter().map(|v| v * v).sum::<f64>().sqrt()
+        let norm = |p: &[f64]| p.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if self.eom.is_modal() {
+            let mut p = vec![0.0; self.eom.physical_len()];
+            self.eom.physical1(pulp::Scalar::new(), &self.z, &mut p);
+            norm(&p)
+        } else {
+            norm(&self.z)
+        }
     }
 
     /// Integrate across one sample interval, drive u0 → u1.
