@@ -12,8 +12,8 @@
 //! the norm is the same RMS; but s_i is taken at the samples (the largest value of any node at
 //! the sample interval's start and at the sample before, [`super::adaptive::Ctx::scale`]),
 //! where the physical state is computed anyway for the outputs, because computing it at every
-//! step's end would cost another matrix-vector product, as much as the six modal right-hand
-//! sides together.
+//! step's end would cost a second matrix-vector product per try, more than the six modal
+//! right-hand sides together.
 
 use super::adaptive::{Ctx, Stepper};
 

@@ -230,35 +230,33 @@ impl Eom {
         }
         let n = self.n;
         let m = mf.keep.len();
-        let mp = m.div_ceil(SIMD_PAD) * SIMD_PAD;
+        let len = (2 * m).div_ceil(SIMD_PAD) * SIMD_PAD;
         let rows = (2 * n).div_ceil(SIMD_PAD) * SIMD_PAD;
-        let pad = |x: Vec<f64>| {
-            let mut x = x;
-            x.resize(mp, 0.0);
-            Aligned::from_slice(&x)
-        };
-        let lam =
-            |f: fn(&faer::c64) -> f64| pad(mf.keep.iter().map(|&(j, _)| f(&mf.lam[j])).collect());
-        let b: Vec<faer::c64> = mf.keep.iter().map(|&(j, _)| mf.input(j)).collect();
-        let mut t = Aligned::zeros(rows * (mp + m));
+        let (mut l1, mut l2, mut b) = (
+            Aligned::zeros(len),
+            Aligned::zeros(len),
+            Aligned::zeros(len),
+        );
+        let mut t = Aligned::zeros(rows * 2 * m);
         for (c, &(j, w)) in mf.keep.iter().enumerate() {
+            let (lam, bj) = (mf.lam[j], mf.input(j));
+            (l1[2 * c], l1[2 * c + 1]) = (lam.re, lam.re);
+            (l2[2 * c], l2[2 * c + 1]) = (-lam.im, lam.im);
+            (b[2 * c], b[2 * c + 1]) = (bj.re, bj.im);
             for i in 0..2 * n {
                 // z̃ = [s r y; r ẏ]: physical row i from scaled row i.
                 let scale = if i < n { mf.s * mf.r[i] } else { mf.r[i - n] };
                 let e = mf.v[(i, j)] * (w / scale);
-                t[c * rows + i] = e.re;
-                t[(mp + c) * rows + i] = -e.im;
+                t[2 * c * rows + i] = e.re;
+                t[(2 * c + 1) * rows + i] = -e.im;
             }
         }
         self.modal = Some(Modal {
             m,
-            mp,
-            len: 2 * mp,
-            lr: lam(|l| l.re),
-            li: lam(|l| l.im),
-            nli: lam(|l| -l.im),
-            br: pad(b.iter().map(|b| b.re).collect()),
-            bi: pad(b.iter().map(|b| b.im).collect()),
+            len,
+            l1,
+            l2,
+            b,
             t,
             rows,
         });
@@ -270,7 +268,7 @@ impl Eom {
     #[inline(always)]
     pub(crate) fn physical1<S: pulp::Simd>(&self, simd: S, z: &[f64], p: &mut [f64]) {
         let md = self.modal.as_ref().expect("modal coordinates");
-        let (rows, k) = (md.rows, md.mp + md.m);
+        let (rows, k) = (md.rows, 2 * md.m);
         let (out, _) = S::as_mut_simd_f64s(&mut p[..rows]);
         dense_matvec(simd, &md.t, rows, &z[..k], out);
     }
@@ -452,50 +450,57 @@ impl Eom {
 }
 
 /// dp54's modal coordinates for a linear joint: the state is q = V⁻¹z̃ of the kept modes
-/// (see [`super::exact`]), as `[Re q, Im q]`, each padded with zeros to mp modes (whole SIMD
-/// vectors at vector boundaries, so that no load straddles two earlier stores), so each mode obeys q̇ = λq + b·a(t) and the right-hand side is 6 operations per SIMD
-/// vector of modes instead of a dense matrix-vector product. The physical state is
+/// (see [`super::exact`]), interleaved `[Re q₀, Im q₀, Re q₁, Im q₁, …, zeros]` so that the
+/// state fills whole SIMD vectors with the least padding, and each mode obeys
+/// q̇ = λq + b·a(t): per SIMD vector a swap of each (Re, Im) pair and three fused operations,
+/// instead of a dense matrix-vector product. The physical state is
 /// z = Re(Σ_j w_j T_j q_j) (w the weights of the kept modes), one matrix-vector product, which
-/// dp54 takes once per step for its error norm (so the norm, the steps and the outputs are
-/// those of the physical coordinates, to rounding). A Runge–Kutta method commutes with a
-/// linear change of coordinates, so the steps are the same as in physical coordinates.
+/// dp54 takes once per try for its error (so the norm is the physical one). A Runge–Kutta
+/// method commutes with a linear change of coordinates, so the steps are those of the
+/// physical coordinates.
 #[derive(Debug, Clone)]
 struct Modal {
+    /// Modes kept.
     m: usize,
-    mp: usize,
+    /// State length: 2m rounded up to [`SIMD_PAD`].
     len: usize,
-    lr: Aligned,
-    li: Aligned,
-    nli: Aligned,
-    br: Aligned,
-    bi: Aligned,
-    /// [Re(wT) | 0 | −Im(wT)] column-major, `rows` rows (the 2n physical rows, padded) by
-    /// mp + m columns (the state's layout up to its last mode).
+    /// Per component: Re λ on both of a mode's pair (multiplies the component itself).
+    l1: Aligned,
+    /// Per component: −Im λ on Re, +Im λ on Im (multiplies the other of the pair).
+    l2: Aligned,
+    /// Per component: Re b, Im b (multiplies the drive).
+    b: Aligned,
+    /// [Re(wT_j), −Im(wT_j)] column pairs, column-major, `rows` rows (the 2n physical rows,
+    /// padded) by 2m columns, the state's order.
     t: Aligned,
     rows: usize,
 }
 
 impl Modal {
-    /// q̇ = λq + b·u, per SIMD vector of modes.
+    /// q̇ = λq + b·u: Re q̇ = Re λ Re q − Im λ Im q + Re b u, Im q̇ = Re λ Im q + Im λ Re q +
+    /// Im b u, per SIMD vector of components (the pairs never straddle a vector: every width
+    /// but the scalar one holds whole pairs, and the scalar one takes the pairs in a loop).
     #[inline(always)]
     fn rhs<S: pulp::Simd>(&self, simd: S, z: &[f64], u: f64, dz: &mut [f64]) {
-        let mp = self.mp;
-        let (re, _) = S::as_simd_f64s(&z[..mp]);
-        let (im, _) = S::as_simd_f64s(&z[mp..2 * mp]);
-        let (lr, _) = S::as_simd_f64s(&self.lr);
-        let (li, _) = S::as_simd_f64s(&self.li);
-        let (nli, _) = S::as_simd_f64s(&self.nli);
-        let (br, _) = S::as_simd_f64s(&self.br);
-        let (bi, _) = S::as_simd_f64s(&self.bi);
+        let len = self.len;
+        if std::mem::size_of::<S::f64s>() != std::mem::size_of::<S::c64s>() {
+            for (k, d) in dz[..len].iter_mut().enumerate() {
+                let other = z[k ^ 1];
+                *d = self.l1[k] * z[k] + (self.l2[k] * other + self.b[k] * u);
+            }
+            return;
+        }
+        let (q, _) = S::as_simd_f64s(&z[..len]);
+        let (l1, _) = S::as_simd_f64s(&self.l1);
+        let (l2, _) = S::as_simd_f64s(&self.l2);
+        let (b, _) = S::as_simd_f64s(&self.b);
+        let (d, _) = S::as_mut_simd_f64s(&mut dz[..len]);
         let us = simd.splat_f64s(u);
-        let (dre, dim) = dz[..2 * mp].split_at_mut(mp);
-        let (dre, _) = S::as_mut_simd_f64s(dre);
-        let (dim, _) = S::as_mut_simd_f64s(dim);
-        for k in 0..dre.len() {
-            let t = simd.mul_add_e_f64s(nli[k], im[k], simd.mul_f64s(br[k], us));
-            dre[k] = simd.mul_add_e_f64s(lr[k], re[k], t);
-            let t = simd.mul_add_e_f64s(lr[k], im[k], simd.mul_f64s(bi[k], us));
-            dim[k] = simd.mul_add_e_f64s(li[k], re[k], t);
+        for k in 0..d.len() {
+            let c: S::c64s = pulp::bytemuck::cast(q[k]);
+            let swapped: S::f64s = pulp::bytemuck::cast(simd.swap_re_im_c64s(c));
+            let t = simd.mul_add_e_f64s(l2[k], swapped, simd.mul_f64s(b[k], us));
+            d[k] = simd.mul_add_e_f64s(l1[k], q[k], t);
         }
     }
 }
@@ -683,8 +688,8 @@ mod tests {
         })
     }
 
-    /// The modal right-hand side against the physical one: for random modal states q (padding
-    /// zero) and drives u, the physical image of q̇ must be ż = f(z) at z = physical(q), within
+    /// The modal right-hand side (the best instruction set's vector path and the scalar one)
+    /// against the physical one: for random modal states q (padding zero) and drives u, the physical image of q̇ must be ż = f(z) at z = physical(q), within
     /// 1e-12 of the largest |ż| component (measured 7.5e-15: the eigendecomposition's own
     /// residual, and 34-term sums of roundings; a wrong eigenvalue, input or column of the
     /// back-transformation is off by the order of |ż|). The modal derivative's padding stays
@@ -706,23 +711,34 @@ mod tests {
         let mut worst = 0.0f64;
         for _ in 0..100 {
             let mut q = vec![0.0; len];
-            for k in 0..md.m {
-                q[k] = (rng.random::<f64>() - 0.5) * 1e-4;
-                q[md.mp + k] = (rng.random::<f64>() - 0.5) * 1e-4;
+            for x in &mut q[..2 * md.m] {
+                *x = (rng.random::<f64>() - 0.5) * 1e-4;
             }
             let u = (rng.random::<f64>() - 0.5) * 20.0;
             let mut z = vec![0.0; plen];
             conv(&q, &mut z);
             let (mut dq, mut dz, mut dzq) = (vec![0.0; len], vec![0.0; plen], vec![0.0; plen]);
-            rhs(&modal, &q, u, &[], &mut dq);
             rhs(&phys, &z, u, &[], &mut dz);
-            conv(&dq, &mut dzq);
             let scale = dz[..2 * n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for i in 0..2 * n {
-                worst = worst.max((dzq[i] - dz[i]).abs() / scale);
-            }
-            for k in md.m..md.mp {
-                assert_eq!((dq[k], dq[md.mp + k]), (0.0, 0.0), "padding mode {k}");
+            // The best instruction set's vector path, and the scalar path's loop over pairs.
+            for scalar in [false, true] {
+                if scalar {
+                    use pulp::Simd;
+                    pulp::Scalar::new().vectorize(crate::sim::adaptive::Rhs {
+                        eom: &modal,
+                        z: &q,
+                        u,
+                        regions: &[],
+                        dz: &mut dq,
+                    });
+                } else {
+                    rhs(&modal, &q, u, &[], &mut dq);
+                }
+                conv(&dq, &mut dzq);
+                for i in 0..2 * n {
+                    worst = worst.max((dzq[i] - dz[i]).abs() / scale);
+                }
+                assert!(dq[2 * md.m..].iter().all(|&v| v == 0.0), "padding {dq:?}");
             }
         }
         assert!(worst <= 1e-12, "worst {worst:e} of the largest |ż|");
