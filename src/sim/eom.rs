@@ -12,6 +12,10 @@
 //! joint's frozen law (see [`Eom::set_regions`]): within a region the correction is linear in
 //! y (slipping) or constant (bearing), so it is a change of four matrix entries or a constant
 //! per spring.
+//!
+//! For dp54 with a linear joint the state can instead be modal ([`Eom::use_modal`], [`Modal`]):
+//! then [`Eom::state_len`] and [`Eom::rhs`] are the modal ones, and [`Eom::physical1`] maps a
+//! modal state back to the physical layout above ([`Eom::physical_len`] long).
 
 use super::joint::JointSpring;
 use super::{SimError, SimOptions};
