@@ -42,6 +42,19 @@ fn white(seconds: f64, rms_g: f64) -> Vec<f64> {
     drive::white_noise((seconds * FS) as usize, FS, 10.0, 2000.0, rms_g * G, SEED)
 }
 
+/// The default model, `seconds` of 1 g white drive, options with the probe nodes as outputs,
+/// and the exact integrator's response to it (the reference of the cross-checks).
+fn exact_on_probes(seconds: f64) -> (Model, Vec<f64>, SimOptions, SimOutput) {
+    let m = Model::los_alamos();
+    let drive = white(seconds, 1.0);
+    let base = SimOptions {
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let exact = simulate(&m, &base, &drive).unwrap();
+    (m, drive, base, exact)
+}
+
 fn compare(label: &str, a: &SimOutput, b: &SimOutput, tol: f64) -> f64 {
     let mut worst = 0.0f64;
     for (o, (x, y)) in a.accel.iter().zip(&b.accel).enumerate() {
@@ -65,13 +78,7 @@ fn compare(label: &str, a: &SimOutput, b: &SimOutput, tol: f64) -> f64 {
 
 #[test]
 fn exact_and_dp54_agree_on_a_random_drive() {
-    let m = Model::los_alamos();
-    let drive = white(0.25, 1.0);
-    let base = SimOptions {
-        outputs: probe_nodes(&m),
-        ..SimOptions::default()
-    };
-    let exact = simulate(&m, &base, &drive).unwrap();
+    let (m, drive, base, exact) = exact_on_probes(0.25);
     let dp = simulate(
         &m,
         &SimOptions {
@@ -89,13 +96,7 @@ fn exact_and_dp54_agree_on_a_random_drive() {
 
 #[test]
 fn rk4_agrees_with_exact() {
-    let m = Model::los_alamos();
-    let drive = white(0.1, 1.0);
-    let base = SimOptions {
-        outputs: probe_nodes(&m),
-        ..SimOptions::default()
-    };
-    let exact = simulate(&m, &base, &drive).unwrap();
+    let (m, drive, base, exact) = exact_on_probes(0.1);
     let rk = simulate(
         &m,
         &SimOptions {
@@ -321,13 +322,7 @@ fn undamped_model_conserves_energy_in_free_vibration() {
 
 #[test]
 fn slide_bang_with_zero_gap_is_linear() {
-    let m = Model::los_alamos();
-    let drive = white(0.1, 1.0);
-    let base = SimOptions {
-        outputs: probe_nodes(&m),
-        ..SimOptions::default()
-    };
-    let exact = simulate(&m, &base, &drive).unwrap();
+    let (m, drive, base, exact) = exact_on_probes(0.1);
     let dp = simulate(
         &m,
         &SimOptions {
@@ -690,13 +685,7 @@ fn h1_from_a_simulated_random_response_matches_the_closed_form() {
 /// (physical). Asserted: within 1e-2 each, and modal within 1.5× of physical.
 #[test]
 fn dp54_in_modal_coordinates_is_as_accurate_as_in_physical() {
-    let m = Model::los_alamos();
-    let drive = white(0.25, 1.0);
-    let base = SimOptions {
-        outputs: probe_nodes(&m),
-        ..SimOptions::default()
-    };
-    let exact = simulate(&m, &base, &drive).unwrap();
+    let (m, drive, base, exact) = exact_on_probes(0.25);
     let run = |modal: bool| {
         let o = SimOptions {
             integrator: IntegratorKind::Dp54,

@@ -237,10 +237,7 @@ impl ExactPlant {
     pub fn new(eom: &Eom) -> Result<ExactPlant, SimError> {
         let n = eom.n;
         let mf = ModalForm::new(eom)?;
-        let ModalForm {
-            r, s, v, lam, keep, ..
-        } = &mf;
-        let (s, v, lam) = (*s, v, lam);
+        let (r, s, v, lam, keep) = (&mf.r, mf.s, &mf.v, &mf.lam, &mf.keep);
         let h = 1.0 / eom.fs;
         let m = keep.len();
         let mp = m.div_ceil(PAD) * PAD;
