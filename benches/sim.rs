@@ -39,6 +39,12 @@ fn bench(c: &mut Criterion) {
             JointKind::SlideBang { gap_m: Some(gap) },
             1e-6,
         ),
+        (
+            "exact slide-bang",
+            IntegratorKind::Exact,
+            JointKind::SlideBang { gap_m: Some(gap) },
+            1e-6,
+        ),
     ];
     let mut g = c.benchmark_group("sim");
     g.throughput(Throughput::Elements(drive.len() as u64));

@@ -395,19 +395,101 @@ fn slide_bang_locates_kinks_instead_of_grinding() {
     eprintln!("slide-bang rk4 vs dp54: {worst:.2e} of rms");
 }
 
+/// The exact integrator with a slide-and-bang joint (piecewise exact, `sim::piecewise`) in its
+/// two limits, where the joint is linear and the exact plant of a linear model is the
+/// reference: gap 0 (every spring bears at once: the nominal model; two region changes at each
+/// zero crossing of a deflection) and a gap far beyond any deflection (every spring slips for
+/// good: the model with the pin springs at 0.1 k, dampers unchanged). Measured 2.1e-10 and
+/// 4.0e-11 of each output's rms over all 19 nodes and the force; tolerance 1e-8. A wrong
+/// slipping stiffness, bearing force or change of coordinates gives errors of order 1.
 #[test]
-fn exact_refuses_the_nonlinear_joint_and_plant_needs_a_gap() {
+fn exact_slide_bang_in_its_linear_limits() {
     let m = Model::los_alamos();
-    let e = plant(
+    let drive = white(0.25, 1.0);
+    let all = SimOptions {
+        outputs: (0..m.n()).collect(),
+        ..SimOptions::default()
+    };
+    let nominal = simulate(&m, &all, &drive).unwrap();
+    let mut soft = m.clone();
+    for &i in &m.pin_joint {
+        soft.connections[i].k *= 0.1;
+    }
+    let slipping = simulate(&soft, &all, &drive).unwrap();
+    for (label, gap, reference, events) in [
+        ("gap 0 vs the nominal model", 0.0, &nominal, true),
+        ("gap 1 m vs the 0.1 k pins", 1.0, &slipping, false),
+    ] {
+        let opts = SimOptions {
+            joint: JointKind::SlideBang { gap_m: Some(gap) },
+            ..all.clone()
+        };
+        let mut p = plant(&m, &opts).unwrap();
+        let mut out = SimOutput::for_options(&opts);
+        p.advance(&drive, &mut out).unwrap();
+        let worst = compare(label, &out, reference, 1e-8);
+        eprintln!("{label}: {worst:.2e} of rms, {:?}", p.stats());
+        assert_eq!(p.stats().events > 100, events, "{label}: {:?}", p.stats());
+    }
+}
+
+/// The piecewise-exact slide-and-bang response against dp54 at rtol 1e-10 (the thesis's joint
+/// at its default gap, 1 g white): both locate the same kinks (equal event counts) and agree
+/// within dp54's own error. The response is chaotic: two correct solutions part at about
+/// e^{44 t} (measured: sub-step counts 4 and 256 differ by 1e-12 of rms at 15 ms, 1e-6 at 0.18 s,
+/// 1e-4 at 0.43 s), so the trajectories are compared over the first 0.1 s only. Measured:
+/// 1.8e-7 of rms on the probes and the force against dp54 (tolerance 1e-5), and 9.2e-8
+/// between 1 and 16 sub-steps per sample, near the window's end (tolerance 1e-6: rounding-level
+/// differences, grown by the chaos; a missed or misplaced kink gives 1e-3 and more). The sub-steps only place the checks; the events are
+/// located on the exact solution, so their number does not change the answer.
+#[test]
+fn exact_slide_bang_agrees_with_dp54_and_does_not_depend_on_its_substeps() {
+    use slipsim::sim::Plant;
+    use slipsim::sim::eom::Eom;
+    use slipsim::sim::piecewise::PiecewisePlant;
+    let m = Model::los_alamos();
+    let drive = white(0.1, 1.0);
+    let gap = default_gap(&m, FS, &drive).unwrap();
+    let opts = SimOptions {
+        joint: JointKind::SlideBang { gap_m: Some(gap) },
+        outputs: probe_nodes(&m),
+        ..SimOptions::default()
+    };
+    let run = |k: usize| {
+        let eom = Eom::new(&m, &opts, Some(gap)).unwrap();
+        let mut p = PiecewisePlant::with_substeps(eom, k).unwrap();
+        let mut out = SimOutput::for_options(&opts);
+        p.advance(&drive, &mut out).unwrap();
+        (out, p.stats())
+    };
+    let (ex, se) = run(slipsim::sim::piecewise::DEFAULT_SUBSTEPS);
+    let mut dp = plant(
         &m,
         &SimOptions {
-            joint: JointKind::SlideBang { gap_m: Some(1e-9) },
-            ..SimOptions::default()
+            integrator: IntegratorKind::Dp54,
+            rtol: 1e-10,
+            atol: 1e-20,
+            ..opts.clone()
         },
     )
-    .err()
     .unwrap();
-    assert!(matches!(e, SimError::Unsupported { .. }), "{e}");
+    let mut out_dp = SimOutput::for_options(&opts);
+    dp.advance(&drive, &mut out_dp).unwrap();
+    eprintln!("exact {se:?}\ndp54 {:?}", dp.stats());
+    assert!(se.events > 100, "{se:?}");
+    assert_eq!(se.events, dp.stats().events);
+    let worst = compare("exact vs dp54 1e-10, slide-bang", &ex, &out_dp, 1e-5);
+    eprintln!("exact vs dp54 1e-10, slide-bang: {worst:.2e} of rms");
+    let (one, s1) = run(1);
+    let (sixteen, s16) = run(16);
+    assert_eq!((s1.events, s16.events), (se.events, se.events));
+    let worst = compare("1 vs 16 sub-steps", &one, &sixteen, 1e-6);
+    eprintln!("1 vs 16 sub-steps: {worst:.2e} of rms");
+}
+
+#[test]
+fn plant_needs_a_gap() {
+    let m = Model::los_alamos();
     let e = plant(
         &m,
         &SimOptions {
@@ -540,17 +622,6 @@ fn cli_bad_input_exits_2_and_writes_nothing() {
             "fs below band",
             vec!["--fs", "3000", "--white", "10:2000", "--duration", "0.05s"],
         ),
-        (
-            "exact + slide-bang",
-            vec![
-                "--integrator",
-                "exact",
-                "--joint",
-                "slide-bang",
-                "--duration",
-                "0.05s",
-            ],
-        ),
     ];
     for (label, args) in cases {
         let out = d.join("out");
@@ -569,6 +640,36 @@ fn cli_bad_input_exits_2_and_writes_nothing() {
         );
         assert!(!out.exists(), "{label}: wrote output");
     }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The slide-and-bang joint runs on the default (exact, piecewise) integrator from the CLI,
+/// and the summary says which integrator ran and how many kinks it located.
+#[test]
+fn cli_slide_bang_defaults_to_the_exact_integrator() {
+    let d = tmpdir("sb");
+    let out = d.join("out");
+    let st = bin()
+        .args([
+            "simulate",
+            "--joint",
+            "slide-bang",
+            "--duration",
+            "0.1s",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["integrator"], "exact", "{s}");
+    assert!(s["steps"]["events"].as_u64().unwrap() > 10, "{s}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

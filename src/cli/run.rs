@@ -41,7 +41,7 @@ pub struct RunArgs {
     /// Slide-and-bang slip half-width, e.g. `1e-6` (m) or `0.001 in`; default: the thesis's rule.
     #[arg(long)]
     pub gap: Option<String>,
-    /// Integrator of the plant (exact needs a linear joint; slide-bang defaults to dp54).
+    /// Integrator of the plant (default: exact; piecewise exact with a slide-and-bang joint).
     #[arg(long, value_enum)]
     pub integrator: Option<IntegratorKind>,
     /// Seed of the drive phases.
@@ -230,16 +230,7 @@ pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
         JointArg::Linear => JointKind::Linear,
         JointArg::SlideBang => JointKind::SlideBang { gap_m: gap },
     };
-    let integrator = match (args.integrator, args.joint) {
-        (Some(IntegratorKind::Exact), JointArg::SlideBang) => {
-            return Err(bad_msg(
-                "--integrator exact needs a linear joint; use dp54 or rk4 with --joint slide-bang",
-            ));
-        }
-        (Some(i), _) => i,
-        (None, JointArg::SlideBang) => IntegratorKind::Dp54,
-        (None, JointArg::Linear) => IntegratorKind::Exact,
-    };
+    let integrator = args.integrator.unwrap_or_default();
     Ok(RunOptions {
         seed: args.seed,
         integrator,

@@ -52,7 +52,7 @@ pub struct SimulateArgs {
     /// Sample rate of drive and output, Hz (white noise: default 8192; drive file: its own).
     #[arg(long, value_name = "HZ")]
     pub fs: Option<String>,
-    /// Integrator (default: exact for a linear joint, dp54 for slide-and-bang).
+    /// Integrator (default: exact; piecewise exact with a slide-and-bang joint).
     #[arg(long, value_enum)]
     pub integrator: Option<IntegratorKind>,
     /// Pin-joint law.
@@ -310,15 +310,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             "--joint slide-bang: the file defines no [pin_joint] group",
         ));
     }
-    let integrator = args.integrator.unwrap_or(match args.joint {
-        JointArg::Linear => IntegratorKind::Exact,
-        JointArg::SlideBang => IntegratorKind::Dp54,
-    });
-    if integrator == IntegratorKind::Exact && args.joint == JointArg::SlideBang {
-        return Err(bad_msg(
-            "--integrator exact cannot run --joint slide-bang (nonlinear); use dp54 or rk4",
-        ));
-    }
+    let integrator = args.integrator.unwrap_or_default();
     let outputs: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
 
     // 2. Compute.

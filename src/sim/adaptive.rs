@@ -23,9 +23,9 @@ pub const MAX_STEPS_PER_SAMPLE: u64 = 1_000_000;
 /// Dense-output points (fractions of a step) at which the joint regions are checked.
 const EVENT_CHECKS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 /// Region-exit tolerance, as a fraction of the gap.
-const EVENT_EPS: f64 = 1e-9;
+pub(crate) const EVENT_EPS: f64 = 1e-9;
 /// Shortest step to an event, as a fraction of the step it was found in.
-const EVENT_MIN_FRACTION: f64 = 1e-6;
+pub(crate) const EVENT_MIN_FRACTION: f64 = 1e-6;
 
 /// The drive across one sample interval: u(τ) = u0 + slope·τ, with the driven nodes' velocity
 /// and displacement at its start.

@@ -16,6 +16,7 @@ use faer::{Mat, c64};
 use super::drive::Base;
 use super::eom::{Eom, OutNode};
 use super::{Plant, SimError, SimOutput, StepStats};
+use crate::model::Dense;
 
 /// What is added to an output row besides Re(cᵀp) + d·a.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,11 +132,21 @@ pub(crate) struct ModalForm {
 impl ModalForm {
     /// Diagonalize `eom`'s fixed-base system, checking the decomposition.
     pub(crate) fn new(eom: &Eom) -> Result<ModalForm, SimError> {
-        let n = eom.n;
+        ModalForm::from_matrices(&eom.m, &eom.k_ff, &eom.c_ff)
+    }
+
+    /// Diagonalize the fixed-base system of free-node masses `mass` (kg), stiffness `k_ff`
+    /// (N/m) and damping `c_ff` (kg/s), checking the decomposition.
+    pub(crate) fn from_matrices(
+        mass: &[f64],
+        k_ff: &Dense,
+        c_ff: &Dense,
+    ) -> Result<ModalForm, SimError> {
+        let n = mass.len();
         let nn = 2 * n;
-        let r: Vec<f64> = eom.m.iter().map(|m| m.sqrt()).collect();
-        let kd = |i: usize, j: usize| eom.k_ff[i][j] / (r[i] * r[j]);
-        let cd = |i: usize, j: usize| eom.c_ff[i][j] / (r[i] * r[j]);
+        let r: Vec<f64> = mass.iter().map(|m| m.sqrt()).collect();
+        let kd = |i: usize, j: usize| k_ff[i][j] / (r[i] * r[j]);
+        let cd = |i: usize, j: usize| c_ff[i][j] / (r[i] * r[j]);
         let s = (0..n).map(|i| kd(i, i)).fold(0.0, f64::max).sqrt();
         if !(s.is_finite() && s > 0.0) {
             return Err(SimError::BadModel(

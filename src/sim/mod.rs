@@ -28,7 +28,7 @@
 //! # Integrators
 //!
 //! [`exact`]: exact discretization of the linear system for first-order-hold input in the complex
-//! modal (diagonal) form — the fast default. [`dp54`]: Dormand–Prince 5(4), PI step control,
+//! modal (diagonal) form — the fast default; with a slide-and-bang joint, [`piecewise`]. [`dp54`]: Dormand–Prince 5(4), PI step control,
 //! 4th-order dense output; with a linear joint it integrates in the same modal coordinates
 //! (a diagonal right-hand side; [`SimOptions::modal_coordinates`]), its error norm on the
 //! physical state. [`rk4`]: the thesis's `rkqc` (RK4 with step doubling), for fidelity.
@@ -37,8 +37,10 @@
 //!
 //! # Pin joint
 //!
-//! [`JointKind::SlideBang`] makes the pin-joint springs bilinear ([`joint`]); only the adaptive
-//! integrators support it. They locate the kinks as events rather than grinding the step down.
+//! [`JointKind::SlideBang`] makes the pin-joint springs bilinear ([`joint`]). Every integrator
+//! runs it and locates the kinks as events rather than grinding the step down: the adaptive
+//! ones on their dense output, [`exact`] on the exact solution of each region's linear system
+//! ([`piecewise`]: piecewise exact, no truncation error between the kinks).
 //!
 //! ```
 //! use slipsim::model::Model;
@@ -58,6 +60,7 @@ pub mod drive;
 pub mod eom;
 pub mod exact;
 pub mod joint;
+pub mod piecewise;
 pub mod rk4;
 
 use crate::model::Model;
@@ -66,7 +69,9 @@ use crate::model::Model;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IntegratorKind {
-    /// Exact discretization for first-order-hold input (linear models only). The default.
+    /// Exact discretization for first-order-hold input. The default. With a slide-and-bang
+    /// joint it is piecewise exact: exact within each combination of the springs' regions,
+    /// with the kinks located on the exact solution ([`piecewise`]).
     #[default]
     Exact,
     /// Dormand–Prince 5(4) with PI step control and dense output.
@@ -232,14 +237,6 @@ pub enum SimError {
         /// The value.
         value: f64,
     },
-    /// The integrator cannot run this joint law.
-    #[error(
-        "the {integrator:?} integrator cannot run a nonlinear (slide-and-bang) joint; use dp54 or rk4"
-    )]
-    Unsupported {
-        /// The integrator asked for.
-        integrator: IntegratorKind,
-    },
     /// A streaming plant with a slide-and-bang joint needs its gap.
     #[error(
         "a streaming plant needs the slide-and-bang gap; derive it with sim::default_gap from a representative drive"
@@ -259,6 +256,18 @@ pub enum SimError {
         step: f64,
         /// The floor, s.
         floor: f64,
+        /// Euclidean norm of the relative state (m and m/s mixed).
+        state_norm: f64,
+    },
+    /// The slide-and-bang joint switched regions too often within one sample interval.
+    #[error(
+        "the pin joint chattered: {events} region changes within one sample interval at t = {time:.9} s (state norm {state_norm:.3e})"
+    )]
+    TooManyEvents {
+        /// Time, s.
+        time: f64,
+        /// Region changes in the interval.
+        events: u64,
         /// Euclidean norm of the relative state (m and m/s mixed).
         state_norm: f64,
     },
@@ -306,11 +315,10 @@ pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimErro
     Ok(match opts.integrator {
         IntegratorKind::Exact => {
             if gap.is_some() {
-                return Err(SimError::Unsupported {
-                    integrator: IntegratorKind::Exact,
-                });
+                Box::new(piecewise::PiecewisePlant::new(eom)?)
+            } else {
+                Box::new(exact::ExactPlant::new(&eom)?)
             }
-            Box::new(exact::ExactPlant::new(&eom)?)
         }
         IntegratorKind::Dp54 => {
             // Modal coordinates where they apply (a linear joint, a model the dense path

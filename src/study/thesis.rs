@@ -641,11 +641,7 @@ pub fn run_scenario(
     s.strategy = Strategy::Single;
     let mut opts = RunOptions {
         seed,
-        integrator: if sc.slide_bang {
-            IntegratorKind::Dp54
-        } else {
-            IntegratorKind::Exact
-        },
+        integrator: IntegratorKind::Exact,
         joint: if sc.slide_bang {
             JointKind::SlideBang { gap_m: None }
         } else {
@@ -717,10 +713,7 @@ fn channel_response(
         })?;
     let sim = SimOptions {
         fs,
-        integrator: match joint {
-            JointKind::Linear => IntegratorKind::Exact,
-            JointKind::SlideBang { .. } => IntegratorKind::Dp54,
-        },
+        integrator: IntegratorKind::Exact,
         joint,
         outputs: vec![model.channels[ci].node],
         ..SimOptions::default()
