@@ -112,6 +112,9 @@ struct Form {
     inv_lam: Vec<c64>,
     /// Input b per unit base acceleration.
     b: Vec<c64>,
+    /// λ and b as padded vectors.
+    lamv: Cv,
+    bv: Cv,
     /// e^{λh} over one sub-step h.
     e: Cv,
     /// h φ₁(λh).
@@ -153,7 +156,7 @@ pub struct PiecewisePlant {
     /// Modal state in `forms[set]`'s coordinates.
     q: Cv,
     /// β of the current regions, and h φ₁(λh) β.
-    beta: Vec<c64>,
+    beta: Cv,
     p1beta: Cv,
     /// Each spring's deflection and rate at the current state.
     d0: Vec<f64>,
@@ -168,13 +171,12 @@ pub struct PiecewisePlant {
     stats: StepStats,
 }
 
-/// Taylor coefficients of φ₂: 1/(n+2)!, n = 0 … 17 (the series' tail beyond is below 1e-23
-/// for |x| < ½).
-const PHI2_SERIES: [f64; 18] = {
-    let mut c = [0.0; 18];
+/// Taylor coefficients of φ₂: 1/(n+2)!, n = 0 … 23.
+const PHI2_SERIES: [f64; 24] = {
+    let mut c = [0.0; 24];
     let mut f = 2.0;
     let mut n = 0;
-    while n < 18 {
+    while n < 24 {
         c[n] = 1.0 / f;
         f *= (n + 3) as f64;
         n += 1;
@@ -184,7 +186,18 @@ const PHI2_SERIES: [f64; 18] = {
 
 /// Terms N of the φ₂ series for |x|² below each bound: the first omitted term |x|ᴺ/(N+2)!
 /// is below 3e-19 (φ₂ itself is about ½).
-const PHI2_TERMS: [(f64, usize); 5] = [(1e-6, 5), (1e-4, 7), (1e-2, 10), (0.04, 12), (0.25, 16)];
+const PHI2_TERMS: [(f64, usize); 7] = [
+    (1e-6, 5),
+    (1e-4, 7),
+    (1e-2, 10),
+    (0.04, 12),
+    (0.25, 16),
+    (1.0, 19),
+    (4.0, 24),
+];
+
+/// Largest |x|² that [`phi012`] takes by its series (beyond, eˣ and the recurrences).
+const PHI_SERIES_MAX: f64 = 0.25;
 
 /// (eˣ, φ₁(x), φ₂(x)) with 1/x given: for |x| < ½ one Horner series for φ₂ (as many terms as
 /// |x| needs, [`PHI2_TERMS`]), then φ₁ = 1 + xφ₂ and eˣ = 1 + xφ₁; beyond, eˣ and the
@@ -194,7 +207,8 @@ const PHI2_TERMS: [(f64, usize); 5] = [(1e-6, 5), (1e-4, 7), (1e-2, 10), (0.04, 
 fn phi012(x: c64, inv_x: c64) -> (c64, c64, c64) {
     let one = c64::new(1.0, 0.0);
     let x2 = x.re * x.re + x.im * x.im;
-    if let Some(&(_, terms)) = PHI2_TERMS.iter().find(|(b, _)| x2 < *b) {
+    if x2 < PHI_SERIES_MAX {
+        let terms = series_terms(x2);
         let mut p2 = c64::new(PHI2_SERIES[terms - 1], 0.0);
         for &c in PHI2_SERIES[..terms - 1].iter().rev() {
             p2 = p2 * x + c;
@@ -222,6 +236,87 @@ fn substep(fm: &Form, q: &Cv, pb: &Cv, u: f64, slope: f64, out: &mut Cv) {
     for i in 0..mp {
         or[i] = er[i] * qr[i] - ei[i] * qi[i] + br[i] * u + pr[i] + cr[i] * slope;
         oi[i] = er[i] * qi[i] + ei[i] * qr[i] + bi[i] * u + pi[i] + ci[i] * slope;
+    }
+}
+
+/// Terms of the φ₂ series for |x|² < `x2` ([`PHI2_TERMS`]; `x2` ≤ 4).
+#[inline(always)]
+fn series_terms(x2: f64) -> usize {
+    PHI2_TERMS
+        .iter()
+        .find(|(b, _)| x2 < *b)
+        .map_or(PHI2_SERIES.len(), |&(_, n)| n)
+}
+
+/// Largest |x|² that [`propagate_soa`] takes by the series in its vector loop: with |x| ≤ 2 the
+/// series' terms stay below 2 (no cancellation to speak of); beyond, the mode takes [`phi012`].
+const SOA_SERIES_MAX: f64 = 4.0;
+
+/// The state a time `t` after `q` (modal coordinates of `fm`; β the bias, drive `u` at the
+/// start, slope `slope`) into `out`: q(t) = e^{λt} q + t φ₁(λt)(b u + β) + t² φ₂(λt) b ȧ, for all
+/// modes at once. The φ functions come from one Horner series in lanes of [`LANES`] modes, with
+/// as many terms as the largest |λt| among them needs ([`PHI2_TERMS`]); a mode with
+/// |λt|² > [`SOA_SERIES_MAX`] is redone with [`phi012`]. Checked against [`propagator`] in the
+/// tests.
+#[inline(always)]
+fn propagate_soa(fm: &Form, q: &Cv, beta: &Cv, t: f64, u: f64, slope: f64, out: &mut Cv) {
+    let mp = q.re.len();
+    let (lr, li) = (&fm.lamv.re[..mp], &fm.lamv.im[..mp]);
+    let (br, bi) = (&fm.bv.re[..mp], &fm.bv.im[..mp]);
+    let (gr, gi) = (&beta.re[..mp], &beta.im[..mp]);
+    let (qr, qi) = (&q.re[..mp], &q.im[..mp]);
+    let t2 = t * t;
+    let mut r2 = 0.0f64;
+    let mut beyond = false;
+    for i in 0..mp {
+        let x2 = (lr[i] * lr[i] + li[i] * li[i]) * t2;
+        if x2 <= SOA_SERIES_MAX {
+            r2 = r2.max(x2);
+        } else {
+            beyond = true;
+        }
+    }
+    let terms = series_terms(r2);
+    for c in (0..mp).step_by(LANES) {
+        let xr: [f64; LANES] = std::array::from_fn(|l| lr[c + l] * t);
+        let xi: [f64; LANES] = std::array::from_fn(|l| li[c + l] * t);
+        let mut pr = [PHI2_SERIES[terms - 1]; LANES];
+        let mut pi = [0.0; LANES];
+        for &k in PHI2_SERIES[..terms - 1].iter().rev() {
+            for l in 0..LANES {
+                let (a, b) = (
+                    pr[l] * xr[l] - pi[l] * xi[l] + k,
+                    pr[l] * xi[l] + pi[l] * xr[l],
+                );
+                (pr[l], pi[l]) = (a, b);
+            }
+        }
+        for l in 0..LANES {
+            let i = c + l;
+            // φ₁ = 1 + xφ₂, eˣ = 1 + xφ₁.
+            let (ar, ai) = (
+                1.0 + xr[l] * pr[l] - xi[l] * pi[l],
+                xr[l] * pi[l] + xi[l] * pr[l],
+            );
+            let (er, ei) = (1.0 + xr[l] * ar - xi[l] * ai, xr[l] * ai + xi[l] * ar);
+            let (p1r, p1i, p2r, p2i) = (ar * t, ai * t, pr[l] * t2, pi[l] * t2);
+            let (fr, fi) = (br[i] * u + gr[i], bi[i] * u + gi[i]);
+            let (sr, si) = (p2r * br[i] - p2i * bi[i], p2r * bi[i] + p2i * br[i]);
+            out.re[i] = er * qr[i] - ei * qi[i] + p1r * fr - p1i * fi + sr * slope;
+            out.im[i] = er * qi[i] + ei * qr[i] + p1r * fi + p1i * fr + si * slope;
+        }
+    }
+    if beyond {
+        for j in 0..fm.lam.len() {
+            if (lr[j] * lr[j] + li[j] * li[j]) * t2 > SOA_SERIES_MAX {
+                let (e, p1, p2) = propagator(fm, j, t);
+                let bj = fm.b[j];
+                out.set(
+                    j,
+                    e * q.at(j) + p1 * (bj * u + beta.at(j)) + p2 * bj * slope,
+                );
+            }
+        }
     }
 }
 
@@ -261,7 +356,7 @@ impl PiecewisePlant {
             set: all,
             regions: vec![0; ns],
             q: Cv::default(),
-            beta: Vec::new(),
+            beta: Cv::default(),
             p1beta: Cv::default(),
             d0: vec![0.0; ns],
             v0: vec![0.0; ns],
@@ -389,6 +484,8 @@ impl PiecewisePlant {
             }
         }
         let mut fm = Form {
+            lamv: Cv::of(lam.iter().copied()),
+            bv: Cv::of(b.iter().copied()),
             t_cols,
             rows,
             lam,
@@ -419,20 +516,20 @@ impl PiecewisePlant {
     fn set_bias(&mut self) {
         let fm = self.forms[self.set].as_ref().expect("current form built");
         let m = fm.lam.len();
-        self.beta.clear();
-        self.beta.resize(m, c64::new(0.0, 0.0));
+        if self.beta.re.len() != fm.p1.re.len() {
+            (self.beta, self.p1beta) = (Cv::zeros(m), Cv::zeros(m));
+        }
+        let mut beta = vec![c64::new(0.0, 0.0); m];
         for (si, &r) in self.regions.iter().enumerate() {
             if r != 0 {
-                for (b, x) in self.beta.iter_mut().zip(&fm.beta[si]) {
+                for (b, x) in beta.iter_mut().zip(&fm.beta[si]) {
                     *b += x * r as f64;
                 }
             }
         }
-        if self.p1beta.re.len() != fm.p1.re.len() {
-            self.p1beta = Cv::zeros(m);
-        }
-        for j in 0..m {
-            self.p1beta.set(j, fm.p1.at(j) * self.beta[j]);
+        for (j, b) in beta.into_iter().enumerate() {
+            self.beta.set(j, b);
+            self.p1beta.set(j, fm.p1.at(j) * b);
         }
     }
 
@@ -457,15 +554,7 @@ impl PiecewisePlant {
     /// The state a time `t` after the current one (drive `u` now, slope `slope`), into `out`.
     #[inline(always)]
     fn propagate(&self, t: f64, u: f64, slope: f64, out: &mut Cv) {
-        let fm = self.form();
-        for j in 0..fm.lam.len() {
-            let (e, p1, p2) = propagator(fm, j, t);
-            let bj = fm.b[j];
-            out.set(
-                j,
-                e * self.q.at(j) + p1 * (bj * u + self.beta[j]) + p2 * bj * slope,
-            );
-        }
+        propagate_soa(self.form(), &self.q, &self.beta, t, u, slope, out);
     }
 
     /// ψ = σ δ + κ for spring `si` leaving its region on `side` (±1): the signed distance into
@@ -592,6 +681,7 @@ impl PiecewisePlant {
     /// (±1). Out at `dt`; or else out where the
     /// cubic Hermite interpolant of (δ, δ̇) over the coming `dt` reaches its extremes, checked
     /// on the exact solution there.
+    #[inline(always)]
     fn exit_in(&self, si: usize, dt: f64, u: f64, slope: f64) -> Option<(f64, f64, f64)> {
         let (d0, d1) = (self.d0[si], self.d1[si]);
         let out = |d: f64| {
@@ -654,6 +744,7 @@ impl PiecewisePlant {
     /// sub-step, which quadratic convergence takes to well below 1e-13 of one. No earlier than
     /// [`EVENT_MIN_FRACTION`] of a sub-step.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn locate(
         &self,
         si: usize,
@@ -673,16 +764,10 @@ impl PiecewisePlant {
         let fm = self.form();
         let (c, cr) = (&fm.defl[si], &fm.rate[si]);
         // ψ and ψ' at t, on the exact solution.
-        let eval = |t: f64| -> (f64, f64) {
-            let (mut d, mut v) = (0.0, 0.0);
-            for j in 0..fm.lam.len() {
-                let (e, p1, p2) = propagator(fm, j, t);
-                let bj = fm.b[j];
-                let q = e * self.q.at(j) + p1 * (bj * u + self.beta[j]) + p2 * bj * slope;
-                d += c.re[j] * q.re - c.im[j] * q.im;
-                v += cr.re[j] * q.re - cr.im[j] * q.im;
-            }
-            (sg * d + kp, sg * v)
+        let mut qt = Cv::zeros(self.q.re.len());
+        let mut eval = |t: f64| -> (f64, f64) {
+            self.propagate(t, u, slope, &mut qt);
+            (sg * c.re_dot(&qt) + kp, sg * cr.re_dot(&qt))
         };
         let (mut lo, mut hi) = (0.0, hi);
         let mut t = self.hermite_root(si, sg, kp, dt, hi / dt) * dt;
@@ -716,6 +801,7 @@ impl PiecewisePlant {
     /// The root in (0, `th_hi`) of σH(θ) + κ for the cubic Hermite interpolant H of spring
     /// `si`'s deflection over the coming sub-step of `dt` (a fraction of it; NaN if the cubic
     /// has no sign change there): safeguarded Newton steps on the cubic.
+    #[inline(always)]
     fn hermite_root(&self, si: usize, sg: f64, kp: f64, dt: f64, th_hi: f64) -> f64 {
         let (d0, d1) = (self.d0[si], self.d1[si]);
         let (m0, m1) = (self.v0[si] * dt, self.v1[si] * dt);
@@ -826,5 +912,52 @@ mod tests {
             }
         }
         eprintln!("phi012 vs phi12: worst {worst:e}");
+    }
+
+    /// [`propagate_soa`] (all modes in vector lanes, one series length for all) against the
+    /// per-mode [`propagator`] from a random state, bias and drive, for times from 1e-9 of a
+    /// sub-step to 4 sub-steps (so every series length and the per-mode fallback are used), in
+    /// every slip set of the default model: within 1e-13 of the state's norm (measured: see the
+    /// message).
+    #[test]
+    fn vector_propagation_equals_the_per_mode_one() {
+        use crate::model::Model;
+        use crate::sim::{IntegratorKind, JointKind, SimOptions};
+        let m = Model::los_alamos();
+        let opts = SimOptions {
+            integrator: IntegratorKind::Exact,
+            joint: JointKind::SlideBang { gap_m: Some(1e-6) },
+            ..SimOptions::default()
+        };
+        let p = PiecewisePlant::new(Eom::new(&m, &opts, Some(1e-6)).unwrap()).unwrap();
+        let mut worst = 0.0f64;
+        for fm in p.forms.iter().map(|f| f.as_ref().unwrap()) {
+            let n = fm.lam.len();
+            let wave = |k: f64| {
+                Cv::of((0..n).map(|j| c64::new((j as f64 * k).sin(), (j as f64 * k * 1.3).cos())))
+            };
+            let (q, beta) = (wave(0.7), wave(1.9));
+            let (u, slope) = (3.0, -2e4);
+            let mut out = Cv::zeros(n);
+            for frac in [1e-9, 1e-4, 0.01, 0.1, 0.3, 0.7, 1.0, 2.0, 4.0] {
+                let t = frac * p.hsub;
+                propagate_soa(fm, &q, &beta, t, u, slope, &mut out);
+                let mut norm = 0.0f64;
+                let mut diff = 0.0f64;
+                for j in 0..n {
+                    let (e, p1, p2) = propagator(fm, j, t);
+                    let want = e * q.at(j) + p1 * (fm.b[j] * u + beta.at(j)) + p2 * fm.b[j] * slope;
+                    norm = norm.max(want.norm());
+                    diff = diff.max((out.at(j) - want).norm());
+                }
+                assert!(
+                    diff <= 1e-13 * norm,
+                    "t = {frac} sub-steps: {diff:e} of {norm:e}"
+                );
+                worst = worst.max(diff / norm);
+                assert!(out.re[n..].iter().chain(&out.im[n..]).all(|&v| v == 0.0));
+            }
+        }
+        eprintln!("propagate_soa vs propagator: worst {worst:e} of the state norm");
     }
 }
