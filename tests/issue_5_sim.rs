@@ -800,3 +800,60 @@ fn dp54_in_modal_coordinates_is_as_accurate_as_in_physical() {
     eprintln!("exact vs dp54 at rtol 1e-6: modal {modal:.2e}, physical {phys:.2e} of rms");
     assert!(modal <= 1.5 * phys, "modal {modal:e} vs physical {phys:e}");
 }
+
+/// The exact slide-and-bang integrator sees a graze between its checks: with one check per
+/// sample, a gap just above the largest deflection at the samples (of the joint while it
+/// slips) is crossed only between samples, where the deflection peaks. The check on the cubic
+/// Hermite interpolant of (δ, δ̇) finds those crossings, so one check per sample locates the
+/// same kinks as 256: 8 events each, outputs 1.8e-10 of rms apart (tolerance 1e-9). With the
+/// Hermite check disabled, one check per sample found 0 of the 8.
+#[test]
+fn exact_slide_bang_finds_grazes_between_its_checks() {
+    use slipsim::sim::Plant;
+    use slipsim::sim::eom::Eom;
+    use slipsim::sim::piecewise::PiecewisePlant;
+    let m = Model::los_alamos();
+    let drive = white(0.05, 1.0);
+    let ends: Vec<(usize, usize)> = m
+        .pin_joint
+        .iter()
+        .map(|&i| (m.connections[i].a, m.connections[i].b))
+        .collect();
+    let mut nodes: Vec<usize> = ends.iter().flat_map(|&(a, b)| [a, b]).collect();
+    nodes.sort();
+    nodes.dedup();
+    let opts = |gap: f64| SimOptions {
+        joint: JointKind::SlideBang { gap_m: Some(gap) },
+        outputs: nodes.clone(),
+        want_displacement: true,
+        ..SimOptions::default()
+    };
+    let run = |gap: f64, k: usize| {
+        let o = opts(gap);
+        let mut p = PiecewisePlant::with_substeps(Eom::new(&m, &o, Some(gap)).unwrap(), k).unwrap();
+        let mut out = SimOutput::for_options(&o);
+        p.advance(&drive, &mut out).unwrap();
+        (out, p.stats())
+    };
+    // The joint slipping throughout (gap far beyond): its largest deflection at the samples.
+    let (free, _) = run(1.0, 1);
+    let at = |n: usize| nodes.iter().position(|&x| x == n).unwrap();
+    let peak = ends
+        .iter()
+        .flat_map(|&(a, b)| {
+            let (xa, xb) = (&free.displacement[at(a)], &free.displacement[at(b)]);
+            xa.iter()
+                .zip(xb)
+                .map(|(p, q)| (p - q).abs())
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0f64, f64::max);
+    let gap = peak * (1.0 + 1e-7);
+    let (fine, sf) = run(gap, 256);
+    let (coarse, sc) = run(gap, 1);
+    eprintln!("sampled peak {peak:.6e} m; 256 checks {sf:?}; 1 check {sc:?}");
+    assert!(sf.events > 0, "no crossing between the samples: {sf:?}");
+    assert_eq!(sc.events, sf.events);
+    let worst = compare("1 vs 256 checks at a grazing gap", &coarse, &fine, 1e-9);
+    eprintln!("1 vs 256 checks at a grazing gap: {worst:.2e} of rms");
+}
