@@ -38,7 +38,12 @@ use super::exact::ModalForm;
 use super::joint::SLIP_STIFFNESS_FRACTION;
 use super::{Plant, SimError, SimOutput, StepStats};
 
-/// Default sub-steps per sample interval (see the module doc).
+/// Default sub-steps per sample interval (see the module doc): checks about 30 µs apart at
+/// fs 8192. The events are located on the exact solution, so the count changes only where the
+/// checks fall (1 and 16 agree to rounding, grown by the chaos, in the tests); fewer checks
+/// lean more on the Hermite graze check. Measured on the default model (0.5 s, 1 g white, the
+/// same 1772 events each): 1, 2, 4, 8, 16 sub-steps ran 21.3, 19.9, 18.1, 13.1, 8.1× real time
+/// in one session (before the sub-step and propagation loops were vectorized).
 pub const DEFAULT_SUBSTEPS: usize = 4;
 /// Most joint events in one sample interval before giving up (a chattering joint).
 pub const MAX_EVENTS_PER_SAMPLE: u64 = 10_000;
@@ -333,7 +338,10 @@ impl PiecewisePlant {
         PiecewisePlant::with_substeps(eom, DEFAULT_SUBSTEPS)
     }
 
-    /// As [`PiecewisePlant::new`] with `substeps` (≥ 1) checks per sample interval.
+    /// As [`PiecewisePlant::new`] with `substeps` checks per sample interval.
+    ///
+    /// # Panics
+    /// If `substeps` is 0, or `eom` has no slide-and-bang joint.
     pub fn with_substeps(eom: Eom, substeps: usize) -> Result<PiecewisePlant, SimError> {
         let gap = eom
             .gap
