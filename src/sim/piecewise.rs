@@ -112,13 +112,12 @@ impl Cv {
 /// The modal form of one set of slipping springs, with its sub-step propagators.
 #[derive(Debug, Clone)]
 struct Form {
+    /// Modes kept.
+    m: usize,
     /// Kept eigenvalues λ, 1/s, and 1/λ, s.
-    lam: Vec<c64>,
+    lamv: Cv,
     inv_lam: Vec<c64>,
     /// Input b per unit base acceleration.
-    b: Vec<c64>,
-    /// λ and b as padded vectors.
-    lamv: Cv,
     bv: Cv,
     /// e^{λh} over one sub-step h.
     e: Cv,
@@ -312,10 +311,10 @@ fn propagate_soa(fm: &Form, q: &Cv, beta: &Cv, t: f64, u: f64, slope: f64, out: 
         }
     }
     if beyond {
-        for j in 0..fm.lam.len() {
+        for j in 0..fm.m {
             if (lr[j] * lr[j] + li[j] * li[j]) * t2 > SOA_SERIES_MAX {
                 let (e, p1, p2) = propagator(fm, j, t);
-                let bj = fm.b[j];
+                let bj = fm.bv.at(j);
                 out.set(
                     j,
                     e * q.at(j) + p1 * (bj * u + beta.at(j)) + p2 * bj * slope,
@@ -328,7 +327,7 @@ fn propagate_soa(fm: &Form, q: &Cv, beta: &Cv, t: f64, u: f64, slope: f64, out: 
 /// Mode j's propagator over a time t: (e^{λt}, t φ₁(λt), t² φ₂(λt)).
 #[inline]
 fn propagator(fm: &Form, j: usize, t: f64) -> (c64, c64, c64) {
-    let (e, f1, f2) = phi012(fm.lam[j] * t, fm.inv_lam[j] * (1.0 / t));
+    let (e, f1, f2) = phi012(fm.lamv.at(j) * t, fm.inv_lam[j] * (1.0 / t));
     (e, f1 * t, f2 * (t * t))
 }
 
@@ -383,7 +382,7 @@ impl PiecewisePlant {
         } else {
             p.enter(all)?;
         }
-        let m = p.form().lam.len();
+        let m = p.form().m;
         p.q = Cv::zeros(m);
         p.qt = Cv::zeros(m);
         p.set_bias();
@@ -492,13 +491,12 @@ impl PiecewisePlant {
             }
         }
         let mut fm = Form {
+            m,
             lamv: Cv::of(lam.iter().copied()),
             bv: Cv::of(b.iter().copied()),
             t_cols,
             rows,
-            lam,
             inv_lam,
-            b,
             e: Cv::default(),
             p1: Cv::default(),
             p1b: Cv::default(),
@@ -512,8 +510,8 @@ impl PiecewisePlant {
             let (ej, p1j, p2j) = propagator(&fm, j, self.hsub);
             e.set(j, ej);
             p1.set(j, p1j);
-            p1b.set(j, p1j * fm.b[j]);
-            p2b.set(j, p2j * fm.b[j]);
+            p1b.set(j, p1j * fm.bv.at(j));
+            p2b.set(j, p2j * fm.bv.at(j));
         }
         (fm.e, fm.p1, fm.p1b, fm.p2b) = (e, p1, p1b, p2b);
         self.forms[set] = Some(fm);
@@ -523,7 +521,7 @@ impl PiecewisePlant {
     /// β and h φ₁ β of the current regions.
     fn set_bias(&mut self) {
         let fm = self.forms[self.set].as_ref().expect("current form built");
-        let m = fm.lam.len();
+        let m = fm.m;
         if self.beta.re.len() != fm.p1.re.len() {
             (self.beta, self.p1beta) = (Cv::zeros(m), Cv::zeros(m));
         }
@@ -549,7 +547,7 @@ impl PiecewisePlant {
         let rows = fm.rows;
         let z = &mut self.zp[..rows];
         z.fill(0.0);
-        let m = fm.lam.len();
+        let m = fm.m;
         for (j, col) in fm.t_cols.chunks_exact(2 * rows).enumerate().take(m) {
             let (cr, ci) = col.split_at(rows);
             let (qr, qi) = (self.q.re[j], self.q.im[j]);
@@ -940,7 +938,7 @@ mod tests {
         let p = PiecewisePlant::new(Eom::new(&m, &opts, Some(1e-6)).unwrap()).unwrap();
         let mut worst = 0.0f64;
         for fm in p.forms.iter().map(|f| f.as_ref().unwrap()) {
-            let n = fm.lam.len();
+            let n = fm.m;
             let wave = |k: f64| {
                 Cv::of((0..n).map(|j| c64::new((j as f64 * k).sin(), (j as f64 * k * 1.3).cos())))
             };
@@ -954,7 +952,9 @@ mod tests {
                 let mut diff = 0.0f64;
                 for j in 0..n {
                     let (e, p1, p2) = propagator(fm, j, t);
-                    let want = e * q.at(j) + p1 * (fm.b[j] * u + beta.at(j)) + p2 * fm.b[j] * slope;
+                    let want = e * q.at(j)
+                        + p1 * (fm.bv.at(j) * u + beta.at(j))
+                        + p2 * fm.bv.at(j) * slope;
                     norm = norm.max(want.norm());
                     diff = diff.max((out.at(j) - want).norm());
                 }
