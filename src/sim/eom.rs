@@ -267,6 +267,15 @@ impl Eom {
         true
     }
 
+    /// The modal right-hand side's coefficients [l1, l2, b] per state component (see
+    /// [`modal_rhs_vector`]), in modal coordinates.
+    #[inline(always)]
+    pub(crate) fn modal_coefficients(&self) -> Option<[&[f64]; 3]> {
+        self.modal
+            .as_ref()
+            .map(|md| [&md.l1[..], &md.l2[..], &md.b[..]])
+    }
+
     /// The physical state [y; ẏ] of the modal state `z` into `p` (whole vectors: the first 2n
     /// rounded up to [`SIMD_PAD`] components are written). Only in modal coordinates.
     #[inline(always)]
@@ -501,12 +510,26 @@ impl Modal {
         let (d, _) = S::as_mut_simd_f64s(&mut dz[..len]);
         let us = simd.splat_f64s(u);
         for k in 0..d.len() {
-            let c: S::c64s = pulp::bytemuck::cast(q[k]);
-            let swapped: S::f64s = pulp::bytemuck::cast(simd.swap_re_im_c64s(c));
-            let t = simd.mul_add_e_f64s(l2[k], swapped, simd.mul_f64s(b[k], us));
-            d[k] = simd.mul_add_e_f64s(l1[k], q[k], t);
+            d[k] = modal_rhs_vector(simd, [l1[k], l2[k], b[k]], q[k], us);
         }
     }
+}
+
+/// One SIMD vector of [`Modal::rhs`] (an instruction set whose vectors hold whole (Re, Im)
+/// pairs): q̇ = l1·q + (l2·q_swapped + b·u), `c` = [l1, l2, b] of those components and `us`
+/// the drive in every lane. [`super::dp54`]'s fused modal stages call it too, so they give the
+/// bits of the staged path.
+#[inline(always)]
+pub(crate) fn modal_rhs_vector<S: pulp::Simd>(
+    simd: S,
+    c: [S::f64s; 3],
+    q: S::f64s,
+    us: S::f64s,
+) -> S::f64s {
+    let pair: S::c64s = pulp::bytemuck::cast(q);
+    let swapped: S::f64s = pulp::bytemuck::cast(simd.swap_re_im_c64s(pair));
+    let t = simd.mul_add_e_f64s(c[1], swapped, simd.mul_f64s(c[2], us));
+    simd.mul_add_e_f64s(c[0], q, t)
 }
 
 /// out = A·z for up to eight SIMD vectors of rows: the accumulators are a fixed-size array
@@ -592,32 +615,43 @@ fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
     zlen: usize,
     out: &mut [S::f64s],
 ) {
+    // np = NV vectors of rows: each column is NV whole vectors, and every index below is a
+    // constant after unrolling (a chain picked at run time would put the accumulators in memory).
+    debug_assert_eq!(
+        np * std::mem::size_of::<f64>(),
+        NV * std::mem::size_of::<S::f64s>()
+    );
     let zero = simd.splat_f64s(0.0);
     let mut acc = [[[zero; NV]; CHAINS]; NS];
+    let (cols, _) = S::as_simd_f64s(&a[..zlen * np]);
     let z: [&[f64]; NS] = std::array::from_fn(|s| &zs[s * zlen..(s + 1) * zlen]);
     let full = zlen / CHAINS;
-    for (q, quad) in a[..full * CHAINS * np]
-        .chunks_exact(CHAINS * np)
+    let zq: [&[[f64; CHAINS]]; NS] = std::array::from_fn(|s| z[s].as_chunks::<CHAINS>().0);
+    for (q, quad) in cols[..full * CHAINS * NV]
+        .chunks_exact(CHAINS * NV)
         .enumerate()
     {
-        let cols: [&[S::f64s]; CHAINS] =
-            std::array::from_fn(|c| S::as_simd_f64s(&quad[c * np..(c + 1) * np]).0);
         for s in 0..NS {
+            let zq = &zq[s][q];
             for c in 0..CHAINS {
-                let zc = simd.splat_f64s(z[s][CHAINS * q + c]);
+                let zc = simd.splat_f64s(zq[c]);
                 for r in 0..NV {
-                    acc[s][c][r] = simd.mul_add_e_f64s(cols[c][r], zc, acc[s][c][r]);
+                    acc[s][c][r] = simd.mul_add_e_f64s(quad[c * NV + r], zc, acc[s][c][r]);
                 }
             }
         }
     }
-    for j in full * CHAINS..zlen {
-        let (col, _) = S::as_simd_f64s(&a[j * np..(j + 1) * np]);
-        let c = j % CHAINS;
-        for s in 0..NS {
-            let zc = simd.splat_f64s(z[s][j]);
-            for r in 0..NV {
-                acc[s][c][r] = simd.mul_add_e_f64s(col[r], zc, acc[s][c][r]);
+    // The last zlen mod CHAINS columns, each to its chain.
+    let rest = &cols[full * CHAINS * NV..];
+    for c in 0..CHAINS {
+        let j = full * CHAINS + c;
+        if j < zlen {
+            let col = &rest[c * NV..(c + 1) * NV];
+            for s in 0..NS {
+                let zc = simd.splat_f64s(z[s][j]);
+                for r in 0..NV {
+                    acc[s][c][r] = simd.mul_add_e_f64s(col[r], zc, acc[s][c][r]);
+                }
             }
         }
     }
