@@ -417,7 +417,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                     self.stats.rhs_evals += 1;
                 }
             }
-            if !self.z.iter().all(|v| v.is_finite()) {
+            if !all_finite(&self.z) {
                 return Err(SimError::NonFinite {
                     time: t0 + tau,
                     step: h_used,
@@ -429,6 +429,23 @@ impl<S: Stepper> AdaptivePlant<S> {
         }
         Ok(())
     }
+}
+
+/// Whether every component is finite: Σ 0·xᵢ in eight lanes is NaN exactly when some xᵢ is
+/// infinite or NaN (a branch-free pass that vectorizes, unlike a short-circuiting `all`).
+#[inline(always)]
+pub(crate) fn all_finite(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let c = x.chunks_exact(8);
+    for (l, v) in c.remainder().iter().enumerate() {
+        acc[l] += 0.0 * v;
+    }
+    for v in c {
+        for l in 0..8 {
+            acc[l] += 0.0 * v[l];
+        }
+    }
+    acc.iter().sum::<f64>() == 0.0
 }
 
 /// Earliest fraction θ ∈ (0, 1] of the last step at which a joint spring has left its region by
@@ -519,6 +536,64 @@ mod tests {
     use super::*;
     use crate::model::Model;
     use crate::sim::{dp54::Dp54, rk4::Rk4};
+
+    /// `all_finite` against the short-circuiting `all`: every length to 19 (tails included),
+    /// a non-finite value (±∞, NaN) at every position, among the largest and smallest finite
+    /// magnitudes.
+    #[test]
+    fn all_finite_is_the_naive_check() {
+        for len in 0..20 {
+            let base: Vec<f64> = (0..len)
+                .map(|i| [f64::MAX, -f64::MAX, 1.0, f64::MIN_POSITIVE, -0.0][i % 5])
+                .collect();
+            assert!(all_finite(&base), "len {len}");
+            for i in 0..len {
+                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                    let mut x = base.clone();
+                    x[i] = bad;
+                    assert_eq!(all_finite(&x), x.iter().all(|v| v.is_finite()));
+                    assert!(!all_finite(&x), "len {len}, {bad} at {i}");
+                }
+            }
+        }
+    }
+
+    /// dp54's fused modal stages (all seven stages per SIMD vector of modes) against its
+    /// staged path (one pass over the state per stage, through the right-hand side): the same
+    /// operations in the same order, so the same bits in every output and the same step counts.
+    #[test]
+    fn fused_modal_stages_equal_the_staged_ones() {
+        use crate::sim::{Plant, SimOutput, drive};
+        let m = Model::los_alamos();
+        let opts = SimOptions {
+            integrator: crate::sim::IntegratorKind::Dp54,
+            outputs: (0..m.n()).collect(),
+            ..SimOptions::default()
+        };
+        let u = drive::white_noise(800, opts.fs, 10.0, 2000.0, crate::units::G, 4);
+        let mut eom = Eom::new(&m, &opts, None).unwrap();
+        let mf = crate::sim::exact::ModalForm::new(&eom).unwrap();
+        assert!(eom.use_modal(&mf));
+        let mut staged = Dp54::new();
+        staged.staged = true;
+        let mut a = AdaptivePlant::new(eom.clone(), Dp54::new(), &opts);
+        let mut b = AdaptivePlant::new(eom, staged, &opts);
+        let (mut oa, mut ob) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
+        a.advance(&u, &mut oa).unwrap();
+        b.advance(&u, &mut ob).unwrap();
+        assert_eq!(a.stats(), b.stats());
+        assert!(a.stats().accepted > 800);
+        for (x, y) in oa
+            .accel
+            .iter()
+            .chain([&oa.force])
+            .zip(ob.accel.iter().chain([&ob.force]))
+        {
+            for (p, q) in x.iter().zip(y) {
+                assert_eq!(p.to_bits(), q.to_bits());
+            }
+        }
+    }
 
     /// dp54 in modal coordinates against its slow twin in physical coordinates with the same
     /// error norm (scales taken at the samples): a Runge–Kutta method commutes with a linear

@@ -13,9 +13,12 @@
 //! the sample interval's start and at the sample before, [`super::adaptive::Ctx::scale`]),
 //! where the physical state is computed anyway for the outputs, because computing it at every
 //! step's end would cost a second matrix-vector product per try, more than the six modal
-//! right-hand sides together.
+//! right-hand sides together. There the modes are uncoupled, so a step runs each SIMD vector of
+//! modes through all seven stages at once, in registers ([`modal_rhs_vector`]); the staged path
+//! (one pass over the state per stage) is its slow twin and gives the same bits.
 
 use super::adaptive::{Ctx, Stepper};
+use super::eom::modal_rhs_vector;
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -82,21 +85,23 @@ fn max_abs2(a: &[f64], b: &[f64]) -> f64 {
     if q > p { q } else { p }
 }
 
-/// Σ xᵢ² in four lanes (lane l takes i ≡ l mod 4), combined in a fixed order.
+/// [Σ over the displacement components, Σ over the velocity components] of eᵢ², in whole
+/// SIMD vectors: `masks` holds a 0/1 lane mask of each kind, each `e.len()` long
+/// ([`Dp54::masks`]), so no component is taken apart from its vector.
 #[inline(always)]
-fn sum_sq(x: &[f64]) -> f64 {
-    let mut m = [0.0f64; 4];
-    let c = x.chunks_exact(4);
-    let r = c.remainder();
-    for v in c {
-        for l in 0..4 {
-            m[l] += v[l] * v[l];
-        }
+fn split_sum_sq<T: pulp::Simd>(simd: T, e: &[f64], masks: &[f64]) -> [f64; 2] {
+    let len = e.len();
+    let (e, _) = T::as_simd_f64s(e);
+    let (my, _) = T::as_simd_f64s(&masks[..len]);
+    let (mv, _) = T::as_simd_f64s(&masks[len..2 * len]);
+    let zero = simd.splat_f64s(0.0);
+    let (mut ay, mut av) = (zero, zero);
+    for r in 0..e.len() {
+        let (y, v) = (simd.mul_f64s(my[r], e[r]), simd.mul_f64s(mv[r], e[r]));
+        ay = simd.mul_add_e_f64s(y, y, ay);
+        av = simd.mul_add_e_f64s(v, v, av);
     }
-    for (l, v) in r.iter().enumerate() {
-        m[l] += v * v;
-    }
-    (m[0] + m[1]) + (m[2] + m[3])
+    [simd.reduce_sum_f64s(ay), simd.reduce_sum_f64s(av)]
 }
 
 /// out = z + h·Σ_k c_k·s_k (z = 0 for `None`) over whole SIMD vectors (every state length is a
@@ -129,6 +134,75 @@ fn combo<T: pulp::Simd, const K: usize>(
     }
 }
 
+/// Σ_k c_k·s_k of one SIMD vector per stage: the first product, then fused multiply-adds in
+/// order (as [`combo`] sums).
+#[inline(always)]
+fn lin<T: pulp::Simd, const K: usize>(simd: T, c: [f64; K], s: [T::f64s; K]) -> T::f64s {
+    let mut acc = simd.mul_f64s(simd.splat_f64s(c[0]), s[0]);
+    for k in 1..K {
+        acc = simd.mul_add_e_f64s(simd.splat_f64s(c[k]), s[k], acc);
+    }
+    acc
+}
+
+/// z + h·Σ_k c_k·s_k of one SIMD vector (as [`combo`] computes it).
+#[inline(always)]
+fn stage<T: pulp::Simd, const K: usize>(
+    simd: T,
+    z: T::f64s,
+    hs: T::f64s,
+    c: [f64; K],
+    s: [T::f64s; K],
+) -> T::f64s {
+    simd.mul_add_e_f64s(hs, lin(simd, c, s), z)
+}
+
+/// dp54's stages one after another over the whole state (any coordinates): k2 … k7 (k7 at the
+/// step's end `y1`) from z and k1 = ż, then the error estimate into `e`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn staged<T: pulp::Simd>(
+    ctx: &Ctx<T>,
+    tau: f64,
+    [z, k1]: [&[f64]; 2],
+    [k2, k3, k4, k5, k6, k7]: [&mut Vec<f64>; 6],
+    y1: &mut [f64],
+    tmp: &mut [f64],
+    h: f64,
+) {
+    let (simd, n) = (ctx.simd, z.len());
+    combo(simd, tmp, Some(z), h, [A21], [k1]);
+    ctx.f(tau + C2 * h, tmp, k2);
+    let k2 = &k2[..n];
+    combo(simd, tmp, Some(z), h, [A31, A32], [k1, k2]);
+    ctx.f(tau + C3 * h, tmp, k3);
+    let k3 = &k3[..n];
+    combo(simd, tmp, Some(z), h, [A41, A42, A43], [k1, k2, k3]);
+    ctx.f(tau + C4 * h, tmp, k4);
+    let k4 = &k4[..n];
+    combo(
+        simd,
+        tmp,
+        Some(z),
+        h,
+        [A51, A52, A53, A54],
+        [k1, k2, k3, k4],
+    );
+    ctx.f(tau + C5 * h, tmp, k5);
+    let k5 = &k5[..n];
+    let c6 = [A61, A62, A63, A64, A65];
+    combo(simd, tmp, Some(z), h, c6, [k1, k2, k3, k4, k5]);
+    ctx.f(tau + h, tmp, k6);
+    let k6 = &k6[..n];
+    let y1 = &mut y1[..n];
+    let c7 = [A71, A73, A74, A75, A76];
+    combo(simd, y1, Some(z), h, c7, [k1, k3, k4, k5, k6]);
+    ctx.f(tau + h, y1, k7);
+    let k7 = &k7[..n];
+    let ce = [E1, E3, E4, E5, E6, E7];
+    combo(simd, tmp, None, h, ce, [k1, k3, k4, k5, k6, k7]);
+}
+
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
@@ -150,21 +224,28 @@ pub struct Dp54 {
     y1: Vec<f64>,
     /// In modal coordinates: the physical error estimate of the last try.
     ep: Vec<f64>,
-    /// facold^β of Hairer's PI control (facold = the last accepted error, at least 1e-4).
-    facold_beta: f64,
+    /// Lane masks of the error norm's displacement and velocity components (see
+    /// [`split_sum_sq`]), for the length of the error vector.
+    masks: Vec<f64>,
+    /// ln facold of Hairer's PI control (facold = the last accepted error, at least 1e-4).
+    ln_facold: f64,
     last_rejected: bool,
     evals: u64,
+    /// Take the stages one after another over the whole state even in modal coordinates (the
+    /// fused path's slow twin, for tests).
+    pub(crate) staged: bool,
 }
 
 impl Dp54 {
     /// A fresh stepper (buffers sized on first use).
     pub fn new() -> Dp54 {
         Dp54 {
-            facold_beta: FACOLD_MIN.powf(BETA),
+            ln_facold: FACOLD_MIN.ln(),
             ..Dp54::default()
         }
     }
 
+    #[inline(always)]
     fn size(&mut self, n: usize) {
         if self.y1.len() != n {
             for v in [
@@ -214,43 +295,56 @@ impl Stepper for Dp54 {
         } = self;
         let simd = ctx.simd;
         let tmp = &mut tmp[..n];
-        combo(simd, tmp, Some(z), h, [A21], [k1]);
-        ctx.f(tau + C2 * h, tmp, k2);
-        let k2 = &k2[..n];
-        combo(simd, tmp, Some(z), h, [A31, A32], [k1, k2]);
-        ctx.f(tau + C3 * h, tmp, k3);
-        let k3 = &k3[..n];
-        combo(simd, tmp, Some(z), h, [A41, A42, A43], [k1, k2, k3]);
-        ctx.f(tau + C4 * h, tmp, k4);
-        let k4 = &k4[..n];
-        combo(
-            simd,
-            tmp,
-            Some(z),
-            h,
-            [A51, A52, A53, A54],
-            [k1, k2, k3, k4],
-        );
-        ctx.f(tau + C5 * h, tmp, k5);
-        let k5 = &k5[..n];
-        let c6 = [A61, A62, A63, A64, A65];
-        combo(simd, tmp, Some(z), h, c6, [k1, k2, k3, k4, k5]);
-        ctx.f(tau + h, tmp, k6);
-        let k6 = &k6[..n];
-        let y1 = &mut y1[..n];
-        let c7 = [A71, A73, A74, A75, A76];
-        combo(simd, y1, Some(z), h, c7, [k1, k3, k4, k5, k6]);
-        ctx.f(tau + h, y1, k7);
-        let k7 = &k7[..n];
+        let whole_pairs = std::mem::size_of::<T::f64s>() == std::mem::size_of::<T::c64s>();
+        if let (Some(c), true, false) = (ctx.eom.modal_coefficients(), whole_pairs, self.staged) {
+            // Modal coordinates: every mode's stages depend on that mode alone, so each SIMD
+            // vector of modes runs through all seven stages in registers, the vectors
+            // independent of each other (instead of seven passes over the state, each waiting
+            // on the last and on a call into the right-hand side). The same operations in the
+            // same order as the staged path below: the same bits.
+            let u = |c: f64| ctx.iv.u0 + ctx.iv.slope * (tau + c * h);
+            let us = [u(C2), u(C3), u(C4), u(C5), u(1.0)].map(|v| simd.splat_f64s(v));
+            fn v<T: pulp::Simd>(x: &[f64], n: usize) -> &[T::f64s] {
+                T::as_simd_f64s(&x[..n]).0
+            }
+            fn w<T: pulp::Simd>(x: &mut [f64], n: usize) -> &mut [T::f64s] {
+                T::as_mut_simd_f64s(&mut x[..n]).0
+            }
+            let c = [v::<T>(c[0], n), v::<T>(c[1], n), v::<T>(c[2], n)];
+            let (z, k1) = (v::<T>(z, n), v::<T>(k1, n));
+            let (k2, k3, k4) = (w::<T>(k2, n), w::<T>(k3, n), w::<T>(k4, n));
+            let (k5, k6, k7) = (w::<T>(k5, n), w::<T>(k6, n), w::<T>(k7, n));
+            let (y1, e) = (w::<T>(y1, n), w::<T>(tmp, n));
+            let hs = simd.splat_f64s(h);
+            for r in 0..e.len() {
+                let cr = [c[0][r], c[1][r], c[2][r]];
+                let (zr, s1) = (z[r], k1[r]);
+                let s2 = modal_rhs_vector(simd, cr, stage(simd, zr, hs, [A21], [s1]), us[0]);
+                let t = stage(simd, zr, hs, [A31, A32], [s1, s2]);
+                let s3 = modal_rhs_vector(simd, cr, t, us[1]);
+                let t = stage(simd, zr, hs, [A41, A42, A43], [s1, s2, s3]);
+                let s4 = modal_rhs_vector(simd, cr, t, us[2]);
+                let t = stage(simd, zr, hs, [A51, A52, A53, A54], [s1, s2, s3, s4]);
+                let s5 = modal_rhs_vector(simd, cr, t, us[3]);
+                let c6 = [A61, A62, A63, A64, A65];
+                let t = stage(simd, zr, hs, c6, [s1, s2, s3, s4, s5]);
+                let s6 = modal_rhs_vector(simd, cr, t, us[4]);
+                let c7 = [A71, A73, A74, A75, A76];
+                let y = stage(simd, zr, hs, c7, [s1, s3, s4, s5, s6]);
+                let s7 = modal_rhs_vector(simd, cr, y, us[4]);
+                let ce = [E1, E3, E4, E5, E6, E7];
+                e[r] = simd.mul_f64s(hs, lin(simd, ce, [s1, s3, s4, s5, s6, s7]));
+                (k2[r], k3[r], k4[r], k5[r], k6[r], k7[r], y1[r]) = (s2, s3, s4, s5, s6, s7, y);
+            }
+        } else {
+            staged(ctx, tau, [z, k1], [k2, k3, k4, k5, k6, k7], y1, tmp, h);
+        }
         self.evals += 6;
-        // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
-        // at either end of the step, so that rtol is relative to the response amplitude.
-        // The n DOFs' displacements, then their velocities (then zero padding).
-        let ce = [E1, E3, E4, E5, E6, E7];
-        combo(simd, tmp, None, h, ce, [k1, k3, k4, k5, k6, k7]);
+        let (z, y1) = (&z[..n], &self.y1[..n]);
         // In modal coordinates the error is taken back to the physical one (one
         // matrix-vector product), so that the norm is the same.
         let tmp: &[f64] = if ctx.eom.is_modal() {
+            let tmp = &self.tmp[..n];
             let np = ctx.eom.physical_len();
             if self.ep.len() != np {
                 self.ep = vec![0.0; np];
@@ -258,8 +352,11 @@ impl Stepper for Dp54 {
             ctx.eom.physical1(simd, tmp, &mut self.ep);
             &self.ep
         } else {
-            tmp
+            &self.tmp[..n]
         };
+        // Scale: atol_i + rtol × the largest |relative displacement| (or velocity) of any node
+        // at either end of the step, so that rtol is relative to the response amplitude.
+        // The n DOFs' displacements, then their velocities (then zero padding).
         let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
         let [gy, gv] = ctx.scale.unwrap_or_else(|| {
             [
@@ -269,18 +366,29 @@ impl Stepper for Dp54 {
         });
         let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
         let sv = 1.0 / (ctx.tol.atol_v + ctx.tol.rtol * gv);
-        let acc = sy * sy * sum_sq(&tmp[..half]) + sv * sv * sum_sq(&tmp[half..dofs]);
+        let len = tmp.len();
+        if self.masks.len() != 2 * len {
+            self.masks = (0..2 * len)
+                .map(|i| {
+                    let (kind, i) = (i / len, i % len);
+                    f64::from(u8::from(i / half == kind && i < dofs))
+                })
+                .collect();
+        }
+        let [ey, ev] = split_sum_sq(simd, tmp, &self.masks);
+        let acc = sy * sy * ey + sv * sv * ev;
         (acc / dofs as f64).sqrt()
     }
 
     #[inline(always)]
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
-        // err^α = exp(α ln err): one logarithm serves both powers of an accepted step.
+        // err^α = exp(α ln err), and the PI factor err^α / facold^β in one exponential: one
+        // logarithm and one exponential per try (they are on the step's critical path).
         let ln_err = err.ln();
-        let fac11 = (EXPO1 * ln_err).exp();
         if accepted {
-            let fac = (fac11 / self.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            self.facold_beta = (BETA * ln_err.max(FACOLD_MIN.ln())).exp();
+            let ratio = (EXPO1 * ln_err - BETA * self.ln_facold).exp();
+            let fac = (ratio / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            self.ln_facold = ln_err.max(FACOLD_MIN.ln());
             let hn = h / fac;
             if std::mem::replace(&mut self.last_rejected, false) {
                 hn.min(h)
@@ -289,6 +397,7 @@ impl Stepper for Dp54 {
             }
         } else {
             self.last_rejected = true;
+            let fac11 = (EXPO1 * ln_err).exp();
             h / (fac11 / SAFE).min(1.0 / FAC_MIN)
         }
     }

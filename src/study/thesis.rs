@@ -4,7 +4,7 @@
 //! case of §6.5.1); control at 5 and at 2; 56 lb and 112 lb masses between 2–5 and between 5–8
 //! (§5.4.6: one node with the mass, joined to each table node by k_85 and c_85; the 112 lb case is
 //! the two stacked 56 lb plates as one 112 lb node on the same springs); the pin joint at 80 % and
-//! 120 % (§6.6); the slide-and-bang joint (Fig. 5-9, gap by the thesis's rule, DP5(4)).
+//! 120 % (§6.6); the slide-and-bang joint (Fig. 5-9, gap by the thesis's rule, integrated piecewise exactly).
 //!
 //! For each scenario: the closed-form transfer functions relative to its control channel on
 //! [`StudyParams::band`], every channel's notches (and the test mass node's, if any), the drive
@@ -208,7 +208,7 @@ pub struct StudyParams {
     /// Test time at full level of the thesis-protocol runs, s, at most the spec's. Default 32 s
     /// (40 loops of Table 4.4): the linear joint needs about 30 loops from a full-level start to
     /// bring the two lines at the 422 Hz control-point resonance into tolerance, and the
-    /// slide-and-bang DP5(4) plant makes these runs the study's slowest part.
+    /// slide-and-bang plant makes these runs the study's slowest part.
     pub thesis_protocol_s: f64,
     /// Length of the time-response simulations, s. Default 0.5 s.
     pub response_s: f64,
@@ -811,7 +811,7 @@ pub fn run_study(
         progress(&list[i].name);
         (i, r)
     };
-    // The slide-and-bang scenario (DP5(4), two runs) is by far the longest: start it first.
+    // The slide-and-bang scenario (two runs with joint events) is the longest: start it first.
     let mut order: Vec<usize> = (0..list.len()).collect();
     order.sort_by_key(|&i| !list[i].slide_bang);
     let mut results: Vec<(usize, Result<ScenarioResult, StudyError>)> = if params.parallel {
