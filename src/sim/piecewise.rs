@@ -168,6 +168,8 @@ pub struct PiecewisePlant {
     /// Scratch: the state at the next check, each spring's deflection and rate there, the
     /// physical state.
     qt: Cv,
+    /// Scratch of the graze checks and the event search.
+    qs: Cv,
     d1: Vec<f64>,
     v1: Vec<f64>,
     zp: Vec<f64>,
@@ -368,6 +370,7 @@ impl PiecewisePlant {
             d0: vec![0.0; ns],
             v0: vec![0.0; ns],
             qt: Cv::default(),
+            qs: Cv::default(),
             d1: vec![0.0; ns],
             v1: vec![0.0; ns],
             zp: vec![0.0; (2 * n).div_ceil(LANES) * LANES],
@@ -385,6 +388,7 @@ impl PiecewisePlant {
         let m = p.form().m;
         p.q = Cv::zeros(m);
         p.qt = Cv::zeros(m);
+        p.qs = Cv::zeros(m);
         p.set_bias();
         Ok(p)
     }
@@ -525,15 +529,13 @@ impl PiecewisePlant {
         if self.beta.re.len() != fm.p1.re.len() {
             (self.beta, self.p1beta) = (Cv::zeros(m), Cv::zeros(m));
         }
-        let mut beta = vec![c64::new(0.0, 0.0); m];
-        for (si, &r) in self.regions.iter().enumerate() {
-            if r != 0 {
-                for (b, x) in beta.iter_mut().zip(&fm.beta[si]) {
-                    *b += x * r as f64;
+        for j in 0..m {
+            let mut b = c64::new(0.0, 0.0);
+            for (si, &r) in self.regions.iter().enumerate() {
+                if r != 0 {
+                    b += fm.beta[si][j] * r as f64;
                 }
             }
-        }
-        for (j, b) in beta.into_iter().enumerate() {
             self.beta.set(j, b);
             self.p1beta.set(j, fm.p1.at(j) * b);
         }
@@ -612,15 +614,17 @@ impl PiecewisePlant {
                     self.v1[si] = fm.rate[si].re_dot(&qt);
                 }
             }
+            let mut qs = std::mem::take(&mut self.qs);
             for si in 0..ns {
-                let Some((side, hi, psi_hi)) = self.exit_in(si, dt, u, slope) else {
+                let Some((side, hi, psi_hi)) = self.exit_in(si, dt, u, slope, &mut qs) else {
                     continue;
                 };
-                let t = self.locate(si, side, hi, psi_hi, dt, u, slope);
+                let t = self.locate(si, side, hi, psi_hi, dt, u, slope, &mut qs);
                 if first.is_none_or(|(tf, _, _)| t < tf) {
                     first = Some((t, si, side));
                 }
             }
+            self.qs = qs;
             let Some((t, si, side)) = first else {
                 self.qt = std::mem::replace(&mut self.q, qt);
                 std::mem::swap(&mut self.d0, &mut self.d1);
@@ -686,9 +690,16 @@ impl PiecewisePlant {
     /// at which it is out by more than ε (ψ ≤ 0, see [`PiecewisePlant::exit_fn`]), on `side`
     /// (±1). Out at `dt`; or else out where the
     /// cubic Hermite interpolant of (δ, δ̇) over the coming `dt` reaches its extremes, checked
-    /// on the exact solution there.
+    /// on the exact solution there (`qt`: scratch).
     #[inline(always)]
-    fn exit_in(&self, si: usize, dt: f64, u: f64, slope: f64) -> Option<(f64, f64, f64)> {
+    fn exit_in(
+        &self,
+        si: usize,
+        dt: f64,
+        u: f64,
+        slope: f64,
+        qt: &mut Cv,
+    ) -> Option<(f64, f64, f64)> {
         let (d0, d1) = (self.d0[si], self.d1[si]);
         let out = |d: f64| {
             let side = if d >= 0.0 { 1.0 } else { -1.0 };
@@ -730,9 +741,8 @@ impl PiecewisePlant {
                 continue;
             }
             let t = th * dt;
-            let mut qt = Cv::zeros(self.q.re.len());
-            self.propagate(t, u, slope, &mut qt);
-            let d = self.form().defl[si].re_dot(&qt);
+            self.propagate(t, u, slope, qt);
+            let d = self.form().defl[si].re_dot(qt);
             if let Some((side, psi)) = out(d)
                 && best.is_none_or(|(_, tb, _)| t < tb)
             {
@@ -748,7 +758,7 @@ impl PiecewisePlant {
     /// kept inside the bracket [lo, hi] (bisection where a step leaves it), started at the root
     /// of the sub-step's cubic Hermite interpolant; it stops once a step is below 1e-8 of a
     /// sub-step, which quadratic convergence takes to well below 1e-13 of one. No earlier than
-    /// [`EVENT_MIN_FRACTION`] of a sub-step.
+    /// [`EVENT_MIN_FRACTION`] of a sub-step. `qt`: scratch.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn locate(
@@ -760,6 +770,7 @@ impl PiecewisePlant {
         dt: f64,
         u: f64,
         slope: f64,
+        qt: &mut Cv,
     ) -> f64 {
         let min_t = (EVENT_MIN_FRACTION * self.hsub).min(hi);
         let (sg, kp) = self.exit_fn(si, side);
@@ -767,14 +778,6 @@ impl PiecewisePlant {
         if psi0 <= 0.0 {
             return min_t;
         }
-        let fm = self.form();
-        let (c, cr) = (&fm.defl[si], &fm.rate[si]);
-        // ψ and ψ' at t, on the exact solution.
-        let mut qt = Cv::zeros(self.q.re.len());
-        let mut eval = |t: f64| -> (f64, f64) {
-            self.propagate(t, u, slope, &mut qt);
-            (sg * c.re_dot(&qt) + kp, sg * cr.re_dot(&qt))
-        };
         let (mut lo, mut hi) = (0.0, hi);
         let mut t = self.hermite_root(si, sg, kp, dt, hi / dt) * dt;
         if !(t > lo && t < hi) {
@@ -782,7 +785,7 @@ impl PiecewisePlant {
         }
         let tiny = 1e-8 * self.hsub;
         for _ in 0..60 {
-            let (p, dp) = eval(t);
+            let (p, dp) = self.exit_fn_at(si, sg, kp, t, u, slope, qt);
             if p <= 0.0 {
                 hi = t;
             } else {
@@ -802,6 +805,30 @@ impl PiecewisePlant {
             t = next;
         }
         hi.max(min_t)
+    }
+
+    /// ψ = σδ + κ of spring `si` and its rate ψ' at `t` into the sub-step, on the exact solution
+    /// (`qt`: scratch). A method, not a closure: a closure is compiled apart from the vector
+    /// instruction set that its caller was dispatched to, and this runs in the event search's
+    /// loop.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn exit_fn_at(
+        &self,
+        si: usize,
+        sg: f64,
+        kp: f64,
+        t: f64,
+        u: f64,
+        slope: f64,
+        qt: &mut Cv,
+    ) -> (f64, f64) {
+        self.propagate(t, u, slope, qt);
+        let fm = self.form();
+        (
+            sg * fm.defl[si].re_dot(qt) + kp,
+            sg * fm.rate[si].re_dot(qt),
+        )
     }
 
     /// The root in (0, `th_hi`) of σH(θ) + κ for the cubic Hermite interpolant H of spring
