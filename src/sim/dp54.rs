@@ -227,6 +227,8 @@ pub struct Dp54 {
     /// Lane masks of the error norm's displacement and velocity components (see
     /// [`split_sum_sq`]), for the length of the error vector.
     masks: Vec<f64>,
+    /// (error vector length, DOFs) that `masks` was built for.
+    masks_shape: (usize, usize),
     /// ln facold of Hairer's PI control (facold = the last accepted error, at least 1e-4).
     ln_facold: f64,
     last_rejected: bool,
@@ -367,7 +369,8 @@ impl Stepper for Dp54 {
         let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
         let sv = 1.0 / (ctx.tol.atol_v + ctx.tol.rtol * gv);
         let len = tmp.len();
-        if self.masks.len() != 2 * len {
+        if self.masks_shape != (len, half) {
+            self.masks_shape = (len, half);
             self.masks = (0..2 * len)
                 .map(|i| {
                     let (kind, i) = (i / len, i % len);
