@@ -558,22 +558,31 @@ mod tests {
         }
     }
 
-    /// dp54's fused modal stages (all seven stages per SIMD vector of modes) against its
-    /// staged path (one pass over the state per stage, through the right-hand side): the same
-    /// operations in the same order, so the same bits in every output and the same step counts.
-    #[test]
-    fn fused_modal_stages_equal_the_staged_ones() {
-        use crate::sim::{Plant, SimOutput, drive};
+    /// The dp54 twin tests' setting: dp54 with every node out, 800 samples of 1 g white noise
+    /// (10–2000 Hz, `seed`), and the default model's equations of motion in physical and in
+    /// modal coordinates.
+    fn dp54_twins(seed: u64) -> (SimOptions, Vec<f64>, Eom, Eom) {
         let m = Model::los_alamos();
         let opts = SimOptions {
             integrator: crate::sim::IntegratorKind::Dp54,
             outputs: (0..m.n()).collect(),
             ..SimOptions::default()
         };
-        let u = drive::white_noise(800, opts.fs, 10.0, 2000.0, crate::units::G, 4);
-        let mut eom = Eom::new(&m, &opts, None).unwrap();
-        let mf = crate::sim::exact::ModalForm::new(&eom).unwrap();
-        assert!(eom.use_modal(&mf));
+        let u = crate::sim::drive::white_noise(800, opts.fs, 10.0, 2000.0, crate::units::G, seed);
+        let phys = Eom::new(&m, &opts, None).unwrap();
+        let mut modal = phys.clone();
+        let mf = crate::sim::exact::ModalForm::new(&phys).unwrap();
+        assert!(modal.use_modal(&mf));
+        (opts, u, phys, modal)
+    }
+
+    /// dp54's fused modal stages (all seven stages per SIMD vector of modes) against its
+    /// staged path (one pass over the state per stage, through the right-hand side): the same
+    /// operations in the same order, so the same bits in every output and the same step counts.
+    #[test]
+    fn fused_modal_stages_equal_the_staged_ones() {
+        use crate::sim::{Plant, SimOutput};
+        let (opts, u, _, eom) = dp54_twins(4);
         let mut staged = Dp54::new();
         staged.staged = true;
         let mut a = AdaptivePlant::new(eom.clone(), Dp54::new(), &opts);
@@ -601,18 +610,8 @@ mod tests {
     /// outputs to rounding, within 1e-10 of each output's rms (measured: see the message).
     #[test]
     fn modal_dp54_takes_the_physical_steps() {
-        use crate::sim::{Plant, SimOutput, drive};
-        let m = Model::los_alamos();
-        let opts = SimOptions {
-            integrator: crate::sim::IntegratorKind::Dp54,
-            outputs: (0..m.n()).collect(),
-            ..SimOptions::default()
-        };
-        let u = drive::white_noise(800, opts.fs, 10.0, 2000.0, crate::units::G, 3);
-        let phys = Eom::new(&m, &opts, None).unwrap();
-        let mut modal = phys.clone();
-        let mf = crate::sim::exact::ModalForm::new(&phys).unwrap();
-        assert!(modal.use_modal(&mf));
+        use crate::sim::{Plant, SimOutput};
+        let (opts, u, phys, modal) = dp54_twins(3);
         let mut a = AdaptivePlant::new(modal, Dp54::new(), &opts);
         let mut b = AdaptivePlant::new(phys, Dp54::new(), &opts);
         assert!(a.sample_scale && !b.sample_scale);
