@@ -51,6 +51,24 @@ pub enum Dimension {
     DbPerOctave,
     /// a pure number
     Ratio,
+    /// m/s
+    Velocity,
+    /// Ω (V/A)
+    Resistance,
+    /// H (V·s/A)
+    Inductance,
+    /// V
+    Voltage,
+    /// A
+    Current,
+    /// VA (W for real power)
+    Power,
+    /// N/A (= V·s/m, the motor constant Bl)
+    ForceConstant,
+    /// V/V (an amplifier's voltage gain)
+    VoltageGain,
+    /// A/V (a current-mode amplifier's transconductance)
+    Transconductance,
 }
 
 impl Dimension {
@@ -70,6 +88,15 @@ impl Dimension {
             Dimension::Decibel => "dB",
             Dimension::DbPerOctave => "dB/oct",
             Dimension::Ratio => "(none)",
+            Dimension::Velocity => "m/s",
+            Dimension::Resistance => "ohm",
+            Dimension::Inductance => "H",
+            Dimension::Voltage => "V",
+            Dimension::Current => "A",
+            Dimension::Power => "VA",
+            Dimension::ForceConstant => "N/A",
+            Dimension::VoltageGain => "V/V",
+            Dimension::Transconductance => "A/V",
         }
     }
     fn name(self) -> &'static str {
@@ -87,6 +114,15 @@ impl Dimension {
             Dimension::Decibel => "level",
             Dimension::DbPerOctave => "slope",
             Dimension::Ratio => "ratio",
+            Dimension::Velocity => "velocity",
+            Dimension::Resistance => "resistance",
+            Dimension::Inductance => "inductance",
+            Dimension::Voltage => "voltage",
+            Dimension::Current => "current",
+            Dimension::Power => "power",
+            Dimension::ForceConstant => "force constant",
+            Dimension::VoltageGain => "voltage gain",
+            Dimension::Transconductance => "transconductance",
         }
     }
 }
@@ -140,6 +176,33 @@ const UNITS: &[(&str, Dimension, f64)] = &[
     ("db", Dimension::Decibel, 1.0),
     ("db/oct", Dimension::DbPerOctave, 1.0),
     ("db/octave", Dimension::DbPerOctave, 1.0),
+    ("m/s", Dimension::Velocity, 1.0),
+    ("mm/s", Dimension::Velocity, 1e-3),
+    ("in/s", Dimension::Velocity, INCH),
+    ("ips", Dimension::Velocity, INCH),
+    ("ohm", Dimension::Resistance, 1.0),
+    ("ohms", Dimension::Resistance, 1.0),
+    ("ω", Dimension::Resistance, 1.0),
+    ("mohm", Dimension::Resistance, 1e-3),
+    ("h", Dimension::Inductance, 1.0),
+    ("mh", Dimension::Inductance, 1e-3),
+    ("uh", Dimension::Inductance, 1e-6),
+    ("µh", Dimension::Inductance, 1e-6),
+    ("v", Dimension::Voltage, 1.0),
+    ("mv", Dimension::Voltage, 1e-3),
+    ("kv", Dimension::Voltage, 1e3),
+    ("a", Dimension::Current, 1.0),
+    ("ma", Dimension::Current, 1e-3),
+    ("ka", Dimension::Current, 1e3),
+    ("va", Dimension::Power, 1.0),
+    ("kva", Dimension::Power, 1e3),
+    ("w", Dimension::Power, 1.0),
+    ("kw", Dimension::Power, 1e3),
+    ("n/a", Dimension::ForceConstant, 1.0),
+    ("lbf/a", Dimension::ForceConstant, LBF),
+    ("v*s/m", Dimension::ForceConstant, 1.0),
+    ("v/v", Dimension::VoltageGain, 1.0),
+    ("a/v", Dimension::Transconductance, 1.0),
 ];
 
 /// Why a quantity string could not be read.
@@ -303,6 +366,19 @@ mod tests {
             ("1.6247e9", Dimension::Stiffness, 1.6247e9),
             ("4.3865e10 N/m", Dimension::Stiffness, 4.3865e10),
             ("56lb", Dimension::Mass, 56.0 * LB),
+            ("0.22 ohm", Dimension::Resistance, 0.22),
+            ("0.22 Ω", Dimension::Resistance, 0.22),
+            ("22 uH", Dimension::Inductance, 22e-6),
+            ("0.022 mH", Dimension::Inductance, 22e-6),
+            ("120 V", Dimension::Voltage, 120.0),
+            ("267 A", Dimension::Current, 267.0),
+            ("32 kVA", Dimension::Power, 32e3),
+            ("133 N/A", Dimension::ForceConstant, 133.0),
+            ("30 lbf/A", Dimension::ForceConstant, 30.0 * LBF),
+            ("70 in/s", Dimension::Velocity, 70.0 * INCH),
+            ("1.8 m/s", Dimension::Velocity, 1.8),
+            ("17 V/V", Dimension::VoltageGain, 17.0),
+            ("25 A/V", Dimension::Transconductance, 25.0),
         ];
         for (text, dim, want) in cases {
             let got = parse_quantity(text, dim).unwrap_or_else(|e| panic!("{text}: {e}"));

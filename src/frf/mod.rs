@@ -34,12 +34,14 @@ pub mod modal_sum;
 pub mod naive;
 pub mod notch;
 pub mod solve;
+pub mod system;
 pub mod transfer;
 
 pub use faer::c64;
 
 pub use notch::{ChannelNotches, Notch, NotchParams, channel_notches, first_notches, notches};
 pub use solve::{FrfSolver, Method};
+pub use system::SystemFrf;
 pub use transfer::{Band, ChannelFrf, Frf, transfer_functions};
 
 /// Errors of the frequency-response analysis.

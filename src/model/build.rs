@@ -11,6 +11,7 @@ use serde_spanned::Spanned;
 
 use super::element::{Layer, rectangle_stiffness, triangle_stiffness, x_only};
 use super::file::{FileDoc, Quantity, SName, SQ};
+use super::shaker::{AmplifierInput, AmplifierMode, Body, DriveKind, Preset, ShakerInput};
 use super::{Channel, Connection, ConnectionKind, Model, Node, Shaker};
 use crate::units::{Dimension, UnitError, parse_quantity};
 
@@ -410,42 +411,7 @@ fn build(doc: FileDoc) -> Result<Model, ModelError> {
 
     let shaker = match &doc.shaker {
         None => Shaker::default(),
-        Some(s) => {
-            let d = Shaker::default();
-            let get = |v: &Option<SQ>, dim, what: &str, dflt: f64| -> Result<f64, ModelError> {
-                match v {
-                    Some(x) => positive(q(x, dim, what)?, x, what),
-                    None => Ok(dflt),
-                }
-            };
-            Shaker {
-                name: s.name.clone().unwrap_or(d.name),
-                random_force_rms: get(
-                    &s.random_force_rms,
-                    Dimension::Force,
-                    "shaker.random_force_rms",
-                    d.random_force_rms,
-                )?,
-                sine_force_peak: get(
-                    &s.sine_force_peak,
-                    Dimension::Force,
-                    "shaker.sine_force_peak",
-                    d.sine_force_peak,
-                )?,
-                stroke_pp: get(
-                    &s.stroke_pp,
-                    Dimension::Length,
-                    "shaker.stroke_pp",
-                    d.stroke_pp,
-                )?,
-                armature_mass: get(
-                    &s.armature_mass,
-                    Dimension::Mass,
-                    "shaker.armature_mass",
-                    d.armature_mass,
-                )?,
-            }
-        }
+        Some(s) => shaker_from_doc(s)?,
     };
 
     let mut model = Model {
@@ -715,4 +681,183 @@ fn plate(
         }
     }
     Ok(())
+}
+
+/// Stage 2 of `[shaker]`: every given value positive (L may be 0), the body's three values
+/// together, known names; the rest derived by [`Shaker::resolve`].
+fn shaker_from_doc(s: &super::file::ShakerDoc) -> Result<Shaker, ModelError> {
+    let get = |v: &Option<SQ>, dim, what: &str| -> Result<Option<f64>, ModelError> {
+        v.as_ref()
+            .map(|x| positive(q(x, dim, what)?, x, what))
+            .transpose()
+    };
+    let name_of = |v: &SName, what: &str, allowed: &[&str]| -> Result<usize, ModelError> {
+        allowed
+            .iter()
+            .position(|a| a.eq_ignore_ascii_case(v.get_ref()))
+            .ok_or_else(|| ModelError::Invalid {
+                message: format!("unknown {what} `{}`", v.get_ref()),
+                span: sp(v.span()),
+                label: format!("expected {}", allowed.join(" or ")),
+            })
+    };
+    let coil_inductance = match &s.coil_inductance {
+        None => None,
+        Some(x) => {
+            let l = q(x, Dimension::Inductance, "shaker.coil_inductance")?;
+            if l < 0.0 {
+                return Err(ModelError::OutOfRange {
+                    what: "shaker.coil_inductance".into(),
+                    rule: "zero or positive".into(),
+                    value: l,
+                    span: sp(x.span()),
+                });
+            }
+            Some(l)
+        }
+    };
+    let body = match (&s.body_mass, &s.isolation_stiffness, &s.isolation_damping) {
+        (None, None, None) => None,
+        (Some(m), Some(k), Some(c)) => Some(Body {
+            mass: positive(
+                q(m, Dimension::Mass, "shaker.body_mass")?,
+                m,
+                "shaker.body_mass",
+            )?,
+            isolation_stiffness: positive(
+                q(k, Dimension::Stiffness, "shaker.isolation_stiffness")?,
+                k,
+                "shaker.isolation_stiffness",
+            )?,
+            isolation_damping: positive(
+                q(c, Dimension::Damping, "shaker.isolation_damping")?,
+                c,
+                "shaker.isolation_damping",
+            )?,
+        }),
+        (m, k, c) => {
+            let given = m
+                .as_ref()
+                .or(k.as_ref())
+                .or(c.as_ref())
+                .expect("one is given");
+            return Err(ModelError::Invalid {
+                message: "a shaker body needs all three of body_mass, isolation_stiffness and isolation_damping (without them the body is grounded)".into(),
+                span: sp(given.span()),
+                label: "the body's other values are missing".into(),
+            });
+        }
+    };
+    let drive = s
+        .drive
+        .as_ref()
+        .map(|d| name_of(d, "drive", &["voltage", "acceleration"]))
+        .transpose()?
+        .map(|i| [DriveKind::Voltage, DriveKind::Acceleration][i]);
+    let mut amplifier = AmplifierInput::default();
+    if let Some(a) = &s.amplifier {
+        let preset = |name: &str, span: std::ops::Range<usize>| {
+            Preset::by_name(name).ok_or_else(|| ModelError::Invalid {
+                message: format!("unknown amplifier `{name}`"),
+                span: sp(span),
+                label: "expected TA130 or TA360, or a [shaker.amplifier] table".into(),
+            })
+        };
+        match a.get_ref() {
+            super::file::AmplifierSpec::Preset(p) => {
+                amplifier.preset = Some(preset(p, a.span())?);
+            }
+            super::file::AmplifierSpec::Table(t) => {
+                if let Some(p) = &t.preset {
+                    amplifier.preset = Some(preset(p.get_ref(), p.span())?);
+                }
+                amplifier.name = t.name.clone();
+                amplifier.mode = t
+                    .mode
+                    .as_ref()
+                    .map(|m| name_of(m, "amplifier mode", &["voltage", "current"]))
+                    .transpose()?
+                    .map(|i| [AmplifierMode::Voltage, AmplifierMode::Current][i]);
+                let gain_dim = match amplifier.mode {
+                    Some(AmplifierMode::Current) => Dimension::Transconductance,
+                    _ => Dimension::VoltageGain,
+                };
+                amplifier.gain = match &t.gain {
+                    // A bare number is taken in the mode's unit (V/V or A/V).
+                    Some(g) => Some(positive(
+                        q(g, gain_dim, "shaker.amplifier.gain")?,
+                        g,
+                        "shaker.amplifier.gain",
+                    )?),
+                    None => None,
+                };
+                amplifier.voltage_rms = get(
+                    &t.voltage_rms,
+                    Dimension::Voltage,
+                    "shaker.amplifier.voltage_rms",
+                )?;
+                amplifier.voltage_peak = get(
+                    &t.voltage_peak,
+                    Dimension::Voltage,
+                    "shaker.amplifier.voltage_peak",
+                )?;
+                amplifier.current_rms = get(
+                    &t.current_rms,
+                    Dimension::Current,
+                    "shaker.amplifier.current_rms",
+                )?;
+                amplifier.current_peak = get(
+                    &t.current_peak,
+                    Dimension::Current,
+                    "shaker.amplifier.current_peak",
+                )?;
+                amplifier.power = get(&t.power, Dimension::Power, "shaker.amplifier.power")?;
+            }
+        }
+    }
+    let inp = ShakerInput {
+        name: s.name.clone(),
+        random_force_rms: get(
+            &s.random_force_rms,
+            Dimension::Force,
+            "shaker.random_force_rms",
+        )?,
+        sine_force_peak: get(
+            &s.sine_force_peak,
+            Dimension::Force,
+            "shaker.sine_force_peak",
+        )?,
+        stroke_pp: get(&s.stroke_pp, Dimension::Length, "shaker.stroke_pp")?,
+        armature_mass: get(&s.armature_mass, Dimension::Mass, "shaker.armature_mass")?,
+        velocity_peak: get(
+            &s.velocity_peak,
+            Dimension::Velocity,
+            "shaker.velocity_peak",
+        )?,
+        force_constant: get(
+            &s.force_constant,
+            Dimension::ForceConstant,
+            "shaker.force_constant",
+        )?,
+        coil_resistance: get(
+            &s.coil_resistance,
+            Dimension::Resistance,
+            "shaker.coil_resistance",
+        )?,
+        coil_inductance,
+        suspension_stiffness: get(
+            &s.suspension_stiffness,
+            Dimension::Stiffness,
+            "shaker.suspension_stiffness",
+        )?,
+        suspension_damping: get(
+            &s.suspension_damping,
+            Dimension::Damping,
+            "shaker.suspension_damping",
+        )?,
+        body,
+        drive,
+        amplifier,
+    };
+    Ok(Shaker::resolve(&inp))
 }

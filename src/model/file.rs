@@ -141,8 +141,15 @@ pub struct LimitsDoc {
     pub drive_rms: Option<SQ>,
     /// Drive peak limit.
     pub drive_peak: Option<SQ>,
-    /// Amplifier: `TA130` (8,000 lbf rms / 11,000 lbf peak) or `TA360` (15,500 / 16,000).
+    /// Amplifier: `TA130` (8,000 lbf rms / 11,000 lbf peak) or `TA360` (15,500 / 16,000),
+    /// replacing the shaker's amplifier for this test.
     pub amplifier: Option<SName>,
+    /// Largest controller output, V peak (compared with k·σ of the drive).
+    pub controller_output_peak: Option<SQ>,
+    /// k of the k·σ compared with the peak ratings (3).
+    pub crest_factor: Option<SQ>,
+    /// Clip the drive at k·σ (Table 4.4's "Drive Clipping? N": off).
+    pub drive_clipping: Option<bool>,
 }
 
 /// `[[node]]`
@@ -263,18 +270,77 @@ pub struct DefaultsDoc {
     pub test_mass_c: Option<SQ>,
 }
 
-/// `[shaker]`
+/// `[shaker]`: ratings (Table 4.1) and the electromechanical constants of the drive path.
+/// Every value is optional; what is missing is derived (see `model::shaker`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShakerDoc {
     /// Name of the shaker.
     pub name: Option<String>,
+    /// What the controller drives: `voltage` (the physical drive path, default) or
+    /// `acceleration` (the thesis's prescribed armature acceleration).
+    pub drive: Option<SName>,
     /// Random force rating, rms.
     pub random_force_rms: Option<SQ>,
     /// Sine force rating, peak.
     pub sine_force_peak: Option<SQ>,
     /// Stroke, peak to peak.
     pub stroke_pp: Option<SQ>,
-    /// Armature mass (for information).
+    /// Armature mass.
     pub armature_mass: Option<SQ>,
+    /// Force constant Bl (N/A).
+    pub force_constant: Option<SQ>,
+    /// Coil resistance (ohm).
+    pub coil_resistance: Option<SQ>,
+    /// Coil inductance (H, mH, uH).
+    pub coil_inductance: Option<SQ>,
+    /// Suspension stiffness, total over the driven nodes.
+    pub suspension_stiffness: Option<SQ>,
+    /// Suspension damping, total.
+    pub suspension_damping: Option<SQ>,
+    /// Velocity rating, peak.
+    pub velocity_peak: Option<SQ>,
+    /// Mass of the shaker body (with `isolation_stiffness` and `isolation_damping`; without all
+    /// three the body is grounded).
+    pub body_mass: Option<SQ>,
+    /// Isolation spring of the body to ground.
+    pub isolation_stiffness: Option<SQ>,
+    /// Isolation damper of the body to ground.
+    pub isolation_damping: Option<SQ>,
+    /// The power amplifier: a preset name (`"TA130"`, `"TA360"`) or a table.
+    pub amplifier: Option<Spanned<AmplifierSpec>>,
+}
+
+/// `amplifier = "TA130"` or `[shaker.amplifier]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum AmplifierSpec {
+    /// A preset by name.
+    Preset(String),
+    /// A table.
+    Table(AmplifierDoc),
+}
+
+/// `[shaker.amplifier]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmplifierDoc {
+    /// A preset whose values the others override (`TA130`, `TA360`).
+    pub preset: Option<SName>,
+    /// Name.
+    pub name: Option<String>,
+    /// `voltage` (u = gain × drive) or `current` (i = gain × drive).
+    pub mode: Option<SName>,
+    /// Gain, V/V (voltage mode) or A/V (current mode).
+    pub gain: Option<SQ>,
+    /// Rated output voltage, rms.
+    pub voltage_rms: Option<SQ>,
+    /// Output voltage, peak.
+    pub voltage_peak: Option<SQ>,
+    /// Rated output current, rms.
+    pub current_rms: Option<SQ>,
+    /// Output current, peak.
+    pub current_peak: Option<SQ>,
+    /// Rated apparent power (VA, kVA).
+    pub power: Option<SQ>,
 }

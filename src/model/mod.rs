@@ -13,10 +13,12 @@
 pub mod build;
 pub mod element;
 pub mod file;
+pub mod shaker;
+pub mod system;
 
 pub use build::{ModelError, load_str};
-
-use crate::units::{INCH, LBF};
+pub use shaker::{DriveKind, Shaker};
+pub use system::LinearSystem;
 
 /// The embedded default: the Los Alamos T-1000 shaker + Kimball 48"×48" magnesium slip table,
 /// Tables 5.2, 5.10 and 5.11 of the thesis.
@@ -69,33 +71,6 @@ pub struct Channel {
     pub node: usize,
 }
 
-/// Shaker ratings (Table 4.1). SI.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Shaker {
-    /// Name.
-    pub name: String,
-    /// Random force rating, N rms. Default 8,000 lbf (TA130 amplifier).
-    pub random_force_rms: f64,
-    /// Sine force rating, N peak. Default 11,000 lbf.
-    pub sine_force_peak: f64,
-    /// Stroke, m peak to peak. Default 1.75 in.
-    pub stroke_pp: f64,
-    /// Armature mass, kg. Default 95 lb.
-    pub armature_mass: f64,
-}
-
-impl Default for Shaker {
-    fn default() -> Self {
-        Shaker {
-            name: "Unholtz-Dickie T-1000".into(),
-            random_force_rms: 8000.0 * LBF,
-            sine_force_peak: 11000.0 * LBF,
-            stroke_pp: 1.75 * INCH,
-            armature_mass: 95.0 * crate::units::LB,
-        }
-    }
-}
-
 /// A test mass as placed: its node and the two nodes it hangs between.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TestMass {
@@ -124,7 +99,7 @@ pub struct Model {
     pub test_masses: Vec<TestMass>,
     /// Default spring and damper for a test mass (k_85, c_85 in the default).
     pub test_mass_default: (f64, f64),
-    /// Shaker ratings.
+    /// The shaker: ratings and its electromechanical constants ([`shaker`]).
     pub shaker: Shaker,
 }
 
@@ -157,6 +132,17 @@ impl Model {
     /// Diagonal of the mass matrix, kg.
     pub fn masses(&self) -> Vec<f64> {
         self.nodes.iter().map(|n| n.mass).collect()
+    }
+
+    /// The pin-joint springs as (node a, node b, k), N/m.
+    pub fn pin_joint_springs(&self) -> Vec<(usize, usize, f64)> {
+        self.pin_joint
+            .iter()
+            .map(|&ci| {
+                let c = &self.connections[ci];
+                (c.a, c.b, c.k)
+            })
+            .collect()
     }
 
     /// Total mass, kg.

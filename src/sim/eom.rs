@@ -19,6 +19,7 @@
 
 use super::joint::JointSpring;
 use super::{SimError, SimOptions};
+use crate::model::system::{ForceDef, LinearSystem, Observable};
 use crate::model::{Dense, Model};
 
 /// Where an output node lives.
@@ -77,8 +78,21 @@ pub struct Eom {
     a_cols_linear: Vec<f64>,
     /// The joint's constant force per mass for the frozen regions, m/s² (`np` rows).
     bias: Vec<f64>,
-    /// −1 on the `n` real rows, 0 on the padding (`np` rows): the drive's term in ÿ.
-    neg_ones: Vec<f64>,
+    /// g on the `n` real rows, 0 on the padding (`np` rows): the drive's term in ÿ (−1 for the
+    /// prescribed acceleration).
+    g: Vec<f64>,
+    /// g on the free DOFs (unpadded).
+    pub g_real: Vec<f64>,
+    /// f/m per free DOF: the input's direct term in the absolute acceleration.
+    pub fm: Vec<f64>,
+    /// Whether any f is nonzero.
+    pub force_input: bool,
+    /// β: the driven DOFs' acceleration per unit input.
+    pub beta: f64,
+    /// The force output when it is not Σ m ẍ (the physical drive path's coil force).
+    pub force_obs: Option<ObsRow>,
+    /// Further outputs ([`SimOutput::extra`](super::SimOutput)).
+    pub observables: Vec<ObsRow>,
     /// Padded row count of `a_cols` (a multiple of [`SIMD_PAD`], ≤ [`DENSE_MAX`]; 0 = use the
     /// CSR rows).
     np: usize,
@@ -101,25 +115,39 @@ pub struct Eom {
 }
 
 impl Eom {
-    /// Assemble from a model (options already validated).
+    /// Assemble from a model for the drive of `opts` (options already validated).
     pub fn new(model: &Model, opts: &SimOptions, gap: Option<f64>) -> Result<Eom, SimError> {
-        let free = model.free_nodes();
+        Eom::from_system(
+            &model.system(opts.drive),
+            &model.pin_joint_springs(),
+            opts,
+            gap,
+        )
+    }
+
+    /// Assemble from a linear system and its pin-joint springs ((DOF a, DOF b, k) each).
+    pub fn from_system(
+        sys: &LinearSystem,
+        joint: &[(usize, usize, f64)],
+        opts: &SimOptions,
+        gap: Option<f64>,
+    ) -> Result<Eom, SimError> {
+        let free = sys.free();
         let n = free.len();
-        let mut dof_of = vec![None; model.n()];
+        let mut dof_of = vec![None; sys.n()];
         for (d, &i) in free.iter().enumerate() {
             dof_of[i] = Some(d);
         }
-        let masses = model.masses();
+        let masses = &sys.masses;
         let m: Vec<f64> = free.iter().map(|&i| masses[i]).collect();
         if let Some(d) = m.iter().position(|&v| !(v.is_finite() && v > 0.0)) {
             return Err(SimError::BadModel(format!(
-                "node {} has mass {} kg; every free node needs a positive mass",
-                model.nodes[free[d]].name, m[d]
+                "{} has mass {} kg; every free degree of freedom needs a positive mass",
+                sys.names[free[d]], m[d]
             )));
         }
-        let m_driven = model.driven.iter().map(|&i| masses[i]).sum();
-        let k = model.stiffness();
-        let c = model.damping();
+        let m_driven = sys.driven.iter().map(|&i| masses[i]).sum();
+        let (k, c) = (&sys.k, &sys.c);
         let k_ff: Dense = free
             .iter()
             .map(|&i| free.iter().map(|&j| k[i][j]).collect())
@@ -128,6 +156,15 @@ impl Eom {
             .iter()
             .map(|&i| free.iter().map(|&j| c[i][j]).collect())
             .collect();
+        let beta = sys.base_gain;
+        // ÿ = −M⁻¹(K y + C ẏ) + g u: g = −β + f/m (−1 for the prescribed acceleration).
+        let fm: Vec<f64> = free
+            .iter()
+            .zip(&m)
+            .map(|(&i, &mi)| sys.force_in[i] / mi)
+            .collect();
+        let force_input = fm.iter().any(|&v| v != 0.0);
+        let g_real: Vec<f64> = fm.iter().map(|&f| -beta + f).collect();
         let k_colsum = (0..n).map(|j| (0..n).map(|i| k_ff[i][j]).sum()).collect();
         let c_colsum = (0..n).map(|j| (0..n).map(|i| c_ff[i][j]).sum()).collect();
         let mut row_start = vec![0];
@@ -156,19 +193,58 @@ impl Eom {
             }
         }
         let len = if np > 0 { n + np } else { 2 * n }.div_ceil(SIMD_PAD) * SIMD_PAD;
-        let neg_ones = (0..np).map(|i| if i < n { -1.0 } else { 0.0 }).collect();
-        let springs = model
-            .pin_joint
+        let g = (0..np)
+            .map(|i| if i < n { g_real[i] } else { 0.0 })
+            .collect();
+        let springs = joint
             .iter()
-            .map(|&ci| {
-                let cn = &model.connections[ci];
-                JointSpring {
-                    a: dof_of[cn.a],
-                    b: dof_of[cn.b],
-                    k: cn.k,
-                }
+            .map(|&(a, b, k)| JointSpring {
+                a: dof_of[a],
+                b: dof_of[b],
+                k,
             })
             .collect();
+        let lin = |o: &Observable| -> Result<ObsRow, SimError> {
+            let mut r = ObsRow {
+                input: o.input,
+                ..ObsRow::default()
+            };
+            for &(i, w) in &o.accel {
+                match dof_of[i] {
+                    Some(d) => {
+                        r.accel.push((d, w));
+                        r.direct += w * fm[d];
+                    }
+                    None => r.input += w * beta,
+                }
+            }
+            for (src, dst) in [(&o.vel, &mut r.vel), (&o.disp, &mut r.disp)] {
+                for &(i, w) in src {
+                    match dof_of[i] {
+                        Some(d) => dst.push((d, w)),
+                        None if beta == 0.0 => {}
+                        None => {
+                            return Err(SimError::BadModel(format!(
+                                "the output `{}` reads the velocity or displacement of a driven degree of freedom that moves",
+                                o.name
+                            )));
+                        }
+                    }
+                }
+            }
+            if beta != 0.0 && !(r.vel.is_empty() && r.disp.is_empty()) {
+                return Err(SimError::BadModel(format!(
+                    "the output `{}` reads relative motion under a prescribed base drive",
+                    o.name
+                )));
+            }
+            Ok(r)
+        };
+        let force_obs = match &sys.force {
+            ForceDef::Net => None,
+            ForceDef::Observable(o) => Some(lin(o)?),
+        };
+        let observables = sys.observables.iter().map(lin).collect::<Result<_, _>>()?;
         let outputs = opts
             .outputs
             .iter()
@@ -193,7 +269,13 @@ impl Eom {
             },
             a_cols: Aligned::from_slice(&a_cols),
             bias: vec![0.0; np],
-            neg_ones,
+            g,
+            g_real,
+            fm,
+            force_input,
+            beta,
+            force_obs,
+            observables,
             np,
             len,
             modal: None,
@@ -360,7 +442,7 @@ impl Eom {
         let (dy, dv) = dz[..2 * n].split_at_mut(n);
         dy.copy_from_slice(v);
         for (i, d) in dv.iter_mut().enumerate() {
-            *d = self.row(i, y, v) - u;
+            *d = self.row(i, y, v) + self.g[i] * u;
         }
         if let Some(g) = self.gap {
             for (s, &r) in self.springs.iter().zip(regions) {
@@ -403,7 +485,7 @@ impl Eom {
             dense_matvec(simd, &self.a_cols, np, &z[..2 * n], dv);
         }
         let (bias, _) = S::as_simd_f64s(&self.bias);
-        let (neg, _) = S::as_simd_f64s(&self.neg_ones);
+        let (neg, _) = S::as_simd_f64s(&self.g);
         let us = simd.splat_f64s(u);
         for ((d, &b), &m) in dv.iter_mut().zip(bias).zip(neg) {
             *d = simd.mul_add_e_f64s(m, us, simd.add_f64s(*d, b));
@@ -428,10 +510,19 @@ impl Eom {
             }
             f / self.m[dof]
         };
+        let accel = |i: usize| -> f64 {
+            let a = self.row(i, y, v) + corr(i);
+            if self.force_input {
+                a + self.fm[i] * u
+            } else {
+                a
+            }
+        };
+        let beta = self.beta;
         for (o, node) in self.outputs.iter().enumerate() {
             let (a, vel, x) = match *node {
-                OutNode::Free(i) => (self.row(i, y, v) + corr(i), v[i] + vd, y[i] + xd),
-                OutNode::Driven => (u, vd, xd),
+                OutNode::Free(i) => (accel(i), v[i] + beta * vd, y[i] + beta * xd),
+                OutNode::Driven => (beta * u, beta * vd, beta * xd),
             };
             out.accel[o].push(a);
             if self.want_velocity {
@@ -440,6 +531,13 @@ impl Eom {
             if self.want_displacement {
                 out.displacement[o].push(x);
             }
+        }
+        for (row, dest) in self.observables.iter().zip(out.extra.iter_mut()) {
+            dest.push(row.eval(u, y, v, &accel));
+        }
+        if let Some(row) = &self.force_obs {
+            out.force.push(row.eval(u, y, v, &accel));
+            return;
         }
         // F = −1ᵀ(K_ff y + C_ff ẏ + Δ) + M_d a.
         let mut f = self.m_driven * u;
@@ -459,6 +557,43 @@ impl Eom {
             }
         }
         out.force.push(f);
+    }
+}
+
+/// An observable on the free DOFs (see [`crate::model::system::Observable`]): weights on the
+/// absolute accelerations, the relative velocities and displacements (absolute too when the
+/// driven DOFs do not move, the only case with velocity or displacement weights), and the input
+/// (with the driven DOFs' accelerations and the free DOFs' direct terms f/m folded in).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObsRow {
+    /// (free DOF, weight) on absolute accelerations.
+    pub accel: Vec<(usize, f64)>,
+    /// (free DOF, weight) on velocities.
+    pub vel: Vec<(usize, f64)>,
+    /// (free DOF, weight) on displacements.
+    pub disp: Vec<(usize, f64)>,
+    /// Weight on the input (with the driven DOFs' accelerations folded in).
+    pub input: f64,
+    /// Σ w·f/m over `accel`: the accelerations' direct input terms (for a plant whose
+    /// acceleration coefficients leave them out).
+    pub direct: f64,
+}
+
+impl ObsRow {
+    /// Its value for input `u`, state (y, v), and `accel(i)` the absolute acceleration of free
+    /// DOF i (with its direct input term).
+    fn eval(&self, u: f64, y: &[f64], v: &[f64], accel: &dyn Fn(usize) -> f64) -> f64 {
+        let mut s = self.input * u;
+        for &(i, w) in &self.accel {
+            s += w * accel(i);
+        }
+        for &(i, w) in &self.vel {
+            s += w * v[i];
+        }
+        for &(i, w) in &self.disp {
+            s += w * y[i];
+        }
+        s
     }
 }
 

@@ -14,7 +14,7 @@ use faer::linalg::solvers::DenseSolveCore;
 use faer::{Mat, c64};
 
 use super::drive::Base;
-use super::eom::{Eom, OutNode};
+use super::eom::{Eom, ObsRow, OutNode};
 use super::{Plant, SimError, SimOutput, StepStats};
 use crate::model::Dense;
 
@@ -83,6 +83,8 @@ pub struct ExactPlant {
     /// with sizes fixed at compile time (its slow twin; tests only).
     pub generic_rows: bool,
     n_out: usize,
+    /// Observables after the force row.
+    n_extra: usize,
     want_v: bool,
     want_x: bool,
     base: Base,
@@ -117,6 +119,8 @@ pub fn phi12(x: c64) -> (c64, c64) {
 pub(crate) struct ModalForm {
     /// √m of each free DOF, √kg.
     pub r: Vec<f64>,
+    /// √m · g per free DOF: the scaled input B̃'s velocity rows.
+    rg: Vec<f64>,
     /// The displacement scale s = √max K̃_ii, 1/s.
     pub s: f64,
     /// Eigenvectors V (columns) of Ã.
@@ -132,15 +136,17 @@ pub(crate) struct ModalForm {
 impl ModalForm {
     /// Diagonalize `eom`'s fixed-base system, checking the decomposition.
     pub(crate) fn new(eom: &Eom) -> Result<ModalForm, SimError> {
-        ModalForm::from_matrices(&eom.m, &eom.k_ff, &eom.c_ff)
+        ModalForm::from_matrices(&eom.m, &eom.k_ff, &eom.c_ff, &eom.g_real)
     }
 
     /// Diagonalize the fixed-base system of free-node masses `mass` (kg), stiffness `k_ff`
-    /// (N/m) and damping `c_ff` (kg/s), checking the decomposition.
+    /// (N/m) and damping `c_ff` (kg/s), checking the decomposition; `g` is the input's term in
+    /// ÿ per free DOF (−1 for the prescribed acceleration).
     pub(crate) fn from_matrices(
         mass: &[f64],
         k_ff: &Dense,
         c_ff: &Dense,
+        g: &[f64],
     ) -> Result<ModalForm, SimError> {
         let n = mass.len();
         let nn = 2 * n;
@@ -169,13 +175,25 @@ impl ModalForm {
             .eigen()
             .map_err(|e| SimError::Decomposition(format!("{e:?}")))?;
         let v = evd.U().to_owned();
-        let lam: Vec<c64> = (0..nn).map(|j| evd.S().column_vector()[j]).collect();
-        let vinv = v.partial_piv_lu().inverse();
-        // Check the decomposition: A V = V Λ and V⁻¹ V = I.
-        let amax = (0..nn)
+        let amax0 = (0..nn)
             .flat_map(|i| (0..nn).map(move |j| (i, j)))
             .map(|(i, j)| a[(i, j)].abs())
             .fold(0.0, f64::max);
+        // An eigenvalue at rounding level of |A| is a zero one (the coil charge's, which has no
+        // stiffness): taken as exactly 0 so that it is neither growing nor half of a pair.
+        let lam: Vec<c64> = (0..nn)
+            .map(|j| evd.S().column_vector()[j])
+            .map(|l| {
+                if l.norm() <= 1e-12 * amax0 {
+                    c64::new(0.0, 0.0)
+                } else {
+                    l
+                }
+            })
+            .collect();
+        let vinv = v.partial_piv_lu().inverse();
+        // Check the decomposition: A V = V Λ and V⁻¹ V = I.
+        let amax = amax0;
         let mut res = 0.0f64;
         let mut inv_res = 0.0f64;
         for i in 0..nn {
@@ -223,6 +241,7 @@ impl ModalForm {
             )));
         }
         Ok(ModalForm {
+            rg: r.iter().zip(g).map(|(r, g)| r * g).collect(),
             r,
             s,
             v,
@@ -232,12 +251,12 @@ impl ModalForm {
         })
     }
 
-    /// b_j = (V⁻¹ B̃)_j, B̃ = [0; −M^½ 1]: mode j's input per unit base acceleration.
+    /// b_j = (V⁻¹ B̃)_j, B̃ = [0; M^½ g] (g = −1: [0; −M^½ 1]): mode j's input per unit input.
     pub(crate) fn input(&self, j: usize) -> c64 {
         let n = self.r.len();
         let mut b = c64::new(0.0, 0.0);
         for i in 0..n {
-            b -= self.vinv[(j, n + i)] * self.r[i];
+            b += self.vinv[(j, n + i)] * self.rg[i];
         }
         b
     }
@@ -292,38 +311,70 @@ impl ExactPlant {
             adds.push(add);
         };
         let zero = |_: usize| c64::new(0.0, 0.0);
+        // Σ_j c_j q_j over the modes gives ẍ_i − f_i/m_i·u for the acceleration coefficients
+        // below (the input's direct term B̃ is left out of V Λ q): `direct` puts it back.
+        let accel = |i: usize| move |j: usize| v[(n + i, j)] * lam[j] / r[i];
+        let vel = |i: usize| move |j: usize| v[(n + i, j)] / r[i];
+        let disp = |i: usize| move |j: usize| v[(i, j)] / (s * r[i]);
+        let direct = |i: usize| if eom.force_input { eom.fm[i] } else { 0.0 };
+        // The driven DOFs move with the base only under a prescribed acceleration (β ≠ 0).
+        let moving = eom.beta != 0.0;
+        let (base_v, base_x) = if moving {
+            (Add::BaseVelocity, Add::BaseDisplacement)
+        } else {
+            (Add::None, Add::None)
+        };
         for node in &eom.outputs {
             match *node {
-                OutNode::Free(i) => make(&|j| v[(n + i, j)] * lam[j] / r[i], 0.0, Add::None),
-                OutNode::Driven => make(&zero, 1.0, Add::None),
+                OutNode::Free(i) => make(&accel(i), direct(i), Add::None),
+                OutNode::Driven => make(&zero, eom.beta, Add::None),
             }
         }
         if eom.want_velocity {
             for node in &eom.outputs {
                 match *node {
-                    OutNode::Free(i) => make(&|j| v[(n + i, j)] / r[i], 0.0, Add::BaseVelocity),
-                    OutNode::Driven => make(&zero, 0.0, Add::BaseVelocity),
+                    OutNode::Free(i) => make(&vel(i), 0.0, base_v),
+                    OutNode::Driven => make(&zero, 0.0, base_v),
                 }
             }
         }
         if eom.want_displacement {
             for node in &eom.outputs {
                 match *node {
-                    OutNode::Free(i) => {
-                        make(&|j| v[(i, j)] / (s * r[i]), 0.0, Add::BaseDisplacement)
-                    }
-                    OutNode::Driven => make(&zero, 0.0, Add::BaseDisplacement),
+                    OutNode::Free(i) => make(&disp(i), 0.0, base_x),
+                    OutNode::Driven => make(&zero, 0.0, base_x),
                 }
             }
         }
-        let force = |j: usize| {
+        let obs = |row: &ObsRow, j: usize| {
             let mut acc = c64::new(0.0, 0.0);
-            for i in 0..n {
-                acc += v[(n + i, j)] * r[i];
+            for &(i, w) in &row.accel {
+                acc += accel(i)(j) * w;
             }
-            acc * lam[j]
+            for &(i, w) in &row.vel {
+                acc += vel(i)(j) * w;
+            }
+            for &(i, w) in &row.disp {
+                acc += disp(i)(j) * w;
+            }
+            acc
         };
-        make(&force, eom.m_driven, Add::None);
+        match &eom.force_obs {
+            None => {
+                let force = |j: usize| {
+                    let mut acc = c64::new(0.0, 0.0);
+                    for i in 0..n {
+                        acc += v[(n + i, j)] * r[i];
+                    }
+                    acc * lam[j]
+                };
+                make(&force, eom.m_driven, Add::None);
+            }
+            Some(row) => make(&|j| obs(row, j), row.input + row.direct, Add::None),
+        }
+        for row in &eom.observables {
+            make(&|j| obs(row, j), row.input + row.direct, Add::None);
+        }
         let rows_pad = adds.len().div_ceil(PAD) * PAD;
         // Columns: Re p of the first `me` modes, then Im p of the same; the inert padding
         // modes beyond `me` are left out (their p stays 0).
@@ -368,6 +419,7 @@ impl ExactPlant {
             add: adds,
             mp,
             n_out: eom.outputs.len(),
+            n_extra: eom.observables.len(),
             want_v: eom.want_velocity,
             want_x: eom.want_displacement,
             base: Base::new(eom.fs),
@@ -813,6 +865,10 @@ impl Plant for ExactPlant {
         }
         let r = grow(&mut out.force);
         dest.push(&mut out.force[r]);
+        for v in out.extra.iter_mut().take(self.n_extra) {
+            let r = grow(v);
+            dest.push(&mut v[r]);
+        }
         debug_assert_eq!(dest.len(), self.d.len());
         if dest.len() < MATVEC_MIN_ROWS || self.per_sample_rows {
             pulp::Arch::new().dispatch(Stream {

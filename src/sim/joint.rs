@@ -74,7 +74,12 @@ pub fn inside(region: i8, delta: f64, gap: f64) -> f64 {
 
 /// Peak |x_a − x_b| over the pin-joint springs and over time that the linear model predicts for
 /// `drive`, m (exact integrator).
-pub fn peak_linear_deflection(model: &Model, fs: f64, drive: &[f64]) -> Result<f64, SimError> {
+pub fn peak_linear_deflection(
+    model: &Model,
+    kind: crate::model::DriveKind,
+    fs: f64,
+    drive: &[f64],
+) -> Result<f64, SimError> {
     if model.pin_joint.is_empty() {
         return Err(SimError::BadModel(
             "the model defines no [pin_joint] to derive a gap from".into(),
@@ -94,6 +99,7 @@ pub fn peak_linear_deflection(model: &Model, fs: f64, drive: &[f64]) -> Result<f
         integrator: IntegratorKind::Exact,
         outputs: nodes.clone(),
         want_displacement: true,
+        drive: kind,
         ..SimOptions::default()
     };
     super::validate(model, &opts)?;

@@ -63,7 +63,7 @@ pub mod joint;
 pub mod piecewise;
 pub mod rk4;
 
-use crate::model::Model;
+use crate::model::{DriveKind, Model};
 
 /// Which integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
@@ -122,6 +122,10 @@ pub struct SimOptions {
     /// (a diagonal right-hand side; the error norm, the steps and the outputs are the physical
     /// coordinates' to rounding). False: physical coordinates, its slow twin. Default true.
     pub modal_coordinates: bool,
+    /// What the drive samples are: the thesis's prescribed armature acceleration (m/s², the
+    /// default here) or volts into the model's amplifier (the physical drive path,
+    /// [`crate::model::shaker`]; `simulate` and `run` default to the file's `[shaker] drive`).
+    pub drive: DriveKind,
 }
 
 impl Default for SimOptions {
@@ -136,6 +140,7 @@ impl Default for SimOptions {
             want_velocity: false,
             want_displacement: false,
             modal_coordinates: true,
+            drive: DriveKind::Acceleration,
         }
     }
 }
@@ -147,8 +152,12 @@ pub struct SimOutput {
     pub nodes: Vec<usize>,
     /// Absolute acceleration per output node, m/s².
     pub accel: Vec<Vec<f64>>,
-    /// Shaker force F = Σ m_i ẍ_i over all nodes, N.
+    /// Shaker force, N: F = Σ m_i ẍ_i over all nodes under the prescribed acceleration; the coil
+    /// force Bl·i on the physical drive path.
     pub force: Vec<f64>,
+    /// The drive path's further outputs ([`crate::model::system::LinearSystem::observables`]),
+    /// one series each, SI (empty under the prescribed acceleration).
+    pub extra: Vec<Vec<f64>>,
     /// Absolute velocity per output node, m/s (empty unless requested).
     pub velocity: Vec<Vec<f64>>,
     /// Absolute displacement per output node, m (empty unless requested).
@@ -163,6 +172,7 @@ impl SimOutput {
             nodes: opts.outputs.clone(),
             accel: vec![Vec::new(); n],
             force: Vec::new(),
+            extra: vec![Vec::new(); crate::model::system::observable_count(opts.drive)],
             velocity: vec![Vec::new(); if opts.want_velocity { n } else { 0 }],
             displacement: vec![Vec::new(); if opts.want_displacement { n } else { 0 }],
         }
@@ -176,6 +186,7 @@ impl SimOutput {
             .iter_mut()
             .chain(self.velocity.iter_mut())
             .chain(self.displacement.iter_mut())
+            .chain(self.extra.iter_mut())
         {
             v.clear();
         }
@@ -198,6 +209,7 @@ impl SimOutput {
             .iter_mut()
             .chain(self.velocity.iter_mut())
             .chain(self.displacement.iter_mut())
+            .chain(self.extra.iter_mut())
         {
             v.reserve(k);
         }
@@ -341,7 +353,7 @@ pub fn simulate(model: &Model, opts: &SimOptions, drive: &[f64]) -> Result<SimOu
     let mut o = opts.clone();
     if let JointKind::SlideBang { gap_m: None } = o.joint {
         o.joint = JointKind::SlideBang {
-            gap_m: Some(default_gap(model, opts.fs, drive)?),
+            gap_m: Some(default_gap_for(model, opts.drive, opts.fs, drive)?),
         };
     }
     let mut p = plant(model, &o)?;
@@ -355,7 +367,18 @@ pub fn simulate(model: &Model, opts: &SimOptions, drive: &[f64]) -> Result<SimOu
 /// joint (max over its springs and over time of |x_a − x_b|) that the *linear* model predicts for
 /// `drive` (sampled at `fs`), m. Errors if the model has no pin joint.
 pub fn default_gap(model: &Model, fs: f64, drive: &[f64]) -> Result<f64, SimError> {
-    Ok(0.5 * joint::peak_linear_deflection(model, fs, drive)?)
+    default_gap_for(model, DriveKind::Acceleration, fs, drive)
+}
+
+/// [`default_gap`] for a drive of `kind` (volts into the amplifier, or the prescribed
+/// acceleration).
+pub fn default_gap_for(
+    model: &Model,
+    kind: DriveKind,
+    fs: f64,
+    drive: &[f64],
+) -> Result<f64, SimError> {
+    Ok(0.5 * joint::peak_linear_deflection(model, kind, fs, drive)?)
 }
 
 /// Check options against the model.

@@ -423,7 +423,7 @@ impl PiecewisePlant {
                 }
             }
         }
-        let mf = ModalForm::from_matrices(&eom.m, &k, &eom.c_ff).map_err(|e| {
+        let mf = ModalForm::from_matrices(&eom.m, &k, &eom.c_ff, &eom.g_real).map_err(|e| {
             let slipping: Vec<String> = (0..eom.springs.len())
                 .filter(|si| set >> si & 1 == 1)
                 .map(|si| si.to_string())
