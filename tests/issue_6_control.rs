@@ -5,17 +5,34 @@ mod common;
 use common::{file_count, slipsim, temp_dir};
 use slipsim::control::{RunOptions, RunResult, Status, TestSpec, run_test};
 use slipsim::frf::FrfSolver;
-use slipsim::model::Model;
+use slipsim::model::{DriveKind, Model};
 use slipsim::units::db_power;
+
+/// These tests check the thesis's controller on the thesis's drive: the prescribed armature
+/// acceleration (`--shaker ideal`) with the armature-acceleration limit of the versions before
+/// the physical drive path (rated force / moving mass). `tests/shaker.rs` runs the physical one.
+fn ideal(opts: &RunOptions) -> RunOptions {
+    RunOptions {
+        drive: Some(DriveKind::Acceleration),
+        ..opts.clone()
+    }
+}
+
+/// Table 4.4 on the default with the acceleration limit set explicitly.
+fn thesis_spec(model: &Model) -> TestSpec {
+    let mut spec = TestSpec::table_4_4(model);
+    spec.limits = spec.limits.with_acceleration_proxy(model);
+    spec
+}
 
 fn run(control: &str, opts: &RunOptions, duration_s: Option<f64>) -> (TestSpec, RunResult) {
     let model = Model::los_alamos();
-    let mut spec = TestSpec::table_4_4(&model);
+    let mut spec = thesis_spec(&model);
     spec.control = vec![control.to_string()];
     if let Some(d) = duration_s {
         spec.duration_s = d;
     }
-    let res = run_test(&model, &spec, opts, |_| {}).expect("run");
+    let res = run_test(&model, &spec, &ideal(opts), |_| {}).expect("run");
     (spec, res)
 }
 
@@ -51,12 +68,12 @@ fn default_test_is_table_4_4() {
     // 1.417 is within 0.02 dB of it).
     assert!((s.reference_grms() / g - 2f64.sqrt()).abs() < 1e-12);
     assert!(db_power((s.reference_grms() / g / 1.417).powi(2)).abs() < 0.05);
-    // Drive limit: rated random force over total moving mass, 8000 lbf / 543.7 lb ≈ 14.7 g.
-    assert!(
-        (s.limits.drive_rms / g - 14.71).abs() < 0.02,
-        "{}",
-        s.limits.drive_rms / g
-    );
+    // No armature-acceleration limit by default; the earlier proxy was rated random force over
+    // total moving mass, 8000 lbf / 543.7 lb ≈ 14.7 g.
+    assert_eq!(s.limits.drive_rms, None);
+    let proxy = s.limits.with_acceleration_proxy(&Model::los_alamos());
+    let a = proxy.drive_rms.unwrap() / g;
+    assert!((a - 14.71).abs() < 0.02, "{a}");
 }
 
 /// Control at 8 reaches full level and completes with every line of C^E inside ±3 dB and the
@@ -123,11 +140,11 @@ fn open_loop_shows_resonances_closed_loop_removes_them() {
     // Uncontrolled at full level the 422 Hz resonance drives the shaker force to ≈ 3,700 lbf rms,
     // whose 3σ exceeds the TA130's 11,000 lbf sine peak: run it on the TA360 (16,000 lbf, Table 4.1).
     let model = Model::los_alamos();
-    let mut spec = TestSpec::table_4_4(&model);
+    let mut spec = thesis_spec(&model);
     spec.duration_s = 16.0;
     spec.limits.force_rms = 15500.0 * slipsim::units::LBF;
     spec.limits.force_peak = 16000.0 * slipsim::units::LBF;
-    let ro = run_test(&model, &spec, &open, |_| {}).unwrap();
+    let ro = run_test(&model, &spec, &ideal(&open), |_| {}).unwrap();
     assert_eq!(ro.status, Status::Complete, "{}", ro.reason);
     let err: Vec<f64> = ro
         .control_g2hz

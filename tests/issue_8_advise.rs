@@ -5,8 +5,8 @@ mod common;
 use common::{assert_close, slipsim, temp_dir};
 use slipsim::control::{Strategy, TestSpec};
 use slipsim::frf::transfer_functions;
-use slipsim::model::Model;
 use slipsim::model::file::TestDoc;
+use slipsim::model::{DriveKind, Model};
 use slipsim::study::advise::{
     AdviseParams, Candidate, ControlSet, advise, default_controls, default_locations, with_specimen,
 };
@@ -16,9 +16,13 @@ fn loc(a: &str, b: &str) -> [String; 2] {
     [a.to_string(), b.to_string()]
 }
 
-/// The thesis's own candidates: specimen between 2–5 or 5–8, control at 2, 5 or 8.
+/// The thesis's own candidates: specimen between 2–5 or 5–8, control at 2, 5 or 8, on the
+/// thesis's drive (the prescribed armature acceleration) with the armature-acceleration limit of
+/// the versions before the physical drive path; `tests/shaker.rs` checks the physical one.
 fn thesis_params(mass_lb: f64) -> AdviseParams {
     AdviseParams {
+        drive: DriveKind::Acceleration,
+        acceleration_limit: true,
         specimen_mass: mass_lb * LB,
         locations: vec![loc("2", "5"), loc("5", "8")],
         controls: ["2", "5", "8"]
@@ -76,7 +80,9 @@ fn drive_demand_orders_as_the_closed_loop_controller() {
     let model = Model::los_alamos();
     let adv = advise(&model, &TestDoc::default(), &thesis_params(56.0)).unwrap();
     let d = |ch: &str| find(&adv.candidates, "5-8", &[ch], Strategy::Single).drive_rms_g;
-    let lim = find(&adv.candidates, "5-8", &["8"], Strategy::Single).drive_limit_g;
+    let lim = find(&adv.candidates, "5-8", &["8"], Strategy::Single)
+        .drive_limit_g
+        .expect("the acceleration limit is set");
     assert!(
         d("8") < d("5") && d("5") < lim && lim < d("2"),
         "{} {} {lim} {}",

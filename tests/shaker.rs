@@ -53,12 +53,19 @@ const GOLDEN: &str = concat!(
     "/tests/data/run_ideal_0f9589d.json"
 );
 
+/// At 0f9589d this was Table 4.4 with the run's defaults; today the same test is the ideal
+/// shaker with the acceleration limit set explicitly.
 fn golden_run(control: &str, duration_s: f64) -> serde_json::Value {
     let model = Model::los_alamos();
     let mut spec = TestSpec::table_4_4(&model);
+    spec.limits = spec.limits.with_acceleration_proxy(&model);
     spec.control = vec![control.to_string()];
     spec.duration_s = duration_s;
-    let res = run_test(&model, &spec, &RunOptions::default(), |_| {}).unwrap();
+    let opts = RunOptions {
+        drive: Some(DriveKind::Acceleration),
+        ..RunOptions::default()
+    };
+    let res = run_test(&model, &spec, &opts, |_| {}).unwrap();
     let mut v = serde_json::to_value(&res).unwrap();
     v.as_object_mut().unwrap().remove("wall_s");
     v

@@ -5,12 +5,20 @@
 //! Conventions. Spectra are one-sided PSDs in (m/s²)²/Hz inside and g²/Hz in results; the control
 //! lines are k·Δf, k = 1..=lines, with Δf = bandwidth/lines (5 Hz for Table 4.4); the sample rate
 //! is 2.56 × bandwidth and a frame holds 2.56 × lines samples (5120 Hz, 1024). Levels are in dB of
-//! power re full level. The drive is the armature (driven-node) acceleration. Control errors are
-//! 10·log10(C^E/R) per line.
+//! power re full level. The drive is volts into the power amplifier (the physical drive path,
+//! [`crate::model::shaker`]) or, on the ideal shaker, the armature (driven-node) acceleration.
+//! Control errors are 10·log10(C^E/R) per line.
+//!
+//! The files follow Figure 4-1: [`rig`] (drive synthesis, structure + shaker + amplifier,
+//! sensors), [`analyzer`] (loop spectra and figures), [`equalize`] (the law, Eqs 4.1–4.3),
+//! [`supervisor`] (tolerances, limits, level schedule), and [`run`] (the loop).
 
+pub mod analyzer;
 pub mod equalize;
+pub mod rig;
 pub mod run;
 pub mod spec;
+pub mod supervisor;
 
-pub use run::{RunOptions, RunResult, Status, Synthesis, run_test};
+pub use run::{RunError, RunOptions, RunResult, Status, Synthesis, run_test};
 pub use spec::{Strategy, TestSpec};

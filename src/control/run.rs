@@ -1,25 +1,29 @@
-//! The closed-loop test: drive synthesis → drive filter → plant (time simulation) → Welch
-//! control spectrum → equalization → tolerance and limit checks → level schedule.
+//! The closed-loop test, the thesis's flow (Figure 4-1, §4.2.3): the [`Rig`] turns a loop of
+//! drive spectrum into a loop of time data, the [`Analyzer`] estimates the loop's control
+//! spectrum and figures, the law ([`Equalizer`], Eqs 4.1–4.3) updates the drive, and the
+//! [`Supervisor`] checks tolerances and limits and keeps the level schedule.
 //!
 //! One loop sends `frames_per_loop` frames of the latest drive (N = 2.56 × lines samples each, at
-//! fs = 2.56 × bandwidth) and measures the control spectrum C_i by Welch over that loop's frames
-//! (Hann, no overlap: one frame per average, as the analyzer does). The control error of a line is
-//! 10·log10(C^E/R) in dB; tolerance checks use C^E and start at the second loop of each level.
-//! The drive's armature-acceleration rms and peak, the shaker force (Σ m ẍ) and the stroke
-//! (6σ of the armature displacement, from the drive spectrum divided by ω⁴) are checked every loop
-//! against [`super::spec::Limits`].
+//! fs = 2.56 × bandwidth). The drive is volts into the amplifier on the physical drive path
+//! (V²/Hz spectra) or the thesis's prescribed armature acceleration ((m/s²)²/Hz; g²/Hz in the
+//! records). Fast initial equalization runs a low-level pre-test with the reference's shape
+//! scaled by the rig's nominal gain (the mean of |control per unit drive|² over the lines, from
+//! the model's frequency response: the controller's loop check; 1 on the ideal drive) and sets
+//! the first drive to R/|H|² per line.
 
 use std::time::Instant;
 
 use serde::Serialize;
 
+use super::analyzer::{Analyzer, LoopFigures};
 use super::equalize::Equalizer;
-use super::spec::{Strategy, TestSpec};
-use crate::dsp::reduce::{lane_max_abs, rms};
-use crate::dsp::{BandType, PsdSynth, SosBank, SosFilter, Welch, WelchParams, butter};
-use crate::model::Model;
-use crate::sim::{IntegratorKind, JointKind, Plant, SimOptions, SimOutput, plant};
-use crate::units::{G, INCH, LBF, db_power};
+use super::rig::Rig;
+use super::spec::TestSpec;
+use super::supervisor::{Decision, LimitReading, Supervisor, Tolerance, level};
+use crate::dsp::{PsdSynth, Welch, WelchParams};
+use crate::model::{DriveKind, Model};
+use crate::sim::{IntegratorKind, JointKind};
+use crate::units::{G, INCH, LBF};
 
 /// Frame-length factor of the full-level transfer-function measurement over the control loop's
 /// frame (see the end of [`run_test`]).
@@ -66,6 +70,9 @@ pub struct RunOptions {
     /// fs − f fold back onto f and bias H1 by up to ≈ 1.3 dB near 1170 Hz on channel 1 of the
     /// default; at 2 the bias is below 0.1 dB. Default 2.
     pub oversample: usize,
+    /// What the controller drives; `None` (the default): the model's `[shaker] drive` (volts
+    /// into the amplifier unless the file says otherwise).
+    pub drive: Option<DriveKind>,
 }
 
 impl Default for RunOptions {
@@ -80,6 +87,7 @@ impl Default for RunOptions {
             pretest_loops: 4,
             pretest_below_db: 6.0,
             oversample: 2,
+            drive: None,
         }
     }
 }
@@ -113,18 +121,48 @@ pub struct LoopRecord {
     pub lines_out_abort: usize,
     /// Grms of C^E, g.
     pub control_grms_g: f64,
-    /// Drive (armature acceleration) rms over the loop, g.
+    /// Armature acceleration rms over the loop, g (the drive itself on the ideal shaker).
     pub drive_rms_g: f64,
-    /// Drive peak |a| over the loop, g.
+    /// Armature acceleration sample peak |a| over the loop, g.
     pub drive_peak_g: f64,
-    /// Shaker force rms, lbf.
+    /// Shaker force rms, lbf (the coil force Bl·i on the physical drive path).
     pub force_rms_lbf: f64,
-    /// Shaker force 3σ, lbf.
+    /// Shaker force k·σ, lbf (k = the limits' crest factor, 3).
     pub force_peak_lbf: f64,
-    /// Stroke, 6σ of the armature displacement, in peak to peak.
+    /// Stroke, 2k·σ of the armature displacement (relative to the shaker body on the physical
+    /// drive path), in peak to peak.
     pub stroke_pp_in: f64,
+    /// Controller drive rms, V (physical drive path only).
+    pub drive_rms_v: Option<f64>,
+    /// Amplifier output voltage rms, V.
+    pub amplifier_voltage_rms_v: Option<f64>,
+    /// Coil current rms, A.
+    pub amplifier_current_rms_a: Option<f64>,
+    /// Amplifier apparent power u_rms·i_rms, VA.
+    pub amplifier_power_va: Option<f64>,
+    /// Simulated test time at the end of this loop, s (pre-test included).
+    pub elapsed_s: f64,
+    /// Every rig limit's value and rating this loop, in check order.
+    pub limits: Vec<LimitReading>,
     /// Alarms raised in this loop.
     pub alarms: Vec<String>,
+}
+
+/// A limit's largest value over a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LimitMax {
+    /// Largest value over the run (pre-test included).
+    pub max: f64,
+    /// The rating.
+    pub rating: f64,
+    /// Unit of both.
+    pub unit: String,
+    /// (rating − max)/rating, %; negative when exceeded.
+    pub margin_pct: f64,
+    /// The loop of the maximum (0: the pre-test).
+    pub at_loop: usize,
+    /// The largest sample peak beside a k·σ value (reported only).
+    pub sample_peak_max: Option<f64>,
 }
 
 /// Transfer function of one channel relative to the control channel, measured at full level.
@@ -157,9 +195,16 @@ pub struct RunResult {
     pub reference_g2hz: Vec<f64>,
     /// C^E of the last loop, g²/Hz.
     pub control_g2hz: Vec<f64>,
-    /// Drive spectrum sent in the last loop, g²/Hz.
+    /// Drive spectrum sent in the last loop, g²/Hz, on the ideal shaker (empty on the physical
+    /// drive path).
     pub drive_g2hz: Vec<f64>,
-    /// Per-loop control C_i (raw), C^E and drive, g²/Hz (index as `loops`).
+    /// Drive spectrum sent in the last loop, V²/Hz, on the physical drive path (empty on the
+    /// ideal shaker).
+    pub drive_v2hz: Vec<f64>,
+    /// What the drive was.
+    pub drive: DriveKind,
+    /// Per-loop control C_i (raw) and C^E, g²/Hz, and drive (g²/Hz or V²/Hz, as `drive`), index
+    /// as `loops`.
     pub history: Vec<LoopSpectra>,
     /// H1 and coherence of every channel relative to the (first) control channel, measured over
     /// the last loops at full level (empty if full level was not held long enough).
@@ -168,6 +213,8 @@ pub struct RunResult {
     pub frf_frequency_hz: Vec<f64>,
     /// Slide-and-bang gap used, m (None for a linear joint).
     pub joint_gap_m: Option<f64>,
+    /// Every limit's maximum over the run, by key, in check order.
+    pub limits: Vec<(String, LimitMax)>,
     /// Simulated time, s.
     pub simulated_s: f64,
     /// Wall time, s.
@@ -181,7 +228,7 @@ pub struct LoopSpectra {
     pub control: Vec<f64>,
     /// C^E, g²/Hz.
     pub control_avg: Vec<f64>,
-    /// Drive sent, g²/Hz.
+    /// Drive sent, g²/Hz (ideal shaker) or V²/Hz (physical drive path).
     pub drive: Vec<f64>,
 }
 
@@ -207,150 +254,37 @@ pub enum RunError {
     Setup(String),
 }
 
-struct Chain {
-    fs: f64,
-    n: usize,
-    lines: usize,
-    /// Oversampling factor of the plant.
-    r: usize,
-    /// Anti-alias filters, one per plant output (accelerations, then force).
-    aa: SosBank,
-    /// Decimated, anti-alias-filtered outputs at fs: accelerations then force.
-    dec: Vec<Vec<f64>>,
-    /// Welch at the plant rate (drive spectrum).
-    welch_sim: Welch,
-    scratch_sim: Vec<f64>,
-    synth: PsdSynth,
-    synthesis: Synthesis,
-    seed_counter: u64,
-    seed: u64,
-    filter: Option<SosFilter>,
-    plant: Box<dyn Plant>,
-    out: SimOutput,
-    welch: Welch,
-    scratch: Vec<f64>,
-}
-
-impl Chain {
-    /// The FFT-grid PSD (rN/2 + 1 values at r·fs) of a drive given on the control lines.
-    fn grid(&self, d: &[f64]) -> Vec<f64> {
-        let mut g = vec![0.0; self.r * self.n / 2 + 1];
-        g[1..=self.lines].copy_from_slice(d);
-        g
+/// The rig's nominal gain |H|² for the pre-test: the mean over the control lines of |control
+/// per unit drive|² from the model's frequency response (the physical drive path's loop
+/// check), (m/s²)²/V²; 1 on the ideal drive, whose drive is the armature's acceleration.
+fn nominal_gain(
+    model: &Model,
+    spec: &TestSpec,
+    kind: DriveKind,
+    control: &[usize],
+) -> Result<f64, RunError> {
+    if kind == DriveKind::Acceleration {
+        return Ok(1.0);
     }
-
-    /// Make one loop of drive from the line PSD `d` ((m/s²)²/Hz) and run the plant.
-    fn run_loop(
-        &mut self,
-        d: &[f64],
-        samples: usize,
-        drive: &mut Vec<f64>,
-    ) -> Result<(), crate::sim::SimError> {
-        let grid = self.grid(d);
-        drive.clear();
-        drive.resize(samples, 0.0);
-        match self.synthesis {
-            Synthesis::Cola => {
-                self.synth
-                    .set_psd(&grid)
-                    .expect("grid has the synthesizer's length");
-                self.synth.fill(drive);
-            }
-            Synthesis::Thesis => {
-                self.seed_counter += 1;
-                let block = crate::dsp::from_psd_periodic(
-                    self.fs,
-                    &grid,
-                    self.seed ^ self.seed_counter,
-                    samples,
-                )
-                .expect("valid grid");
-                drive.copy_from_slice(&block);
-            }
-        }
-        if let Some(f) = &mut self.filter {
-            f.process_in_place(drive);
-        }
-        self.out.clear();
-        self.plant.advance(drive, &mut self.out)?;
-        decimate(&mut self.aa, &mut self.out, self.r, &mut self.dec);
-        Ok(())
+    let frf = crate::frf::SystemFrf::new(model.system(kind));
+    let freqs = spec.line_freqs();
+    let mut sum = 0.0;
+    for &f in &freqs {
+        let x = frf
+            .response(f)
+            .map_err(|e| RunError::Setup(format!("the rig's frequency response: {e}")))?;
+        let h2: f64 = control
+            .iter()
+            .map(|&c| frf.accel(&x, c, f).norm_sqr())
+            .sum::<f64>()
+            / control.len() as f64;
+        sum += h2;
     }
-
-    /// Welch PSD of the drive (at the plant rate) on the control lines.
-    fn drive_psd(&mut self, x: &[f64]) -> Vec<f64> {
-        self.welch_sim
-            .psd_into(x, &mut self.scratch_sim)
-            .expect("loop holds whole frames");
-        self.scratch_sim[1..=self.lines].to_vec()
-    }
-
-    /// Welch PSD of `x` on the control lines ((unit)²/Hz).
-    fn lines_psd(&mut self, x: &[f64]) -> Vec<f64> {
-        self.welch
-            .psd_into(x, &mut self.scratch)
-            .expect("loop holds whole frames");
-        self.scratch[1..=self.lines].to_vec()
-    }
+    Ok(sum / freqs.len() as f64)
 }
 
-/// Anti-alias filter every acceleration of `out` in place and keep every r-th sample in `dec`
-/// (the force is used only at the plant rate, for its rms).
-fn decimate(aa: &mut SosBank, out: &mut SimOutput, r: usize, dec: &mut Vec<Vec<f64>>) {
-    let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
-    aa.process_in_place(&mut views);
-    dec.resize(out.accel.len(), Vec::new());
-    for (d, x) in dec.iter_mut().zip(&out.accel) {
-        d.clear();
-        d.extend(x.iter().step_by(r));
-    }
-}
-
-/// Anti-alias low-pass for decimating the plant's outputs: 8th-order Butterworth at 1.2 ×
-/// bandwidth (below the analyzer's Nyquist of 1.28 × bandwidth).
-fn aa_filter(spec: &TestSpec, fs_sim: f64) -> Result<crate::dsp::Sos, crate::dsp::DspError> {
-    butter(8, BandType::Lowpass(1.2 * spec.bandwidth_hz), fs_sim)
-}
-
-/// The second plant that records every channel over the last loops at full level, its
-/// anti-alias decimation filters and the decimated accelerations accumulated so far.
-///
-/// It runs at twice the control plant's rate on the same continuous drive (the piecewise-linear
-/// drive with its midpoints as extra knots, half a plant sample late), so that the response to
-/// the first-order hold's images near fs_plant − f is sampled without folding onto f and the
-/// anti-alias filter removes it. At the control plant's own rate those images fold back: about
-/// −0.9 dB on channel C and −1 dB on the armature (A, B) near 1900 Hz at 2× oversampling.
-///
-/// The anti-alias filter acts on the drive when the plant is linear: a linear time-invariant
-/// plant and the filter commute, so one filter on the drive replaces one per channel, and the
-/// plant then computes its outputs only at the decimated samples. With the nonlinear joint the
-/// filters act on every channel's output.
-struct Measurement {
-    plant: Box<dyn Plant>,
-    out: SimOutput,
-    /// Where the anti-alias filter acts.
-    aa: MeasureAa,
-    /// The plant outputs only every decimated sample.
-    strided: bool,
-    /// The decimated accelerations of the loops after the warm-up, one series per channel.
-    acc: Vec<Vec<f64>>,
-    /// Warm-up loops still to run before recording (the filters and the plant settle).
-    warmup_left: usize,
-    /// The last drive sample of the previous loop.
-    prev: f64,
-    /// The drive at the measurement rate.
-    drive: Vec<f64>,
-}
-
-/// The measurement's anti-alias filtering (see [`Measurement`]).
-enum MeasureAa {
-    /// On the drive (linear plant).
-    Drive(SosFilter),
-    /// On every channel's output, run together.
-    Outputs(SosBank),
-}
-
-/// Run the test `spec` on `model`. A progress callback sees every loop as it ends.
+/// Run the test `spec` on `model` (with the test's amplifier, [`TestSpec::rig`]). A progress
+/// callback sees every loop as it ends.
 pub fn run_test(
     model: &Model,
     spec: &TestSpec,
@@ -358,6 +292,8 @@ pub fn run_test(
     mut progress: impl FnMut(&LoopRecord),
 ) -> Result<RunResult, RunError> {
     let t0 = Instant::now();
+    let model = &spec.rig(model);
+    let kind = opts.drive.unwrap_or(model.shaker.drive);
     let control: Vec<usize> = spec
         .control
         .iter()
@@ -371,526 +307,401 @@ pub fn run_test(
     let joint_gap_m = match opts.joint {
         JointKind::Linear => None,
         JointKind::SlideBang { gap_m: Some(g) } => Some(g),
-        JointKind::SlideBang { gap_m: None } => Some(derive_gap(model, spec, opts)?),
+        JointKind::SlideBang { gap_m: None } => Some(derive_gap(model, spec, opts, kind)?),
     };
-    let fs = spec.fs();
-    let n = spec.frame_len();
+    let mut rig = Rig::new(model, spec, opts, kind, control.clone(), joint_gap_m)?;
+    let mut an = Analyzer::new(spec, &rig)?;
     let lines = spec.lines;
-    let r = opts.oversample.max(1);
-    let fs_sim = fs * r as f64;
-    let loop_len = n * spec.frames_per_loop * r;
-    let sim_opts = SimOptions {
-        fs: fs_sim,
-        integrator: opts.integrator,
-        joint: match joint_gap_m {
-            None => JointKind::Linear,
-            Some(g) => JointKind::SlideBang { gap_m: Some(g) },
-        },
-        outputs: control.clone(),
-        ..SimOptions::default()
-    };
-    let plant0 = plant(model, &sim_opts).map_err(|e| RunError::Sim {
-        loop_index: 0,
-        level_db: spec.start_level_db,
-        source: e,
-    })?;
-    let filter = match &spec.drive_filter {
-        None => None,
-        Some(f) => Some(SosFilter::new(&butter(
-            f.order,
-            BandType::Bandpass(f.low_hz, f.high_hz),
-            // The drive is synthesized at the plant rate.
-            fs_sim,
-        )?)),
-    };
-    let welch = Welch::new(
-        fs,
-        &WelchParams {
-            nperseg: n,
-            noverlap: Some(0),
-            ..WelchParams::default()
-        },
-    )?;
-    let aa = aa_filter(spec, fs_sim)?;
-    let welch_sim = Welch::new(
-        fs_sim,
-        &WelchParams {
-            nperseg: n * r,
-            noverlap: Some(0),
-            ..WelchParams::default()
-        },
-    )?;
-    let mut chain = Chain {
-        fs,
-        n,
-        lines,
-        r,
-        aa: SosBank::new(&aa, control.len()),
-        dec: Vec::new(),
-        welch_sim,
-        scratch_sim: vec![0.0; n * r / 2 + 1],
-        // The drive has power on the control lines only (`Chain::grid`).
-        synth: PsdSynth::band_limited(fs_sim, &vec![0.0; n * r / 2 + 1], opts.seed, lines)?,
-        synthesis: opts.synthesis,
-        seed_counter: 0,
-        seed: opts.seed,
-        filter,
-        out: SimOutput::for_options(&sim_opts),
-        plant: plant0,
-        welch,
-        scratch: vec![0.0; n / 2 + 1],
-    };
+    let n = rig.n;
+    let loop_len = rig.loop_len;
+    let fs_sim = rig.fs_sim();
     let freqs = spec.line_freqs();
     let r_full = spec.reference_lines();
     let df = spec.df();
-    let level = |db: f64| 10f64.powf(db / 10.0);
-    let alarm: Vec<f64> = freqs
-        .iter()
-        .map(|&f| spec.band_at(&spec.alarm_db, f))
-        .collect();
-    let abort: Vec<f64> = freqs
-        .iter()
-        .map(|&f| spec.band_at(&spec.abort_db, f))
-        .collect();
-    let lim = spec.limits;
-    let total_mass = model.total_mass();
-    let _ = total_mass;
-
+    let to_g2 = 1.0 / (G * G);
+    let drive_scale = match kind {
+        DriveKind::Acceleration => to_g2,
+        DriveKind::Voltage => 1.0,
+    };
+    let mut sup = Supervisor::new(
+        spec,
+        kind,
+        opts.open_loop,
+        if opts.open_loop {
+            0.0
+        } else {
+            spec.start_level_db
+        },
+        opts.equalize_timeout_loops,
+    );
     let mut records: Vec<LoopRecord> = Vec::new();
     let mut history: Vec<LoopSpectra> = Vec::new();
-    let mut drive_buf = Vec::with_capacity(loop_len);
-    let to_g2 = 1.0 / (G * G);
-
-    // Control spectrum of a loop from the plant outputs.
-    let control_psd = |chain: &mut Chain| -> Vec<f64> {
-        let outs: Vec<Vec<f64>> = (0..control.len()).map(|i| chain.dec[i].clone()).collect();
-        let mut c = chain.lines_psd(&outs[0]);
-        for o in &outs[1..] {
-            let ci = chain.lines_psd(o);
-            for (a, b) in c.iter_mut().zip(ci) {
-                match spec.strategy {
-                    Strategy::Average | Strategy::Single => *a += b,
-                    Strategy::Maximum => *a = a.max(b),
-                }
-            }
-        }
-        if spec.strategy != Strategy::Maximum {
-            let k = outs.len() as f64;
-            c.iter_mut().for_each(|v| *v /= k);
-        }
-        c
-    };
-
-    // Measure one loop's drive and force figures; returns (record without error fields, drive psd).
-    let figures = |chain: &mut Chain, drive: &[f64]| {
-        let drive_rms = rms(drive);
-        let drive_peak = lane_max_abs(drive);
-        let force_rms = rms(&chain.out.force);
-        let dpsd = chain.drive_psd(drive);
-        let var_disp: f64 = dpsd
-            .iter()
-            .zip(&freqs)
-            .map(|(s, f)| s * df / (2.0 * std::f64::consts::PI * f).powi(4))
-            .sum();
-        (drive_rms, drive_peak, force_rms, 6.0 * var_disp.sqrt())
-    };
-
     let mut sim_seconds = 0.0;
-    let mut level_db = if opts.open_loop {
-        0.0
-    } else {
-        spec.start_level_db
-    };
     let p = spec.discount();
+    let gain0 = nominal_gain(model, spec, kind, &control)?;
+    let shaker = model.shaker.clone();
+    let record = |index: usize,
+                  level_db: f64,
+                  pretest: bool,
+                  t: Option<&Tolerance>,
+                  control_grms: f64,
+                  fig: &LoopFigures,
+                  readings: Vec<LimitReading>,
+                  alarms: Vec<String>| {
+        let k = spec.limits.crest_factor;
+        let volts = kind == DriveKind::Voltage;
+        LoopRecord {
+            index,
+            level_db,
+            pretest,
+            error_max_db: t.map_or(f64::NAN, |t| t.error_max_db),
+            error_rms_db: t.map_or(f64::NAN, |t| t.error_rms_db),
+            lines_out_alarm: t.map_or(0, |t| t.lines_out_alarm),
+            lines_out_abort: t.map_or(0, |t| t.lines_out_abort),
+            control_grms_g: control_grms / G,
+            drive_rms_g: fig.armature_rms / G,
+            drive_peak_g: fig.armature_peak / G,
+            force_rms_lbf: fig.force_rms / LBF,
+            force_peak_lbf: k * fig.force_rms / LBF,
+            stroke_pp_in: fig.stroke_pp / INCH,
+            drive_rms_v: volts.then_some(fig.drive_rms),
+            amplifier_voltage_rms_v: volts.then_some(fig.amp_voltage_rms),
+            amplifier_current_rms_a: volts.then_some(fig.current_rms),
+            amplifier_power_va: volts.then_some(fig.power()),
+            elapsed_s: 0.0,
+            limits: readings,
+            alarms,
+        }
+    };
 
-    // Fast initial equalization: a low-level pre-test with D = R estimates |H|² = C/D per line.
-    let mut d0: Vec<f64> = r_full.iter().map(|r| r * level(level_db)).collect();
+    // Fast initial equalization: a low-level pre-test with D = R/|H₀|² estimates |H|² = C/D per
+    // line.
+    let mut d0: Vec<f64> = r_full
+        .iter()
+        .map(|r| r * level(sup.level_db) / gain0)
+        .collect();
     if spec.fast_initial_eq && !opts.open_loop {
-        let pre_db = level_db - opts.pretest_below_db;
-        let dpre: Vec<f64> = r_full.iter().map(|r| r * level(pre_db)).collect();
+        let pre_db = sup.level_db - opts.pretest_below_db;
+        let dpre: Vec<f64> = r_full.iter().map(|r| r * level(pre_db) / gain0).collect();
         let mut acc = vec![0.0; lines];
         for _ in 0..opts.pretest_loops.max(1) {
-            chain
-                .run_loop(&dpre, loop_len, &mut drive_buf)
-                .map_err(|e| RunError::Sim {
-                    loop_index: 0,
-                    level_db: pre_db,
-                    source: e,
-                })?;
+            rig.run_loop(&dpre).map_err(|e| RunError::Sim {
+                loop_index: 0,
+                level_db: pre_db,
+                source: e,
+            })?;
             sim_seconds += loop_len as f64 / fs_sim;
-            let c = control_psd(&mut chain);
+            let c = an.control_psd(&rig);
             for (a, b) in acc.iter_mut().zip(&c) {
                 *a += b;
             }
-            let (dr, dp, fr, st) = figures(&mut chain, &drive_buf);
-            let rec = LoopRecord {
-                index: 0,
-                level_db: pre_db,
-                pretest: true,
-                error_max_db: f64::NAN,
-                error_rms_db: f64::NAN,
-                lines_out_alarm: 0,
-                lines_out_abort: 0,
-                control_grms_g: (c.iter().sum::<f64>() * df).sqrt() / G,
-                drive_rms_g: dr / G,
-                drive_peak_g: dp / G,
-                force_rms_lbf: fr / LBF,
-                force_peak_lbf: 3.0 * fr / LBF,
-                stroke_pp_in: st / INCH,
-                alarms: vec![],
-            };
+            let fig = an.figures(&rig, &shaker);
+            let readings = sup.readings(&fig);
+            let exceeded =
+                sup.limit_exceeded(&readings, &format!("in the pre-test at {pre_db:+.1} dB"));
+            let mut rec = record(
+                0,
+                pre_db,
+                true,
+                None,
+                (c.iter().sum::<f64>() * df).sqrt(),
+                &fig,
+                readings,
+                vec![],
+            );
+            rec.elapsed_s = sim_seconds;
             progress(&rec);
             history.push(LoopSpectra {
                 control: c.iter().map(|v| v * to_g2).collect(),
                 control_avg: c.iter().map(|v| v * to_g2).collect(),
-                drive: dpre.iter().map(|v| v * to_g2).collect(),
+                drive: dpre.iter().map(|v| v * drive_scale).collect(),
             });
             records.push(rec);
+            if let Some(why) = exceeded {
+                return Ok(finish(Finish {
+                    status: Status::Aborted,
+                    reason: format!(
+                        "{why}: the rig cannot reach even the pre-test level; ramped down"
+                    ),
+                    records,
+                    history,
+                    sup: &sup,
+                    freqs,
+                    r_full: &r_full,
+                    to_g2,
+                    frf: Vec::new(),
+                    frf_frequency_hz: Vec::new(),
+                    joint_gap_m,
+                    sim_seconds,
+                    t0,
+                    kind,
+                }));
+            }
         }
         let k = opts.pretest_loops.max(1) as f64;
         for i in 0..lines {
             let h2 = acc[i] / k / dpre[i];
             if h2 > 0.0 && h2.is_finite() {
-                d0[i] = r_full[i] * level(level_db) / h2;
+                d0[i] = r_full[i] * level(sup.level_db) / h2;
             }
         }
     }
 
     let mut eq = Equalizer::new(d0, p);
-    let mut loops_at_level = 0usize;
-    let mut full_level_loops = 0usize;
-    let full_needed = (spec.duration_s / spec.loop_seconds()).ceil() as usize;
-    let mut loops_to_tolerance = None;
-    let mut full_level_reached = level_db >= 0.0;
     let mut status = Status::Complete;
     let mut reason = String::from("complete: full level held for the test time");
     let mut index = 0usize;
-    // Second plant with every channel, fed the same drive over the last loops at full level.
-    let measure = spec.measure_loops.min(full_needed);
+    // Every channel is recorded over the last loops at full level (after a warm-up).
+    let measure = spec.measure_loops.min(sup.full_needed);
     let warmup = 2usize;
-    let mut meas: Option<Measurement> = None;
-    let all_nodes: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
 
     loop {
         index += 1;
+        let level_db = sup.level_db;
         let r_level: Vec<f64> = r_full.iter().map(|r| r * level(level_db)).collect();
         let d_sent = eq.drive().to_vec();
-        chain
-            .run_loop(&d_sent, loop_len, &mut drive_buf)
-            .map_err(|e| RunError::Sim {
-                loop_index: index,
-                level_db,
-                source: e,
-            })?;
+        let sim_err = |e| RunError::Sim {
+            loop_index: index,
+            level_db,
+            source: e,
+        };
+        rig.run_loop(&d_sent).map_err(sim_err)?;
         sim_seconds += loop_len as f64 / fs_sim;
-        if level_db >= 0.0 && full_level_loops + measure + warmup >= full_needed && meas.is_none() {
-            let o = SimOptions {
-                outputs: all_nodes.clone(),
-                fs: 2.0 * fs_sim,
-                ..sim_opts.clone()
-            };
-            let aa2 = aa_filter(spec, 2.0 * fs_sim)?;
-            let mut pl = plant(model, &o).map_err(|e| RunError::Sim {
-                loop_index: index,
-                level_db,
-                source: e,
-            })?;
-            let (aa, strided) = match o.joint {
-                JointKind::Linear => (
-                    MeasureAa::Drive(SosFilter::new(&aa2)),
-                    pl.set_output_stride(2 * r),
-                ),
-                JointKind::SlideBang { .. } => (
-                    MeasureAa::Outputs(SosBank::new(&aa2, all_nodes.len())),
-                    false,
-                ),
-            };
-            meas = Some(Measurement {
-                plant: pl,
-                out: SimOutput::for_options(&o),
-                aa,
-                strided,
-                acc: vec![Vec::with_capacity(measure * loop_len / r); all_nodes.len()],
-                warmup_left: warmup,
-                prev: 0.0,
-                drive: Vec::with_capacity(2 * loop_len),
-            });
-        }
-        if let Some(Measurement {
-            plant: pl,
-            out,
-            aa,
-            strided,
-            acc,
-            warmup_left,
-            prev,
-            drive,
-        }) = &mut meas
+        if level_db >= 0.0
+            && sup.full_level_loops + measure + warmup >= sup.full_needed
+            && rig.measurement.is_none()
         {
-            drive.clear();
-            for &u in &drive_buf {
-                drive.push(0.5 * (*prev + u));
-                drive.push(u);
-                *prev = u;
-            }
-            if let MeasureAa::Drive(f) = aa {
-                f.process_in_place(drive);
-            }
-            out.clear();
-            pl.advance(drive, out).map_err(|e| RunError::Sim {
-                loop_index: index,
-                level_db,
-                source: e,
-            })?;
-            let record = *warmup_left == 0;
-            *warmup_left = warmup_left.saturating_sub(1);
-            match aa {
-                MeasureAa::Outputs(bank) => {
-                    let mut dec = Vec::new();
-                    decimate(bank, out, 2 * r, &mut dec);
-                    if record {
-                        for (a, d) in acc.iter_mut().zip(dec) {
-                            a.extend(d);
-                        }
-                    }
-                }
-                MeasureAa::Drive(_) if record => {
-                    for (a, x) in acc.iter_mut().zip(&out.accel) {
-                        if *strided {
-                            a.extend_from_slice(x);
-                        } else {
-                            a.extend(x.iter().step_by(2 * r));
-                        }
-                    }
-                }
-                MeasureAa::Drive(_) => {}
-            }
+            rig.start_measurement(model, spec, warmup, measure, (index, level_db))?;
         }
-        let c = control_psd(&mut chain);
+        rig.measure().map_err(sim_err)?;
+        let c = an.control_psd(&rig);
         if opts.open_loop {
             eq.observe(&c);
         } else {
             eq.update(&c, &r_level);
         }
-        loops_at_level += 1;
+        sup.loops_at_level += 1;
         let ce = eq.control_avg().expect("set by update").to_vec();
-        let errs: Vec<f64> = ce
-            .iter()
-            .zip(&r_level)
-            .map(|(c, r)| db_power(c / r))
-            .collect();
-        let error_max_db = errs.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-        let error_rms_db = (errs.iter().map(|e| e * e).sum::<f64>() / lines as f64).sqrt();
-        let lines_out_alarm = errs
-            .iter()
-            .zip(&alarm)
-            .filter(|(e, a)| e.abs() > **a)
-            .count();
-        let lines_out_abort = errs
-            .iter()
-            .zip(&abort)
-            .filter(|(e, a)| e.abs() > **a)
-            .count();
-        let control_grms = (ce.iter().sum::<f64>() * df).sqrt();
-        let (drive_rms, drive_peak, force_rms, stroke) = figures(&mut chain, &drive_buf);
-        let mut alarms = Vec::new();
-        let checks = loops_at_level > 1 && !opts.open_loop;
-        if checks && lines_out_alarm >= spec.alarm_lines {
-            alarms.push(format!(
-                "{lines_out_alarm} lines outside the ±{:.1} dB alarm band",
-                spec.alarm_db[0]
-            ));
-        }
-        if control_grms > spec.grms_alarm {
-            alarms.push(format!(
-                "control {:.3} Grms above the {:.2} Grms alarm",
-                control_grms / G,
-                spec.grms_alarm / G
-            ));
-        }
-        let rec = LoopRecord {
+        let tol = sup.tolerance(&ce, &r_level, df);
+        let fig = an.figures(&rig, &shaker);
+        let alarms = sup.alarms(&tol);
+        let readings = sup.readings(&fig);
+        let mut rec = record(
             index,
             level_db,
-            pretest: false,
-            error_max_db,
-            error_rms_db,
-            lines_out_alarm,
-            lines_out_abort,
-            control_grms_g: control_grms / G,
-            drive_rms_g: drive_rms / G,
-            drive_peak_g: drive_peak / G,
-            force_rms_lbf: force_rms / LBF,
-            force_peak_lbf: 3.0 * force_rms / LBF,
-            stroke_pp_in: stroke / INCH,
+            false,
+            Some(&tol),
+            tol.control_grms,
+            &fig,
+            readings,
             alarms,
-        };
+        );
+        rec.elapsed_s = sim_seconds;
         progress(&rec);
         history.push(LoopSpectra {
             control: c.iter().map(|v| v * to_g2).collect(),
             control_avg: ce.iter().map(|v| v * to_g2).collect(),
-            drive: d_sent.iter().map(|v| v * to_g2).collect(),
+            drive: d_sent.iter().map(|v| v * drive_scale).collect(),
         });
+        let decision = sup.decide(index, &tol, &rec.limits);
         records.push(rec);
-        let at = format!("in loop {index} at {level_db:+.1} dB");
-        // Limits: always.
-        let limit_abort = if drive_rms > lim.drive_rms {
-            Some(format!(
-                "drive limit: armature acceleration {:.2} g rms exceeds the {:.2} g rms drive limit {at}",
-                drive_rms / G,
-                lim.drive_rms / G
-            ))
-        } else if drive_peak > lim.drive_peak {
-            Some(format!(
-                "drive limit: armature acceleration peak {:.2} g exceeds the {:.2} g peak limit {at}",
-                drive_peak / G,
-                lim.drive_peak / G
-            ))
-        } else if force_rms > lim.force_rms {
-            Some(format!(
-                "shaker force {:.0} lbf rms exceeds the {:.0} lbf rms random rating {at}",
-                force_rms / LBF,
-                lim.force_rms / LBF
-            ))
-        } else if 3.0 * force_rms > lim.force_peak {
-            Some(format!(
-                "shaker force 3σ {:.0} lbf exceeds the {:.0} lbf sine peak rating {at}",
-                3.0 * force_rms / LBF,
-                lim.force_peak / LBF
-            ))
-        } else if stroke > lim.stroke_pp {
-            Some(format!(
-                "stroke {:.3} in pk-pk exceeds the {:.2} in limit {at}",
-                stroke / INCH,
-                lim.stroke_pp / INCH
-            ))
-        } else if checks && lines_out_abort >= spec.abort_lines {
-            Some(format!(
-                "abort band: {lines_out_abort} lines outside ±{:.1} dB (limit {} lines) {at}",
-                spec.abort_db[0], spec.abort_lines
-            ))
-        } else if control_grms > spec.grms_abort && !opts.open_loop {
-            Some(format!(
-                "control {:.3} Grms exceeds the {:.2} Grms abort level {at}",
-                control_grms / G,
-                spec.grms_abort / G
-            ))
-        } else {
-            None
-        };
-        if let Some(r) = limit_abort {
-            status = Status::Aborted;
-            reason = format!("{r}; ramped down");
-            break;
-        }
-        let in_tol = lines_out_alarm == 0 && (loops_at_level > 1 || opts.open_loop);
-        if level_db >= 0.0 {
-            full_level_reached = true;
-            full_level_loops += 1;
-            if in_tol && loops_to_tolerance.is_none() && !opts.open_loop {
-                loops_to_tolerance = Some(index);
-            }
-            if full_level_loops >= full_needed {
+        match decision {
+            Decision::Continue => {}
+            Decision::StepLevel { gain, .. } => eq.scale_level(gain),
+            Decision::Complete => break,
+            Decision::Abort(r) => {
+                status = Status::Aborted;
+                reason = r;
                 break;
             }
-        } else if in_tol
-            || (spec.max_loops_per_level > 0 && loops_at_level >= spec.max_loops_per_level)
-        {
-            let new = (level_db + spec.level_step_db).min(0.0);
-            eq.scale_level(level(new - level_db));
-            level_db = new;
-            loops_at_level = 0;
-        } else if loops_at_level >= opts.equalize_timeout_loops {
-            status = Status::Aborted;
-            reason = format!(
-                "could not equalize: {lines_out_alarm} lines still outside the ±{:.1} dB alarm band after {loops_at_level} loops {at}; ramped down",
-                spec.alarm_db[0]
-            );
-            break;
         }
     }
 
     // Transfer functions over the measured loops (warm-up dropped).
-    let mut frf = Vec::new();
-    let mut frf_frequency_hz = Vec::new();
-    if status == Status::Complete
-        && let Some(Measurement { acc, .. }) = &meas
-    {
-        // `acc` holds the loops after the warm-up only.
-        // The transfer functions are measured with frames of H1_ZOOM·N (a finer resolution
-        // than the control loop's, as an analyzer's zoom would) and reported on the control
-        // lines (every H1_ZOOM-th bin): the Hann window's leakage from a sharp resonance of the
-        // control channel then biases H1 only within a few hertz of it instead of ±25 Hz. A
-        // record too short for that falls back to frames of N.
-        let avail = acc[0].len();
-        let zoom = if avail >= 4 * H1_ZOOM * n { H1_ZOOM } else { 1 };
-        if avail > n {
-            let nz = zoom * n;
-            let mut w = Welch::new(
-                fs,
-                &WelchParams {
-                    nperseg: nz,
-                    noverlap: Some(nz / 2),
-                    ..WelchParams::default()
-                },
-            )?;
-            frf_frequency_hz = freqs.clone();
-            let ci = model.channel_index(&spec.control[0]).expect("checked");
-            let cref = acc[ci].as_slice();
-            let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
-            let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
-            for (ch, est) in model.channels.iter().zip(ests) {
-                let on_lines =
-                    |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
-                let magnitude = on_lines(est.h1_magnitude());
-                frf.push((
-                    ch.name.clone(),
-                    MeasuredFrf {
-                        magnitude,
-                        phase_deg: on_lines(est.h1_phase_deg()),
-                        coherence: on_lines(est.coherence.clone()),
-                    },
-                ));
-            }
-        }
-    }
+    let (frf, frf_frequency_hz) = match (&rig.measurement, status) {
+        (Some(m), Status::Complete) => measured_frf(model, spec, &m.acc, n, &freqs)?,
+        _ => (Vec::new(), Vec::new()),
+    };
+    Ok(finish(Finish {
+        status,
+        reason,
+        records,
+        history,
+        sup: &sup,
+        freqs,
+        r_full: &r_full,
+        to_g2,
+        frf,
+        frf_frequency_hz,
+        joint_gap_m,
+        sim_seconds,
+        t0,
+        kind,
+    }))
+}
 
-    let last = history.last().cloned().unwrap_or(LoopSpectra {
+/// What [`finish`] assembles into a [`RunResult`].
+struct Finish<'a> {
+    status: Status,
+    reason: String,
+    records: Vec<LoopRecord>,
+    history: Vec<LoopSpectra>,
+    sup: &'a Supervisor,
+    freqs: Vec<f64>,
+    r_full: &'a [f64],
+    to_g2: f64,
+    frf: Vec<(String, MeasuredFrf)>,
+    frf_frequency_hz: Vec<f64>,
+    joint_gap_m: Option<f64>,
+    sim_seconds: f64,
+    t0: Instant,
+    kind: DriveKind,
+}
+
+fn finish(f: Finish) -> RunResult {
+    let last = f.history.last().cloned().unwrap_or(LoopSpectra {
         control: vec![],
         control_avg: vec![],
         drive: vec![],
     });
-    Ok(RunResult {
-        status,
-        reason,
-        loops: records,
-        full_level_reached,
-        loops_to_tolerance,
-        frequency_hz: freqs,
-        reference_g2hz: r_full.iter().map(|v| v * to_g2).collect(),
+    let (drive_g2hz, drive_v2hz) = match f.kind {
+        DriveKind::Acceleration => (last.drive.clone(), Vec::new()),
+        DriveKind::Voltage => (Vec::new(), last.drive.clone()),
+    };
+    let limits = limit_maxima(&f.records);
+    RunResult {
+        status: f.status,
+        reason: f.reason,
+        loops: f.records,
+        full_level_reached: f.sup.full_level_reached,
+        loops_to_tolerance: f.sup.loops_to_tolerance,
+        frequency_hz: f.freqs,
+        reference_g2hz: f.r_full.iter().map(|v| v * f.to_g2).collect(),
         control_g2hz: last.control_avg.clone(),
-        drive_g2hz: last.drive.clone(),
-        history,
-        frf,
-        frf_frequency_hz,
-        joint_gap_m,
-        simulated_s: sim_seconds,
-        wall_s: t0.elapsed().as_secs_f64(),
-    })
+        drive_g2hz,
+        drive_v2hz,
+        drive: f.kind,
+        history: f.history,
+        frf: f.frf,
+        frf_frequency_hz: f.frf_frequency_hz,
+        joint_gap_m: f.joint_gap_m,
+        limits,
+        simulated_s: f.sim_seconds,
+        wall_s: f.t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// Every limit's largest value over the run (pre-test included), in check order.
+fn limit_maxima(records: &[LoopRecord]) -> Vec<(String, LimitMax)> {
+    let mut out: Vec<(String, LimitMax)> = Vec::new();
+    for r in records {
+        for l in &r.limits {
+            let i = match out.iter().position(|(n, _)| n == l.name) {
+                Some(i) => i,
+                None => {
+                    out.push((
+                        l.name.to_string(),
+                        LimitMax {
+                            max: f64::NEG_INFINITY,
+                            rating: l.rating,
+                            unit: l.unit.to_string(),
+                            margin_pct: 0.0,
+                            at_loop: 0,
+                            sample_peak_max: None,
+                        },
+                    ));
+                    out.len() - 1
+                }
+            };
+            let m = &mut out[i].1;
+            if l.value > m.max {
+                m.max = l.value;
+                m.at_loop = r.index;
+            }
+            if let Some(p) = l.sample_peak {
+                m.sample_peak_max = Some(m.sample_peak_max.map_or(p, |q: f64| q.max(p)));
+            }
+            m.margin_pct = 100.0 * (m.rating - m.max) / m.rating;
+        }
+    }
+    out
+}
+
+/// H1 and coherence of every channel relative to the first control channel from the measured
+/// accelerations `acc` (frames of [`H1_ZOOM`]·N when the record is long enough).
+#[allow(clippy::type_complexity)]
+fn measured_frf(
+    model: &Model,
+    spec: &TestSpec,
+    acc: &[Vec<f64>],
+    n: usize,
+    freqs: &[f64],
+) -> Result<(Vec<(String, MeasuredFrf)>, Vec<f64>), RunError> {
+    let lines = spec.lines;
+    let mut frf = Vec::new();
+    let mut frf_frequency_hz = Vec::new();
+    // The transfer functions are measured with frames of H1_ZOOM·N (a finer resolution than
+    // the control loop's, as an analyzer's zoom would) and reported on the control lines
+    // (every H1_ZOOM-th bin): the Hann window's leakage from a sharp resonance of the control
+    // channel then biases H1 only within a few hertz of it instead of ±25 Hz. A record too
+    // short for that falls back to frames of N.
+    let avail = acc[0].len();
+    let zoom = if avail >= 4 * H1_ZOOM * n { H1_ZOOM } else { 1 };
+    if avail > n {
+        let nz = zoom * n;
+        let mut w = Welch::new(
+            spec.fs(),
+            &WelchParams {
+                nperseg: nz,
+                noverlap: Some(nz / 2),
+                ..WelchParams::default()
+            },
+        )?;
+        frf_frequency_hz = freqs.to_vec();
+        let ci = model.channel_index(&spec.control[0]).expect("checked");
+        let cref = acc[ci].as_slice();
+        let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
+        let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
+        for (ch, est) in model.channels.iter().zip(ests) {
+            let on_lines = |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
+            let magnitude = on_lines(est.h1_magnitude());
+            frf.push((
+                ch.name.clone(),
+                MeasuredFrf {
+                    magnitude,
+                    phase_deg: on_lines(est.h1_phase_deg()),
+                    coherence: on_lines(est.coherence.clone()),
+                },
+            ));
+        }
+    }
+    Ok((frf, frf_frequency_hz))
 }
 
 /// The thesis's slip-region rule (§5.4.6) for a closed-loop run: run the linear model's test,
 /// take the drive it converged to at full level, and set the gap to half the peak joint
 /// deflection that drive produces in the linear model.
-fn derive_gap(model: &Model, spec: &TestSpec, opts: &RunOptions) -> Result<f64, RunError> {
+fn derive_gap(
+    model: &Model,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    kind: DriveKind,
+) -> Result<f64, RunError> {
     let mut lin_spec = spec.clone();
     lin_spec.duration_s = 4.0 * spec.loop_seconds();
+    // `model` already carries the test's amplifier.
+    lin_spec.amplifier = None;
     let lin_opts = RunOptions {
         joint: JointKind::Linear,
         integrator: IntegratorKind::Exact,
+        drive: Some(kind),
         ..opts.clone()
     };
     let res = run_test(model, &lin_spec, &lin_opts, |_| {})?;
-    let d: Vec<f64> = res.drive_g2hz.iter().map(|v| v * G * G).collect();
+    let d: Vec<f64> = match kind {
+        DriveKind::Acceleration => res.drive_g2hz.iter().map(|v| v * G * G).collect(),
+        DriveKind::Voltage => res.drive_v2hz.clone(),
+    };
     if d.is_empty() {
         return Err(RunError::Setup(
             "the linear run produced no drive to size the joint gap".into(),
@@ -903,7 +714,7 @@ fn derive_gap(model: &Model, spec: &TestSpec, opts: &RunOptions) -> Result<f64, 
     grid[1..=spec.lines].copy_from_slice(&d);
     let mut s = PsdSynth::new(fs, &grid, opts.seed)?;
     let drive = s.next_samples(8 * n);
-    crate::sim::default_gap(model, fs, &drive).map_err(|e| RunError::Sim {
+    crate::sim::default_gap_for(model, kind, fs, &drive).map_err(|e| RunError::Sim {
         loop_index: 0,
         level_db: 0.0,
         source: e,

@@ -7,8 +7,9 @@ use serde::Serialize;
 
 use crate::model::build::{ModelError, q, sp};
 use crate::model::file::{OneOrMany, Quantity, QuantityOrList, SQ, TestDoc};
+use crate::model::shaker::Preset;
 use crate::model::{Model, Shaker};
-use crate::units::{Dimension, G, LBF};
+use crate::units::{Dimension, G};
 
 /// How several control channels combine into one control spectrum.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -33,23 +34,75 @@ pub struct DriveFilter {
     pub high_hz: f64,
 }
 
-/// Shaker and drive limits (Table 4.1 and the control issue), SI.
+/// The rig's limits, SI: the controller's output, the amplifier's ratings, the shaker's force,
+/// stroke and velocity ratings (Table 4.1 and [`crate::model::shaker`]), and the thesis-era
+/// armature-acceleration limits where a file sets them. Peak ratings are compared with
+/// k·σ of the quantity over the loop (k = [`Limits::crest_factor`]); sample peaks are reported
+/// beside them but never abort (they grow with the record length).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Limits {
-    /// Drive (armature acceleration) rms limit, m/s². Default: rated random force / total
-    /// moving mass (8,000 lbf / 544 lb ≈ 14.7 g for the default model).
-    pub drive_rms: f64,
-    /// Drive peak limit (largest |a| in a loop), m/s². Default: 5 × the rms limit. The sample peak
-    /// of Gaussian noise grows with the record (4σ is common in a 4,096-sample loop), so a 3σ
-    /// limit would trip on healthy drives; a drive at its rms limit exceeds 5σ in a loop with
-    /// probability ≈ 2e-3.
-    pub drive_peak: f64,
+    /// Armature acceleration rms limit, m/s² (`[test.limits] drive_rms`; none by default).
+    pub drive_rms: Option<f64>,
+    /// Armature acceleration sample-peak limit, m/s² (`drive_peak`; none by default).
+    pub drive_peak: Option<f64>,
     /// Random force rating, N rms.
     pub force_rms: f64,
-    /// Sine force rating, N peak (compared with the 3σ force).
+    /// Sine force rating, N peak (compared with k·σ of the force).
     pub force_peak: f64,
-    /// Stroke, m peak to peak (compared with 6σ of the armature displacement).
+    /// Stroke, m peak to peak (compared with 2k·σ of the armature's displacement).
     pub stroke_pp: f64,
+    /// Velocity rating, m/s peak (compared with k·σ of the armature's velocity).
+    pub velocity_peak: f64,
+    /// The controller's largest output, V peak (compared with k·σ of the drive). Default 10 V.
+    pub controller_output_peak: f64,
+    /// The amplifier's rated output voltage, V rms.
+    pub amplifier_voltage_rms: f64,
+    /// Its voltage peak, V (compared with k·σ).
+    pub amplifier_voltage_peak: f64,
+    /// Its rated current, A rms.
+    pub amplifier_current_rms: f64,
+    /// Its current peak, A (compared with k·σ).
+    pub amplifier_current_peak: f64,
+    /// Its rated apparent power, VA (compared with u_rms · i_rms).
+    pub amplifier_power: f64,
+    /// k of the k·σ peak checks. Default 3.
+    pub crest_factor: f64,
+    /// Clip the drive at ±k·σ of each loop (Table 4.4: "Drive Clipping? N", the default).
+    pub drive_clipping: bool,
+}
+
+impl Limits {
+    /// The limits of `shaker` (its amplifier's too) with the default controller (10 V, k = 3,
+    /// no clipping) and no armature-acceleration limit.
+    pub fn of_shaker(shaker: &Shaker) -> Limits {
+        let a = &shaker.amplifier;
+        Limits {
+            drive_rms: None,
+            drive_peak: None,
+            force_rms: shaker.random_force_rms,
+            force_peak: shaker.sine_force_peak,
+            stroke_pp: shaker.stroke_pp,
+            velocity_peak: shaker.velocity_peak,
+            controller_output_peak: crate::model::shaker::NOMINAL_CONTROLLER_PEAK,
+            amplifier_voltage_rms: a.voltage_rms,
+            amplifier_voltage_peak: a.voltage_peak,
+            amplifier_current_rms: a.current_rms,
+            amplifier_current_peak: a.current_peak,
+            amplifier_power: a.power,
+            crest_factor: 3.0,
+            drive_clipping: false,
+        }
+    }
+
+    /// The thesis-era armature-acceleration limit of earlier slipsim versions: rated random
+    /// force / total moving mass, and 5 × that for the sample peak (14.7 g and 73.6 g for the
+    /// default). No longer a default; for fidelity comparisons.
+    pub fn with_acceleration_proxy(mut self, model: &Model) -> Limits {
+        let a = self.force_rms / model.total_mass();
+        self.drive_rms = Some(a);
+        self.drive_peak = Some(5.0 * a);
+        self
+    }
 }
 
 /// A validated random test.
@@ -101,6 +154,9 @@ pub struct TestSpec {
     pub drive_filter: Option<DriveFilter>,
     /// Limits.
     pub limits: Limits,
+    /// The amplifier this test swaps in (`[test.limits] amplifier`), if any; [`TestSpec::rig`]
+    /// applies it to the model.
+    pub amplifier: Option<Preset>,
 }
 
 impl TestSpec {
@@ -179,6 +235,34 @@ impl TestSpec {
     /// Grms of the reference over the control lines, m/s².
     pub fn reference_grms(&self) -> f64 {
         (self.reference_lines().iter().sum::<f64>() * self.df()).sqrt()
+    }
+
+    /// `model` with this test's amplifier (the model itself when the test names none).
+    pub fn rig(&self, model: &Model) -> Model {
+        let mut m = model.clone();
+        if let Some(p) = self.amplifier {
+            m.shaker = m.shaker.with_amplifier(p);
+        }
+        m
+    }
+
+    /// This test with the amplifier `preset` swapped in on `model`'s shaker: its ratings replace
+    /// the amplifier's and the shaker's force limits; the controller's settings (output limit,
+    /// crest factor, clipping, acceleration limits) stay.
+    pub fn with_amplifier(&self, model: &Model, preset: Preset) -> TestSpec {
+        let base = Limits::of_shaker(&model.shaker.with_amplifier(preset));
+        let l = self.limits;
+        let mut s = self.clone();
+        s.limits = Limits {
+            drive_rms: l.drive_rms,
+            drive_peak: l.drive_peak,
+            controller_output_peak: l.controller_output_peak,
+            crest_factor: l.crest_factor,
+            drive_clipping: l.drive_clipping,
+            ..base
+        };
+        s.amplifier = Some(preset);
+        s
     }
 
     /// Table 4.4 with the default limits for `model`.
@@ -446,44 +530,54 @@ impl TestSpec {
                 })
             }
         };
-        let shaker = &model.shaker;
-        let (force_rms, force_peak) = match doc.limits.as_ref().and_then(|l| l.amplifier.as_ref()) {
-            None => (shaker.random_force_rms, shaker.sine_force_peak),
-            Some(a) => match a.get_ref().to_ascii_uppercase().as_str() {
-                "TA130" => (8000.0 * LBF, 11000.0 * LBF),
-                "TA360" => (15500.0 * LBF, 16000.0 * LBF),
-                o => {
-                    return Err(inv(
-                        format!("unknown amplifier `{o}`"),
-                        a.span(),
-                        "expected TA130 or TA360",
-                    ));
+        let lim_doc = doc.limits.as_ref();
+        let amplifier = match lim_doc.and_then(|l| l.amplifier.as_ref()) {
+            None => None,
+            Some(a) => Some(Preset::by_name(a.get_ref()).ok_or_else(|| {
+                inv(
+                    format!("unknown amplifier `{}`", a.get_ref()),
+                    a.span(),
+                    "expected TA130 or TA360",
+                )
+            })?),
+        };
+        let shaker = match amplifier {
+            None => model.shaker.clone(),
+            Some(p) => model.shaker.with_amplifier(p),
+        };
+        let mut limits = Limits::of_shaker(&shaker);
+        if let Some(l) = lim_doc {
+            let opt = |v: &Option<SQ>, dim, what: &str| -> Result<Option<f64>, ModelError> {
+                match v {
+                    None => Ok(None),
+                    Some(x) => {
+                        let val = q(x, dim, what)?;
+                        if val > 0.0 {
+                            Ok(Some(val))
+                        } else {
+                            Err(inv(
+                                format!("{what} must be positive, found {val}"),
+                                x.span(),
+                                "not positive",
+                            ))
+                        }
+                    }
                 }
-            },
-        };
-        let total = model.total_mass();
-        let default_rms = force_rms / total;
-        let limits = Limits {
-            drive_rms: doc.limits.as_ref().map_or(Ok(default_rms), |l| {
-                num(
-                    &l.drive_rms,
-                    Dimension::Acceleration,
-                    "drive rms limit",
-                    default_rms,
-                )
-            })?,
-            drive_peak: doc.limits.as_ref().map_or(Ok(5.0 * default_rms), |l| {
-                num(
-                    &l.drive_peak,
-                    Dimension::Acceleration,
-                    "drive peak limit",
-                    5.0 * default_rms,
-                )
-            })?,
-            force_rms,
-            force_peak,
-            stroke_pp: Shaker::default().stroke_pp.min(shaker.stroke_pp),
-        };
+            };
+            limits.drive_rms = opt(&l.drive_rms, Dimension::Acceleration, "drive rms limit")?;
+            limits.drive_peak = opt(&l.drive_peak, Dimension::Acceleration, "drive peak limit")?;
+            if let Some(v) = opt(
+                &l.controller_output_peak,
+                Dimension::Voltage,
+                "controller output peak",
+            )? {
+                limits.controller_output_peak = v;
+            }
+            if let Some(v) = opt(&l.crest_factor, Dimension::Ratio, "crest factor")? {
+                limits.crest_factor = v;
+            }
+            limits.drive_clipping = l.drive_clipping.unwrap_or(false);
+        }
         let start_level_db = num(&doc.start_level, Dimension::Decibel, "start level", -12.0)?;
         let level_step_db = num(&doc.level_step, Dimension::Decibel, "level step", 3.0)?;
         if start_level_db > 0.0 {
@@ -552,6 +646,7 @@ impl TestSpec {
             measure_loops: count(&doc.measure_loops, "measure loops", 32, 1)?,
             drive_filter,
             limits,
+            amplifier,
         };
         Ok(spec)
     }

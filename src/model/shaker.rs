@@ -96,7 +96,7 @@ pub struct Amplifier {
 }
 
 /// A preset amplifier of Table 4.1 with the shaker force ratings it gives.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Preset {
     /// Name.
     pub name: &'static str,

@@ -357,10 +357,14 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             x_label: "Loop".into(),
             y_label: "Drive (armature acceleration) rms (g)".into(),
             log_y: true,
-            bands: vec![HLine {
-                y: study.drive_limit_rms_g,
-                label: format!("drive limit {:.2} g rms", study.drive_limit_rms_g),
-            }],
+            bands: study
+                .drive_limit_rms_g
+                .map(|y| HLine {
+                    y,
+                    label: format!("drive limit {y:.2} g rms"),
+                })
+                .into_iter()
+                .collect(),
             legend: Legend::LowerRight,
             ..PlotSpec::default()
         },

@@ -53,11 +53,17 @@ use std::cmp::Ordering;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::control::analyzer::LoopFigures;
+use crate::control::supervisor::{LimitReading, Supervisor};
 use crate::control::{Strategy, TestSpec};
+use crate::frf::SystemFrf;
 use crate::frf::{Band, FrfError, FrfSolver, c64};
+use crate::model::DriveKind;
 use crate::model::Model;
 use crate::model::build::ModelError;
 use crate::model::file::TestDoc;
+use crate::model::shaker::AmplifierMode;
+use crate::model::system::{OBS_DISPLACEMENT, OBS_VELOCITY};
 use crate::units::{G, INCH, LB, LBF};
 
 /// The slip table's accelerometer grid as labels, inboard row first (1–3 next to the driver
@@ -101,6 +107,14 @@ pub struct AdviseParams {
     /// Default 40 dB: a notch that deep asks the controller for a 100× drive amplitude in a few
     /// lines, which a drive synthesized on 5 Hz lines cannot place accurately.
     pub max_notch_depth_db: f64,
+    /// What the controller drives: volts into the amplifier (the physical drive path, whose
+    /// limits are the rig's: controller output, amplifier, force, stroke, velocity) or the
+    /// thesis's prescribed armature acceleration. Default voltage.
+    pub drive: DriveKind,
+    /// Also apply the armature-acceleration limit of the versions before the physical drive path
+    /// (rated random force / total moving mass with the specimen;
+    /// [`crate::control::spec::Limits::with_acceleration_proxy`]). Default false.
+    pub acceleration_limit: bool,
 }
 
 impl Default for AdviseParams {
@@ -112,6 +126,8 @@ impl Default for AdviseParams {
             band: Band::default(),
             min_notch_depth_db: 3.0,
             max_notch_depth_db: 40.0,
+            drive: DriveKind::Voltage,
+            acceleration_limit: false,
         }
     }
 }
@@ -180,10 +196,17 @@ pub struct Candidate {
     pub first_notch_hz: Option<f64>,
     /// Its depth, dB.
     pub first_notch_depth_db: Option<f64>,
-    /// Equalized drive (armature acceleration) at full level, g rms.
+    /// Equalized armature acceleration at full level, g rms (the drive itself on the ideal
+    /// shaker).
     pub drive_rms_g: f64,
-    /// Drive rms limit with the specimen on, g.
-    pub drive_limit_g: f64,
+    /// Armature-acceleration rms limit with the specimen on, g, where the test sets one.
+    pub drive_limit_g: Option<f64>,
+    /// Equalized drive at full level, V rms (physical drive path).
+    pub drive_rms_v: Option<f64>,
+    /// Every rig limit at full level (value, rating, unit), in the supervisor's check order.
+    pub limits: Vec<LimitReading>,
+    /// The limit with the smallest margin, and the margin, %.
+    pub closest_limit: Option<(String, f64)>,
     /// Peak-line ratio max D/R, dB.
     pub peak_line_db: f64,
     /// Frequency of the peak line, Hz.
@@ -303,9 +326,100 @@ struct Plan {
     line_r: Vec<f64>,
     line_x: Vec<Vec<c64>>,
     line_force: Vec<c64>,
+    /// Physical drive path, per line: per drive volt, the armature's acceleration, the coil
+    /// current, the armature's velocity and displacement relative to the body, the amplifier's
+    /// output voltage.
+    line_elec: Option<Vec<[c64; 5]>>,
+    /// The model with the specimen's shaker (for its constants).
+    shaker: crate::model::Shaker,
     /// Fine band grid and responses.
     fine_f: Vec<f64>,
     fine_x: Vec<Vec<c64>>,
+}
+
+/// Per control line, per drive volt: [armature acceleration, coil current, relative velocity,
+/// relative displacement, amplifier voltage] of `m` on its physical drive path.
+fn electrical_lines(m: &Model, freqs: &[f64]) -> Result<Vec<[c64; 5]>, FrfError> {
+    let frf = SystemFrf::new(m.system(DriveKind::Voltage));
+    let sh = &m.shaker;
+    let nd = m.driven.len() as f64;
+    freqs
+        .iter()
+        .map(|&f| {
+            let x = frf.response(f)?;
+            let arm = m
+                .driven
+                .iter()
+                .fold(c64::new(0.0, 0.0), |a, &d| a + frf.accel(&x, d, f))
+                * (1.0 / nd);
+            let i = frf.force(&x, f) * (1.0 / sh.force_constant);
+            let v = frf.observable(&frf.sys.observables[OBS_VELOCITY], &x, f);
+            let xr = frf.observable(&frf.sys.observables[OBS_DISPLACEMENT], &x, f);
+            let w = 2.0 * std::f64::consts::PI * f;
+            let u = match sh.amplifier.mode {
+                AmplifierMode::Voltage => c64::new(sh.amplifier.gain, 0.0),
+                AmplifierMode::Current => {
+                    i * c64::new(sh.coil_resistance, w * sh.coil_inductance) + v * sh.force_constant
+                }
+            };
+            Ok([arm, i, v, xr, u])
+        })
+        .collect()
+}
+
+impl Plan {
+    /// The equalized test's figures at full level (as the controller's analyzer would measure
+    /// them): on the ideal shaker from the drive sums `dvar` (armature acceleration), `fvar`
+    /// (Σ m ẍ force) and `xvar` (displacement); on the physical drive path from the drive in
+    /// volts D_V = D_a / |a/V|² per line.
+    fn figures(
+        &self,
+        set: &ControlSet,
+        nodes: &[usize],
+        dvar: f64,
+        fvar: f64,
+        xvar: f64,
+    ) -> LoopFigures {
+        let k = self.spec.limits.crest_factor;
+        let df = self.spec.df();
+        let Some(elec) = &self.line_elec else {
+            let vvar: f64 = (0..self.line_f.len())
+                .map(|j| {
+                    let d = self.line_r[j] / combine(&self.line_x[j], nodes, set.strategy);
+                    d * df / (2.0 * std::f64::consts::PI * self.line_f[j]).powi(2)
+                })
+                .sum();
+            return LoopFigures {
+                drive_rms: dvar.sqrt(),
+                armature_rms: dvar.sqrt(),
+                force_rms: fvar.sqrt(),
+                stroke_pp: 2.0 * k * xvar.sqrt(),
+                velocity_rms: vvar.sqrt(),
+                ..LoopFigures::default()
+            };
+        };
+        let mut sums = [0.0f64; 6];
+        for (j, e) in elec.iter().enumerate() {
+            let da = self.line_r[j] / combine(&self.line_x[j], nodes, set.strategy);
+            let dv = da / e[0].norm_sqr();
+            sums[0] += dv * df;
+            for q in 1..5 {
+                sums[q] += e[q].norm_sqr() * dv * df;
+            }
+            sums[5] += da * df;
+        }
+        let bl = self.shaker.force_constant;
+        LoopFigures {
+            drive_rms: sums[0].sqrt(),
+            armature_rms: sums[5].sqrt(),
+            force_rms: bl * sums[1].sqrt(),
+            current_rms: sums[1].sqrt(),
+            velocity_rms: sums[2].sqrt(),
+            stroke_pp: 2.0 * k * sums[3].sqrt(),
+            amp_voltage_rms: sums[4].sqrt(),
+            ..LoopFigures::default()
+        }
+    }
 }
 
 fn combine(x: &[c64], nodes: &[usize], strategy: Strategy) -> f64 {
@@ -458,7 +572,12 @@ impl Plan {
         params: &AdviseParams,
     ) -> Result<Plan, AdviseError> {
         let (m, mass_node) = with_specimen(model, loc, params.specimen_mass)?;
-        let spec = TestSpec::from_doc(test, &m)?;
+        let mut spec = TestSpec::from_doc(test, &m)?;
+        if params.acceleration_limit {
+            spec.limits = spec.limits.with_acceleration_proxy(&m);
+        }
+        // The test's amplifier, if it names one, on the specimen's model.
+        let m = spec.rig(&m);
         let solver = FrfSolver::new(&m)?;
         let n = solver.n_nodes();
         let resp = |f: f64| -> Result<Vec<c64>, FrfError> {
@@ -473,6 +592,10 @@ impl Plan {
             .map(|&f| resp(f))
             .collect::<Result<Vec<_>, _>>()?;
         let line_force = line_x.iter().map(|x| solver.force_of(x)).collect();
+        let line_elec = match params.drive {
+            DriveKind::Acceleration => None,
+            DriveKind::Voltage => Some(electrical_lines(&m, &line_f)?),
+        };
         let fine_f = params.band.lines()?;
         let fine_x = fine_f
             .iter()
@@ -487,6 +610,8 @@ impl Plan {
             line_r,
             line_x,
             line_force,
+            line_elec,
+            shaker: m.shaker.clone(),
             fine_f,
             fine_x,
         })
@@ -516,8 +641,9 @@ impl Plan {
             }
         }
         let drive_rms = dvar.sqrt();
-        let force_rms = fvar.sqrt();
-        let stroke = 6.0 * xvar.sqrt();
+        let fig = self.figures(set, nodes, dvar, fvar, xvar);
+        let force_rms = fig.force_rms;
+        let stroke = fig.stroke_pp;
         // Fine grid: control magnitude and specimen ratio.
         let gm: Vec<f64> = self
             .fine_x
@@ -554,35 +680,9 @@ impl Plan {
             },
         );
         let lim = &self.spec.limits;
-        let mut reasons = vec![];
-        if drive_rms > lim.drive_rms {
-            reasons.push(format!(
-                "drive {:.1} g rms exceeds the {:.1} g rms drive limit",
-                drive_rms / G,
-                lim.drive_rms / G
-            ));
-        }
-        if force_rms > lim.force_rms {
-            reasons.push(format!(
-                "shaker force {:.0} lbf rms exceeds the {:.0} lbf rms rating",
-                force_rms / LBF,
-                lim.force_rms / LBF
-            ));
-        }
-        if 3.0 * force_rms > lim.force_peak {
-            reasons.push(format!(
-                "shaker force 3σ {:.0} lbf exceeds the {:.0} lbf sine peak rating",
-                3.0 * force_rms / LBF,
-                lim.force_peak / LBF
-            ));
-        }
-        if stroke > lim.stroke_pp {
-            reasons.push(format!(
-                "stroke {:.2} in pk-pk exceeds the {:.2} in limit",
-                stroke / INCH,
-                lim.stroke_pp / INCH
-            ));
-        }
+        let sup = Supervisor::new(&self.spec, params.drive, false, 0.0, 1);
+        let readings = sup.readings(&fig);
+        let mut reasons = sup.all_exceeded(&readings, "at full level");
         if let Some((fh, depth)) = notch
             && depth > params.max_notch_depth_db
         {
@@ -600,7 +700,13 @@ impl Plan {
             first_notch_hz: notch.map(|n| n.0),
             first_notch_depth_db: notch.map(|n| n.1),
             drive_rms_g: drive_rms / G,
-            drive_limit_g: lim.drive_rms / G,
+            drive_limit_g: lim.drive_rms.map(|v| v / G),
+            drive_rms_v: (params.drive == DriveKind::Voltage).then_some(fig.drive_rms),
+            closest_limit: readings
+                .iter()
+                .map(|r| (r.what.clone(), r.margin_pct()))
+                .min_by(|a, b| a.1.total_cmp(&b.1)),
+            limits: readings,
             peak_line_db: 10.0 * peak.log10(),
             peak_line_hz: peak_hz,
             force_rms_lbf: force_rms / LBF,
@@ -741,13 +847,16 @@ pub fn explain(advice: &Advice) -> String {
         Some(top) => {
             s.push_str(&format!(
                 "Recommended: {}. The specimen gets the reference within {:.1} dB (worst {:+.1} dB at {:.0} Hz), \
-                 the equalized drive is {:.1} g rms of the {:.1} g limit, {} and the worst line needs {:.1} dB of drive lift at {:.0} Hz.\n",
+                 the equalized armature acceleration is {:.1} g rms{}, {} and the worst line needs {:.1} dB of drive lift at {:.0} Hz.\n",
                 desc(top),
                 top.max_over_db.abs().max(top.max_under_db.abs()),
                 top.overtest_db,
                 top.overtest_hz,
                 top.drive_rms_g,
-                top.drive_limit_g,
+                match &top.closest_limit {
+                    Some((what, m)) => format!(" and its closest limit is the {what}, {m:.0} % below its rating"),
+                    None => String::new(),
+                },
                 notch(top),
                 top.peak_line_db,
                 top.peak_line_hz,

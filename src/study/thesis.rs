@@ -542,8 +542,12 @@ pub struct Study {
     pub thesis_protocol_s: f64,
     /// Stiffness of each test-mass spring (k_85 in the default), N/m.
     pub test_mass_spring_n_per_m: f64,
-    /// The runs' drive (armature acceleration) rms limit, g.
-    pub drive_limit_rms_g: f64,
+    /// The runs' armature-acceleration rms limit, g, where the test sets one (none by default:
+    /// the rig's physical limits decide).
+    pub drive_limit_rms_g: Option<f64>,
+    /// The amplifier of the runs without a test mass, and of those with one (the thesis ran the
+    /// mass tests on the TA360, §4.5).
+    pub amplifiers: (String, String),
     /// Scenarios, in [`thesis_scenarios`] order.
     pub scenarios: Vec<ScenarioResult>,
     /// Channel-2 time responses, linear vs slide-and-bang (if both scenarios ran).
@@ -586,6 +590,10 @@ pub fn thesis_protocol_spec(spec: &TestSpec, thesis_protocol_s: f64) -> TestSpec
     s.measure_loops = s.measure_loops.min(12);
     s
 }
+
+/// The amplifier of the thesis's mass tests: "run using the large power amplifier (of Table 4.1)
+/// instead of the smaller one" (§4.5).
+pub const MASS_TEST_AMPLIFIER: crate::model::shaker::Preset = crate::model::shaker::TA360;
 
 /// Compute one scenario.
 ///
@@ -635,8 +643,12 @@ pub fn run_scenario(
             })
         }
     };
-    // Closed loop.
-    let mut s = spec.clone();
+    // Closed loop; the mass tests on the large amplifier (§4.5).
+    let mut s = if sc.masses.is_empty() {
+        spec.clone()
+    } else {
+        spec.with_amplifier(&model, MASS_TEST_AMPLIFIER)
+    };
     s.control = vec![sc.control.clone()];
     s.strategy = Strategy::Single;
     let mut opts = RunOptions {
@@ -831,7 +843,11 @@ pub fn run_study(
         duration_s: spec.duration_s,
         thesis_protocol_s: params.thesis_protocol_s.min(spec.duration_s),
         test_mass_spring_n_per_m: base.test_mass_default.0,
-        drive_limit_rms_g: spec.limits.drive_rms / G,
+        drive_limit_rms_g: spec.limits.drive_rms.map(|v| v / G),
+        amplifiers: (
+            spec.rig(base).shaker.amplifier.name,
+            MASS_TEST_AMPLIFIER.name.to_string(),
+        ),
         scenarios,
         time_response,
         findings: vec![],
