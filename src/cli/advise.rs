@@ -20,6 +20,13 @@ pub struct AdviseArgs {
     #[command(flatten)]
     /// File and variants.
     pub model: ModelArgs,
+    #[command(flatten)]
+    /// Physical or ideal shaker.
+    pub shaker: super::common::ShakerArgs,
+    /// Also apply the armature-acceleration limit of the versions before the physical drive
+    /// path (rated random force / total moving mass with the specimen).
+    #[arg(long)]
+    pub acceleration_limit: bool,
     /// Specimen mass, e.g. `56lb` or `25.4kg`.
     #[arg(long, default_value = "56lb")]
     pub specimen: String,
@@ -202,6 +209,8 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         controls: parse_control_sets(&args.control_candidates)?,
         band,
         max_notch_depth_db: args.max_notch_depth,
+        drive: args.shaker.drive(&loaded.model),
+        acceleration_limit: args.acceleration_limit,
         ..AdviseParams::default()
     };
     let advice = advise(&loaded.model, &doc, &params).map_err(advise_err)?;
@@ -209,7 +218,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         None | Some(0) => None,
         Some(n) => {
             let top: Vec<&Candidate> = advice.candidates.iter().take(n).collect();
-            Some(verify(&loaded.model, &doc, mass, &top, duration).map_err(advise_err)?)
+            Some(verify(&loaded.model, &doc, mass, &top, duration, &params).map_err(advise_err)?)
         }
     };
     if args.json {

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{CliError, bad_msg};
-use crate::model::{Model, build::Loaded, load_str};
+use crate::model::{DriveKind, Model, build::Loaded, load_str};
 use crate::units::{Dimension, parse_quantity};
 
 /// The test file and the model variants every analysis subcommand accepts.
@@ -19,6 +19,37 @@ pub struct ModelArgs {
     /// Scale the pin-joint springs and dampers, e.g. 0.8 (§6.6).
     #[arg(long, value_name = "FACTOR")]
     pub pin_scale: Option<f64>,
+}
+
+/// Which shaker drives the test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShakerArg {
+    /// The physical drive path: the controller's volts through the amplifier into the coil
+    /// (the file's `[shaker]`), stopped by the rig's real limits.
+    Physical,
+    /// The thesis's ideal shaker: the armature follows the drive as a prescribed acceleration.
+    Ideal,
+}
+
+/// `--shaker` for the commands that drive the assembly (run, simulate, study, advise).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ShakerArgs {
+    /// Shaker model: `physical` (volts → amplifier → coil) or `ideal` (prescribed armature
+    /// acceleration, thesis §5.4.1). Default: the file's `[shaker] drive` (physical unless it
+    /// says `acceleration`).
+    #[arg(long, value_enum)]
+    pub shaker: Option<ShakerArg>,
+}
+
+impl ShakerArgs {
+    /// The drive kind for `model`.
+    pub fn drive(&self, model: &Model) -> DriveKind {
+        match self.shaker {
+            None => model.shaker.drive,
+            Some(ShakerArg::Physical) => DriveKind::Voltage,
+            Some(ShakerArg::Ideal) => DriveKind::Acceleration,
+        }
+    }
 }
 
 /// Read a file, or the embedded default when `path` is `None`.

@@ -43,6 +43,24 @@ pub struct FrfArgs {
     /// Channels overlaid in `frf_channels` (comma separated; Figs 6-3, 6-12).
     #[arg(long, default_value = "A,G,C,E,2,5,8", value_delimiter = ',')]
     pub plot_channels: Vec<String>,
+    /// What the transfer functions are referenced to: `acceleration` (every channel relative to
+    /// the control channel, the thesis's view; the default), `voltage` (per volt of controller
+    /// drive through the file's amplifier in voltage mode: every channel in g/V, the coil current
+    /// in A/V, the electrical impedance u/i in Ω, the coil force in lbf/V) or `current` (per amp
+    /// of coil current, as a current-mode amplifier imposes it: g/A, impedance, lbf/A).
+    #[arg(long, value_enum, default_value = "acceleration")]
+    pub input: InputArg,
+}
+
+/// The reference of `frf`'s transfer functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InputArg {
+    /// Relative to the control channel's acceleration.
+    Acceleration,
+    /// Per volt of controller drive (voltage-mode amplifier).
+    Voltage,
+    /// Per amp of coil current.
+    Current,
 }
 
 /// Parse `START:STOP` with the line spacing into a validated band.
@@ -183,6 +201,9 @@ pub fn run(args: &FrfArgs) -> CliResult {
             .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
     }
     let lines = band.lines().map_err(frf_err)?;
+    if args.input != InputArg::Acceleration {
+        return run_driven(args, model, &lines);
+    }
     let has_variant = !args.model.masses.is_empty() || args.model.pin_scale.is_some();
 
     // 2. Compute.
@@ -343,4 +364,207 @@ fn print_table(
             ),
         }
     }
+}
+
+/// The drive-referenced transfer functions of `frf --input voltage|current`, per line.
+#[derive(Serialize)]
+struct DrivenJson<'a> {
+    model: &'a str,
+    /// `V` or `A`: what one unit of input is.
+    per: &'static str,
+    /// The amplifier and its gain (voltage input).
+    amplifier: String,
+    frequency_hz: &'a [f64],
+    /// Every channel's acceleration per unit input, g/V or g/A.
+    channels: BTreeMap<String, MagPhase>,
+    /// Coil current per unit input, A/V (1 for current input).
+    current: MagPhase,
+    /// Electrical impedance u/i at the coil, Ω.
+    impedance_ohm: MagPhase,
+    /// Coil force Bl·i per unit input, lbf/V or lbf/A.
+    force_lbf: MagPhase,
+}
+
+fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
+    use crate::frf::{SystemFrf, c64};
+    use crate::model::shaker::AmplifierMode;
+    let mut m = model.clone();
+    let per = match args.input {
+        InputArg::Current => {
+            // A current-mode amplifier of 1 A/V: the response per amp of coil current.
+            m.shaker.amplifier.mode = AmplifierMode::Current;
+            m.shaker.amplifier.gain = 1.0;
+            "A"
+        }
+        _ => {
+            m.shaker.amplifier.mode = AmplifierMode::Voltage;
+            "V"
+        }
+    };
+    let sh = &m.shaker;
+    let frf = SystemFrf::new(m.system(crate::model::DriveKind::Voltage));
+    let names = load_path_order(
+        &m.channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>(),
+    );
+    let mut chans: BTreeMap<String, Vec<c64>> = BTreeMap::new();
+    let (mut cur, mut imp, mut force) = (Vec::new(), Vec::new(), Vec::new());
+    for &f in lines {
+        let x = frf.response(f).map_err(frf_err)?;
+        for c in &m.channels {
+            chans
+                .entry(c.name.clone())
+                .or_default()
+                .push(frf.accel(&x, c.node, f) * (1.0 / crate::units::G));
+        }
+        let fc = frf.force(&x, f);
+        let i = fc * (1.0 / sh.force_constant);
+        let w = 2.0 * std::f64::consts::PI * f;
+        let v = frf.observable(
+            &frf.sys.observables[crate::model::system::OBS_VELOCITY],
+            &x,
+            f,
+        );
+        // u = R i + iωL i + Bl v̄ at the coil (= G·1 in voltage mode).
+        let u = i * c64::new(sh.coil_resistance, w * sh.coil_inductance) + v * sh.force_constant;
+        cur.push(i);
+        imp.push(u / i);
+        force.push(fc * (1.0 / crate::units::LBF));
+    }
+    let unit = format!("g/{per}");
+    if let Some(path) = &args.csv {
+        let mut s = String::from("frequency_hz");
+        for n in &names {
+            s.push_str(&format!(",{n}_{unit},{n}_phase_deg"));
+        }
+        s.push_str(&format!(
+            ",current_a_per_{per},current_phase_deg,impedance_ohm,impedance_phase_deg,force_lbf_per_{per},force_phase_deg\n"
+        ));
+        for (k, f) in lines.iter().enumerate() {
+            s.push_str(&format!("{f}"));
+            let ph = crate::frf::transfer::phase_deg;
+            for n in &names {
+                let h = chans[n][k];
+                s.push_str(&format!(",{:e},{:.6}", h.norm(), ph(h)));
+            }
+            for h in [cur[k], imp[k], force[k]] {
+                s.push_str(&format!(",{:e},{:.6}", h.norm(), ph(h)));
+            }
+            s.push('\n');
+        }
+        crate::io::write_atomic(path, s.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
+    }
+    if args.uff.is_some() {
+        return Err(bad_msg(
+            "--uff with --input voltage|current: UFF58 output is written for --input acceleration only",
+        ));
+    }
+    if let Some(dir) = &args.plot {
+        use crate::report::plot::{PlotSpec, Series, line_plot};
+        let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> CliResult {
+            for ext in ["svg", "png"] {
+                line_plot(&dir.join(format!("{stem}.{ext}")), spec, series)
+                    .map_err(|e| failed_msg(e.to_string()))?;
+            }
+            Ok(())
+        };
+        let series: Vec<Series> = args
+            .plot_channels
+            .iter()
+            .map(|c| Series {
+                label: format!("channel {c}"),
+                x: lines.to_vec(),
+                y: chans[c].iter().map(|h| h.norm()).collect(),
+            })
+            .collect();
+        plot(
+            "frf_channels",
+            &PlotSpec {
+                title: format!("Acceleration per {per} of drive"),
+                x_label: "Frequency (Hz)".into(),
+                y_label: format!("|H| ({unit})"),
+                log_x: true,
+                log_y: true,
+                ..PlotSpec::default()
+            },
+            &series,
+        )?;
+        plot(
+            "impedance",
+            &PlotSpec {
+                title: "Electrical impedance at the coil, u/i".into(),
+                x_label: "Frequency (Hz)".into(),
+                y_label: "|Z| (Ω)".into(),
+                log_x: true,
+                log_y: true,
+                ..PlotSpec::default()
+            },
+            &[Series {
+                label: "|u/i|".into(),
+                x: lines.to_vec(),
+                y: imp.iter().map(|h| h.norm()).collect(),
+            }],
+        )?;
+    }
+    let mp = |v: &[c64]| MagPhase::of(v);
+    let amplifier = match args.input {
+        InputArg::Current => "per amp of coil current".to_string(),
+        _ => format!(
+            "{} in voltage mode, gain {:.3} V/V",
+            sh.amplifier.name, sh.amplifier.gain
+        ),
+    };
+    if args.json {
+        let out = DrivenJson {
+            model: &m.title,
+            per,
+            amplifier,
+            frequency_hz: lines,
+            channels: chans.iter().map(|(k, v)| (k.clone(), mp(v))).collect(),
+            current: mp(&cur),
+            impedance_ohm: mp(&imp),
+            force_lbf: mp(&force),
+        };
+        println!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{} — transfer functions per {per} of drive ({amplifier}), {:.0}–{:.0} Hz",
+        m.title,
+        lines[0],
+        lines[lines.len() - 1]
+    );
+    let at = |f: f64| {
+        lines
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - f).abs().total_cmp(&(b.1 - f).abs()))
+            .map_or(0, |(k, _)| k)
+    };
+    let probes: Vec<usize> = [20.0, 100.0, 300.0, 835.0, 1500.0, 2000.0]
+        .iter()
+        .map(|&f| at(f))
+        .collect();
+    print!("{:<22}", "quantity");
+    for &k in &probes {
+        print!(" {:>11}", format!("{:.0} Hz", lines[k]));
+    }
+    println!();
+    let row = |name: &str, v: &[c64]| {
+        print!("{name:<22}");
+        for &k in &probes {
+            print!(" {:>11.4e}", v[k].norm());
+        }
+        println!();
+    };
+    for n in &names {
+        row(&format!("{n} ({unit})"), &chans[n]);
+    }
+    row(&format!("current (A/{per})"), &cur);
+    row("impedance u/i (Ω)", &imp);
+    row(&format!("coil force (lbf/{per})"), &force);
+    Ok(())
 }

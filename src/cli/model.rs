@@ -44,9 +44,16 @@ struct ModelJson<'a> {
     channels: Vec<[&'a str; 2]>,
     test_masses: Vec<&'a str>,
     shaker: &'a crate::model::Shaker,
+    /// Back-EMF damping Bl²/R, kg/s.
+    back_emf_damping_kg_per_s: f64,
+    /// The bare armature's electrically damped poles (voltage mode), Hz (|λ|/2π).
+    bare_armature_poles_hz: [f64; 2],
+    /// The assembly's damped modes on the physical drive path.
+    drive_path_modes: Vec<crate::modal::drive_path::DrivePathMode>,
 }
 
 fn to_view(m: &Model) -> ModelJson<'_> {
+    let poles = m.shaker.bare_armature_poles();
     let nm = |i: usize| m.nodes[i].name.as_str();
     ModelJson {
         title: &m.title,
@@ -80,6 +87,9 @@ fn to_view(m: &Model) -> ModelJson<'_> {
             .collect(),
         test_masses: m.test_masses.iter().map(|t| nm(t.node)).collect(),
         shaker: &m.shaker,
+        back_emf_damping_kg_per_s: m.shaker.back_emf_damping(),
+        bare_armature_poles_hz: poles.map(|p| p.norm() / (2.0 * std::f64::consts::PI)),
+        drive_path_modes: crate::modal::drive_path::drive_path_modes(m).unwrap_or_default(),
     }
 }
 
@@ -143,5 +153,89 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    print_shaker(m);
     Ok(())
+}
+
+/// The shaker, its amplifier, what was derived, and the drive path's modes.
+fn print_shaker(m: &Model) {
+    use crate::units::{INCH, LB, LBF};
+    let s = &m.shaker;
+    let a = &s.amplifier;
+    println!("\nshaker: {} (drive: {:?})", s.name, s.drive);
+    println!(
+        "  ratings: random {:.0} lbf rms, sine {:.0} lbf peak, stroke {:.2} in pk-pk, velocity {:.0} in/s peak, armature {:.1} lb",
+        s.random_force_rms / LBF,
+        s.sine_force_peak / LBF,
+        s.stroke_pp / INCH,
+        s.velocity_peak / INCH,
+        s.armature_mass / LB
+    );
+    println!(
+        "  coil: Bl {:.2} N/A, R {:.4} Ω, L {:.2} µH; back-EMF damping Bl²/R {:.0} kg/s",
+        s.force_constant,
+        s.coil_resistance,
+        s.coil_inductance * 1e6,
+        s.back_emf_damping()
+    );
+    println!(
+        "  suspension: k_s {:.4e} N/m, c_s {:.0} kg/s; body {}",
+        s.suspension_stiffness,
+        s.suspension_damping,
+        match &s.body {
+            None => "grounded".to_string(),
+            Some(b) => format!(
+                "{:.0} kg on {:.3e} N/m, {:.0} kg/s",
+                b.mass, b.isolation_stiffness, b.isolation_damping
+            ),
+        }
+    );
+    println!(
+        "  amplifier {} ({:?} mode, gain {:.3} {}): {:.1} V rms / {:.1} V peak, {:.1} A rms / {:.1} A peak, {:.0} VA",
+        a.name,
+        a.mode,
+        a.gain,
+        match a.mode {
+            crate::model::shaker::AmplifierMode::Voltage => "V/V",
+            crate::model::shaker::AmplifierMode::Current => "A/V",
+        },
+        a.voltage_rms,
+        a.voltage_peak,
+        a.current_rms,
+        a.current_peak,
+        a.power
+    );
+    if !s.derived.is_empty() {
+        println!("  derived (not given in the file):");
+        for d in &s.derived {
+            println!("    - {d}");
+        }
+    }
+    let poles = s.bare_armature_poles();
+    println!(
+        "  bare armature ({:.1} kg) on k_s with c_s + Bl²/R, voltage mode: poles at {:.1} and {:.1} Hz{}",
+        s.armature_mass,
+        poles[0].norm() / (2.0 * std::f64::consts::PI),
+        poles[1].norm() / (2.0 * std::f64::consts::PI),
+        if poles[0].im == 0.0 {
+            " (real: overdamped)"
+        } else {
+            ""
+        }
+    );
+    if let Ok(modes) = crate::modal::drive_path::drive_path_modes(m) {
+        println!(
+            "  drive-path modes of the assembly (voltage mode), with the armature's and coil's energy shares:"
+        );
+        for md in modes.iter().filter(|md| md.frequency_hz < 25_000.0) {
+            println!(
+                "    {:>9.1} Hz  ζ {:>6.3}{}  armature {:>5.1} %  coil {:>5.1} %",
+                md.frequency_hz,
+                md.damping_ratio,
+                if md.real { " (real)" } else { "       " },
+                100.0 * md.armature_share,
+                100.0 * md.coil_share
+            );
+        }
+    }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::common::{ModelArgs, to_json};
+use super::common::{ModelArgs, ShakerArgs, to_json};
 use super::{CliError, CliResult, bad_msg, failed, failed_msg};
 use crate::control::run::{LoopRecord, RunResult};
 use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test};
@@ -29,6 +29,9 @@ pub struct RunArgs {
     #[command(flatten)]
     /// File and variants.
     pub model: ModelArgs,
+    #[command(flatten)]
+    /// Physical or ideal shaker.
+    pub shaker: ShakerArgs,
     /// Control channel(s), e.g. `8` or `7,9` (overrides the file).
     #[arg(long, value_delimiter = ',')]
     pub control: Vec<String>,
@@ -101,6 +104,16 @@ pub struct Summary {
     pub shaker: ShakerFig,
     /// Largest figures over the run.
     pub max_over_run: MaxFig,
+    /// What drove the test: `voltage` (the physical drive path) or `acceleration` (the ideal
+    /// shaker).
+    pub drive_kind: crate::model::DriveKind,
+    /// The shaker and its amplifier.
+    pub shaker_name: String,
+    /// Every rig limit over the whole run: its maximum (pre-test included), rating, unit and
+    /// margin; `sample_peak_max` beside the k·σ values.
+    pub limits: std::collections::BTreeMap<String, crate::control::run::LimitMax>,
+    /// k of the k·σ peak checks.
+    pub crest_factor: f64,
     /// Control channels and strategy.
     pub control: Vec<String>,
     /// Strategy.
@@ -136,20 +149,28 @@ pub struct Grms {
 /// Drive.
 #[derive(Debug, Serialize)]
 pub struct DriveFig {
-    /// rms, g.
+    /// Armature acceleration rms, g.
     pub rms_g: f64,
-    /// peak, g.
+    /// Armature acceleration sample peak, g.
     pub peak_g: f64,
+    /// Controller drive rms, V (physical drive path).
+    pub rms_v: Option<f64>,
 }
 /// Shaker.
 #[derive(Debug, Serialize)]
 pub struct ShakerFig {
     /// Force rms, lbf.
     pub force_rms_lbf: f64,
-    /// Force 3σ, lbf.
+    /// Force k·σ, lbf.
     pub force_peak_lbf: f64,
     /// Stroke, in pk-pk.
     pub stroke_pp_in: f64,
+    /// Amplifier output voltage rms, V (physical drive path).
+    pub amplifier_voltage_rms_v: Option<f64>,
+    /// Coil current rms, A.
+    pub amplifier_current_rms_a: Option<f64>,
+    /// Apparent power, VA.
+    pub amplifier_power_va: Option<f64>,
 }
 /// Maxima over the run.
 #[derive(Debug, Serialize)]
@@ -213,8 +234,8 @@ pub fn spec_for(
     Ok(spec)
 }
 
-/// Build the run options from the flags.
-pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
+/// Build the run options from the flags (`model` for the file's drive kind).
+pub fn options_for(args: &RunArgs, model: &Model) -> Result<RunOptions, CliError> {
     let gap = match &args.gap {
         None => None,
         Some(g) => {
@@ -237,12 +258,18 @@ pub fn options_for(args: &RunArgs) -> Result<RunOptions, CliError> {
         joint,
         open_loop: args.open_loop,
         synthesis: args.drive_synthesis,
+        drive: Some(args.shaker.drive(model)),
         ..RunOptions::default()
     })
 }
 
 /// The summary of a result.
-pub fn summarize(res: &RunResult, spec: &TestSpec, opts: &RunOptions) -> Summary {
+pub fn summarize(
+    res: &RunResult,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    shaker_name: &str,
+) -> Summary {
     let main: Vec<&LoopRecord> = res.loops.iter().filter(|l| !l.pretest).collect();
     let last = main.last().copied();
     let fmax = |f: fn(&LoopRecord) -> f64| main.iter().map(|l| f(l)).fold(0.0f64, f64::max);
@@ -265,11 +292,15 @@ pub fn summarize(res: &RunResult, spec: &TestSpec, opts: &RunOptions) -> Summary
         drive: DriveFig {
             rms_g: last.map_or(f64::NAN, |l| l.drive_rms_g),
             peak_g: last.map_or(f64::NAN, |l| l.drive_peak_g),
+            rms_v: last.and_then(|l| l.drive_rms_v),
         },
         shaker: ShakerFig {
             force_rms_lbf: last.map_or(f64::NAN, |l| l.force_rms_lbf),
             force_peak_lbf: last.map_or(f64::NAN, |l| l.force_peak_lbf),
             stroke_pp_in: last.map_or(f64::NAN, |l| l.stroke_pp_in),
+            amplifier_voltage_rms_v: last.and_then(|l| l.amplifier_voltage_rms_v),
+            amplifier_current_rms_a: last.and_then(|l| l.amplifier_current_rms_a),
+            amplifier_power_va: last.and_then(|l| l.amplifier_power_va),
         },
         max_over_run: MaxFig {
             drive_rms_g: fmax(|l| l.drive_rms_g),
@@ -277,6 +308,10 @@ pub fn summarize(res: &RunResult, spec: &TestSpec, opts: &RunOptions) -> Summary
             force_rms_lbf: fmax(|l| l.force_rms_lbf),
             stroke_pp_in: fmax(|l| l.stroke_pp_in),
         },
+        drive_kind: res.drive,
+        shaker_name: shaker_name.to_string(),
+        limits: res.limits.iter().cloned().collect(),
+        crest_factor: spec.limits.crest_factor,
         control: spec.control.clone(),
         strategy: spec.strategy,
         integrator: opts.integrator,
@@ -293,15 +328,25 @@ fn loop_line(l: &LoopRecord) -> String {
     } else {
         format!("{:>4}", l.index)
     };
+    let drive = match l.drive_rms_v {
+        Some(v) => format!("drive {v:>6.3} V ({:>6.3} g)", l.drive_rms_g),
+        None => format!("drive {:>6.3} g", l.drive_rms_g),
+    };
+    let closest = l
+        .limits
+        .iter()
+        .min_by(|a, b| a.margin_pct().total_cmp(&b.margin_pct()))
+        .map_or(String::new(), |r| {
+            format!("  closest limit {} {:.0} %", r.name, r.margin_pct())
+        });
     format!(
-        "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  drive {:>6.3} g  force {:>7.1} lbf  stroke {:.4} in{}",
+        "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  {drive}  force {:>7.1} lbf  stroke {:.4} in{closest}{}",
         l.level_db,
         l.error_max_db,
         l.error_rms_db,
         l.lines_out_alarm,
         l.lines_out_abort,
         l.control_grms_g,
-        l.drive_rms_g,
         l.force_rms_lbf,
         l.stroke_pp_in,
         if l.alarms.is_empty() {
@@ -347,15 +392,27 @@ pub fn write_outputs(
     }
     w("spectra.csv", s.as_bytes())?;
     let mut s = String::from(
-        "loop,level_db,pretest,error_max_db,error_rms_db,lines_out_alarm,lines_out_abort,control_grms_g,drive_rms_g,drive_peak_g,force_rms_lbf,force_peak_lbf,stroke_pp_in,alarms\n",
+        "loop,level_db,pretest,elapsed_s,error_max_db,error_rms_db,lines_out_alarm,lines_out_abort,control_grms_g,drive_rms_g,drive_peak_g,force_rms_lbf,force_peak_lbf,stroke_pp_in,drive_rms_v,amplifier_voltage_rms_v,amplifier_current_rms_a,amplifier_power_va",
     );
+    // One column per limit (value, in its unit), named by key and unit, in check order.
+    let limit_keys: Vec<(&str, &str)> = res
+        .loops
+        .first()
+        .map(|l| l.limits.iter().map(|r| (r.name, r.unit)).collect())
+        .unwrap_or_default();
+    for (k, u) in &limit_keys {
+        let _ = write!(s, ",{k} ({u})");
+    }
+    s.push_str(",alarms\n");
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for l in &res.loops {
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             l.index,
             l.level_db,
             l.pretest,
+            l.elapsed_s,
             l.error_max_db,
             l.error_rms_db,
             l.lines_out_alarm,
@@ -366,8 +423,15 @@ pub fn write_outputs(
             l.force_rms_lbf,
             l.force_peak_lbf,
             l.stroke_pp_in,
-            l.alarms.join("; ")
+            opt(l.drive_rms_v),
+            opt(l.amplifier_voltage_rms_v),
+            opt(l.amplifier_current_rms_a),
+            opt(l.amplifier_power_va),
         );
+        for r in &l.limits {
+            let _ = write!(s, ",{}", r.value);
+        }
+        let _ = writeln!(s, ",\"{}\"", l.alarms.join("; "));
     }
     w("loops.csv", s.as_bytes())?;
     if !res.frf.is_empty() {
@@ -463,10 +527,15 @@ pub fn write_outputs(
         .zip(&res.loops)
         .find(|(_, l)| !l.pretest)
         .map(|(h, _)| h.drive.clone());
+    let volts = res.drive == crate::model::DriveKind::Voltage;
     let mut ds = vec![Series {
         label: "drive, last loop".into(),
         x: fr.clone(),
-        y: res.drive_g2hz.clone(),
+        y: if volts {
+            res.drive_v2hz.clone()
+        } else {
+            res.drive_g2hz.clone()
+        },
     }];
     if let Some(d) = first {
         ds.push(Series {
@@ -475,17 +544,28 @@ pub fn write_outputs(
             y: d,
         });
     }
-    ds.push(Series {
-        label: "reference (at that level)".into(),
-        x: fr.clone(),
-        y: rl,
-    });
+    // The reference shares the drive's axis only when both are accelerations.
+    if !volts {
+        ds.push(Series {
+            label: "reference (at that level)".into(),
+            x: fr.clone(),
+            y: rl,
+        });
+    }
     plot(
         "drive",
         &PlotSpec {
-            title: "Drive spectrum (armature acceleration)".into(),
+            title: match res.drive {
+                crate::model::DriveKind::Acceleration => {
+                    "Drive spectrum (armature acceleration)".into()
+                }
+                crate::model::DriveKind::Voltage => "Drive spectrum (controller output)".into(),
+            },
             x_label: "Frequency (Hz)".into(),
-            y_label: "PSD (g²/Hz)".into(),
+            y_label: match res.drive {
+                crate::model::DriveKind::Acceleration => "PSD (g²/Hz)".into(),
+                crate::model::DriveKind::Voltage => "PSD (V²/Hz)".into(),
+            },
             log_x: true,
             log_y: true,
             ..PlotSpec::default()
@@ -583,8 +663,8 @@ pub fn run(args: &RunArgs) -> CliResult {
         args.strategy,
         args.duration.as_deref(),
     )?;
-    let opts = options_for(args)?;
     let model = &loaded.model;
+    let opts = options_for(args, model)?;
     if let Some(path) = &args.uff {
         crate::io::frfuff::check_labels(model.channels.iter().map(|c| c.name.as_str()))
             .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
@@ -633,7 +713,7 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let summary = summarize(&res, &spec, &opts);
+    let summary = summarize(&res, &spec, &opts, &spec.rig(model).shaker.name);
     // Built before anything is written, so a record that cannot be built writes nothing.
     let uff = match &args.uff {
         Some(_) => uff_records(&res, &spec)?,
@@ -676,6 +756,43 @@ pub fn run(args: &RunArgs) -> CliResult {
             summary.wall_s,
             args.out.display()
         );
+        println!("{}", limits_table(&summary));
     }
     Ok(())
+}
+
+/// The limits over the run as a table: maximum, rating, margin (and the sample peak beside k·σ).
+pub fn limits_table(summary: &Summary) -> String {
+    let mut s = format!(
+        "{} — limits over the run (peaks as {}σ; sample peaks reported only):\n{:<28} {:>12} {:>12} {:>9} {:>10}  {}\n",
+        summary.shaker_name,
+        summary.crest_factor,
+        "limit",
+        "max",
+        "rating",
+        "margin",
+        "at loop",
+        "sample peak"
+    );
+    let mut rows: Vec<_> = summary.limits.iter().collect();
+    rows.sort_by(|a, b| a.1.margin_pct.total_cmp(&b.1.margin_pct));
+    for (k, m) in rows {
+        let _ = writeln!(
+            s,
+            "{:<28} {:>12.4} {:>12.4} {:>8.1}% {:>10}  {} {}",
+            k,
+            m.max,
+            m.rating,
+            m.margin_pct,
+            if m.at_loop == 0 {
+                "pre-test".to_string()
+            } else {
+                m.at_loop.to_string()
+            },
+            m.sample_peak_max
+                .map_or(String::new(), |p| format!("{p:.4}")),
+            m.unit
+        );
+    }
+    s
 }

@@ -1,11 +1,14 @@
 //! `slipsim simulate`: time-domain simulation of the assembly under a drive.
 //!
-//! The drive is the driven-node (shaker armature) acceleration: either a CSV file
-//! (`--drive`, two columns: time in s and acceleration in g; an optional header line), uniformly
-//! sampled, or band-limited white noise (`--white LO:HI --level RMS`, seeded: the dsp module's
-//! continuous random synthesis, flat in the band, scaled to the exact rms). Writes
-//! `DIR/time.csv` (time in s, then one column per channel in g, then the shaker force in lbf)
-//! and `DIR/summary.json`. All input is validated before anything is computed or written.
+//! The drive is the controller's output in volts into the amplifier on the physical shaker (the
+//! default, `[shaker] drive = "voltage"`), or the driven-node (armature) acceleration in g on the
+//! ideal one (`--shaker ideal`): either a CSV file (`--drive`, two columns: time in s and the
+//! drive in V or g; an optional header line), uniformly sampled, or band-limited white noise
+//! (`--white LO:HI --level RMS`, seeded: the dsp module's continuous random synthesis, flat in the
+//! band, scaled to the exact rms; `--level` in V, default 0.1 V, or in g on the ideal shaker,
+//! default 1 g). Writes `DIR/time.csv` (time in s, then one column per channel in g, then the
+//! shaker force in lbf, and on the physical shaker the coil current in A) and
+//! `DIR/summary.json`. All input is validated before anything is computed or written.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -13,11 +16,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::common::{ModelArgs, to_json};
+use super::common::{ModelArgs, ShakerArgs, to_json};
 use super::{CliResult, bad_msg, failed_msg};
 use crate::dsp::reduce::rms;
 use crate::sim::{
-    IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap, plant,
+    IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, default_gap_for, plant,
 };
 use crate::units::{Dimension, G, LBF, parse_quantity};
 
@@ -37,15 +40,20 @@ pub struct SimulateArgs {
     #[command(flatten)]
     /// File and variants.
     pub model: ModelArgs,
-    /// Drive CSV: time (s), driven-node acceleration (g); uniform time steps.
+    #[command(flatten)]
+    /// Physical or ideal shaker.
+    pub shaker: ShakerArgs,
+    /// Drive CSV: time (s), drive (V on the physical shaker, armature acceleration in g on the
+    /// ideal one); uniform time steps.
     #[arg(long, value_name = "DRIVE.csv", conflicts_with = "white")]
     pub drive: Option<PathBuf>,
     /// Band-limited white-noise drive, LO:HI in Hz (the default, 10:2000).
     #[arg(long, value_name = "LO:HI")]
     pub white: Option<String>,
-    /// RMS of the white-noise drive, e.g. `1g` or `9.8` (m/s²).
-    #[arg(long, default_value = "1g", value_name = "RMS")]
-    pub level: String,
+    /// RMS of the white-noise drive: volts on the physical shaker (default `0.1V`), an
+    /// acceleration on the ideal one (default `1g`; a bare number is m/s²).
+    #[arg(long, value_name = "RMS")]
+    pub level: Option<String>,
     /// Duration, e.g. `5s` (white noise: default 5 s; drive file: default its length).
     #[arg(long, value_name = "TIME")]
     pub duration: Option<String>,
@@ -85,11 +93,15 @@ struct JointJson {
 #[derive(Serialize)]
 struct DriveJson {
     source: String,
+    kind: crate::model::DriveKind,
     #[serde(skip_serializing_if = "Option::is_none")]
     band_hz: Option<[f64; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     seed: Option<u64>,
-    rms_g: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rms_g: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rms_v: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -106,6 +118,8 @@ struct SummaryJson {
     steps: StepStats,
     rms_g: std::collections::BTreeMap<String, f64>,
     force_rms_lbf: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    coil_current_rms_a: Option<f64>,
 }
 
 /// Parse `LO:HI` in Hz.
@@ -125,8 +139,13 @@ fn parse_band(s: &str) -> Result<(f64, f64), super::CliError> {
     Ok((lo, hi))
 }
 
-/// Read a drive CSV: (fs, samples in m/s²).
-fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError> {
+/// Read a drive CSV: (fs, samples in SI: the second column times `scale`), `what` naming the
+/// column for messages.
+fn read_drive(
+    path: &std::path::Path,
+    scale: f64,
+    what: &str,
+) -> Result<(f64, Vec<f64>), super::CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
     let mut t = Vec::new();
@@ -149,7 +168,7 @@ fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError
                 continue; // header
             }
             return Err(bad_msg(format!(
-                "{}:{}: expected two numbers (time s, acceleration g), got `{line}`",
+                "{}:{}: expected two numbers (time s, {what}), got `{line}`",
                 path.display(),
                 ln + 1
             )));
@@ -162,7 +181,7 @@ fn read_drive(path: &std::path::Path) -> Result<(f64, Vec<f64>), super::CliError
             )));
         }
         t.push(ti);
-        a.push(ai * G);
+        a.push(ai * scale);
     }
     if t.len() < 2 {
         return Err(bad_msg(format!(
@@ -234,8 +253,22 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             return Err(bad_msg("--gap needs --joint slide-bang"));
         }
     }
+    let kind = args.shaker.drive(model);
+    let volts = kind == crate::model::DriveKind::Voltage;
+    let (scale, what) = if volts {
+        (1.0, "drive V")
+    } else {
+        (G, "acceleration g")
+    };
+    let in_unit = |a: f64| {
+        if volts {
+            (None, Some(a))
+        } else {
+            (Some(a / G), None)
+        }
+    };
     let (fs, drive_si, drive_json) = if let Some(path) = &args.drive {
-        let (fs_file, mut a) = read_drive(path)?;
+        let (fs_file, mut a) = read_drive(path, scale, what)?;
         if let Some(fs) = fs_flag
             && (fs - fs_file).abs() > 1e-6 * fs_file
         {
@@ -253,17 +286,33 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             }
             a.truncate(n.max(1));
         }
+        let (rms_g, rms_v) = in_unit(rms(&a));
         let j = DriveJson {
             source: path.display().to_string(),
+            kind,
             band_hz: None,
             seed: None,
-            rms_g: rms(&a) / G,
+            rms_g,
+            rms_v,
         };
         (fs_file, a, j)
     } else {
         let (lo, hi) = parse_band(args.white.as_deref().unwrap_or("10:2000"))?;
-        let level = parse_quantity(&args.level, Dimension::Acceleration)
-            .map_err(|e| bad_msg(format!("--level: {e}")))?;
+        let level = match (&args.level, volts) {
+            (None, true) => 0.1,
+            (None, false) => G,
+            (Some(l), false) => parse_quantity(l, Dimension::Acceleration)
+                .map_err(|e| bad_msg(format!("--level: {e}")))?,
+            (Some(l), true) => parse_quantity(l, Dimension::Voltage).map_err(|e| {
+                if parse_quantity(l, Dimension::Acceleration).is_ok() {
+                    bad_msg(format!(
+                        "--level {l}: the physical shaker is driven in volts (e.g. --level 0.1V); an acceleration level needs --shaker ideal"
+                    ))
+                } else {
+                    bad_msg(format!("--level: {e}"))
+                }
+            })?,
+        };
         if level <= 0.0 {
             return Err(bad_msg(format!("--level {level}: must be positive")));
         }
@@ -297,11 +346,14 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             )));
         }
         a.iter_mut().for_each(|v| *v *= level / r);
+        let (rms_g, rms_v) = in_unit(level);
         let j = DriveJson {
             source: "white".into(),
+            kind,
             band_hz: Some([lo, hi]),
             seed: Some(args.seed),
-            rms_g: level / G,
+            rms_g,
+            rms_v,
         };
         (fs, a, j)
     };
@@ -318,7 +370,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         (JointArg::Linear, _) => (None, None),
         (JointArg::SlideBang, Some(g)) => (Some(g), Some("--gap")),
         (JointArg::SlideBang, None) => (
-            Some(default_gap(model, fs, &drive_si).map_err(failed_msg)?),
+            Some(default_gap_for(model, kind, fs, &drive_si).map_err(failed_msg)?),
             Some("half the peak joint deflection of the linear model under this drive"),
         ),
     };
@@ -331,6 +383,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             Some(g) => JointKind::SlideBang { gap_m: Some(g) },
         },
         outputs,
+        drive: kind,
         ..SimOptions::default()
     };
     let mut p: Box<dyn Plant> = plant(model, &opts).map_err(failed_msg)?;
@@ -363,13 +416,22 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     for c in &model.channels {
         csv.push_str(&format!(",{}_g", c.name));
     }
-    csv.push_str(",force_lbf\n");
+    csv.push_str(if volts {
+        ",force_lbf,current_a\n"
+    } else {
+        ",force_lbf\n"
+    });
+    let bl = model.shaker.force_constant;
     for k in 0..n {
         csv.push_str(&format!("{:.9e}", k as f64 / fs));
         for a in &out.accel {
             csv.push_str(&format!(",{:.6e}", a[k] / G));
         }
-        csv.push_str(&format!(",{:.6e}\n", out.force[k] / LBF));
+        csv.push_str(&format!(",{:.6e}", out.force[k] / LBF));
+        if volts {
+            csv.push_str(&format!(",{:.6e}", out.force[k] / bl));
+        }
+        csv.push('\n');
     }
     let summary = SummaryJson {
         model: model.title.clone(),
@@ -393,6 +455,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
             .map(|(c, a)| (c.name.clone(), rms(a) / G))
             .collect(),
         force_rms_lbf: rms(&out.force) / LBF,
+        coil_current_rms_a: volts.then(|| rms(&out.force) / bl),
     };
     let json = to_json(&summary)?;
     crate::io::write_atomic(&args.out.join("time.csv"), csv.as_bytes())

@@ -46,6 +46,9 @@ pub struct StudyThesisArgs {
     /// Run the scenarios one after another instead of in parallel (same results).
     #[arg(long)]
     pub serial: bool,
+    #[command(flatten)]
+    /// Physical or ideal shaker.
+    pub shaker: super::common::ShakerArgs,
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -83,6 +86,7 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     let params = StudyParams {
         seed: args.seed,
         parallel: !args.serial,
+        drive: Some(args.shaker.drive(model)),
         ..StudyParams::default()
     };
     let progress = |name: &str| {

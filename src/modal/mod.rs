@@ -7,6 +7,7 @@
 //! nodes (shaker held still). The problem is solved as the symmetric standard problem
 //! M^-1/2 K M^-1/2 y = λ y with faer ([`solve`]); [`jacobi`] is the slow, obviously correct twin.
 
+pub mod drive_path;
 pub mod jacobi;
 pub mod solve;
 

@@ -318,7 +318,7 @@ pub enum AmplifierSpec {
     /// A preset by name.
     Preset(String),
     /// A table.
-    Table(AmplifierDoc),
+    Table(Box<AmplifierDoc>),
 }
 
 /// `[shaker.amplifier]`

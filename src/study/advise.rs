@@ -854,7 +854,10 @@ pub fn explain(advice: &Advice) -> String {
                 top.overtest_hz,
                 top.drive_rms_g,
                 match &top.closest_limit {
-                    Some((what, m)) => format!(" and its closest limit is the {what}, {m:.0} % below its rating"),
+                    Some((what, m)) => format!(
+                        " and its closest limit is the {what}, at {:.0} % of its rating",
+                        100.0 - m
+                    ),
                     None => String::new(),
                 },
                 notch(top),
@@ -897,22 +900,45 @@ pub fn explain(advice: &Advice) -> String {
     }
     let infeasible: Vec<&Candidate> = advice.candidates.iter().filter(|c| !c.feasible).collect();
     if !infeasible.is_empty() {
-        let drive = infeasible
-            .iter()
-            .filter(|c| c.reasons.iter().any(|r| r.starts_with("drive")))
-            .count();
         let notchn = infeasible
             .iter()
             .filter(|c| c.reasons.iter().any(|r| r.starts_with("first notch")))
             .count();
+        // Per rig limit: how many candidates exceed it (a candidate may exceed several).
+        let mut by_limit: Vec<(String, usize)> = Vec::new();
+        for c in &infeasible {
+            for l in c.limits.iter().filter(|l| l.value > l.rating) {
+                match by_limit.iter_mut().find(|(w, _)| *w == l.what) {
+                    Some(e) => e.1 += 1,
+                    None => by_limit.push((l.what.clone(), 1)),
+                }
+            }
+        }
+        let limits = if by_limit.is_empty() {
+            "none exceeds a rig limit".to_string()
+        } else {
+            by_limit
+                .iter()
+                .map(|(w, n)| format!("{n} exceed the {w} rating"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let shallowest = infeasible
+            .iter()
+            .filter(|c| c.reasons.iter().any(|r| r.starts_with("first notch")))
+            .filter_map(|c| c.first_notch_depth_db)
+            .fold(f64::INFINITY, f64::min);
+        let notch = if notchn == 0 {
+            "none on a too-deep first notch".to_string()
+        } else {
+            format!(
+                "{notchn} on a first notch of the control signal beyond the notch limit (the shallowest of them {shallowest:.0} dB deep: the controller must lift the drive by that much within a few lines)"
+            )
+        };
         s.push_str(&format!(
-            "{} of {} candidates are infeasible ({} on the drive limit, {} on a too-deep first notch): \
-             the control signal dips (an anti-resonance of the control point, inboard points lowest) and the \
-             controller must lift the drive there until the shaker runs out of force.\n",
+            "{} of {} candidates are infeasible: {notch}; {limits}.\n",
             infeasible.len(),
             advice.candidates.len(),
-            drive,
-            notchn
         ));
     }
     s
@@ -986,6 +1012,7 @@ pub fn verify(
     mass: f64,
     candidates: &[&Candidate],
     duration_s: f64,
+    params: &AdviseParams,
 ) -> Result<Vec<Verification>, AdviseError> {
     candidates
         .par_iter()
@@ -996,10 +1023,16 @@ pub fn verify(
                 .ok_or_else(|| AdviseError::Verify(format!("bad location {}", c.specimen)))?;
             let (m, _) = with_specimen(model, &[a.to_string(), b.to_string()], mass)?;
             let mut spec = TestSpec::from_doc(test, &m)?;
+            if params.acceleration_limit {
+                spec.limits = spec.limits.with_acceleration_proxy(&m);
+            }
             spec.control = c.control.clone();
             spec.strategy = c.strategy;
             spec.duration_s = duration_s;
-            let opts = crate::control::RunOptions::default();
+            let opts = crate::control::RunOptions {
+                drive: Some(params.drive),
+                ..crate::control::RunOptions::default()
+            };
             let res = crate::control::run_test(&m, &spec, &opts, |_| {})
                 .map_err(|e| AdviseError::Verify(e.to_string()))?;
             let last = res.loops.iter().rev().find(|l| !l.pretest);

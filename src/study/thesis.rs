@@ -34,7 +34,7 @@ use crate::control::run::{LoopRecord, RunError, RunResult, Status};
 use crate::control::{RunOptions, Strategy, TestSpec, run_test};
 use crate::dsp::PsdSynth;
 use crate::frf::{Band, ChannelFrf, Frf, FrfError, FrfSolver, Notch, NotchParams, channel_notches};
-use crate::model::Model;
+use crate::model::{DriveKind, Model};
 use crate::sim::{IntegratorKind, JointKind, SimError, SimOptions, simulate};
 use crate::units::{G, LB};
 
@@ -220,6 +220,9 @@ pub struct StudyParams {
     /// Time responses are sampled at this multiple of the analyzer's rate. Default 4
     /// (20 480 Hz for Table 4.4), so the traces show the waveform rather than its samples.
     pub response_oversample: usize,
+    /// What the runs drive: `None` (default) the model's `[shaker] drive` (volts into the
+    /// amplifier: the physical drive path), or the thesis's prescribed armature acceleration.
+    pub drive: Option<DriveKind>,
 }
 
 impl Default for StudyParams {
@@ -237,6 +240,7 @@ impl Default for StudyParams {
             settle_s: 0.1,
             window_s: 0.03,
             response_oversample: 4,
+            drive: None,
         }
     }
 }
@@ -659,6 +663,7 @@ pub fn run_scenario(
         } else {
             JointKind::Linear
         },
+        drive: params.drive,
         ..RunOptions::default()
     };
     let run_err = |source| StudyError::Run {
@@ -697,7 +702,7 @@ pub fn run_scenario(
 fn channel_response(
     model: &Model,
     spec: &TestSpec,
-    drive_g2hz: &[f64],
+    drive_psd: (&[f64], DriveKind),
     joint: JointKind,
     params: &StudyParams,
     seed: u64,
@@ -707,8 +712,13 @@ fn channel_response(
     let fs = spec.fs() * r as f64;
     let n = spec.frame_len() * r;
     let mut grid = vec![0.0; n / 2 + 1];
-    for (k, d) in drive_g2hz.iter().enumerate().take(spec.lines) {
-        grid[k + 1] = d * G * G;
+    // The run's drive spectrum: g²/Hz on the ideal shaker, V²/Hz on the physical one.
+    let to_si = match drive_psd.1 {
+        DriveKind::Acceleration => G * G,
+        DriveKind::Voltage => 1.0,
+    };
+    for (k, d) in drive_psd.0.iter().enumerate().take(spec.lines) {
+        grid[k + 1] = d * to_si;
     }
     let samples = (params.response_s * fs).round().max(2.0) as usize;
     let drive = PsdSynth::new(fs, &grid, seed)
@@ -728,6 +738,7 @@ fn channel_response(
         integrator: IntegratorKind::Exact,
         joint,
         outputs: vec![model.channels[ci].node],
+        drive: drive_psd.1,
         ..SimOptions::default()
     };
     let out = simulate(model, &sim, &drive).map_err(|source| StudyError::Sim {
@@ -755,11 +766,14 @@ fn time_responses(
     let (Some(gap), Some(last)) = (sb.run.joint_gap_m, b.run.loops.last()) else {
         return Ok(None);
     };
-    if base.channel_index("2").is_none() || b.run.drive_g2hz.is_empty() {
+    let d = match b.run.drive {
+        DriveKind::Acceleration => (&b.run.drive_g2hz[..], DriveKind::Acceleration),
+        DriveKind::Voltage => (&b.run.drive_v2hz[..], DriveKind::Voltage),
+    };
+    if base.channel_index("2").is_none() || d.0.is_empty() {
         return Ok(None);
     }
     let model = b.scenario.model(base)?;
-    let d = &b.run.drive_g2hz;
     let lin = || {
         channel_response(
             &model,
