@@ -35,7 +35,8 @@ out.append(']\n')
 out.append('# Lumped masses (Table 5.2).')
 for n,mass,d in m:
     out.append(f'[[node]]\nname = "{n}"\nmass = "{mass} kg"\ndescription = "{d}"\n')
-out.append('''# The shaker drives the armature nodes with one prescribed acceleration (thesis 5.4.1).
+out.append('''# The shaker's coil drives the armature nodes A, B, shared equally; on the ideal shaker
+# (--shaker ideal) they follow one prescribed acceleration (thesis 5.4.1).
 [driven]
 nodes = ["A", "B"]
 
@@ -53,12 +54,48 @@ connections = [["E", "C"], ["F", "D"], ["E", "D"], ["F", "C"]]
 test_mass_k = 1.6247e9
 test_mass_c = 1673.0
 
-# Table 4.1 (TA130 amplifier).
+# The shaker: Table 4.1 (T-1000 with the TA130 amplifier) and its drive path (thesis 4.2.1,
+# Figures 4-1 and 4-2): the controller's volts -> amplifier -> armature coil. Table 4.1 gives the
+# force, stroke and armature ratings but no volts, amps, R, L or Bl; the electrical values below
+# are derived from it with the stated assumptions (slipsim derives them the same way when a file
+# leaves them out; `slipsim model` prints what it derived).
 [shaker]
 name = "Unholtz-Dickie T-1000 (TA130 amplifier)"
-random_force_rms = "8000 lbf"
-sine_force_peak = "11000 lbf"
-stroke_pp = "1.75 in"
-armature_mass = "95 lb"
+drive = "voltage"              # "acceleration": the thesis's prescribed armature acceleration
+random_force_rms = "8000 lbf"  # Table 4.1, TA130
+sine_force_peak = "11000 lbf"  # Table 4.1, TA130
+stroke_pp = "1.75 in"          # Table 4.1
+armature_mass = "95 lb"        # Table 4.1 (the model's armature nodes carry it; this sets c_s)
+# Bl from the rated current and the random rating: 8000 lbf = 35,586 N over 266.667 A.
+force_constant = "133.447 N/A"
+# R: assumption, half the rated 120 V drops across the coil's resistance at the rated current
+# (0.5 x 120 V / 266.667 A). It sets the back-EMF damping Bl^2/R = 79,150 kg/s, which puts the
+# bare 95 lb armature's electrically damped pole at 295 Hz: the thesis's "first mode at 300 Hz,
+# heavily damped" (4.2.1) read as that pole (`slipsim model` lists it).
+coil_resistance = "0.225 ohm"
+# L: assumption, an electrical time constant L/R of 0.1 ms (corner R/2piL = 1.6 kHz).
+coil_inductance = "22.5 uH"
+# k_s: the softest suspension whose static deflection under the rated 11,000 lbf peak stays within
+# half the stroke: 48,930 N / 0.875 in. (A plain suspension mode at 300 Hz under the 43.1 kg
+# armature would need 1.5e8 N/m, ~70x that: not a physical reading of the thesis's 300 Hz.)
+suspension_stiffness = "2.2016e6 N/m"
+# c_s: assumption, damping ratio 0.1 of the bare armature on k_s: 2 x 0.1 x sqrt(k_s x 43.09 kg).
+suspension_damping = "1948 kg/s"
+velocity_peak = "70 in/s"      # assumption: typical of shakers of this class (not in Table 4.1)
+# The shaker body is grounded (no body_mass / isolation_stiffness / isolation_damping given).
+
+# The TA130 (Table 4.1: 32 kVA). 120 V rms is an assumption (amplifiers of this size give of the
+# order of 100-150 V rms); current = 32 kVA / 120 V; peaks = sqrt(2) x rms; gain: the full 10 V
+# of the controller's output drives the amplifier to its 169.7 V peak.
+[shaker.amplifier]
+preset = "TA130"
+name = "TA130"
+mode = "voltage"
+gain = "16.97 V/V"
+voltage_rms = "120 V"
+voltage_peak = "169.7 V"
+current_rms = "266.667 A"
+current_peak = "377.1 A"
+power = "32 kVA"
 ''')
 open('/work/main/assets/los-alamos-t1000.toml','w').write('\n'.join(out))

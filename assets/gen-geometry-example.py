@@ -51,5 +51,5 @@ layers = [
 mass = "44.3 kg"
 
 '''
-txt = txt.replace('# The shaker drives', plates + '# The shaker drives')
+txt = txt.replace("# The shaker's coil drives", plates + "# The shaker's coil drives")
 open('/work/main/examples/table-from-geometry.toml','w').write(txt)

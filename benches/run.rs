@@ -1,32 +1,46 @@
 //! The 5-minute default test (Table 4.4, control at 8, the embedded default model) through
-//! `run_test`, on one thread (issue 6: goal ≤ 0.3 s wall, ≥ 1000× real time). The setup (model,
-//! spec) is outside the timed part; the run itself — pre-test, level schedule, 5 minutes at full
-//! level and the transfer-function measurement — is inside. Criterion's throughput is in
-//! simulated seconds of test (elements = simulated seconds, printed once before measuring).
+//! `run_test`, on one thread, on the physical drive path (volts into the TA130 and the coil: the
+//! default; issue 20: ≤ 0.27 s wall, ≤ 30 % over the ideal shaker's 0.21 s) and on the ideal
+//! shaker (the thesis's prescribed armature acceleration; issue 6: ≤ 0.3 s, ≥ 1000× real time).
+//! The setup (model, spec) is outside the timed part; the run itself — pre-test, level schedule,
+//! 5 minutes at full level and the transfer-function measurement — is inside. Criterion's
+//! throughput is in simulated seconds of test (elements = simulated seconds, printed once
+//! before measuring).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use slipsim::control::{RunOptions, TestSpec, run_test};
-use slipsim::model::Model;
+use slipsim::model::{DriveKind, Model};
 
 fn bench(c: &mut Criterion) {
     let model = Model::los_alamos();
     let spec = TestSpec::table_4_4(&model);
-    let opts = RunOptions::default();
-    let once = run_test(&model, &spec, &opts, |_| {}).expect("default run");
-    eprintln!(
-        "default run: {:?}, {} loops, {:.1} s simulated in {:.3} s wall ({:.0}x real time)",
-        once.status,
-        once.loops.len(),
-        once.simulated_s,
-        once.wall_s,
-        once.simulated_s / once.wall_s
-    );
     let mut g = c.benchmark_group("run");
-    g.throughput(Throughput::Elements(once.simulated_s.round() as u64));
     g.sample_size(10);
-    g.bench_function("table 4.4, control 8", |b| {
-        b.iter(|| run_test(&model, &spec, &opts, |_| {}).expect("default run"))
-    });
+    for (name, drive) in [
+        ("table 4.4, control 8, physical shaker", DriveKind::Voltage),
+        (
+            "table 4.4, control 8, ideal shaker",
+            DriveKind::Acceleration,
+        ),
+    ] {
+        let opts = RunOptions {
+            drive: Some(drive),
+            ..RunOptions::default()
+        };
+        let once = run_test(&model, &spec, &opts, |_| {}).expect("default run");
+        eprintln!(
+            "{name}: {:?}, {} loops, {:.1} s simulated in {:.3} s wall ({:.0}x real time)",
+            once.status,
+            once.loops.len(),
+            once.simulated_s,
+            once.wall_s,
+            once.simulated_s / once.wall_s
+        );
+        g.throughput(Throughput::Elements(once.simulated_s.round() as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| run_test(&model, &spec, &opts, |_| {}).expect("default run"))
+        });
+    }
     g.finish();
 }
 

@@ -594,7 +594,7 @@ fn cli_simulate_writes_time_history_and_summary() {
     assert!(st.success());
     let csv = std::fs::read_to_string(out.join("time.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.starts_with("t_s,") && header.contains(",8_g") && header.ends_with("force_lbf"));
+    assert!(header.starts_with("t_s,") && header.contains(",8_g") && header.contains(",force_lbf"));
     assert_eq!(csv.lines().count(), 1 + 819);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

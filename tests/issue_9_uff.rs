@@ -1368,17 +1368,27 @@ fn run_uff_round_trip_is_within_1e_9() {
     eprintln!("run --uff round trip: |H| {worst_rel:.2e} rel, phase {worst_phase:.2e} deg");
 }
 
-/// An aborted run (control at 2, §6.4) has no transfer functions: `--uff` writes nothing, says
-/// why on stderr, and the exit status is the run's (0: an abort is a result, not an error).
+/// An aborted run has no transfer functions: `--uff` writes nothing, says why on stderr, and the
+/// exit status is the run's (0: an abort is a result, not an error). (Control at 2, §6.4, no
+/// longer aborts on the physical shaker: the abort comes from an amplifier rated for 10 A rms.)
 #[test]
 fn run_uff_after_abort_writes_nothing_and_warns() {
     let dir = temp_dir("run-uff-abort");
     let out = dir.join("out");
     let uff = dir.join("run.uff");
+    let file = dir.join("weak-amplifier.toml");
+    std::fs::write(
+        &file,
+        slipsim::model::DEFAULT_TOML.replacen(
+            "current_rms = \"266.667 A\"",
+            "current_rms = \"10 A\"",
+            1,
+        ),
+    )
+    .unwrap();
     let o = slipsim(&[
         "run",
-        "--control",
-        "2",
+        file.to_str().unwrap(),
         "--quiet",
         "--out",
         out.to_str().unwrap(),

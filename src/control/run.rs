@@ -309,51 +309,261 @@ pub fn run_test(
         JointKind::SlideBang { gap_m: Some(g) } => Some(g),
         JointKind::SlideBang { gap_m: None } => Some(derive_gap(model, spec, opts, kind)?),
     };
-    let mut rig = Rig::new(model, spec, opts, kind, control.clone(), joint_gap_m)?;
-    let mut an = Analyzer::new(spec, &rig)?;
-    let lines = spec.lines;
-    let n = rig.n;
-    let loop_len = rig.loop_len;
-    let fs_sim = rig.fs_sim();
-    let freqs = spec.line_freqs();
-    let r_full = spec.reference_lines();
-    let df = spec.df();
-    let to_g2 = 1.0 / (G * G);
-    let drive_scale = match kind {
-        DriveKind::Acceleration => to_g2,
-        DriveKind::Voltage => 1.0,
+    let rig = Rig::new(model, spec, opts, kind, control.clone(), joint_gap_m)?;
+    let an = Analyzer::new(spec, &rig)?;
+    let start_db = if opts.open_loop {
+        0.0
+    } else {
+        spec.start_level_db
     };
-    let mut sup = Supervisor::new(
+    let sup = Supervisor::new(
         spec,
         kind,
         opts.open_loop,
-        if opts.open_loop {
-            0.0
-        } else {
-            spec.start_level_db
-        },
+        start_db,
         opts.equalize_timeout_loops,
     );
-    let mut records: Vec<LoopRecord> = Vec::new();
-    let mut history: Vec<LoopSpectra> = Vec::new();
-    let mut sim_seconds = 0.0;
-    let p = spec.discount();
     let gain0 = nominal_gain(model, spec, kind, &control)?;
-    let shaker = model.shaker.clone();
-    let record = |index: usize,
-                  level_db: f64,
-                  pretest: bool,
-                  t: Option<&Tolerance>,
-                  control_grms: f64,
-                  fig: &LoopFigures,
-                  readings: Vec<LimitReading>,
-                  alarms: Vec<String>| {
-        let k = spec.limits.crest_factor;
-        let volts = kind == DriveKind::Voltage;
+    let mut s = Session {
+        spec,
+        kind,
+        rig,
+        an,
+        sup,
+        shaker: model.shaker.clone(),
+        r_full: spec.reference_lines(),
+        records: Vec::new(),
+        history: Vec::new(),
+        sim_seconds: 0.0,
+    };
+
+    // Fast initial equalization: a low-level pre-test with D = R/|H₀|² estimates |H|² = C/D per
+    // line; the first drive is R/|H|².
+    let mut d0: Vec<f64> = s
+        .r_full
+        .iter()
+        .map(|r| r * level(s.sup.level_db) / gain0)
+        .collect();
+    if spec.fast_initial_eq && !opts.open_loop {
+        match s.pretest(gain0, opts, &mut progress)? {
+            Ok(h2) => {
+                for (i, h2) in h2.iter().enumerate() {
+                    if *h2 > 0.0 && h2.is_finite() {
+                        d0[i] = s.r_full[i] * level(s.sup.level_db) / h2;
+                    }
+                }
+            }
+            Err(why) => {
+                let reason =
+                    format!("{why}: the rig cannot reach even the pre-test level; ramped down");
+                return Ok(s.finish(
+                    Status::Aborted,
+                    reason,
+                    (Vec::new(), Vec::new()),
+                    joint_gap_m,
+                    t0,
+                ));
+            }
+        }
+    }
+
+    // The loop: drive → rig → analyzer → law → supervisor (Figure 4-1).
+    let mut eq = Equalizer::new(d0, spec.discount());
+    let mut status = Status::Complete;
+    let mut reason = String::from("complete: full level held for the test time");
+    let mut index = 0usize;
+    // Every channel is recorded over the last loops at full level (after a warm-up).
+    let measure = spec.measure_loops.min(s.sup.full_needed);
+    let warmup = 2usize;
+    loop {
+        index += 1;
+        let level_db = s.sup.level_db;
+        let sim_err = |e| RunError::Sim {
+            loop_index: index,
+            level_db,
+            source: e,
+        };
+        let d_sent = eq.drive().to_vec();
+        s.rig.run_loop(&d_sent).map_err(sim_err)?;
+        s.sim_seconds += s.rig.loop_len as f64 / s.rig.fs_sim();
+        if level_db >= 0.0
+            && s.sup.full_level_loops + measure + warmup >= s.sup.full_needed
+            && s.rig.measurement.is_none()
+        {
+            s.rig
+                .start_measurement(model, spec, warmup, measure, (index, level_db))?;
+        }
+        s.rig.measure().map_err(sim_err)?;
+        let c = s.an.control_psd(&s.rig);
+        let r_level: Vec<f64> = s.r_full.iter().map(|r| r * level(level_db)).collect();
+        if opts.open_loop {
+            eq.observe(&c);
+        } else {
+            eq.update(&c, &r_level);
+        }
+        s.sup.loops_at_level += 1;
+        let ce = eq.control_avg().expect("set by update").to_vec();
+        let tol = s.sup.tolerance(&ce, &r_level, spec.df());
+        let decision = s.record_loop(index, &c, Some((&ce, &tol)), &d_sent, &mut progress);
+        match decision {
+            Decision::Continue => {}
+            Decision::StepLevel { gain, .. } => eq.scale_level(gain),
+            Decision::Complete => break,
+            Decision::Abort(r) => {
+                status = Status::Aborted;
+                reason = r;
+                break;
+            }
+        }
+    }
+
+    // Transfer functions over the measured loops (warm-up dropped).
+    let frf = match (&s.rig.measurement, status) {
+        (Some(m), Status::Complete) => {
+            measured_frf(model, spec, &m.acc, s.rig.n, &spec.line_freqs())?
+        }
+        _ => (Vec::new(), Vec::new()),
+    };
+    Ok(s.finish(status, reason, frf, joint_gap_m, t0))
+}
+
+/// One run's rig, analyzer, supervisor and record.
+struct Session<'a> {
+    spec: &'a TestSpec,
+    kind: DriveKind,
+    rig: Rig,
+    an: Analyzer,
+    sup: Supervisor,
+    shaker: crate::model::Shaker,
+    /// The reference on the control lines at full level, (m/s²)²/Hz.
+    r_full: Vec<f64>,
+    records: Vec<LoopRecord>,
+    history: Vec<LoopSpectra>,
+    sim_seconds: f64,
+}
+
+/// Measured transfer functions and their lines.
+type Measured = (Vec<(String, MeasuredFrf)>, Vec<f64>);
+
+impl Session<'_> {
+    /// Drive spectra in the records: g²/Hz on the ideal shaker, V²/Hz on the physical one.
+    fn drive_scale(&self) -> f64 {
+        match self.kind {
+            DriveKind::Acceleration => 1.0 / (G * G),
+            DriveKind::Voltage => 1.0,
+        }
+    }
+
+    /// The pre-test: `pretest_loops` loops at `pretest_below_db` under the start level with the
+    /// reference's shape over the nominal gain `gain0`. Returns |H|² = C/D per line, or the
+    /// first exceeded limit's message.
+    fn pretest(
+        &mut self,
+        gain0: f64,
+        opts: &RunOptions,
+        progress: &mut impl FnMut(&LoopRecord),
+    ) -> Result<Result<Vec<f64>, String>, RunError> {
+        let pre_db = self.sup.level_db - opts.pretest_below_db;
+        let dpre: Vec<f64> = self
+            .r_full
+            .iter()
+            .map(|r| r * level(pre_db) / gain0)
+            .collect();
+        let mut acc = vec![0.0; dpre.len()];
+        let loops = opts.pretest_loops.max(1);
+        for _ in 0..loops {
+            self.rig.run_loop(&dpre).map_err(|e| RunError::Sim {
+                loop_index: 0,
+                level_db: pre_db,
+                source: e,
+            })?;
+            self.sim_seconds += self.rig.loop_len as f64 / self.rig.fs_sim();
+            let c = self.an.control_psd(&self.rig);
+            for (a, b) in acc.iter_mut().zip(&c) {
+                *a += b;
+            }
+            let fig = self.an.figures(&self.rig, &self.shaker);
+            let readings = self.sup.readings(&fig);
+            let exceeded = self
+                .sup
+                .limit_exceeded(&readings, &format!("in the pre-test at {pre_db:+.1} dB"));
+            let grms = (c.iter().sum::<f64>() * self.spec.df()).sqrt();
+            let rec = self.record(0, pre_db, None, grms, &fig, readings, vec![]);
+            self.push(rec, &c, &c, &dpre, progress);
+            if let Some(why) = exceeded {
+                return Ok(Err(why));
+            }
+        }
+        let k = loops as f64;
+        Ok(Ok(acc.iter().zip(&dpre).map(|(a, d)| a / k / d).collect()))
+    }
+
+    /// Record a loop of the test (its raw control spectrum `c`, C^E with its tolerance, the
+    /// drive sent) and ask the supervisor what next.
+    fn record_loop(
+        &mut self,
+        index: usize,
+        c: &[f64],
+        ce_tol: Option<(&[f64], &Tolerance)>,
+        d_sent: &[f64],
+        progress: &mut impl FnMut(&LoopRecord),
+    ) -> Decision {
+        let (ce, tol) = ce_tol.expect("a test loop has C^E");
+        let fig = self.an.figures(&self.rig, &self.shaker);
+        let alarms = self.sup.alarms(tol);
+        let readings = self.sup.readings(&fig);
+        let rec = self.record(
+            index,
+            self.sup.level_db,
+            Some(tol),
+            tol.control_grms,
+            &fig,
+            readings,
+            alarms,
+        );
+        let decision = self.sup.decide(index, tol, &rec.limits);
+        self.push(rec, c, ce, d_sent, progress);
+        decision
+    }
+
+    /// Show a record and keep it with its spectra.
+    fn push(
+        &mut self,
+        rec: LoopRecord,
+        c: &[f64],
+        ce: &[f64],
+        drive: &[f64],
+        progress: &mut impl FnMut(&LoopRecord),
+    ) {
+        progress(&rec);
+        let to_g2 = 1.0 / (G * G);
+        let ds = self.drive_scale();
+        self.history.push(LoopSpectra {
+            control: c.iter().map(|v| v * to_g2).collect(),
+            control_avg: ce.iter().map(|v| v * to_g2).collect(),
+            drive: drive.iter().map(|v| v * ds).collect(),
+        });
+        self.records.push(rec);
+    }
+
+    /// A loop's record in the display units.
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        index: usize,
+        level_db: f64,
+        t: Option<&Tolerance>,
+        control_grms: f64,
+        fig: &LoopFigures,
+        readings: Vec<LimitReading>,
+        alarms: Vec<String>,
+    ) -> LoopRecord {
+        let k = self.spec.limits.crest_factor;
+        let volts = self.kind == DriveKind::Voltage;
         LoopRecord {
             index,
             level_db,
-            pretest,
+            pretest: t.is_none(),
             error_max_db: t.map_or(f64::NAN, |t| t.error_max_db),
             error_rms_db: t.map_or(f64::NAN, |t| t.error_rms_db),
             lines_out_alarm: t.map_or(0, |t| t.lines_out_alarm),
@@ -368,226 +578,51 @@ pub fn run_test(
             amplifier_voltage_rms_v: volts.then_some(fig.amp_voltage_rms),
             amplifier_current_rms_a: volts.then_some(fig.current_rms),
             amplifier_power_va: volts.then_some(fig.power()),
-            elapsed_s: 0.0,
+            elapsed_s: self.sim_seconds,
             limits: readings,
             alarms,
         }
-    };
-
-    // Fast initial equalization: a low-level pre-test with D = R/|H₀|² estimates |H|² = C/D per
-    // line.
-    let mut d0: Vec<f64> = r_full
-        .iter()
-        .map(|r| r * level(sup.level_db) / gain0)
-        .collect();
-    if spec.fast_initial_eq && !opts.open_loop {
-        let pre_db = sup.level_db - opts.pretest_below_db;
-        let dpre: Vec<f64> = r_full.iter().map(|r| r * level(pre_db) / gain0).collect();
-        let mut acc = vec![0.0; lines];
-        for _ in 0..opts.pretest_loops.max(1) {
-            rig.run_loop(&dpre).map_err(|e| RunError::Sim {
-                loop_index: 0,
-                level_db: pre_db,
-                source: e,
-            })?;
-            sim_seconds += loop_len as f64 / fs_sim;
-            let c = an.control_psd(&rig);
-            for (a, b) in acc.iter_mut().zip(&c) {
-                *a += b;
-            }
-            let fig = an.figures(&rig, &shaker);
-            let readings = sup.readings(&fig);
-            let exceeded =
-                sup.limit_exceeded(&readings, &format!("in the pre-test at {pre_db:+.1} dB"));
-            let mut rec = record(
-                0,
-                pre_db,
-                true,
-                None,
-                (c.iter().sum::<f64>() * df).sqrt(),
-                &fig,
-                readings,
-                vec![],
-            );
-            rec.elapsed_s = sim_seconds;
-            progress(&rec);
-            history.push(LoopSpectra {
-                control: c.iter().map(|v| v * to_g2).collect(),
-                control_avg: c.iter().map(|v| v * to_g2).collect(),
-                drive: dpre.iter().map(|v| v * drive_scale).collect(),
-            });
-            records.push(rec);
-            if let Some(why) = exceeded {
-                return Ok(finish(Finish {
-                    status: Status::Aborted,
-                    reason: format!(
-                        "{why}: the rig cannot reach even the pre-test level; ramped down"
-                    ),
-                    records,
-                    history,
-                    sup: &sup,
-                    freqs,
-                    r_full: &r_full,
-                    to_g2,
-                    frf: Vec::new(),
-                    frf_frequency_hz: Vec::new(),
-                    joint_gap_m,
-                    sim_seconds,
-                    t0,
-                    kind,
-                }));
-            }
-        }
-        let k = opts.pretest_loops.max(1) as f64;
-        for i in 0..lines {
-            let h2 = acc[i] / k / dpre[i];
-            if h2 > 0.0 && h2.is_finite() {
-                d0[i] = r_full[i] * level(sup.level_db) / h2;
-            }
-        }
     }
 
-    let mut eq = Equalizer::new(d0, p);
-    let mut status = Status::Complete;
-    let mut reason = String::from("complete: full level held for the test time");
-    let mut index = 0usize;
-    // Every channel is recorded over the last loops at full level (after a warm-up).
-    let measure = spec.measure_loops.min(sup.full_needed);
-    let warmup = 2usize;
-
-    loop {
-        index += 1;
-        let level_db = sup.level_db;
-        let r_level: Vec<f64> = r_full.iter().map(|r| r * level(level_db)).collect();
-        let d_sent = eq.drive().to_vec();
-        let sim_err = |e| RunError::Sim {
-            loop_index: index,
-            level_db,
-            source: e,
-        };
-        rig.run_loop(&d_sent).map_err(sim_err)?;
-        sim_seconds += loop_len as f64 / fs_sim;
-        if level_db >= 0.0
-            && sup.full_level_loops + measure + warmup >= sup.full_needed
-            && rig.measurement.is_none()
-        {
-            rig.start_measurement(model, spec, warmup, measure, (index, level_db))?;
-        }
-        rig.measure().map_err(sim_err)?;
-        let c = an.control_psd(&rig);
-        if opts.open_loop {
-            eq.observe(&c);
-        } else {
-            eq.update(&c, &r_level);
-        }
-        sup.loops_at_level += 1;
-        let ce = eq.control_avg().expect("set by update").to_vec();
-        let tol = sup.tolerance(&ce, &r_level, df);
-        let fig = an.figures(&rig, &shaker);
-        let alarms = sup.alarms(&tol);
-        let readings = sup.readings(&fig);
-        let mut rec = record(
-            index,
-            level_db,
-            false,
-            Some(&tol),
-            tol.control_grms,
-            &fig,
-            readings,
-            alarms,
-        );
-        rec.elapsed_s = sim_seconds;
-        progress(&rec);
-        history.push(LoopSpectra {
-            control: c.iter().map(|v| v * to_g2).collect(),
-            control_avg: ce.iter().map(|v| v * to_g2).collect(),
-            drive: d_sent.iter().map(|v| v * drive_scale).collect(),
+    /// The run's result.
+    fn finish(
+        self,
+        status: Status,
+        reason: String,
+        frf: Measured,
+        joint_gap_m: Option<f64>,
+        t0: Instant,
+    ) -> RunResult {
+        let last = self.history.last().cloned().unwrap_or(LoopSpectra {
+            control: vec![],
+            control_avg: vec![],
+            drive: vec![],
         });
-        let decision = sup.decide(index, &tol, &rec.limits);
-        records.push(rec);
-        match decision {
-            Decision::Continue => {}
-            Decision::StepLevel { gain, .. } => eq.scale_level(gain),
-            Decision::Complete => break,
-            Decision::Abort(r) => {
-                status = Status::Aborted;
-                reason = r;
-                break;
-            }
+        let (drive_g2hz, drive_v2hz) = match self.kind {
+            DriveKind::Acceleration => (last.drive.clone(), Vec::new()),
+            DriveKind::Voltage => (Vec::new(), last.drive.clone()),
+        };
+        let limits = limit_maxima(&self.records);
+        RunResult {
+            status,
+            reason,
+            loops: self.records,
+            full_level_reached: self.sup.full_level_reached,
+            loops_to_tolerance: self.sup.loops_to_tolerance,
+            frequency_hz: self.spec.line_freqs(),
+            reference_g2hz: self.r_full.iter().map(|v| v * (1.0 / (G * G))).collect(),
+            control_g2hz: last.control_avg.clone(),
+            drive_g2hz,
+            drive_v2hz,
+            drive: self.kind,
+            history: self.history,
+            frf: frf.0,
+            frf_frequency_hz: frf.1,
+            joint_gap_m,
+            limits,
+            simulated_s: self.sim_seconds,
+            wall_s: t0.elapsed().as_secs_f64(),
         }
-    }
-
-    // Transfer functions over the measured loops (warm-up dropped).
-    let (frf, frf_frequency_hz) = match (&rig.measurement, status) {
-        (Some(m), Status::Complete) => measured_frf(model, spec, &m.acc, n, &freqs)?,
-        _ => (Vec::new(), Vec::new()),
-    };
-    Ok(finish(Finish {
-        status,
-        reason,
-        records,
-        history,
-        sup: &sup,
-        freqs,
-        r_full: &r_full,
-        to_g2,
-        frf,
-        frf_frequency_hz,
-        joint_gap_m,
-        sim_seconds,
-        t0,
-        kind,
-    }))
-}
-
-/// What [`finish`] assembles into a [`RunResult`].
-struct Finish<'a> {
-    status: Status,
-    reason: String,
-    records: Vec<LoopRecord>,
-    history: Vec<LoopSpectra>,
-    sup: &'a Supervisor,
-    freqs: Vec<f64>,
-    r_full: &'a [f64],
-    to_g2: f64,
-    frf: Vec<(String, MeasuredFrf)>,
-    frf_frequency_hz: Vec<f64>,
-    joint_gap_m: Option<f64>,
-    sim_seconds: f64,
-    t0: Instant,
-    kind: DriveKind,
-}
-
-fn finish(f: Finish) -> RunResult {
-    let last = f.history.last().cloned().unwrap_or(LoopSpectra {
-        control: vec![],
-        control_avg: vec![],
-        drive: vec![],
-    });
-    let (drive_g2hz, drive_v2hz) = match f.kind {
-        DriveKind::Acceleration => (last.drive.clone(), Vec::new()),
-        DriveKind::Voltage => (Vec::new(), last.drive.clone()),
-    };
-    let limits = limit_maxima(&f.records);
-    RunResult {
-        status: f.status,
-        reason: f.reason,
-        loops: f.records,
-        full_level_reached: f.sup.full_level_reached,
-        loops_to_tolerance: f.sup.loops_to_tolerance,
-        frequency_hz: f.freqs,
-        reference_g2hz: f.r_full.iter().map(|v| v * f.to_g2).collect(),
-        control_g2hz: last.control_avg.clone(),
-        drive_g2hz,
-        drive_v2hz,
-        drive: f.kind,
-        history: f.history,
-        frf: f.frf,
-        frf_frequency_hz: f.frf_frequency_hz,
-        joint_gap_m: f.joint_gap_m,
-        limits,
-        simulated_s: f.sim_seconds,
-        wall_s: f.t0.elapsed().as_secs_f64(),
     }
 }
 
@@ -629,14 +664,13 @@ fn limit_maxima(records: &[LoopRecord]) -> Vec<(String, LimitMax)> {
 
 /// H1 and coherence of every channel relative to the first control channel from the measured
 /// accelerations `acc` (frames of [`H1_ZOOM`]·N when the record is long enough).
-#[allow(clippy::type_complexity)]
 fn measured_frf(
     model: &Model,
     spec: &TestSpec,
     acc: &[Vec<f64>],
     n: usize,
     freqs: &[f64],
-) -> Result<(Vec<(String, MeasuredFrf)>, Vec<f64>), RunError> {
+) -> Result<Measured, RunError> {
     let lines = spec.lines;
     let mut frf = Vec::new();
     let mut frf_frequency_hz = Vec::new();

@@ -19,20 +19,13 @@ pub struct SystemFrf {
     /// The system.
     pub sys: LinearSystem,
     free: Vec<usize>,
-    kscale: f64,
 }
 
 impl SystemFrf {
     /// Plan for `sys`.
     pub fn new(sys: LinearSystem) -> SystemFrf {
         let free = sys.free();
-        let kscale = sys
-            .k
-            .iter()
-            .flatten()
-            .chain(sys.c.iter().flatten())
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        SystemFrf { sys, free, kscale }
+        SystemFrf { sys, free }
     }
 
     /// Absolute displacement of every DOF per unit input at `f_hz` (> 0).
@@ -58,16 +51,11 @@ impl SystemFrf {
             a[r * cols + r].re -= w2 * s.masses[i];
             a[r * cols + nf] = rhs;
         }
-        let scale = self
-            .free
-            .iter()
-            .fold(self.kscale, |m, &i| m.max(w2 * s.masses[i]));
-        let x = solve_augmented(&mut a, nf, 1e-14 * scale).map_err(|(row, pivot)| {
-            FrfError::Singular {
-                frequency_hz: f_hz,
-                node: s.names[self.free[row]].clone(),
-                pivot,
-            }
+        // Rows are equilibrated to a largest entry of 1 before elimination.
+        let x = solve_augmented(&mut a, nf, 1e-14).map_err(|(row, pivot)| FrfError::Singular {
+            frequency_hz: f_hz,
+            node: s.names[self.free[row]].clone(),
+            pivot,
         })?;
         let mut out = vec![c64::new(0.0, 0.0); n];
         for &d in &s.driven {
@@ -114,10 +102,21 @@ impl SystemFrf {
     }
 }
 
-/// Gaussian elimination with partial pivoting of the n × (n+1) augmented matrix `a` (row major);
-/// returns the solution, or (unknown, pivot) of the first pivot at or below `tiny`.
+/// Gaussian elimination with partial pivoting of the n × (n+1) augmented matrix `a` (row major)
+/// after scaling each row to a largest coefficient of 1; returns the solution, or (unknown,
+/// pivot) of the first pivot at or below `tiny` (relative to the scaled rows).
 fn solve_augmented(a: &mut [c64], n: usize, tiny: f64) -> Result<Vec<c64>, (usize, f64)> {
     let cols = n + 1;
+    // Row equilibration: the coil charge's row (ohms, henries) is ten orders of magnitude below
+    // the structure's (N/m); scaled rows keep partial pivoting accurate for both.
+    for r in 0..n {
+        let m = (0..n).fold(0.0f64, |m, j| m.max(a[r * cols + j].norm()));
+        if m > 0.0 && m.is_finite() {
+            for j in 0..cols {
+                a[r * cols + j] *= 1.0 / m;
+            }
+        }
+    }
     for col in 0..n {
         let (p, pmax) = (col..n)
             .map(|r| (r, a[r * cols + col].norm()))

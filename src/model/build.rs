@@ -755,65 +755,51 @@ fn shaker_from_doc(s: &super::file::ShakerDoc) -> Result<Shaker, ModelError> {
         .transpose()?
         .map(|i| [DriveKind::Voltage, DriveKind::Acceleration][i]);
     let mut amplifier = AmplifierInput::default();
-    if let Some(a) = &s.amplifier {
-        let preset = |name: &str, span: std::ops::Range<usize>| {
-            Preset::by_name(name).ok_or_else(|| ModelError::Invalid {
-                message: format!("unknown amplifier `{name}`"),
-                span: sp(span),
-                label: "expected TA130 or TA360, or a [shaker.amplifier] table".into(),
-            })
-        };
-        match a.get_ref() {
-            super::file::AmplifierSpec::Preset(p) => {
-                amplifier.preset = Some(preset(p, a.span())?);
-            }
-            super::file::AmplifierSpec::Table(t) => {
-                if let Some(p) = &t.preset {
-                    amplifier.preset = Some(preset(p.get_ref(), p.span())?);
-                }
-                amplifier.name = t.name.clone();
-                amplifier.mode = t
-                    .mode
-                    .as_ref()
-                    .map(|m| name_of(m, "amplifier mode", &["voltage", "current"]))
-                    .transpose()?
-                    .map(|i| [AmplifierMode::Voltage, AmplifierMode::Current][i]);
-                let gain_dim = match amplifier.mode {
-                    Some(AmplifierMode::Current) => Dimension::Transconductance,
-                    _ => Dimension::VoltageGain,
-                };
-                amplifier.gain = match &t.gain {
-                    // A bare number is taken in the mode's unit (V/V or A/V).
-                    Some(g) => Some(positive(
-                        q(g, gain_dim, "shaker.amplifier.gain")?,
-                        g,
-                        "shaker.amplifier.gain",
-                    )?),
-                    None => None,
-                };
-                amplifier.voltage_rms = get(
-                    &t.voltage_rms,
-                    Dimension::Voltage,
-                    "shaker.amplifier.voltage_rms",
-                )?;
-                amplifier.voltage_peak = get(
-                    &t.voltage_peak,
-                    Dimension::Voltage,
-                    "shaker.amplifier.voltage_peak",
-                )?;
-                amplifier.current_rms = get(
-                    &t.current_rms,
-                    Dimension::Current,
-                    "shaker.amplifier.current_rms",
-                )?;
-                amplifier.current_peak = get(
-                    &t.current_peak,
-                    Dimension::Current,
-                    "shaker.amplifier.current_peak",
-                )?;
-                amplifier.power = get(&t.power, Dimension::Power, "shaker.amplifier.power")?;
-            }
+    if let Some(t) = &s.amplifier {
+        if let Some(p) = &t.preset {
+            amplifier.preset =
+                Some(
+                    Preset::by_name(p.get_ref()).ok_or_else(|| ModelError::Invalid {
+                        message: format!("unknown amplifier preset `{}`", p.get_ref()),
+                        span: sp(p.span()),
+                        label: "expected TA130 or TA360".into(),
+                    })?,
+                );
         }
+        amplifier.name = t.name.clone();
+        amplifier.mode = t
+            .mode
+            .as_ref()
+            .map(|m| name_of(m, "amplifier mode", &["voltage", "current"]))
+            .transpose()?
+            .map(|i| [AmplifierMode::Voltage, AmplifierMode::Current][i]);
+        let gain_dim = match amplifier.mode {
+            Some(AmplifierMode::Current) => Dimension::Transconductance,
+            _ => Dimension::VoltageGain,
+        };
+        // A bare number is taken in the mode's unit (V/V or A/V).
+        amplifier.gain = get(&t.gain, gain_dim, "shaker.amplifier.gain")?;
+        amplifier.voltage_rms = get(
+            &t.voltage_rms,
+            Dimension::Voltage,
+            "shaker.amplifier.voltage_rms",
+        )?;
+        amplifier.voltage_peak = get(
+            &t.voltage_peak,
+            Dimension::Voltage,
+            "shaker.amplifier.voltage_peak",
+        )?;
+        amplifier.current_rms = get(
+            &t.current_rms,
+            Dimension::Current,
+            "shaker.amplifier.current_rms",
+        )?;
+        amplifier.current_peak = get(
+            &t.current_peak,
+            Dimension::Current,
+            "shaker.amplifier.current_peak",
+        )?;
+        amplifier.power = get(&t.power, Dimension::Power, "shaker.amplifier.power")?;
     }
     let inp = ShakerInput {
         name: s.name.clone(),

@@ -307,18 +307,9 @@ pub struct ShakerDoc {
     pub isolation_stiffness: Option<SQ>,
     /// Isolation damper of the body to ground.
     pub isolation_damping: Option<SQ>,
-    /// The power amplifier: a preset name (`"TA130"`, `"TA360"`) or a table.
-    pub amplifier: Option<Spanned<AmplifierSpec>>,
-}
-
-/// `amplifier = "TA130"` or `[shaker.amplifier]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
-pub enum AmplifierSpec {
-    /// A preset by name.
-    Preset(String),
-    /// A table.
-    Table(Box<AmplifierDoc>),
+    /// The power amplifier (`[shaker.amplifier]`; `preset = "TA130"` or `"TA360"` for Table
+    /// 4.1's).
+    pub amplifier: Option<AmplifierDoc>,
 }
 
 /// `[shaker.amplifier]`

@@ -40,7 +40,7 @@ pub const FIGURES: [(&str, &str); 14] = [
     ),
     (
         "control_locations_drive",
-        "Drive rms per loop against the drive limit, control at 8, 5 and 2 (§6.5.1)",
+        "Armature acceleration rms per loop, control at 8, 5 and 2 (§6.5.1), with the thesis-era drive limit where the test sets one",
     ),
     (
         "mass_drive_demand",
@@ -279,15 +279,23 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             if let Some(f) = &flat {
                 v.push(s("control under a flat drive (= reference)", f.clone()));
             }
-            v.push(s(
-                &format!("final drive (loop {}, {:+.0} dB)", l1.index, l1.level_db),
-                r.history[i1].drive.clone(),
-            ));
+            // The drive shares this g²/Hz axis only on the ideal shaker (on the physical one it
+            // is volts: the run's own drive plot shows it).
+            if r.drive == crate::model::DriveKind::Acceleration {
+                v.push(s(
+                    &format!("final drive (loop {}, {:+.0} dB)", l1.index, l1.level_db),
+                    r.history[i1].drive.clone(),
+                ));
+            }
             plot_both(
                 dir,
                 "drive_update",
                 &psd_spec(
-                    "Drive update, control at 8 (armature acceleration = drive)",
+                    if r.drive == crate::model::DriveKind::Acceleration {
+                        "Drive update, control at 8 (armature acceleration = drive)"
+                    } else {
+                        "Drive update, control at 8 (the drive is in volts: see its own plot)"
+                    },
                     Legend::LowerLeft,
                 ),
                 v,
@@ -355,7 +363,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         &PlotSpec {
             title: "Drive per loop by control location".into(),
             x_label: "Loop".into(),
-            y_label: "Drive (armature acceleration) rms (g)".into(),
+            y_label: "Armature acceleration rms (g)".into(),
             log_y: true,
             bands: study
                 .drive_limit_rms_g

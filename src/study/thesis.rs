@@ -1464,6 +1464,14 @@ fn f_control_5_overdriven(study: &Study) -> Finding {
     )
 }
 
+/// The limit with the smallest margin over a run.
+fn closest_limit(r: &crate::control::RunResult) -> Option<(&str, &crate::control::run::LimitMax)> {
+    r.limits
+        .iter()
+        .min_by(|a, b| a.1.margin_pct.total_cmp(&b.1.margin_pct))
+        .map(|(k, m)| (k.as_str(), m))
+}
+
 fn f_control_2_aborts(study: &Study) -> Finding {
     let c = Check::new(
         "control-at-2-aborts",
@@ -1488,10 +1496,21 @@ fn f_control_2_aborts(study: &Study) -> Finding {
             },
             r.reason
         ),
-        Some(format!(
-            "the model's shaker could feed 2's anti-resonance (drive demand peak {:.1} at {:.0} Hz) within its limits",
-            c2.drive_demand_peak.magnitude, c2.drive_demand_peak.frequency_hz
-        )),
+        Some(match closest_limit(r) {
+            Some((k, m)) => format!(
+                "the model's shaker fed 2's anti-resonance (drive demand peak {:.1} at {:.0} Hz) within its limits: its closest limit over the run, {k}, reached {:.4} of {:.4} {} ({:.1} % margin)",
+                c2.drive_demand_peak.magnitude,
+                c2.drive_demand_peak.frequency_hz,
+                m.max,
+                m.rating,
+                m.unit,
+                m.margin_pct
+            ),
+            None => format!(
+                "the model's shaker could feed 2's anti-resonance (drive demand peak {:.1} at {:.0} Hz) within its limits",
+                c2.drive_demand_peak.magnitude, c2.drive_demand_peak.frequency_hz
+            ),
+        }),
         nums(&[
             ("control-2.aborted", aborted as u8 as f64),
             (
