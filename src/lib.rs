@@ -20,6 +20,7 @@
 pub mod cli;
 pub mod control;
 pub mod dsp;
+pub mod fe;
 pub mod frf;
 pub mod io;
 pub mod modal;
