@@ -15,6 +15,9 @@ use slipsim::fe::mesh::{Mesh, TableGeometry};
 use slipsim::fe::section::Layer;
 use slipsim::fe::shell::ShellOptions;
 
+/// The constrained DOFs of a case.
+type Supports = fn(&Mesh) -> Vec<(usize, usize)>;
+
 fn kimball(h: f64) -> TableGeometry {
     let (psi, inch) = (6894.757293168361, 0.0254);
     let lbin3 = 0.45359237 / inch * 1.0 / (inch * inch);
@@ -46,7 +49,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (case, dir) = (args[1].as_str(), std::path::Path::new(&args[2]));
     let count: usize = args.get(3).map_or(20, |s| s.parse().expect("COUNT"));
-    let (g, fixed_fn): (TableGeometry, fn(&Mesh) -> Vec<(usize, usize)>) = match case {
+    let (g, fixed_fn): (TableGeometry, Supports) = match case {
         "small-free" => {
             let mut g = kimball(0.15);
             g.length = 1.2;

@@ -20,8 +20,11 @@ enum Command {
     Init(cli::init::InitArgs),
     /// Show the assembled model: nodes, masses, connections, driven nodes and channels.
     Model(cli::model::ModelCmdArgs),
-    /// Undamped natural frequencies and mass-normalized mode shapes.
+    /// Undamped natural frequencies and mass-normalized mode shapes (the FE plate for a file
+    /// with only a `[table]`).
     Modes(cli::modes::ModesArgs),
+    /// The finite-element mesh of a file's `[table]`: nodes, elements, DOF, mass check, plan view.
+    Mesh(cli::mesh::MeshArgs),
     /// Transfer functions relative to the control channel, their notches, CSV and plots.
     Frf(cli::frf::FrfArgs),
     /// Time-domain simulation under a drive (exact, dp54 or the thesis's rk4; slide-and-bang joint).
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),
         Command::Modes(a) => cli::modes::run(a),
+        Command::Mesh(a) => cli::mesh::run(a),
         Command::Frf(a) => cli::frf::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
         Command::Run(a) => cli::run::run(a),

@@ -51,6 +51,8 @@ pub enum Dimension {
     DbPerOctave,
     /// a pure number
     Ratio,
+    /// kg/m³
+    Density,
 }
 
 impl Dimension {
@@ -70,6 +72,7 @@ impl Dimension {
             Dimension::Decibel => "dB",
             Dimension::DbPerOctave => "dB/oct",
             Dimension::Ratio => "(none)",
+            Dimension::Density => "kg/m^3",
         }
     }
     fn name(self) -> &'static str {
@@ -87,6 +90,7 @@ impl Dimension {
             Dimension::Decibel => "level",
             Dimension::DbPerOctave => "slope",
             Dimension::Ratio => "ratio",
+            Dimension::Density => "density",
         }
     }
 }
@@ -140,6 +144,14 @@ const UNITS: &[(&str, Dimension, f64)] = &[
     ("db", Dimension::Decibel, 1.0),
     ("db/oct", Dimension::DbPerOctave, 1.0),
     ("db/octave", Dimension::DbPerOctave, 1.0),
+    ("kg/m^3", Dimension::Density, 1.0),
+    ("kg/m3", Dimension::Density, 1.0),
+    ("g/cm^3", Dimension::Density, 1e3),
+    ("g/cm3", Dimension::Density, 1e3),
+    ("lb/in^3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lb/in3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lbm/in^3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lb/ft^3", Dimension::Density, LB / (FOOT * FOOT * FOOT)),
 ];
 
 /// Why a quantity string could not be read.
@@ -303,6 +315,13 @@ mod tests {
             ("1.6247e9", Dimension::Stiffness, 1.6247e9),
             ("4.3865e10 N/m", Dimension::Stiffness, 4.3865e10),
             ("56lb", Dimension::Mass, 56.0 * LB),
+            (
+                "0.065 lb/in^3",
+                Dimension::Density,
+                0.065 * 27679.904710203125,
+            ),
+            ("1800 kg/m^3", Dimension::Density, 1800.0),
+            ("1.8 g/cm^3", Dimension::Density, 1800.0),
         ];
         for (text, dim, want) in cases {
             let got = parse_quantity(text, dim).unwrap_or_else(|e| panic!("{text}: {e}"));

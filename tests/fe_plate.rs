@@ -3,17 +3,15 @@
 //! against its dense twin, and plate theory (Leissa's tabulated frequencies; exact in-plane
 //! modes).
 
+mod common;
+
+use common::close;
 use slipsim::fe::assemble::{Csc, assemble, translational_mass};
 use slipsim::fe::eigen::{EigenOptions, dense_modes, lowest_modes};
 use slipsim::fe::mesh::{Mesh, TableGeometry};
 use slipsim::fe::section::{Layer, Section};
 use slipsim::fe::shell::{self, ShellOptions};
 use std::f64::consts::PI;
-
-/// The one tolerance helper: |found − expected| ≤ abs + rel·|expected|.
-fn close(found: f64, expected: f64, abs: f64, rel: f64) -> bool {
-    (found - expected).abs() <= abs + rel * expected.abs()
-}
 
 fn steel(t: f64) -> Vec<Layer> {
     vec![Layer {

@@ -59,8 +59,10 @@ pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
 pub type CliResult = Result<(), CliError>;
 
 pub mod common;
+pub mod fe_modes;
 pub mod frf;
 pub mod init;
+pub mod mesh;
 pub mod model;
 pub mod modes;
 pub mod run;

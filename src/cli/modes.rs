@@ -19,6 +19,12 @@ pub struct ModesArgs {
     /// JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// FE table model (a file with only a `[table]`): how many of the lowest modes. Default 20.
+    #[arg(long, value_name = "N")]
+    pub count: Option<usize>,
+    /// FE table model, with `--json`: shapes at the named `points` only, or at `all` DOF.
+    #[arg(long, value_enum, default_value = "points")]
+    pub shapes: super::fe_modes::Shapes,
 }
 
 #[derive(Serialize)]
@@ -36,6 +42,19 @@ struct ModesJson {
 
 /// Run `slipsim modes`.
 pub fn run(args: &ModesArgs) -> CliResult {
+    if let Some(path) = &args.model.file {
+        // A file whose only model is a `[table]` is the FE plate (issue #21).
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| super::bad_msg(format!("cannot read {}: {e}", path.display())))?;
+        let tf = crate::model::table::load_table_str(&text, &path.display().to_string())
+            .map_err(super::CliError::BadInput)?;
+        if tf.table.is_some() && !tf.has_lumped_model {
+            return super::fe_modes::run(args, &tf);
+        }
+    }
+    if args.count == Some(0) {
+        return Err(super::bad_msg("--count must be at least 1"));
+    }
     let loaded = args.model.load()?;
     let m = &loaded.model;
     let res = modes(m, args.boundary).map_err(|e| failed(miette::miette!("{e}")))?;
@@ -44,6 +63,7 @@ pub fn run(args: &ModesArgs) -> CliResult {
     let indexed: Vec<(usize, &crate::modal::Mode)> = res
         .modes
         .iter()
+        .take(args.count.unwrap_or(usize::MAX))
         .map(|md| {
             if md.rigid {
                 (0, md)

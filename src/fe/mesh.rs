@@ -5,9 +5,10 @@
 //! Nodes are numbered row by row (x fastest). Elements whose centre lies in a rectangular
 //! cut-out are removed, so cut-out edges snap to the grid lines nearest them; nodes no element
 //! uses are dropped and the rest renumbered. Element nodes are counter-clockwise seen from +z,
-//! starting at the corner of least x and y. A named point is carried by the nearest mesh node
-//! (the distance is kept so the caller can report it); an added local mass is lumped on the
-//! nearest node.
+//! starting at the corner of least x and y. A named point is read from the element that holds
+//! it by the element's bilinear shape functions ([`MeshPoint::weights`]); the nearest node and
+//! its distance are kept for plots and reports. An added local mass is lumped on the nearest
+//! node.
 
 use super::section::{Layer, Section};
 
@@ -100,10 +101,15 @@ impl TableGeometry {
 pub struct MeshPoint {
     /// Label.
     pub name: String,
-    /// The mesh node carrying it.
+    /// The nearest mesh node.
     pub node: usize,
     /// Distance from the requested position to that node, m.
     pub offset: f64,
+    /// The element holding the point.
+    pub element: usize,
+    /// Interpolation: (node, bilinear shape-function value) of the element's four nodes; a
+    /// nodal field f is read at the point as Σ wₐ f(nodeₐ).
+    pub weights: [(usize, f64); 4],
 }
 
 /// The mesh: nodes, elements and where the named points and added masses sit.
@@ -194,10 +200,15 @@ impl Mesh {
                 return Err(MeshError::PointInHole(p.name.clone()));
             }
             let (node, offset) = mesh.nearest(p.x, p.y);
+            let (element, weights) = mesh
+                .locate(p.x, p.y)
+                .ok_or_else(|| MeshError::PointInHole(p.name.clone()))?;
             mesh.points.push(MeshPoint {
                 name: p.name.clone(),
                 node,
                 offset,
+                element,
+                weights,
             });
         }
         for m in &g.masses {
@@ -220,6 +231,28 @@ impl Mesh {
             }
         }
         best
+    }
+
+    /// The element holding (x, y) and the bilinear weights of its nodes there. Elements are
+    /// axis-aligned rectangles (as [`Mesh::generate`] makes them); on a shared edge the first
+    /// element found is used (the field is continuous there).
+    pub fn locate(&self, x: f64, y: f64) -> Option<(usize, [(usize, f64); 4])> {
+        let tol = 1e-9 * (self.spacing[0] + self.spacing[1]);
+        for (ei, e) in self.elements.iter().enumerate() {
+            let [x0, y0] = self.nodes[e[0]];
+            let [x1, y1] = self.nodes[e[2]];
+            if x >= x0 - tol && x <= x1 + tol && y >= y0 - tol && y <= y1 + tol {
+                let xi = (2.0 * (x - x0) / (x1 - x0) - 1.0).clamp(-1.0, 1.0);
+                let eta = (2.0 * (y - y0) / (y1 - y0) - 1.0).clamp(-1.0, 1.0);
+                let corner = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+                let w = std::array::from_fn(|a| {
+                    let (xa, ya) = corner[a];
+                    (e[a], 0.25 * (1.0 + xa * xi) * (1.0 + ya * eta))
+                });
+                return Some((ei, w));
+            }
+        }
+        None
     }
 
     /// Plan area of the meshed elements, m².

@@ -236,6 +236,11 @@ fn pair(v: &Spanned<Vec<SName>>, names: &Names, context: &str) -> Result<[usize;
 }
 
 fn build(doc: FileDoc) -> Result<Model, ModelError> {
+    // A `[table]` is checked here too, so a broken one is reported by every command; the
+    // lumped model does not use it.
+    if let Some(t) = &doc.table {
+        super::table::build_table(t)?;
+    }
     let mut names = Names {
         index: HashMap::new(),
         order: Vec::new(),

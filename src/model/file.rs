@@ -51,6 +51,84 @@ pub struct FileDoc {
     pub shaker: Option<ShakerDoc>,
     /// The random test run on the assembly (validated by the control module).
     pub test: Option<TestDoc>,
+    /// The continuous slip table from its geometry (issue #21), for `mesh` and the FE `modes`.
+    pub table: Option<TableDoc>,
+}
+
+/// `[table]`: the slip table as a layered plate, meshed by slipsim (see [`crate::fe`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableDoc {
+    /// Length along x, the excitation.
+    pub length: SQ,
+    /// Width along y.
+    pub width: SQ,
+    /// Element size.
+    pub mesh: SQ,
+    /// The layer stack, bottom first.
+    pub layers: Spanned<Vec<TableLayerDoc>>,
+    /// Named points by (x, y).
+    #[serde(default)]
+    pub points: Vec<TablePointDoc>,
+    /// Rectangular cut-outs.
+    #[serde(default)]
+    pub cutouts: Vec<CutoutDoc>,
+    /// Added local masses.
+    #[serde(default)]
+    pub masses: Vec<TableMassDoc>,
+    /// `"consistent"` (default) or `"lumped"` mass matrix.
+    pub mass_matrix: Option<SName>,
+}
+
+/// One layer of the table: `{ thickness, E, nu, density }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableLayerDoc {
+    /// Thickness.
+    pub thickness: SQ,
+    /// Young's modulus.
+    #[serde(rename = "E")]
+    pub youngs: SQ,
+    /// Poisson's ratio.
+    pub nu: SQ,
+    /// Density.
+    pub density: SQ,
+}
+
+/// A named point of the table: `{ name, x, y }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TablePointDoc {
+    /// Label, e.g. `"8"`.
+    pub name: SName,
+    /// x.
+    pub x: SQ,
+    /// y.
+    pub y: SQ,
+}
+
+/// A rectangular cut-out: `{ x = [x0, x1], y = [y0, y1] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CutoutDoc {
+    /// x range.
+    pub x: Spanned<Vec<SQ>>,
+    /// y range.
+    pub y: Spanned<Vec<SQ>>,
+}
+
+/// An added local mass: `{ name, x, y, mass }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableMassDoc {
+    /// Label.
+    pub name: SName,
+    /// x.
+    pub x: SQ,
+    /// y.
+    pub y: SQ,
+    /// Mass.
+    pub mass: SQ,
 }
 
 /// A quantity or a list of quantities (per breakpoint), with the span of the whole value.

@@ -13,6 +13,7 @@
 pub mod build;
 pub mod element;
 pub mod file;
+pub mod table;
 
 pub use build::{ModelError, load_str};
 

@@ -5,6 +5,7 @@
 //! PNGs render the same on every machine.
 
 pub mod frf_plot;
+pub mod mesh_plot;
 pub mod plot;
 pub mod study_report;
 

@@ -1,0 +1,183 @@
+//! `slipsim mesh`: the FE mesh of a file's `[table]` (issue #21) — nodes, elements, DOF, the
+//! section, a mass check against the geometry, where the named points sit — and optionally a
+//! plan-view plot (SVG or PNG).
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::common::to_json;
+use super::{CliError, CliResult, bad_msg, failed};
+use crate::fe::assemble::{assemble, translational_mass};
+use crate::fe::mesh::Mesh;
+use crate::model::table::{Table, TableFile, load_table_str};
+use crate::units::{INCH, LB};
+
+/// Arguments of `slipsim mesh`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MeshArgs {
+    /// Test description (TOML) with a `[table]`.
+    pub file: PathBuf,
+    /// Write a plan view of the mesh and the named points (`.svg` or `.png`).
+    #[arg(long, value_name = "PATH")]
+    pub plot: Option<PathBuf>,
+    /// JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Read a file for its `[table]`; bad input (exit 2) when it has none.
+pub fn load_table(path: &Path) -> Result<(TableFile, Table), CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
+    let tf = load_table_str(&text, &path.display().to_string()).map_err(CliError::BadInput)?;
+    let table = tf
+        .table
+        .clone()
+        .ok_or_else(|| bad_msg(format!("{} has no [table]", path.display())))?;
+    Ok((tf, table))
+}
+
+/// Generate the mesh of a validated table (errors are bad input: a point in a cut-out).
+pub fn mesh_of(table: &Table) -> Result<Mesh, CliError> {
+    Mesh::generate(&table.geometry).map_err(|e| bad_msg(e.to_string()))
+}
+
+#[derive(Serialize)]
+struct PointJson {
+    name: String,
+    element: usize,
+    node: usize,
+    x_in: f64,
+    y_in: f64,
+    offset_in: f64,
+}
+
+#[derive(Serialize)]
+struct MeshJson {
+    elements_x: usize,
+    elements_y: usize,
+    element_size_in: [f64; 2],
+    nodes: usize,
+    elements: usize,
+    dof: usize,
+    thickness_in: f64,
+    neutral_plane_in: f64,
+    mass_geometry_kg: f64,
+    mass_assembled_kg: f64,
+    points: Vec<PointJson>,
+}
+
+/// Run `slipsim mesh`.
+pub fn run(args: &MeshArgs) -> CliResult {
+    if let Some(p) = &args.plot {
+        let ext = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("svg") | Some("png")) {
+            return Err(bad_msg(format!(
+                "--plot {}: the file name must end in .svg or .png",
+                p.display()
+            )));
+        }
+    }
+    let (tf, table) = load_table(&args.file)?;
+    let g = &table.geometry;
+    let mesh = mesh_of(&table)?;
+    let asm = assemble(g, &mesh, &[], &table.shell);
+    let sec = g.section();
+    let out = MeshJson {
+        elements_x: mesh.grid[0],
+        elements_y: mesh.grid[1],
+        element_size_in: [mesh.spacing[0] / INCH, mesh.spacing[1] / INCH],
+        nodes: mesh.nodes.len(),
+        elements: mesh.elements.len(),
+        dof: asm.dofs.len(),
+        thickness_in: sec.thickness / INCH,
+        neutral_plane_in: sec.z0 / INCH,
+        mass_geometry_kg: g.mass_from_geometry(),
+        mass_assembled_kg: translational_mass(&asm, 0),
+        points: mesh
+            .points
+            .iter()
+            .map(|p| PointJson {
+                name: p.name.clone(),
+                element: p.element,
+                node: p.node,
+                x_in: mesh.nodes[p.node][0] / INCH,
+                y_in: mesh.nodes[p.node][1] / INCH,
+                offset_in: p.offset / INCH,
+            })
+            .collect(),
+    };
+    if let Some(path) = &args.plot {
+        let pts: Vec<(String, usize)> = mesh
+            .points
+            .iter()
+            .map(|p| (p.name.clone(), p.node))
+            .collect();
+        let title = tf.title.clone().unwrap_or_else(|| "slip table mesh".into());
+        crate::report::mesh_plot::plan_view(
+            path,
+            &crate::report::mesh_plot::PlanView {
+                title: &title,
+                mesh: &mesh,
+                length: g.length,
+                width: g.width,
+                points: &pts,
+            },
+        )
+        .map_err(|e| failed(miette::miette!("{e}")))?;
+    }
+    if args.json {
+        println!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{} — FE mesh of the table",
+        tf.title.as_deref().unwrap_or("slip table")
+    );
+    println!(
+        "  {:.3} in × {:.3} in, {} × {} elements of {:.4} in × {:.4} in (MITC4 flat shell)",
+        g.length / INCH,
+        g.width / INCH,
+        out.elements_x,
+        out.elements_y,
+        out.element_size_in[0],
+        out.element_size_in[1]
+    );
+    println!(
+        "  {} nodes, {} elements, {} DOF (u, v, w, θx, θy, θz per node)",
+        out.nodes, out.elements, out.dof
+    );
+    println!(
+        "  {} layers, {:.4} in thick, neutral plane {:.4} in above the bottom face",
+        g.layers.len(),
+        out.thickness_in,
+        out.neutral_plane_in
+    );
+    let rel = (out.mass_assembled_kg - out.mass_geometry_kg) / out.mass_geometry_kg;
+    println!(
+        "  mass: {:.3} kg ({:.2} lb) from the geometry, {:.3} kg assembled (rᵀMr in x), difference {:.1e}",
+        out.mass_geometry_kg,
+        out.mass_geometry_kg / LB,
+        out.mass_assembled_kg,
+        rel
+    );
+    if !out.points.is_empty() {
+        println!(
+            "  points (read by the shape functions of the element holding them; nearest node):"
+        );
+        for p in &out.points {
+            println!(
+                "    {:>6}  element {:>6}  nearest node {:>6} at x {:8.3} in, y {:8.3} in ({:.3} in away)",
+                p.name, p.element, p.node, p.x_in, p.y_in, p.offset_in
+            );
+        }
+    }
+    if let Some(p) = &args.plot {
+        println!("  wrote {}", p.display());
+    }
+    Ok(())
+}
