@@ -4,8 +4,9 @@
 //! `cargo run --release --example fe_export -- CASE DIR [COUNT]` with CASE one of
 //! `small-free` (Kimball stack, 1.2 m × 0.9 m, h = 0.15 m, free), `small-ss` (steel square,
 //! 1 m, t = 0.01 m, 8 × 8, hard simple support), `kimball-64k` (the Kimball 48 in table meshed
-//! 102 × 102, 63,654 DOF, free). Writes DIR/CASE-K.mtx, DIR/CASE-M.mtx and prints the lowest
-//! COUNT (default 20) eigenvalues, the time and the peak resident memory.
+//! 102 × 102, 63,654 DOF, free). Writes DIR/CASE-K.mtx, DIR/CASE-M.mtx (DIR `-`: no files, to
+//! measure the solve's own memory) and prints the lowest COUNT (default 20) eigenvalues, the
+//! time and the peak resident memory.
 
 use std::time::Instant;
 
@@ -98,9 +99,11 @@ fn main() {
     let mesh = Mesh::generate(&g).expect("mesh");
     let a = assemble(&g, &mesh, &fixed_fn(&mesh), &ShellOptions::default());
     let t_asm = t0.elapsed().as_secs_f64();
-    std::fs::create_dir_all(dir).expect("dir");
-    std::fs::write(dir.join(format!("{case}-K.mtx")), a.k.to_matrix_market()).expect("write K");
-    std::fs::write(dir.join(format!("{case}-M.mtx")), a.m.to_matrix_market()).expect("write M");
+    if dir.as_os_str() != "-" {
+        std::fs::create_dir_all(dir).expect("dir");
+        std::fs::write(dir.join(format!("{case}-K.mtx")), a.k.to_matrix_market()).expect("write K");
+        std::fs::write(dir.join(format!("{case}-M.mtx")), a.m.to_matrix_market()).expect("write M");
+    }
     let t1 = Instant::now();
     let opt = EigenOptions {
         count,
