@@ -53,6 +53,12 @@ pub enum Dimension {
     Ratio,
     /// kg/m³
     Density,
+    /// N/m³ (a stiffness per unit area, e.g. of an oil film)
+    StiffnessPerArea,
+    /// N·s/m³ (a damping per unit area)
+    DampingPerArea,
+    /// Pa·s (dynamic viscosity)
+    Viscosity,
 }
 
 impl Dimension {
@@ -73,6 +79,9 @@ impl Dimension {
             Dimension::DbPerOctave => "dB/oct",
             Dimension::Ratio => "(none)",
             Dimension::Density => "kg/m^3",
+            Dimension::StiffnessPerArea => "N/m^3",
+            Dimension::DampingPerArea => "N*s/m^3",
+            Dimension::Viscosity => "Pa*s",
         }
     }
     fn name(self) -> &'static str {
@@ -91,6 +100,9 @@ impl Dimension {
             Dimension::DbPerOctave => "slope",
             Dimension::Ratio => "ratio",
             Dimension::Density => "density",
+            Dimension::StiffnessPerArea => "stiffness per area",
+            Dimension::DampingPerArea => "damping per area",
+            Dimension::Viscosity => "viscosity",
         }
     }
 }
@@ -152,6 +164,22 @@ const UNITS: &[(&str, Dimension, f64)] = &[
     ("lb/in3", Dimension::Density, LB / (INCH * INCH * INCH)),
     ("lbm/in^3", Dimension::Density, LB / (INCH * INCH * INCH)),
     ("lb/ft^3", Dimension::Density, LB / (FOOT * FOOT * FOOT)),
+    ("n/m^3", Dimension::StiffnessPerArea, 1.0),
+    ("n/m3", Dimension::StiffnessPerArea, 1.0),
+    (
+        "lbf/in^3",
+        Dimension::StiffnessPerArea,
+        LBF / (INCH * INCH * INCH),
+    ),
+    ("n*s/m^3", Dimension::DampingPerArea, 1.0),
+    ("ns/m^3", Dimension::DampingPerArea, 1.0),
+    (
+        "lbf*s/in^3",
+        Dimension::DampingPerArea,
+        LBF / (INCH * INCH * INCH),
+    ),
+    ("pa*s", Dimension::Viscosity, 1.0),
+    ("cp", Dimension::Viscosity, 1e-3),
 ];
 
 /// Why a quantity string could not be read.
@@ -322,6 +350,11 @@ mod tests {
             ),
             ("1800 kg/m^3", Dimension::Density, 1800.0),
             ("1.8 g/cm^3", Dimension::Density, 1800.0),
+            ("2e11 N/m^3", Dimension::StiffnessPerArea, 2e11),
+            ("1 lbf/in^3", Dimension::StiffnessPerArea, 271447.1375263134),
+            ("1e5 N*s/m^3", Dimension::DampingPerArea, 1e5),
+            ("0.0275 Pa*s", Dimension::Viscosity, 0.0275),
+            ("32 cP", Dimension::Viscosity, 0.032),
         ];
         for (text, dim, want) in cases {
             let got = parse_quantity(text, dim).unwrap_or_else(|e| panic!("{text}: {e}"));

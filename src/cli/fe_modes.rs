@@ -1,5 +1,6 @@
 //! `slipsim modes` on a file whose only model is a `[table]` (issue #21): the lowest modes of
-//! the free FE plate by the sparse shift-invert solver, listed with the share of kinetic
+//! the FE plate (free, or on the oil film and bearings the file gives) by the sparse
+//! shift-invert solver, listed with the share of kinetic
 //! energy per direction, or as JSON with the shapes at the named points (interpolated in the
 //! element holding each point) or at every DOF.
 
@@ -68,7 +69,14 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
     }
     let table = tf.table.as_ref().expect("checked by the caller");
     let mesh = mesh_of(table)?;
-    let asm = assemble(&table.geometry, &mesh, &[], &table.shell);
+    let mut asm = assemble(&table.geometry, &mesh, &[], &table.shell);
+    crate::fe::support::apply(&mut asm, &mesh, &table.supports)
+        .map_err(|e| bad_msg(e.to_string()))?;
+    let boundary = if table.supports.is_empty() {
+        "free"
+    } else {
+        "oil film and bearings"
+    };
     if count > asm.dofs.len() {
         return Err(bad_msg(format!(
             "--count {count}: the mesh has only {} DOF",
@@ -148,7 +156,7 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
     if args.json {
         let j = FeModesJson {
             model: "fe-table",
-            boundary: "free",
+            boundary,
             dof: n,
             shift: modes.shift,
             dof_columns: (args.shapes == Shapes::All)
@@ -159,7 +167,7 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
         return Ok(());
     }
     println!(
-        "{} — FE table, free: lowest {count} modes ({n} DOF, {} elements)",
+        "{} — FE table, {boundary}: lowest {count} modes ({n} DOF, {} elements)",
         tf.title.as_deref().unwrap_or("slip table"),
         mesh.elements.len()
     );

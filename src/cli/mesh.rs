@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::common::to_json;
 use super::{CliError, CliResult, bad_msg, failed};
-use crate::fe::assemble::{assemble, translational_mass};
+use crate::fe::assemble::{assemble, translational, translational_mass};
 use crate::fe::mesh::Mesh;
 use crate::model::table::{Table, TableFile, load_table_str};
 use crate::units::{INCH, LB};
@@ -65,6 +65,11 @@ struct MeshJson {
     neutral_plane_in: f64,
     mass_geometry_kg: f64,
     mass_assembled_kg: f64,
+    /// Support stiffness resultants rᵀKr along x, y, z (N/m): 0 for the free plate.
+    support_stiffness_n_per_m: [f64; 3],
+    /// Support damping resultants rᵀCr along x, y, z (kg/s).
+    support_damping_kg_per_s: [f64; 3],
+    bearings: usize,
     points: Vec<PointJson>,
 }
 
@@ -85,7 +90,9 @@ pub fn run(args: &MeshArgs) -> CliResult {
     let (tf, table) = load_table(&args.file)?;
     let g = &table.geometry;
     let mesh = mesh_of(&table)?;
-    let asm = assemble(g, &mesh, &[], &table.shell);
+    let mut asm = assemble(g, &mesh, &[], &table.shell);
+    crate::fe::support::apply(&mut asm, &mesh, &table.supports)
+        .map_err(|e| bad_msg(e.to_string()))?;
     let sec = g.section();
     let out = MeshJson {
         elements_x: mesh.grid[0],
@@ -98,6 +105,9 @@ pub fn run(args: &MeshArgs) -> CliResult {
         neutral_plane_in: sec.z0 / INCH,
         mass_geometry_kg: g.mass_from_geometry(),
         mass_assembled_kg: translational_mass(&asm, 0),
+        support_stiffness_n_per_m: std::array::from_fn(|c| translational(&asm.k, &asm.dofs, c)),
+        support_damping_kg_per_s: std::array::from_fn(|c| translational(&asm.c, &asm.dofs, c)),
+        bearings: table.supports.bearings.len(),
         points: mesh
             .points
             .iter()
@@ -165,6 +175,21 @@ pub fn run(args: &MeshArgs) -> CliResult {
         out.mass_assembled_kg,
         rel
     );
+    if table.supports.is_empty() {
+        println!("  supports: none (the free plate)");
+    } else {
+        let [kx, ky, kz] = out.support_stiffness_n_per_m;
+        let [cx, cy, cz] = out.support_damping_kg_per_s;
+        println!(
+            "  supports: {} ({} bearings); stiffness x {kx:.3e}, y {ky:.3e}, z {kz:.3e} N/m; damping x {cx:.3e}, y {cy:.3e}, z {cz:.3e} kg/s",
+            if table.supports.oil_film.is_some() {
+                "oil film"
+            } else {
+                "no oil film"
+            },
+            out.bearings
+        );
+    }
     if !out.points.is_empty() {
         println!(
             "  points (read by the shape functions of the element holding them; nearest node):"

@@ -66,6 +66,25 @@ pub struct Csc {
 }
 
 impl Csc {
+    /// The 0 × 0 matrix (a placeholder).
+    pub fn empty() -> Csc {
+        Csc {
+            n: 0,
+            col_ptr: vec![0],
+            row_idx: Vec::new(),
+            val: Vec::new(),
+        }
+    }
+    /// Add `v` at (i, j).
+    ///
+    /// # Panics
+    /// If (i, j) is not in the pattern (a programmer error: supports only couple nodes of one
+    /// element).
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let r = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
+        let p = r.binary_search(&i).expect("entry in the pattern");
+        self.val[self.col_ptr[j] + p] += v;
+    }
     /// faer view of the matrix.
     pub fn as_faer(&self) -> SparseColMatRef<'_, usize, f64> {
         let sym = SymbolicSparseColMatRef::new_checked(
@@ -123,13 +142,15 @@ impl Csc {
     }
 }
 
-/// The assembled table: K and M on the free DOFs.
+/// The assembled table: K, M and C on the free DOFs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assembled {
     /// Stiffness, N/m (N·m/rad for rotations).
     pub k: Csc,
     /// Mass, kg (kg·m²/rad² for rotations).
     pub m: Csc,
+    /// Damping, kg/s: zero from [`assemble`]; the supports ([`super::support`]) fill it.
+    pub c: Csc,
     /// DOF numbering.
     pub dofs: DofMap,
 }
@@ -203,6 +224,7 @@ pub fn assemble(
     let dofs = DofMap::new(mesh.nodes.len(), fixed);
     let (mut k, nbr, offs) = pattern(mesh, &dofs);
     let mut m = k.clone();
+    let c = k.clone();
     let sec = geometry.section();
     // Structured meshes repeat one element shape; compute it once per distinct shape.
     let mut cache: Option<CachedElement> = None;
@@ -274,23 +296,30 @@ pub fn assemble(
             m.val[p] += mass;
         }
     }
-    Assembled { k, m, dofs }
+    Assembled { k, m, c, dofs }
 }
 
-/// Total translational mass in x of an assembly: rᵀ M r with r the unit x translation, kg.
-/// (Constrained DOFs contribute nothing.)
-pub fn translational_mass(a: &Assembled, component: usize) -> f64 {
-    let n = a.dofs.len();
+/// rᵀ A r for r the unit translation along `component` (0 = x, 1 = y, 2 = z) of every free
+/// node: with A = M the translational mass (kg), with K or C the total support stiffness or
+/// damping in that direction.
+pub fn translational(a: &Csc, dofs: &DofMap, component: usize) -> f64 {
+    let n = dofs.len();
     let r: Vec<f64> = (0..n)
         .map(|d| {
-            if a.dofs.global[d].1 == component {
+            if dofs.global[d].1 == component {
                 1.0
             } else {
                 0.0
             }
         })
         .collect();
-    let mut mr = vec![0.0; n];
-    a.m.mul_vec(&r, &mut mr);
-    r.iter().zip(&mr).map(|(a, b)| a * b).sum()
+    let mut ar = vec![0.0; n];
+    a.mul_vec(&r, &mut ar);
+    r.iter().zip(&ar).map(|(a, b)| a * b).sum()
+}
+
+/// Total translational mass along `component` of an assembly: rᵀ M r, kg. (Constrained DOFs
+/// contribute nothing.)
+pub fn translational_mass(a: &Assembled, component: usize) -> f64 {
+    translational(&a.m, &a.dofs, component)
 }

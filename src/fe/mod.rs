@@ -5,8 +5,9 @@
 //! The data flow is one file per verb: [`section`] (layers → membrane, coupling and bending
 //! stiffness about the neutral plane), [`mesh`] (structured quadrilateral mesh of the plan
 //! form, named points), [`shell`] (the MITC4 element: stiffness and mass), [`assemble`] (sparse
-//! global K and M over the free DOFs), [`eigen`] (shift-invert block Lanczos with faer's sparse
-//! Cholesky, and its slow dense twin).
+//! global K and M over the free DOFs), [`support`] (oil film and hydrostatic bearings into K and
+//! C), [`eigen`] (shift-invert block Lanczos with faer's sparse Cholesky, and its slow dense
+//! twin).
 //!
 //! # Conventions
 //!
@@ -30,6 +31,7 @@ pub mod eigen;
 pub mod mesh;
 pub mod section;
 pub mod shell;
+pub mod support;
 
 /// Number of DOFs per node (u, v, w, θx, θy, θz).
 pub const DOF_PER_NODE: usize = 6;

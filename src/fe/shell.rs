@@ -204,12 +204,11 @@ pub fn inertia_block(sec: &Section, opt: &ShellOptions) -> [[f64; 6]; 6] {
     m
 }
 
-/// Mass of one element (consistent, or lumped per [`ShellOptions::lumped_mass`]).
+/// ∫ Nₐ N_b dA of the bilinear shape functions over one element (2×2 Gauss, exact), m².
 ///
 /// # Panics
 /// If the element is degenerate or clockwise.
-pub fn mass(xy: &[[f64; 2]; 4], sec: &Section, opt: &ShellOptions) -> ElemMat {
-    let blk = inertia_block(sec, opt);
+pub fn shape_products(xy: &[[f64; 2]; 4]) -> [[f64; 4]; 4] {
     let mut nn = [[0.0; 4]; 4];
     for &xi in &[-GP, GP] {
         for &eta in &[-GP, GP] {
@@ -224,6 +223,16 @@ pub fn mass(xy: &[[f64; 2]; 4], sec: &Section, opt: &ShellOptions) -> ElemMat {
             }
         }
     }
+    nn
+}
+
+/// Mass of one element (consistent, or lumped per [`ShellOptions::lumped_mass`]).
+///
+/// # Panics
+/// If the element is degenerate or clockwise.
+pub fn mass(xy: &[[f64; 2]; 4], sec: &Section, opt: &ShellOptions) -> ElemMat {
+    let blk = inertia_block(sec, opt);
+    let mut nn = shape_products(xy);
     if opt.lumped_mass {
         for a in 0..4 {
             let s: f64 = nn[a].iter().sum();

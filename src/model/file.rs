@@ -78,6 +78,45 @@ pub struct TableDoc {
     pub masses: Vec<TableMassDoc>,
     /// `"consistent"` (default) or `"lumped"` mass matrix.
     pub mass_matrix: Option<SName>,
+    /// The oil film under the table (optional; without it and bearings the plate is free).
+    pub oil_film: Option<OilFilmDoc>,
+    /// Hydrostatic bearings.
+    #[serde(default)]
+    pub bearings: Vec<BearingDoc>,
+}
+
+/// `[table.oil_film]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OilFilmDoc {
+    /// Normal stiffness per unit area (required).
+    pub stiffness: SQ,
+    /// Normal damping per unit area (default 0).
+    pub damping: Option<SQ>,
+    /// Dynamic viscosity (default ISO VG 32 at 40 °C).
+    pub viscosity: Option<SQ>,
+    /// Film thickness (required).
+    pub thickness: SQ,
+}
+
+/// A hydrostatic bearing: `{ name, x, y, ky, kz, cy, cz }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BearingDoc {
+    /// Label.
+    pub name: SName,
+    /// x.
+    pub x: SQ,
+    /// y.
+    pub y: SQ,
+    /// Stiffness in y.
+    pub ky: SQ,
+    /// Stiffness in z.
+    pub kz: SQ,
+    /// Damping in y (default 0).
+    pub cy: Option<SQ>,
+    /// Damping in z (default 0).
+    pub cz: Option<SQ>,
 }
 
 /// One layer of the table: `{ thickness, E, nu, density }`.

@@ -14,6 +14,7 @@ use super::file::{FileDoc, SQ, TableDoc};
 use crate::fe::mesh::{Point, PointMass, Rect, TableGeometry};
 use crate::fe::section::Layer;
 use crate::fe::shell::ShellOptions;
+use crate::fe::support::{Bearing, ISO_VG32_VISCOSITY, OilFilm, Supports};
 use crate::units::Dimension;
 
 /// Most elements a `[table]` may ask for (about 24 million DOF): a guard against a mesh size
@@ -27,6 +28,8 @@ pub struct Table {
     pub geometry: TableGeometry,
     /// Element options (mass matrix form; drilling defaults).
     pub shell: ShellOptions,
+    /// Oil film and bearings (empty: the free plate).
+    pub supports: Supports,
 }
 
 /// A file read for its `[table]`.
@@ -74,6 +77,21 @@ fn positive(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
         Err(ModelError::OutOfRange {
             what: what.into(),
             rule: "positive".into(),
+            value: x,
+            span: sp(v.span()),
+        })
+    }
+}
+
+fn non_negative(v: &Option<SQ>, dim: Dimension, what: &str) -> Result<f64, ModelError> {
+    let Some(v) = v else { return Ok(0.0) };
+    let x = q(v, dim, what)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(ModelError::OutOfRange {
+            what: what.into(),
+            rule: "zero or positive".into(),
             value: x,
             span: sp(v.span()),
         })
@@ -229,7 +247,56 @@ pub fn build_table(t: &TableDoc) -> Result<Table, ModelError> {
             }
         },
     };
+    let oil_film = match &t.oil_film {
+        None => None,
+        Some(f) => Some(OilFilm {
+            stiffness: positive(
+                &f.stiffness,
+                Dimension::StiffnessPerArea,
+                "oil film stiffness",
+            )?,
+            damping: non_negative(&f.damping, Dimension::DampingPerArea, "oil film damping")?,
+            viscosity: match &f.viscosity {
+                None => ISO_VG32_VISCOSITY,
+                Some(v) => positive(v, Dimension::Viscosity, "oil film viscosity")?,
+            },
+            thickness: positive(&f.thickness, Dimension::Length, "oil film thickness")?,
+        }),
+    };
+    let mut bearings = Vec::new();
+    for b in &t.bearings {
+        let name = b.name.get_ref().clone();
+        let what = |f: &str| format!("{f} of bearing `{name}`");
+        let x = within(&b.x, &what("x"), length, "x")?;
+        let y = within(&b.y, &what("y"), width, "y")?;
+        if in_hole(x, y) {
+            return Err(ModelError::Invalid {
+                message: format!("bearing `{name}` lies in a cut-out"),
+                span: sp(b.name.span()),
+                label: "no table here".into(),
+            });
+        }
+        let ky = non_negative(&Some(b.ky.clone()), Dimension::Stiffness, &what("ky"))?;
+        let kz = non_negative(&Some(b.kz.clone()), Dimension::Stiffness, &what("kz"))?;
+        if ky == 0.0 && kz == 0.0 {
+            return Err(ModelError::Invalid {
+                message: format!("bearing `{name}` has neither ky nor kz"),
+                span: sp(b.name.span()),
+                label: "give a positive ky or kz".into(),
+            });
+        }
+        bearings.push(Bearing {
+            name: name.clone(),
+            x,
+            y,
+            ky,
+            kz,
+            cy: non_negative(&b.cy, Dimension::Damping, &what("cy"))?,
+            cz: non_negative(&b.cz, Dimension::Damping, &what("cz"))?,
+        });
+    }
     Ok(Table {
+        supports: Supports { oil_film, bearings },
         geometry: TableGeometry {
             length,
             width,
