@@ -5,6 +5,8 @@
 //! response, an explicit time simulation and a closed-loop random-vibration controller.
 //!
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
+//! [`fe`] is the continuous table of issue #21 (a layered MITC4 shell mesh of the slip table with
+//! a sparse eigensolver), read from a file's `[table]`; the default model stays the thesis's.
 //!
 //! ```
 //! use slipsim::model::Model;

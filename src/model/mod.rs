@@ -8,7 +8,8 @@
 //! ([`element`]) and split their mass equally to their corners. SI everywhere: kg, N/m, kg/s.
 //!
 //! A model is read in two stages ([`file`] mirrors the TOML with spans; [`build`] validates and
-//! assembles), so every error can point at the item in the file.
+//! assembles), so every error can point at the item in the file. A `[table]` (the continuous
+//! table of [`crate::fe`]) has its own stage 2 in [`table`].
 
 pub mod build;
 pub mod element;
