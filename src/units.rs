@@ -69,6 +69,14 @@ pub enum Dimension {
     VoltageGain,
     /// A/V (a current-mode amplifier's transconductance)
     Transconductance,
+    /// kg/m³
+    Density,
+    /// N/m³ (a stiffness per unit area, e.g. of an oil film)
+    StiffnessPerArea,
+    /// N·s/m³ (a damping per unit area)
+    DampingPerArea,
+    /// Pa·s (dynamic viscosity)
+    Viscosity,
 }
 
 impl Dimension {
@@ -97,6 +105,10 @@ impl Dimension {
             Dimension::ForceConstant => "N/A",
             Dimension::VoltageGain => "V/V",
             Dimension::Transconductance => "A/V",
+            Dimension::Density => "kg/m^3",
+            Dimension::StiffnessPerArea => "N/m^3",
+            Dimension::DampingPerArea => "N*s/m^3",
+            Dimension::Viscosity => "Pa*s",
         }
     }
     fn name(self) -> &'static str {
@@ -123,6 +135,10 @@ impl Dimension {
             Dimension::ForceConstant => "force constant",
             Dimension::VoltageGain => "voltage gain",
             Dimension::Transconductance => "transconductance",
+            Dimension::Density => "density",
+            Dimension::StiffnessPerArea => "stiffness per area",
+            Dimension::DampingPerArea => "damping per area",
+            Dimension::Viscosity => "viscosity",
         }
     }
 }
@@ -203,6 +219,30 @@ const UNITS: &[(&str, Dimension, f64)] = &[
     ("v*s/m", Dimension::ForceConstant, 1.0),
     ("v/v", Dimension::VoltageGain, 1.0),
     ("a/v", Dimension::Transconductance, 1.0),
+    ("kg/m^3", Dimension::Density, 1.0),
+    ("kg/m3", Dimension::Density, 1.0),
+    ("g/cm^3", Dimension::Density, 1e3),
+    ("g/cm3", Dimension::Density, 1e3),
+    ("lb/in^3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lb/in3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lbm/in^3", Dimension::Density, LB / (INCH * INCH * INCH)),
+    ("lb/ft^3", Dimension::Density, LB / (FOOT * FOOT * FOOT)),
+    ("n/m^3", Dimension::StiffnessPerArea, 1.0),
+    ("n/m3", Dimension::StiffnessPerArea, 1.0),
+    (
+        "lbf/in^3",
+        Dimension::StiffnessPerArea,
+        LBF / (INCH * INCH * INCH),
+    ),
+    ("n*s/m^3", Dimension::DampingPerArea, 1.0),
+    ("ns/m^3", Dimension::DampingPerArea, 1.0),
+    (
+        "lbf*s/in^3",
+        Dimension::DampingPerArea,
+        LBF / (INCH * INCH * INCH),
+    ),
+    ("pa*s", Dimension::Viscosity, 1.0),
+    ("cp", Dimension::Viscosity, 1e-3),
 ];
 
 /// Why a quantity string could not be read.
@@ -379,6 +419,18 @@ mod tests {
             ("1.8 m/s", Dimension::Velocity, 1.8),
             ("17 V/V", Dimension::VoltageGain, 17.0),
             ("25 A/V", Dimension::Transconductance, 25.0),
+            (
+                "0.065 lb/in^3",
+                Dimension::Density,
+                0.065 * 27679.904710203125,
+            ),
+            ("1800 kg/m^3", Dimension::Density, 1800.0),
+            ("1.8 g/cm^3", Dimension::Density, 1800.0),
+            ("2e11 N/m^3", Dimension::StiffnessPerArea, 2e11),
+            ("1 lbf/in^3", Dimension::StiffnessPerArea, 271447.1375263134),
+            ("1e5 N*s/m^3", Dimension::DampingPerArea, 1e5),
+            ("0.0275 Pa*s", Dimension::Viscosity, 0.0275),
+            ("32 cP", Dimension::Viscosity, 0.032),
         ];
         for (text, dim, want) in cases {
             let got = parse_quantity(text, dim).unwrap_or_else(|e| panic!("{text}: {e}"));
