@@ -38,6 +38,8 @@ enum Command {
     Correlate(cli::correlate::CorrelateArgs),
     /// Calibrate the pin joint (Eq. 5.12) and dampers (Eqs 5.13-5.14) to measured data.
     Calibrate(cli::calibrate::CalibrateArgs),
+    /// Modes from measured drive-referenced FRFs: LSCF stabilization, LSFD shapes, circle fit.
+    Modalfit(cli::modalfit::ModalfitArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Command::Advise(a) => cli::advise::run(a),
         Command::Correlate(a) => cli::correlate::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Modalfit(a) => cli::modalfit::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

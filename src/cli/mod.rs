@@ -61,6 +61,7 @@ pub type CliResult = Result<(), CliError>;
 pub mod common;
 pub mod frf;
 pub mod init;
+pub mod modalfit;
 pub mod model;
 pub mod modes;
 pub mod run;

@@ -20,4 +20,5 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 pub mod frfcsv;
 pub mod frfuff;
+pub mod modalfrf;
 pub mod uff58;

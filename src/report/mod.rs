@@ -6,6 +6,7 @@
 
 pub mod frf_plot;
 pub mod plot;
+pub mod stabilization_plot;
 pub mod study_report;
 
 use std::sync::Once;

@@ -1,0 +1,481 @@
+//! `slipsim modalfit`: modes from measured drive-referenced FRFs (numerics in
+//! [`crate::modal::ident`], input in [`crate::io::modalfrf`]): LSCF stabilization diagram,
+//! automatic pole selection, output-error refinement, LSFD shapes with residuals, circle fit for
+//! comparison, MAC, synthesized FRFs; JSON, CSV, UFF58 and SVG/PNG out.
+//!
+//! Everything is validated and computed before anything is written; the output directory gets
+//! `modes.json`, `modes.csv`, `mac.csv`, `synthesized.csv`, `synthesized.uff`,
+//! `stabilization.svg`/`.png` and `synthesis.svg`/`.png`.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::common::to_json;
+use super::{CliError, CliResult, bad, bad_msg, failed, failed_msg};
+use crate::frf::c64;
+use crate::io::modalfrf::{self, MeasuredFrfs, Quantity, ReadOptions};
+use crate::modal::ident::{
+    FrfData, IdentError, IdentParams, Identification, PoleStatus, RefineParams, Weighting,
+    identify, mac, mac_matrix,
+};
+use crate::report::stabilization_plot::stabilization_plot;
+use crate::report::{Legend, PlotSpec, Series, line_plot};
+
+/// LSCF weighting on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WeightingArg {
+    /// 1/|H| per line (relative errors; noise proportional to |H|).
+    InverseMagnitude,
+    /// One weight per FRF (1/rms): additive noise.
+    Uniform,
+}
+
+/// Arguments of `slipsim modalfit`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModalfitArgs {
+    /// Measured FRFs: UFF58 (function type, response and reference records) or CSV
+    /// (`frequency_hz`, then `<response>/<reference>:<quantity>:re|im|mag|phase_deg` columns).
+    pub measured: PathBuf,
+    /// Band to identify in, Hz, as LO:HI. Default: all lines.
+    #[arg(long, value_name = "LO:HI")]
+    pub band: Option<String>,
+    /// Highest model order of the stabilization diagram (even orders from 2).
+    #[arg(long, default_value_t = 40)]
+    pub order: usize,
+    /// Drive labels: acceleration ratios are accepted only relative to one of these.
+    #[arg(long, default_value = "A,B", value_delimiter = ',')]
+    pub drive: Vec<String>,
+    /// LSCF and LSFD weighting.
+    #[arg(long, value_enum, default_value = "inverse-magnitude")]
+    pub weighting: WeightingArg,
+    /// Keep the LSCF poles (skip the output-error refinement).
+    #[arg(long)]
+    pub no_refine: bool,
+    /// Directory for the result files.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// JSON on standard output instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct ShapeEntry {
+    frf: String,
+    re: f64,
+    im: f64,
+    magnitude: f64,
+    phase_deg: f64,
+}
+
+#[derive(Serialize)]
+struct ModeJson {
+    index: usize,
+    frequency_hz: f64,
+    damping_ratio: f64,
+    pole_re: f64,
+    pole_im: f64,
+    stable_orders: usize,
+    lscf_frequency_hz: f64,
+    lscf_damping_ratio: f64,
+    shape: Vec<ShapeEntry>,
+    residues: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct CircleJson {
+    index: usize,
+    frequency_hz: Option<f64>,
+    damping_ratio: Option<f64>,
+    mac_with_lsfd: f64,
+    frfs_fitted: usize,
+}
+
+#[derive(Serialize)]
+struct OrderJson {
+    order: usize,
+    poles: Vec<(f64, f64, PoleStatus)>,
+}
+
+#[derive(Serialize)]
+struct FitJson {
+    frf: String,
+    lower_residual: f64,
+    upper_residual: f64,
+    /// 1 − Σ|H − Ĥ|² / Σ|H|² over the band.
+    fit_quality: f64,
+}
+
+#[derive(Serialize)]
+struct ModalfitJson<'a> {
+    input: String,
+    quantity: Vec<String>,
+    band_hz: (f64, f64),
+    max_order: usize,
+    weighting: Weighting,
+    criteria: CriteriaJson,
+    frfs: &'a [String],
+    modes: Vec<ModeJson>,
+    circle_fit: Vec<CircleJson>,
+    mac: Vec<Vec<f64>>,
+    fits: Vec<FitJson>,
+    refinement: Option<(f64, f64, usize)>,
+    stabilization: Vec<OrderJson>,
+}
+
+#[derive(Serialize)]
+struct CriteriaJson {
+    frequency_tol: f64,
+    damping_tol: f64,
+    mac_min: f64,
+    max_damping: f64,
+    selection: &'static str,
+}
+
+/// Parse `LO:HI` in Hz.
+pub fn parse_band(text: &str) -> Result<(f64, f64), CliError> {
+    let (a, b) = text.split_once(':').ok_or_else(|| {
+        bad_msg(format!("--band `{text}`: expected LO:HI in Hz, e.g. 10:2000"))
+    })?;
+    let num = |s: &str| {
+        s.trim()
+            .trim_end_matches("Hz")
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad_msg(format!("--band `{text}`: `{s}` is not a number")))
+    };
+    let (lo, hi) = (num(a)?, num(b)?);
+    if lo >= hi || lo < 0.0 {
+        return Err(bad_msg(format!(
+            "--band `{text}`: the band must run from a lower to a higher frequency, both ≥ 0"
+        )));
+    }
+    Ok((lo, hi))
+}
+
+fn ident_err(e: IdentError) -> CliError {
+    match e {
+        IdentError::Numerical(_) => failed_msg(e),
+        other => bad_msg(other),
+    }
+}
+
+/// Run `slipsim modalfit`.
+pub fn run(args: &ModalfitArgs) -> CliResult {
+    // 1. Validate.
+    let band = args.band.as_deref().map(parse_band).transpose()?;
+    let options = ReadOptions {
+        drive: args.drive.iter().map(|s| s.trim().to_string()).collect(),
+    };
+    let measured = modalfrf::read(&args.measured, &options)
+        .map_err(|e| bad(miette::Report::new(e).wrap_err(args.measured.display().to_string())))?;
+    measured.data.validate().map_err(ident_err)?;
+    if let Some((lo, hi)) = band {
+        let n = measured.data.band_lines(lo, hi).len();
+        if n == 0 {
+            return Err(bad_msg(format!(
+                "--band {lo}:{hi}: no line of the data lies in it (the data run from {} to {} Hz)",
+                measured.data.frequency_hz[0],
+                measured.data.frequency_hz.last().copied().unwrap_or(0.0)
+            )));
+        }
+    }
+    let params = IdentParams {
+        band_hz: band,
+        max_order: args.order,
+        weighting: match args.weighting {
+            WeightingArg::InverseMagnitude => Weighting::InverseMagnitude,
+            WeightingArg::Uniform => Weighting::Uniform,
+        },
+        refine: (!args.no_refine).then(RefineParams::default),
+        ..IdentParams::default()
+    };
+
+    // 2. Compute.
+    let id = identify(&measured.data, &params).map_err(ident_err)?;
+    let report = build_json(args, &measured, &id, &params);
+
+    // 3. Write.
+    if let Some(dir) = &args.out {
+        write_outputs(dir, &measured, &id, &report)?;
+    }
+    if args.json {
+        println!("{}", to_json(&report)?);
+        return Ok(());
+    }
+    print_table(args, &measured, &id, &report);
+    Ok(())
+}
+
+fn build_json<'a>(
+    args: &ModalfitArgs,
+    measured: &MeasuredFrfs,
+    id: &'a Identification,
+    params: &IdentParams,
+) -> ModalfitJson<'a> {
+    let data = &measured.data;
+    let modes = id
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let l = m.lscf_lambda;
+            ModeJson {
+                index: i + 1,
+                frequency_hz: m.frequency_hz,
+                damping_ratio: m.damping_ratio,
+                pole_re: m.lambda.re,
+                pole_im: m.lambda.im,
+                stable_orders: m.stable_orders,
+                lscf_frequency_hz: l.norm() / (2.0 * PI),
+                lscf_damping_ratio: -l.re / l.norm(),
+                shape: id
+                    .labels
+                    .iter()
+                    .zip(&m.shape)
+                    .map(|(f, v)| ShapeEntry {
+                        frf: f.clone(),
+                        re: v.re,
+                        im: v.im,
+                        magnitude: v.norm(),
+                        phase_deg: v.arg().to_degrees(),
+                    })
+                    .collect(),
+                residues: m.residues.iter().map(|v| [v.re, v.im]).collect(),
+            }
+        })
+        .collect();
+    let circle_fit = id
+        .circle
+        .iter()
+        .zip(&id.modes)
+        .enumerate()
+        .map(|(i, (c, m))| CircleJson {
+            index: i + 1,
+            frequency_hz: c.frequency_hz.is_finite().then_some(c.frequency_hz),
+            damping_ratio: c.damping_ratio.is_finite().then_some(c.damping_ratio),
+            mac_with_lsfd: mac(&c.shape, &m.shape),
+            frfs_fitted: c.fits.iter().flatten().count(),
+        })
+        .collect();
+    let shapes: Vec<Vec<c64>> = id.modes.iter().map(|m| m.shape.clone()).collect();
+    let (lo, hi) = id.band_hz;
+    let range = data.band_lines(lo, hi);
+    let fits = data
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(o, c)| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for k in range.clone() {
+                let s = id.fit.synthesize(o, data.frequency_hz[k]);
+                num += (c.h[k] - s).norm_sqr();
+                den += c.h[k].norm_sqr();
+            }
+            FitJson {
+                frf: id.labels[o].clone(),
+                lower_residual: id.fit.lower[o],
+                upper_residual: id.fit.upper[o],
+                fit_quality: 1.0 - num / den.max(1e-300),
+            }
+        })
+        .collect();
+    let mut qnames: Vec<String> = measured.quantities.iter().map(|q| q.name()).collect();
+    qnames.dedup();
+    ModalfitJson {
+        input: args.measured.display().to_string(),
+        quantity: qnames,
+        band_hz: id.band_hz,
+        max_order: params.max_order,
+        weighting: params.weighting,
+        criteria: CriteriaJson {
+            frequency_tol: params.criteria.frequency_tol,
+            damping_tol: params.criteria.damping_tol,
+            mac_min: params.criteria.mac_min,
+            max_damping: params.criteria.max_damping,
+            selection: "poles with stable frequency and shape, grouped within frequency_tol, \
+                        kept when stable at max(3, orders/4) orders",
+        },
+        frfs: &id.labels,
+        modes,
+        circle_fit,
+        mac: mac_matrix(&shapes, &shapes),
+        fits,
+        refinement: id
+            .refinement
+            .map(|r| (r.cost_before, r.cost_after, r.iterations)),
+        stabilization: id
+            .stabilization
+            .orders
+            .iter()
+            .map(|o| OrderJson {
+                order: o.order,
+                poles: o
+                    .poles
+                    .iter()
+                    .map(|p| (p.pole.frequency_hz, p.pole.damping_ratio, p.status))
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+fn sum_frf(data: &FrfData, h: impl Fn(usize, usize) -> c64) -> Vec<f64> {
+    let n = data.channels.len().max(1) as f64;
+    (0..data.frequency_hz.len())
+        .map(|k| (0..data.channels.len()).map(|o| h(o, k).norm()).sum::<f64>() / n)
+        .collect()
+}
+
+fn write_outputs(
+    dir: &std::path::Path,
+    measured: &MeasuredFrfs,
+    id: &Identification,
+    report: &ModalfitJson<'_>,
+) -> CliResult {
+    let data = &measured.data;
+    let w = |name: &str, text: String| {
+        crate::io::write_atomic(&dir.join(name), text.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", dir.join(name).display())))
+    };
+    // Everything rendered first, then written.
+    let json = to_json(report)?;
+    let mut modes_csv = String::from("mode,frequency_hz,damping_ratio");
+    for l in &id.labels {
+        modes_csv.push_str(&format!(",{l}:re,{l}:im"));
+    }
+    modes_csv.push('\n');
+    for (i, m) in id.modes.iter().enumerate() {
+        modes_csv.push_str(&format!(
+            "{},{:?},{:?}",
+            i + 1,
+            m.frequency_hz,
+            m.damping_ratio
+        ));
+        for v in &m.shape {
+            modes_csv.push_str(&format!(",{:?},{:?}", v.re, v.im));
+        }
+        modes_csv.push('\n');
+    }
+    let mut mac_csv = String::from("mode");
+    for i in 0..id.modes.len() {
+        mac_csv.push_str(&format!(",{}", i + 1));
+    }
+    mac_csv.push('\n');
+    for (i, row) in report.mac.iter().enumerate() {
+        mac_csv.push_str(&(i + 1).to_string());
+        for v in row {
+            mac_csv.push_str(&format!(",{v:.6}"));
+        }
+        mac_csv.push('\n');
+    }
+    let synth = FrfData {
+        frequency_hz: data.frequency_hz.clone(),
+        channels: data
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(o, c)| crate::modal::ident::FrfChannel {
+                response: c.response.clone(),
+                reference: c.reference.clone(),
+                h: data
+                    .frequency_hz
+                    .iter()
+                    .map(|&f| id.fit.synthesize(o, f))
+                    .collect(),
+            })
+            .collect(),
+        response: data.response,
+    };
+    let q: Quantity = measured.quantities[0];
+    let synth_csv = modalfrf::to_csv_string(&synth, q);
+    let synth_uff = modalfrf::uff_records(&synth, q)
+        .and_then(|r| crate::io::uff58::to_bytes(&r, crate::io::uff58::Encoding::Ascii))
+        .map_err(|e| failed(miette::Report::new(e)))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| failed_msg(format!("creating {}: {e}", dir.display())))?;
+    w("modes.json", json)?;
+    w("modes.csv", modes_csv)?;
+    w("mac.csv", mac_csv)?;
+    w("synthesized.csv", synth_csv)?;
+    crate::io::write_atomic(&dir.join("synthesized.uff"), &synth_uff)
+        .map_err(|e| failed_msg(format!("writing synthesized.uff: {e}")))?;
+    let sum_m = sum_frf(data, |o, k| data.channels[o].h[k]);
+    let sum_s = sum_frf(&synth, |o, k| synth.channels[o].h[k]);
+    let selected: Vec<f64> = id.modes.iter().map(|m| m.frequency_hz).collect();
+    for ext in ["svg", "png"] {
+        stabilization_plot(
+            &dir.join(format!("stabilization.{ext}")),
+            "Stabilization diagram (LSCF)",
+            &id.stabilization,
+            &data.frequency_hz,
+            &sum_m,
+            &selected,
+        )
+        .map_err(|e| failed_msg(format!("stabilization plot: {e}")))?;
+        let (lo, hi) = id.band_hz;
+        let spec = PlotSpec {
+            title: "Sum FRF: measured vs synthesized from the modes".into(),
+            x_label: "Frequency (Hz)".into(),
+            y_label: "mean |H|".into(),
+            log_y: true,
+            x_range: Some((lo, hi)),
+            legend: Legend::LowerLeft,
+            ..PlotSpec::default()
+        };
+        let series = vec![
+            Series {
+                label: "measured".into(),
+                x: data.frequency_hz.clone(),
+                y: sum_m.clone(),
+            },
+            Series {
+                label: "synthesized".into(),
+                x: data.frequency_hz.clone(),
+                y: sum_s.clone(),
+            },
+        ];
+        line_plot(&dir.join(format!("synthesis.{ext}")), &spec, &series)
+            .map_err(|e| failed_msg(format!("synthesis plot: {e}")))?;
+    }
+    Ok(())
+}
+
+fn print_table(
+    args: &ModalfitArgs,
+    measured: &MeasuredFrfs,
+    id: &Identification,
+    report: &ModalfitJson<'_>,
+) {
+    println!(
+        "{}: {} FRFs ({}), band {:.1}–{:.1} Hz, orders 2–{}",
+        args.measured.display(),
+        measured.data.channels.len(),
+        report.quantity.join(", "),
+        id.band_hz.0,
+        id.band_hz.1,
+        args.order
+    );
+    println!("mode   freq Hz     zeta %  stable  circle-fit Hz  zeta %  MAC(circle,LSFD)");
+    for (i, m) in id.modes.iter().enumerate() {
+        let c = &report.circle_fit[i];
+        println!(
+            "{:>4} {:>9.3} {:>10.4} {:>7} {:>14} {:>7} {:>10.4}",
+            i + 1,
+            m.frequency_hz,
+            100.0 * m.damping_ratio,
+            m.stable_orders,
+            c.frequency_hz.map_or("-".into(), |f| format!("{f:.3}")),
+            c.damping_ratio
+                .map_or("-".into(), |z| format!("{:.4}", 100.0 * z)),
+            c.mac_with_lsfd
+        );
+    }
+    if let Some(dir) = &args.out {
+        println!("wrote {}", dir.display());
+    }
+}
