@@ -1,134 +1,387 @@
-//! Modal identification from drive-referenced FRFs and model updating from modes (issue #25):
-//! synthetic FRFs of the default model and of a variant, whose modes are known from the closed
-//! form of the same system as driven ([`slipsim::modal::driven`]), with 1 % and 5 % complex
-//! noise; goldens from an independent numpy implementation; bad input through the CLI.
+//! Modal identification from drive-referenced FRFs and model updating from modes (issue #25).
+//!
+//! The synthetic data are the FRFs of every channel per unit armature acceleration of the
+//! base-driven model (the default and a variant), 10–2200 Hz at 1 Hz, with proportional complex
+//! noise of 1 % and 5 %. Their modes are known in closed form ([`slipsim::modal::driven`]: the
+//! damped fixed-base complex modes, in pole–residue form, itself checked against the direct
+//! solve). Goldens come from sdypy-EMA (an independent LSCF/LSFD implementation) run by
+//! `tests/goldens/make_modal_goldens.py` on the committed data file.
 
 mod common;
 
-use slipsim::frf::{Band, FrfSolver};
-use slipsim::modal::driven::{DrivenModes, driven_modes};
+use common::{file_count, slipsim, temp_dir};
+use faer::c64;
+use slipsim::frf::FrfSolver;
+use slipsim::io::modalfrf::{self, Quantity, ReadOptions, ReferenceKind};
+use slipsim::modal::driven::driven_modes;
 use slipsim::modal::ident::synthetic::{add_noise, drive_referenced};
-use slipsim::modal::ident::{FrfData, IdentParams, Identification, identify, mac};
+use slipsim::modal::ident::{FrfData, IdentParams, ResponseKind, circle_fit, identify, mac};
 use slipsim::model::Model;
+use slipsim::units::LB;
 
-const SEED_1PCT: u64 = 2501;
-const SEED_5PCT: u64 = 2505;
+/// Seeds of the noise, one per case.
+const SEED_DEFAULT_1PCT: u64 = 2501;
+const SEED_DEFAULT_5PCT: u64 = 2505;
+const SEED_VARIANT_1PCT: u64 = 2511;
+const SEED_VARIANT_5PCT: u64 = 2515;
+
+/// The acceptance limits of the issue.
+const FREQ_TOL: f64 = 0.002;
+const ZETA_TOL: f64 = 0.10;
+const MAC_MIN: f64 = 0.99;
+
+const DRIVE_ACC: Quantity = Quantity {
+    response: ResponseKind::Acceleration,
+    reference: ReferenceKind::DriveAcceleration,
+};
 
 fn lines() -> Vec<f64> {
-    Band {
-        start_hz: 10.0,
-        stop_hz: 2000.0,
-        df_hz: 1.0,
-    }
-    .lines()
-    .unwrap()
+    (10..=2200).map(f64::from).collect()
 }
 
-/// The exact modes at the data's channels: (frequency, ζ, shape over the FRFs) of the excited
-/// modes inside the band.
-fn truth(model: &Model, data: &FrfData) -> (DrivenModes, Vec<(f64, f64, Vec<faer::c64>)>) {
+/// The variant: pin joint at 80 % (§6.6) and a 56 lb mass between 5 and 8 (Fig. 5-8).
+fn variant() -> Model {
+    let mut m = Model::los_alamos();
+    m.scale_pin_joint(0.8);
+    let (a, b) = (m.node_index("5").unwrap(), m.node_index("8").unwrap());
+    let name = m.test_mass_name("5", "8");
+    m.add_test_mass(&name, 56.0 * LB, [a, b], None, None);
+    m
+}
+
+struct Truth {
+    frequency_hz: f64,
+    damping_ratio: f64,
+    /// Residues at the data's FRFs.
+    shape: Vec<c64>,
+}
+
+/// Excited modes of the closed form inside the data's band, and the not-identifiable ones
+/// (no participation at the drive) as frequencies.
+fn truth(model: &Model, data: &FrfData) -> (Vec<Truth>, Vec<f64>) {
     let dm = driven_modes(model).unwrap();
     let (lo, hi) = (data.frequency_hz[0], *data.frequency_hz.last().unwrap());
-    let t = dm
+    let inside = dm
         .modes
         .iter()
-        .filter(|m| m.excited && m.frequency_hz > lo && m.frequency_hz < hi)
-        .map(|m| {
-            let shape = data
+        .filter(|m| m.frequency_hz > lo && m.frequency_hz < hi);
+    let excited = inside
+        .clone()
+        .filter(|m| m.excited)
+        .map(|m| Truth {
+            frequency_hz: m.frequency_hz,
+            damping_ratio: m.damping_ratio,
+            shape: data
                 .channels
                 .iter()
                 .map(|c| m.residues[dm.node(&c.response).unwrap()])
-                .collect();
-            (m.frequency_hz, m.damping_ratio, shape)
+                .collect(),
         })
         .collect();
-    (dm, t)
+    let silent = inside
+        .filter(|m| !m.excited)
+        .map(|m| m.frequency_hz)
+        .collect();
+    (excited, silent)
 }
 
-fn report(case: &str, id: &Identification, t: &[(f64, f64, Vec<faer::c64>)]) {
+/// Identify `model`'s noisy data and check every excited in-band mode against the closed form.
+fn check_identification(case: &str, model: &Model, noise: f64, seed: u64) {
+    let mut data = drive_referenced(model, &lines()).unwrap();
+    add_noise(&mut data, noise, seed);
+    let (t, silent) = truth(model, &data);
+    assert!(
+        t.len() >= 4,
+        "{case}: expected at least 4 excited modes, got {}",
+        t.len()
+    );
+    let id = identify(&data, &IdentParams::default()).unwrap();
     for m in &id.modes {
         println!(
-            "{case}: id {:.3} Hz zeta {:.5} stable {}",
+            "{case}: identified {:.3} Hz ζ {:.5} (stable at {} orders)",
             m.frequency_hz, m.damping_ratio, m.stable_orders
         );
     }
-    for (f, z, s) in t {
-        let best = id.modes.iter().min_by(|a, b| {
-            (a.frequency_hz - f)
-                .abs()
-                .total_cmp(&(b.frequency_hz - f).abs())
-        });
-        match best {
-            Some(m) => println!(
-                "{case}: true {f:.3} Hz zeta {z:.5} -> df {:.4} %, dzeta {:.2} %, MAC {:.5}",
-                100.0 * (m.frequency_hz - f) / f,
-                100.0 * (m.damping_ratio - z) / z,
-                mac(&m.residues, s)
-            ),
-            None => println!("{case}: true {f:.3} not found"),
-        }
-    }
-}
-
-#[test]
-fn explore() {
-    let model = Model::los_alamos();
-    let mut data = drive_referenced(&model, &lines()).unwrap();
-    let (_, t) = truth(&model, &data);
-    let id = identify(&data, &IdentParams::default()).unwrap();
-    report("clean", &id, &t);
-    add_noise(&mut data, 0.05, SEED_5PCT);
-    let id = identify(&data, &IdentParams::default()).unwrap();
-    report("5%", &id, &t);
-    let _ = (SEED_1PCT, FrfSolver::new(&model));
-}
-
-#[test]
-fn explore_edge() {
-    let model = Model::los_alamos();
-    let mut data = drive_referenced(&model, &lines()).unwrap();
-    add_noise(&mut data, 0.05, SEED_5PCT);
-    let id = identify(
-        &data,
-        &IdentParams {
-            max_order: 60,
-            ..IdentParams::default()
-        },
-    )
-    .unwrap();
-    report("5%-60", &id, &truth(&model, &data).1);
-    let l2: Vec<f64> = (10..=2400).map(|f| f as f64).collect();
-    for (p, seed) in [(0.01, SEED_1PCT), (0.05, SEED_5PCT)] {
-        let mut data = drive_referenced(&model, &l2).unwrap();
-        add_noise(&mut data, p, seed);
-        for order in [40, 60] {
-            let t0 = std::time::Instant::now();
-            let id = identify(
-                &data,
-                &IdentParams {
-                    max_order: order,
-                    ..IdentParams::default()
-                },
-            )
-            .unwrap();
-            println!("2400 {p} {order}: {:?} {:?}", t0.elapsed(), id.refinement);
-            report(&format!("2400-{p}-{order}"), &id, &truth(&model, &data).1);
-        }
-    }
-    for o in &id.stabilization.orders {
-        let s: Vec<String> = o
-            .poles
+    println!("{case}: not identifiable (no participation at the drive): {silent:.1?} Hz");
+    for (i, m) in t.iter().enumerate() {
+        let found = id
+            .modes
             .iter()
-            .filter(|p| p.pole.frequency_hz > 1400.0)
-            .map(|p| {
-                format!(
-                    "{:.1}/{:.4}{}",
-                    p.pole.frequency_hz,
-                    p.pole.damping_ratio,
-                    p.status.symbol()
-                )
+            .min_by(|a, b| {
+                (a.frequency_hz - m.frequency_hz)
+                    .abs()
+                    .total_cmp(&(b.frequency_hz - m.frequency_hz).abs())
             })
-            .collect();
-        println!("order {}: {}", o.order, s.join(" "));
+            .unwrap_or_else(|| panic!("{case}: no modes identified"));
+        let df = (found.frequency_hz - m.frequency_hz) / m.frequency_hz;
+        let dz = (found.damping_ratio - m.damping_ratio) / m.damping_ratio;
+        let mc = mac(&found.residues, &m.shape);
+        println!(
+            "{case}: mode {} {:.3} Hz ζ {:.5}: found {:.3} Hz ζ {:.5} (Δf {:+.4} %, Δζ {:+.2} %, MAC {:.5})",
+            i + 1,
+            m.frequency_hz,
+            m.damping_ratio,
+            found.frequency_hz,
+            found.damping_ratio,
+            100.0 * df,
+            100.0 * dz,
+            mc
+        );
+        assert!(
+            df.abs() <= FREQ_TOL,
+            "{case}: mode {} at {:.3} Hz: frequency off by {:.4} %",
+            i + 1,
+            m.frequency_hz,
+            100.0 * df
+        );
+        assert!(
+            dz.abs() <= ZETA_TOL,
+            "{case}: mode {} at {:.3} Hz: damping ratio {:.5} against {:.5}",
+            i + 1,
+            m.frequency_hz,
+            found.damping_ratio,
+            m.damping_ratio
+        );
+        assert!(
+            mc >= MAC_MIN,
+            "{case}: mode {} at {:.3} Hz: MAC {mc:.5}",
+            i + 1,
+            m.frequency_hz
+        );
     }
+    // Nothing is claimed at the modes the drive cannot excite, and nothing spurious.
+    for f in &silent {
+        assert!(
+            id.modes
+                .iter()
+                .all(|m| (m.frequency_hz - f).abs() > FREQ_TOL * f),
+            "{case}: a mode was identified at the unexcited {f:.2} Hz"
+        );
+    }
+    assert_eq!(
+        id.modes.len(),
+        t.len(),
+        "{case}: identified {:?} Hz, expected {} modes",
+        id.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
+        t.len()
+    );
+}
+
+#[test]
+fn closed_form_matches_the_direct_solve() {
+    for (case, model) in [("default", Model::los_alamos()), ("variant", variant())] {
+        let dm = driven_modes(&model).unwrap();
+        let direct = FrfSolver::direct(&model).unwrap();
+        let mut x = vec![c64::new(0.0, 0.0); model.n()];
+        for f in [5.0, 100.0, 422.0, 1000.0, 1500.0, 1969.0, 3000.0, 12000.0] {
+            direct.direct_response_into(f, &mut x).unwrap();
+            let y = dm.response(f);
+            let scale = x.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
+            for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+                assert!(
+                    (a - b).norm() <= 1e-9 * scale,
+                    "{case}: node {} at {f} Hz: direct {a}, pole–residue {b}",
+                    dm.nodes[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn identifies_the_default_model_at_1_percent_noise() {
+    check_identification("default 1 %", &Model::los_alamos(), 0.01, SEED_DEFAULT_1PCT);
+}
+
+#[test]
+fn identifies_the_default_model_at_5_percent_noise() {
+    check_identification("default 5 %", &Model::los_alamos(), 0.05, SEED_DEFAULT_5PCT);
+}
+
+#[test]
+fn identifies_the_variant_at_1_percent_noise() {
+    check_identification("variant 1 %", &variant(), 0.01, SEED_VARIANT_1PCT);
+}
+
+#[test]
+fn identifies_the_variant_at_5_percent_noise() {
+    check_identification("variant 5 %", &variant(), 0.05, SEED_VARIANT_5PCT);
+}
+
+#[test]
+fn circle_fit_of_the_isolated_first_mode() {
+    let model = Model::los_alamos();
+    let data = drive_referenced(&model, &lines()).unwrap();
+    let (t, _) = truth(&model, &data);
+    let m = &t[0];
+    let c = circle_fit(&data, m.frequency_hz * 1.002, m.damping_ratio * 1.1);
+    let df = (c.frequency_hz - m.frequency_hz) / m.frequency_hz;
+    let dz = (c.damping_ratio - m.damping_ratio) / m.damping_ratio;
+    let mc = mac(&c.shape, &m.shape);
+    println!(
+        "circle fit of {:.3} Hz: {:.3} Hz (Δf {:+.4} %), ζ {:.5} (Δζ {:+.2} %), MAC {mc:.5}",
+        m.frequency_hz,
+        c.frequency_hz,
+        100.0 * df,
+        c.damping_ratio,
+        100.0 * dz
+    );
+    assert!(
+        df.abs() <= FREQ_TOL,
+        "circle fit frequency off by {:.4} %",
+        100.0 * df
+    );
+    assert!(
+        dz.abs() <= 0.2,
+        "circle fit damping off by {:.2} %",
+        100.0 * dz
+    );
+    assert!(mc >= 0.98, "circle fit shape MAC {mc:.5}");
+}
+
+#[test]
+fn csv_and_uff_round_trip_the_data() {
+    let model = Model::los_alamos();
+    let data = drive_referenced(&model, &lines()).unwrap();
+    let text = modalfrf::to_csv_string(&data, DRIVE_ACC);
+    let back = modalfrf::parse_csv(&text, &ReadOptions::default()).unwrap();
+    assert_eq!(back.data, data, "CSV round trip");
+    let recs = modalfrf::uff_records(&data, DRIVE_ACC).unwrap();
+    let bytes = slipsim::io::uff58::to_bytes(&recs, slipsim::io::uff58::Encoding::Binary).unwrap();
+    let back = modalfrf::parse_uff(&bytes, &ReadOptions::default()).unwrap();
+    assert_eq!(back.data.channels, data.channels, "UFF58b round trip");
+    assert!(back.quantities.iter().all(|q| *q == DRIVE_ACC));
+}
+
+fn write_csv(dir: &std::path::Path, name: &str, data: &FrfData) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, modalfrf::to_csv_string(data, DRIVE_ACC)).unwrap();
+    p
+}
+
+#[test]
+fn cli_writes_modes_and_plots() {
+    let dir = temp_dir("modalfit-cli");
+    let mut data = drive_referenced(&Model::los_alamos(), &lines()).unwrap();
+    add_noise(&mut data, 0.01, SEED_DEFAULT_1PCT);
+    let input = write_csv(&dir, "measured.csv", &data);
+    let out = dir.join("out");
+    let o = slipsim(&[
+        "modalfit",
+        input.to_str().unwrap(),
+        "--band",
+        "10:2200",
+        "--order",
+        "60",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "modes.json",
+        "modes.csv",
+        "mac.csv",
+        "synthesized.csv",
+        "synthesized.uff",
+        "stabilization.svg",
+        "stabilization.png",
+        "synthesis.svg",
+        "synthesis.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} not written");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("modes.json")).unwrap()).unwrap();
+    let modes = json["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 5, "{}", String::from_utf8_lossy(&o.stdout));
+    let f1 = modes[0]["frequency_hz"].as_f64().unwrap();
+    assert!((f1 - 422.3).abs() < 0.5, "first mode at {f1} Hz");
+    // The synthesized FRFs read back and are close to the measured ones.
+    let synth = modalfrf::read(&out.join("synthesized.csv"), &ReadOptions::default()).unwrap();
+    assert_eq!(synth.data.channels.len(), data.channels.len());
+    for fit in json["fits"].as_array().unwrap() {
+        let q = fit["fit_quality"].as_f64().unwrap();
+        assert!(q > 0.99, "fit quality {q} of {}", fit["frf"]);
+    }
+}
+
+/// Run modalfit on `input` with extra args; it must fail with exit code 2, say `needle`, and
+/// write nothing.
+fn refuses(case: &str, input: &std::path::Path, extra: &[&str], needle: &str) {
+    let out = input.parent().unwrap().join(format!("out-{case}"));
+    let mut args = vec![
+        "modalfit",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = slipsim(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{case}: exit code; stderr: {err}");
+    assert!(
+        err.contains(needle),
+        "{case}: expected {needle:?} in: {err}"
+    );
+    assert_eq!(file_count(&out), 0, "{case}: files written");
+}
+
+#[test]
+fn cli_refuses_bad_input() {
+    let dir = temp_dir("modalfit-bad");
+    let data = drive_referenced(&Model::los_alamos(), &lines()).unwrap();
+    let good = write_csv(&dir, "good.csv", &data);
+
+    // Today's `slipsim frf` output: transmissibilities relative to control channel 8.
+    let frf_uff = dir.join("frf.uff");
+    let o = slipsim(&["frf", "--uff", frf_uff.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    refuses("transmissibility", &frf_uff, &[], "zeros");
+
+    // Phase-less CSV.
+    let text = std::fs::read_to_string(&good).unwrap();
+    let header = text.lines().next().unwrap();
+    let mag_only: String = {
+        let mut s = String::from("frequency_hz,8/A:acceleration_per_drive_acceleration:mag\n");
+        for (k, f) in data.frequency_hz.iter().enumerate() {
+            s.push_str(&format!("{f},{}\n", data.channels[7].h[k].norm()));
+        }
+        s
+    };
+    assert!(header.starts_with("frequency_hz,1/A:"));
+    let p = dir.join("magnitude.csv");
+    std::fs::write(&p, mag_only).unwrap();
+    refuses("phase-less", &p, &[], "phase");
+
+    // A CSV header that does not say what it is (the `frf --csv` layout).
+    let p = dir.join("unlabelled.csv");
+    std::fs::write(&p, "frequency_hz,8,8_phase_deg\n10,1,0\n11,1,0\n").unwrap();
+    refuses("unlabelled", &p, &[], "does not say what it is");
+
+    // NaN.
+    let p = dir.join("nan.csv");
+    let mut rows: Vec<String> = text.lines().map(String::from).collect();
+    let mut f: Vec<String> = rows[5].split(',').map(String::from).collect();
+    f[3] = "NaN".into();
+    rows[5] = f.join(",");
+    std::fs::write(&p, rows.join("\n")).unwrap();
+    refuses("nan", &p, &[], "\"NaN\"");
+
+    // Mismatched frequency axes (UFF58 records of different lengths).
+    let mut recs = modalfrf::uff_records(&data, DRIVE_ACC).unwrap();
+    let short: Vec<f64> = (10..=1000).map(f64::from).collect();
+    let d2 = drive_referenced(&Model::los_alamos(), &short).unwrap();
+    recs[3] = modalfrf::uff_records(&d2, DRIVE_ACC).unwrap().remove(3);
+    let p = dir.join("mismatched.uff");
+    slipsim::io::uff58::write(&p, &recs, slipsim::io::uff58::Encoding::Ascii).unwrap();
+    refuses("mismatched", &p, &[], "frequency axis differs");
+
+    // A band without lines, and an order above what the band supports.
+    refuses("empty band", &good, &["--band", "3000:4000"], "no line");
+    refuses(
+        "order",
+        &good,
+        &["--band", "400:440", "--order", "40"],
+        "model order 40",
+    );
 }

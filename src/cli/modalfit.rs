@@ -42,7 +42,7 @@ pub struct ModalfitArgs {
     #[arg(long, value_name = "LO:HI")]
     pub band: Option<String>,
     /// Highest model order of the stabilization diagram (even orders from 2).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 60)]
     pub order: usize,
     /// Drive labels: acceleration ratios are accepted only relative to one of these.
     #[arg(long, default_value = "A,B", value_delimiter = ',')]
@@ -137,7 +137,9 @@ struct CriteriaJson {
 /// Parse `LO:HI` in Hz.
 pub fn parse_band(text: &str) -> Result<(f64, f64), CliError> {
     let (a, b) = text.split_once(':').ok_or_else(|| {
-        bad_msg(format!("--band `{text}`: expected LO:HI in Hz, e.g. 10:2000"))
+        bad_msg(format!(
+            "--band `{text}`: expected LO:HI in Hz, e.g. 10:2000"
+        ))
     })?;
     let num = |s: &str| {
         s.trim()
@@ -327,7 +329,12 @@ fn build_json<'a>(
 fn sum_frf(data: &FrfData, h: impl Fn(usize, usize) -> c64) -> Vec<f64> {
     let n = data.channels.len().max(1) as f64;
     (0..data.frequency_hz.len())
-        .map(|k| (0..data.channels.len()).map(|o| h(o, k).norm()).sum::<f64>() / n)
+        .map(|k| {
+            (0..data.channels.len())
+                .map(|o| h(o, k).norm())
+                .sum::<f64>()
+                / n
+        })
         .collect()
 }
 

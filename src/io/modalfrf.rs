@@ -86,7 +86,12 @@ impl Quantity {
 
     /// Parse a CSV quantity name; `Err` with the reason otherwise.
     pub fn parse(name: &str) -> Result<Quantity, String> {
-        let q = |response, reference| Ok(Quantity { response, reference });
+        let q = |response, reference| {
+            Ok(Quantity {
+                response,
+                reference,
+            })
+        };
         match name {
             "receptance" => return q(ResponseKind::Displacement, ReferenceKind::Force),
             "mobility" => return q(ResponseKind::Velocity, ReferenceKind::Force),
@@ -281,13 +286,12 @@ fn same_axis(a: &[f64], b: &[f64]) -> Result<(), String> {
         return Err(format!("{} lines against {}", b.len(), a.len()));
     }
     let span = a.iter().chain(b).fold(0.0_f64, |m, v| m.max(v.abs()));
-    match a.iter().zip(b).position(|(x, y)| (x - y).abs() > 1e-9 * span) {
-        Some(i) => Err(format!(
-            "line {} is {} Hz against {} Hz",
-            i + 1,
-            b[i],
-            a[i]
-        )),
+    match a
+        .iter()
+        .zip(b)
+        .position(|(x, y)| (x - y).abs() > 1e-9 * span)
+    {
+        Some(i) => Err(format!("line {} is {} Hz against {} Hz", i + 1, b[i], a[i])),
         None => Ok(()),
     }
 }
@@ -302,7 +306,8 @@ pub fn parse_uff(bytes: &[u8], options: &ReadOptions) -> Result<MeasuredFrfs, Mo
         .iter()
         .enumerate()
         .filter(|(_, r)| {
-            r.function_type == FunctionType::FRF || r.function_type == FunctionType::TRANSMISSIBILITY
+            r.function_type == FunctionType::FRF
+                || r.function_type == FunctionType::TRANSMISSIBILITY
         })
         .collect();
     if frfs.is_empty() {
@@ -445,7 +450,10 @@ pub fn parse_csv(text: &str, options: &ReadOptions) -> Result<MeasuredFrfs, Moda
         return Err(csv(
             hline,
             1,
-            format!("the first column must be `frequency_hz`, found {:?}", names[0]),
+            format!(
+                "the first column must be `frequency_hz`, found {:?}",
+                names[0]
+            ),
         ));
     }
     // FRF key `resp/ref:quantity` -> (quantity, column of re/mag, column of im/phase, polar).
@@ -540,11 +548,7 @@ pub fn parse_csv(text: &str, options: &ReadOptions) -> Result<MeasuredFrfs, Moda
             Part::Im | Part::Phase => &mut c.b,
         };
         if slot.is_some() {
-            return Err(csv(
-                hline,
-                column,
-                format!("{name:?}: a duplicate column"),
-            ));
+            return Err(csv(hline, column, format!("{name:?}: a duplicate column")));
         }
         *slot = Some(j);
     }
@@ -587,7 +591,11 @@ pub fn parse_csv(text: &str, options: &ReadOptions) -> Result<MeasuredFrfs, Moda
             return Err(csv(
                 line,
                 fields.len().min(names.len()) + 1,
-                format!("{} fields, but the header has {}", fields.len(), names.len()),
+                format!(
+                    "{} fields, but the header has {}",
+                    fields.len(),
+                    names.len()
+                ),
             ));
         }
         let num = |j: usize| -> Result<f64, ModalFrfError> {
@@ -683,7 +691,9 @@ pub fn uff_records(
     };
     let den = match quantity.reference {
         ReferenceKind::Force => (data_type::EXCITATION_FORCE, 0, "Force", "N"),
-        ReferenceKind::DriveAcceleration => (data_type::ACCELERATION, 1, "Drive acceleration", "m/s^2"),
+        ReferenceKind::DriveAcceleration => {
+            (data_type::ACCELERATION, 1, "Drive acceleration", "m/s^2")
+        }
         ReferenceKind::Voltage => (data_type::GENERAL, 0, "Voltage", "V"),
         ReferenceKind::Current => (data_type::GENERAL, 0, "Current", "A"),
     };
@@ -699,7 +709,9 @@ pub fn uff_records(
         .iter()
         .map(|c| {
             let h: Vec<uff58::Complex64> =
-                c.h.iter().map(|v| uff58::Complex64::new(v.re, v.im)).collect();
+                c.h.iter()
+                    .map(|v| uff58::Complex64::new(v.re, v.im))
+                    .collect();
             let mut r = uff58::frf_record(
                 &data.frequency_hz,
                 &h,

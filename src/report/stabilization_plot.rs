@@ -127,10 +127,22 @@ fn draw<DB: DrawingBackend>(
     }
     let styles: [(PoleStatus, RGBColor, &str); 5] = [
         (PoleStatus::New, RGBColor(180, 180, 180), "new (o)"),
-        (PoleStatus::Frequency, RGBColor(230, 159, 0), "frequency stable (f)"),
-        (PoleStatus::Damping, RGBColor(86, 180, 233), "f + damping (d)"),
+        (
+            PoleStatus::Frequency,
+            RGBColor(230, 159, 0),
+            "frequency stable (f)",
+        ),
+        (
+            PoleStatus::Damping,
+            RGBColor(86, 180, 233),
+            "f + damping (d)",
+        ),
         (PoleStatus::Shape, RGBColor(204, 121, 167), "f + shape (v)"),
-        (PoleStatus::Stable, RGBColor(0, 114, 178), "f + damping + shape (s)"),
+        (
+            PoleStatus::Stable,
+            RGBColor(0, 114, 178),
+            "f + damping + shape (s)",
+        ),
     ];
     for (status, colour, label) in styles {
         let pts: Vec<(f64, f64)> = diagram

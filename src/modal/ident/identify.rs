@@ -17,7 +17,7 @@ use crate::modal::driven::normalize_shape;
 pub struct IdentParams {
     /// Band, Hz; `None`: all lines of the data. Default `None`.
     pub band_hz: Option<(f64, f64)>,
-    /// Highest model order of the diagram (denominator degree, even orders from 2). Default 40.
+    /// Highest model order of the diagram (denominator degree, even orders from 2). Default 60.
     pub max_order: usize,
     /// LSCF equation-error weights. Default [`Weighting::InverseMagnitude`].
     pub weighting: Weighting,
@@ -34,7 +34,7 @@ impl Default for IdentParams {
     fn default() -> Self {
         IdentParams {
             band_hz: None,
-            max_order: 40,
+            max_order: 60,
             weighting: Weighting::default(),
             criteria: StabilityCriteria::default(),
             refine: Some(RefineParams::default()),
