@@ -385,3 +385,100 @@ fn cli_refuses_bad_input() {
         "model order 40",
     );
 }
+
+/// The golden data set: 8 channels of the default model, 10–2200 Hz at 2 Hz, 1 % noise.
+const GOLDEN_CHANNELS: [&str; 8] = ["1", "2", "5", "8", "9", "C", "E", "G"];
+const SEED_GOLDEN: u64 = 2599;
+const GOLDEN_DATA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/goldens/modal_default_1pct.csv"
+);
+const GOLDEN_JSON: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/goldens/sdypy_ema.json");
+
+fn golden_data() -> FrfData {
+    let f: Vec<f64> = (5..=1100).map(|k| 2.0 * f64::from(k)).collect();
+    let mut d = drive_referenced(&Model::los_alamos(), &f).unwrap();
+    d.channels
+        .retain(|c| GOLDEN_CHANNELS.contains(&c.response.as_str()));
+    add_noise(&mut d, 0.01, SEED_GOLDEN);
+    d
+}
+
+/// Rewrite the golden data file (then run `python3 tests/goldens/make_modal_goldens.py`).
+#[test]
+#[ignore = "writes tests/goldens/modal_default_1pct.csv"]
+fn write_golden_data() {
+    std::fs::write(
+        GOLDEN_DATA,
+        modalfrf::to_csv_string(&golden_data(), DRIVE_ACC),
+    )
+    .unwrap();
+}
+
+#[test]
+fn golden_data_file_is_current() {
+    let back = modalfrf::read(std::path::Path::new(GOLDEN_DATA), &ReadOptions::default()).unwrap();
+    assert_eq!(
+        back.data,
+        golden_data(),
+        "rerun write_golden_data and the script"
+    );
+}
+
+#[test]
+fn agrees_with_sdypy_ema() {
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(GOLDEN_JSON).unwrap()).unwrap();
+    let data = modalfrf::read(std::path::Path::new(GOLDEN_DATA), &ReadOptions::default())
+        .unwrap()
+        .data;
+    let labels: Vec<String> = data
+        .channels
+        .iter()
+        .map(slipsim::modal::ident::label)
+        .collect();
+    let glabels: Vec<String> = g["frfs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(labels, glabels, "FRF order");
+    let id = identify(&data, &IdentParams::default()).unwrap();
+    let gf = g["frequency_hz"].as_array().unwrap();
+    assert_eq!(id.modes.len(), gf.len(), "number of modes");
+    for (r, m) in id.modes.iter().enumerate() {
+        let f = gf[r].as_f64().unwrap();
+        let z = g["damping_ratio"][r].as_f64().unwrap();
+        let a: Vec<c64> = g["modal_constants"][r]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| c64::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap()))
+            .collect();
+        let mc = mac(&m.residues, &a);
+        println!(
+            "mode {}: slipsim {:.3} Hz ζ {:.5}, sdypy-EMA {f:.3} Hz ζ {z:.5}, MAC {mc:.5}",
+            r + 1,
+            m.frequency_hz,
+            m.damping_ratio
+        );
+        assert!(
+            (m.frequency_hz - f).abs() <= FREQ_TOL * f,
+            "mode {}: {:.3} Hz against sdypy-EMA's {f:.3} Hz",
+            r + 1,
+            m.frequency_hz
+        );
+        assert!(
+            (m.damping_ratio - z).abs() <= ZETA_TOL * z,
+            "mode {}: ζ {:.5} against sdypy-EMA's {z:.5}",
+            r + 1,
+            m.damping_ratio
+        );
+        assert!(
+            mc >= MAC_MIN,
+            "mode {}: MAC with sdypy-EMA's shape {mc:.5}",
+            r + 1
+        );
+    }
+}
