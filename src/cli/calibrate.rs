@@ -8,6 +8,12 @@
 //! exactly; a missing `c` is added), and one comment line on top. Everything else — comments,
 //! order, units of unchanged values — is kept. The new text is re-read and checked against the
 //! calibrated model before it is written (atomically).
+//!
+//! With `--modes` the objective is modal instead (issue #25): the measured FRFs must be
+//! drive-referenced ([`crate::io::modalfrf`]; the base-driven model predicts the modes of FRFs
+//! per unit drive acceleration), their modes are identified ([`crate::modal::ident`]) and the
+//! `--param` groups are updated to them ([`crate::study::update`]: weighted frequency, damping
+//! and MAC residuals, Levenberg–Marquardt on finite-difference sensitivities, bounds).
 
 use std::path::PathBuf;
 
@@ -15,12 +21,17 @@ use serde::Serialize;
 
 use super::common::to_json;
 use super::correlate::{load_measured, study_err};
-use super::{CliError, CliResult, bad_msg, failed_msg};
+use super::{CliError, CliResult, bad, bad_msg, failed_msg};
+use crate::io::modalfrf::{self, ReadOptions, ReferenceKind};
+use crate::modal::ident::{IdentParams, identify};
 use crate::model::file::FileDoc;
 use crate::model::{Model, load_str};
 use crate::study::calibrate::{
     DampingEstimate, JointCalibration, JointParams, apply_damping, calibrate_joint,
     estimate_damping,
+};
+use crate::study::update::{
+    Pair, ParamKind, TargetMode, Targets, UpdateSettings, Weights, parse_param, update,
 };
 
 /// How to calibrate the damping.
@@ -52,6 +63,33 @@ pub struct CalibrateArgs {
     /// JSON instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    /// Mode-based objective: identify the modes of the (drive-referenced) measured FRFs and
+    /// update the `--param` groups to them.
+    #[arg(long, conflicts_with_all = ["joint_from", "damping"])]
+    pub modes: bool,
+    /// A parameter for `--modes`: `k:GROUP` (springs) or `c:GROUP` (dampers), GROUP = `pin`,
+    /// `all`, `within:N1,N2,…` or `N1-N2+N3-N4`, optional bounds on the factor `@LO..HI`
+    /// (default 0.2..5). Repeatable.
+    #[arg(long = "param", value_name = "SPEC", requires = "modes")]
+    pub params: Vec<String>,
+    /// Band for the identification with `--modes`, Hz, LO:HI (default: all lines).
+    #[arg(long, value_name = "LO:HI", requires = "modes")]
+    pub band: Option<String>,
+    /// Highest LSCF model order for `--modes`.
+    #[arg(long, default_value_t = 60)]
+    pub order: usize,
+    /// Drive labels for `--modes` (acceleration ratios must be relative to one of them).
+    #[arg(long, default_value = "A,B", value_delimiter = ',')]
+    pub drive: Vec<String>,
+    /// Weight of the relative frequency residuals (`--modes`).
+    #[arg(long, default_value_t = 1.0)]
+    pub weight_frequency: f64,
+    /// Weight of the relative damping-ratio residuals (`--modes`).
+    #[arg(long, default_value_t = 0.1)]
+    pub weight_damping: f64,
+    /// Weight of the 1 − MAC residuals (`--modes`).
+    #[arg(long, default_value_t = 1.0)]
+    pub weight_mac: f64,
 }
 
 /// One changed connection.
@@ -74,7 +112,49 @@ struct CalibrateJson<'a> {
     out: String,
     joint: Option<&'a JointCalibration>,
     damping: Option<&'a DampingEstimate>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    modes: Option<&'a ModesJson>,
     changes: &'a [Change],
+}
+
+/// One updated parameter in the JSON report.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParamJson {
+    /// The spec.
+    pub label: String,
+    /// What it scales.
+    pub kind: ParamKind,
+    /// The connections, `a-b`.
+    pub connections: Vec<String>,
+    /// The factor found (1 = unchanged).
+    pub factor: f64,
+    /// Bounds on the factor.
+    pub bounds: (f64, f64),
+    /// Whether the factor ended on a bound.
+    pub at_bound: bool,
+    /// ∂ln f/∂ln p per identified mode.
+    pub frequency_sensitivity: Vec<f64>,
+    /// ∂ln ζ/∂ln p per identified mode.
+    pub damping_sensitivity: Vec<f64>,
+}
+
+/// The mode-based calibration in the JSON report.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModesJson {
+    /// The identified modes: (frequency Hz, damping ratio).
+    pub identified: Vec<(f64, f64)>,
+    /// The parameters.
+    pub parameters: Vec<ParamJson>,
+    /// Correlation before.
+    pub before: Vec<Pair>,
+    /// Correlation after.
+    pub after: Vec<Pair>,
+    /// Weighted cost before and after.
+    pub cost: (f64, f64),
+    /// Iterations.
+    pub iterations: usize,
+    /// Residual weights.
+    pub weights: Weights,
 }
 
 /// The changes between `old` and `new` over the listed connections (the first `n_listed`).
@@ -134,9 +214,15 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
 /// Run `slipsim calibrate`.
 pub fn run(args: &CalibrateArgs) -> CliResult {
     // 1. Validate.
-    if args.joint_from.is_none() && args.damping.is_none() {
+    if args.modes && args.params.is_empty() {
         return Err(bad_msg(
-            "nothing to calibrate: give --joint-from CHANNEL (e.g. C) and/or --damping half-power",
+            "--modes: choose what to update with --param, e.g. --param k:pin --param c:pin",
+        ));
+    }
+    if !args.modes && args.joint_from.is_none() && args.damping.is_none() {
+        return Err(bad_msg(
+            "nothing to calibrate: give --joint-from CHANNEL (e.g. C) and/or --damping half-power, \
+             or --modes with --param SPEC",
         ));
     }
     let (text, name) = match &args.file {
@@ -151,6 +237,9 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         ),
     };
     let (model, _) = load_str(&text, &name).map_err(CliError::BadInput)?;
+    if args.modes {
+        return run_modes(args, &text, &model);
+    }
     let measured = load_measured(&args.measured, &args.control, &model)?;
     if let Some(ch) = &args.joint_from
         && model.channel_index(ch).is_none()
@@ -228,6 +317,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
                 out: args.out.display().to_string(),
                 joint: joint.as_ref(),
                 damping: damping.as_ref(),
+                modes: None,
                 changes: &changed,
             })?
         );
@@ -274,6 +364,231 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         }
         println!("  {:>5}: {}", c.connection, parts.join(", "));
     }
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// The `--modes` path of [`run`].
+fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
+    // 1. Validate.
+    let params = args
+        .params
+        .iter()
+        .map(|s| parse_param(s, model).map_err(bad_msg))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (w, name) in [
+        (args.weight_frequency, "--weight-frequency"),
+        (args.weight_damping, "--weight-damping"),
+        (args.weight_mac, "--weight-mac"),
+    ] {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(bad_msg(format!("{name} {w}: must be a number ≥ 0")));
+        }
+    }
+    let band = args
+        .band
+        .as_deref()
+        .map(super::modalfit::parse_band)
+        .transpose()?;
+    let options = ReadOptions {
+        drive: args.drive.iter().map(|s| s.trim().to_string()).collect(),
+    };
+    let measured = modalfrf::read(&args.measured, &options)
+        .map_err(|e| bad(miette::Report::new(e).wrap_err(args.measured.display().to_string())))?;
+    if let Some(q) = measured
+        .quantities
+        .iter()
+        .find(|q| q.reference != ReferenceKind::DriveAcceleration)
+    {
+        return Err(bad_msg(format!(
+            "{}: the FRFs are {}; the model is base-driven and predicts the modes of FRFs per \
+             unit drive acceleration only (a force or voltage drive is not modelled yet)",
+            args.measured.display(),
+            q.name()
+        )));
+    }
+    for c in &measured.data.channels {
+        if model.channel_index(&c.response).is_none() && model.node_index(&c.response).is_none() {
+            return Err(bad_msg(format!(
+                "{}: response `{}` is not a channel or node of the model",
+                args.measured.display(),
+                c.response
+            )));
+        }
+    }
+    let n_listed = toml::from_str::<FileDoc>(text)
+        .map_err(|e| failed_msg(format!("re-reading the test file: {e}")))?
+        .connections
+        .len();
+
+    // 2. Compute.
+    let id = identify(
+        &measured.data,
+        &IdentParams {
+            band_hz: band,
+            max_order: args.order,
+            ..IdentParams::default()
+        },
+    )
+    .map_err(|e| match e {
+        crate::modal::ident::IdentError::Numerical(_) => failed_msg(e),
+        other => bad_msg(other),
+    })?;
+    if id.modes.is_empty() {
+        return Err(failed_msg("no stable modes were identified in the band"));
+    }
+    let targets = Targets {
+        responses: measured
+            .data
+            .channels
+            .iter()
+            .map(|c| c.response.clone())
+            .collect(),
+        modes: id
+            .modes
+            .iter()
+            .map(|m| TargetMode {
+                frequency_hz: m.frequency_hz,
+                damping_ratio: m.damping_ratio,
+                shape: m.residues.clone(),
+            })
+            .collect(),
+    };
+    let settings = UpdateSettings {
+        weights: Weights {
+            frequency: args.weight_frequency,
+            damping: args.weight_damping,
+            mac: args.weight_mac,
+        },
+        ..UpdateSettings::default()
+    };
+    let u = update(model, &params, &targets, &settings).map_err(failed_msg)?;
+    let new = u.model.clone();
+    let changed = changes(model, &new, n_listed);
+    if new.connections[n_listed..] != model.connections[n_listed..] {
+        return Err(bad_msg(
+            "a --param group holds plate or test-mass connections, which the file does not list \
+             (use listed connections only)",
+        ));
+    }
+    let mut out_text = rewrite_connections(text, model, &new)?;
+    let what: Vec<String> = u
+        .params
+        .iter()
+        .zip(&u.factors)
+        .map(|(p, f)| format!("{} x{f:.6}", p.label))
+        .collect();
+    out_text.insert_str(
+        0,
+        &format!(
+            "# calibrated by slipsim calibrate --modes against {}: {}\n",
+            args.measured.display(),
+            what.join("; ")
+        ),
+    );
+    let (back, _) = load_str(&out_text, &args.out.display().to_string())
+        .map_err(|e| failed_msg(format!("the calibrated file does not read back: {e:?}")))?;
+    if back.connections != new.connections {
+        return Err(failed_msg(
+            "the calibrated file does not read back to the calibrated model",
+        ));
+    }
+    let conn_name = |i: usize| {
+        let c = &model.connections[i];
+        format!("{}-{}", model.nodes[c.a].name, model.nodes[c.b].name)
+    };
+    let report = ModesJson {
+        identified: id
+            .modes
+            .iter()
+            .map(|m| (m.frequency_hz, m.damping_ratio))
+            .collect(),
+        parameters: u
+            .params
+            .iter()
+            .enumerate()
+            .map(|(j, p)| ParamJson {
+                label: p.label.clone(),
+                kind: p.kind,
+                connections: p.connections.iter().map(|&i| conn_name(i)).collect(),
+                factor: u.factors[j],
+                bounds: p.bounds,
+                at_bound: u.at_bound[j],
+                frequency_sensitivity: u.frequency_sensitivity.iter().map(|r| r[j]).collect(),
+                damping_sensitivity: u.damping_sensitivity.iter().map(|r| r[j]).collect(),
+            })
+            .collect(),
+        before: u.before.clone(),
+        after: u.after.clone(),
+        cost: u.cost,
+        iterations: u.iterations,
+        weights: settings.weights,
+    };
+
+    // 3. Write.
+    crate::io::write_atomic(&args.out, out_text.as_bytes())
+        .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+    if args.json {
+        println!(
+            "{}",
+            to_json(&CalibrateJson {
+                out: args.out.display().to_string(),
+                joint: None,
+                damping: None,
+                modes: Some(&report),
+                changes: &changed,
+            })?
+        );
+        return Ok(());
+    }
+    println!("{}", model.title);
+    println!(
+        "modes identified from {} ({} FRFs): {}",
+        args.measured.display(),
+        measured.data.channels.len(),
+        report
+            .identified
+            .iter()
+            .map(|(f, z)| format!("{f:.2} Hz (ζ {:.3} %)", 100.0 * z))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!("parameters (factor on today's values; sensitivity ∂ln f/∂ln p per mode):");
+    for p in &report.parameters {
+        println!(
+            "  {:<28} x{:.5}{}  bounds {}..{}  [{}]",
+            p.label,
+            p.factor,
+            if p.at_bound { " (at bound)" } else { "" },
+            p.bounds.0,
+            p.bounds.1,
+            p.frequency_sensitivity
+                .iter()
+                .map(|v| format!("{v:+.4}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    println!("correlation  measured              before                      after");
+    println!("mode   f Hz     ζ %      f Hz     ζ %    MAC       f Hz     ζ %    MAC");
+    for (b, a) in report.before.iter().zip(&report.after) {
+        let fmt = |p: &Pair| match (p.model_frequency_hz, p.model_damping_ratio) {
+            (Some(f), Some(z)) => format!("{f:>8.2} {:>7.3} {:>6.4}", 100.0 * z, p.mac),
+            _ => "   (unpaired)          ".to_string(),
+        };
+        println!(
+            "{:>4} {:>8.2} {:>7.3}  {}   {}",
+            b.target + 1,
+            b.frequency_hz,
+            100.0 * b.damping_ratio,
+            fmt(b),
+            fmt(a)
+        );
+    }
+    println!(
+        "cost {:.4e} -> {:.4e} in {} iterations",
+        report.cost.0, report.cost.1, report.iterations
+    );
     println!("wrote {}", args.out.display());
     Ok(())
 }
