@@ -158,7 +158,7 @@ pub fn driven_modes(model: &Model) -> Result<DrivenModes, DrivenError> {
             ar += u[i] * (u[i] * (2.0 * l) + cu);
         }
         let un: f64 = u.iter().map(|v| v.norm_sqr()).sum();
-        if !(ar.norm() > 1e-12 * un * (l.norm() + omega)) {
+        if ar.norm().is_nan() || ar.norm() <= 1e-12 * un * (l.norm() + omega) {
             return Err(DrivenError::Eigen(format!(
                 "mode with eigenvalue {l} 1/s has a vanishing normalization (defective system)"
             )));

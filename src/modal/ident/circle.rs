@@ -138,7 +138,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
     let sol = solve3(ata, atb)?;
     let (cx, cy) = (-sol[0] / 2.0, -sol[1] / 2.0);
     let r2 = cx * cx + cy * cy - sol[2];
-    if !(r2 > 0.0) {
+    if r2.is_nan() || r2 <= 0.0 {
         return None;
     }
     let rq = r2.sqrt();
@@ -230,7 +230,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
 fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
     for c in 0..3 {
         let p = (c..3).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if !(a[p][c].abs() > 1e-300) {
+        if a[p][c].is_nan() || a[p][c].abs() <= 1e-300 {
             return None;
         }
         a.swap(p, c);

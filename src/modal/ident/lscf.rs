@@ -138,7 +138,7 @@ impl Lscf {
             .iter()
             .map(|c| c.h[range.clone()].iter().map(|v| v.norm_sqr()).sum::<f64>() / lines as f64)
             .collect();
-        if let Some(o) = ms.iter().position(|&v| !(v > 0.0)) {
+        if let Some(o) = ms.iter().position(|&v| v.is_nan() || v <= 0.0) {
             return Err(IdentError::Numerical(format!(
                 "FRF {} is zero over the band",
                 super::label(&data.channels[o])
