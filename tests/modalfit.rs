@@ -482,3 +482,77 @@ fn agrees_with_sdypy_ema() {
         );
     }
 }
+
+/// The slow, obviously correct twin of the LSCF plan: the full real least-squares problem in
+/// every numerator and the denominator (a_n = 1), solved by QR, without the Toeplitz lag sums
+/// and the elimination of the numerators.
+#[test]
+fn lscf_matches_the_full_least_squares_twin() {
+    use faer::Mat;
+    use faer::linalg::solvers::SolveLstsq;
+    use slipsim::modal::ident::{Lscf, Weighting};
+    let mut data = drive_referenced(&Model::los_alamos(), &lines()).unwrap();
+    data.channels.truncate(3);
+    add_noise(&mut data, 0.01, SEED_DEFAULT_1PCT);
+    let (lo, hi) = (300.0, 2000.0);
+    let range = data.band_lines(lo, hi);
+    let f = &data.frequency_hz[range.clone()];
+    let dt = 1.0 / (2.0 * f[f.len() - 1]);
+    let n = 12;
+    let p = n + 1;
+    let no = data.channels.len();
+    let nl = f.len();
+    let nu = no * p + n;
+    let mut a = Mat::<f64>::zeros(2 * nl * no, nu);
+    let mut b = Mat::<f64>::zeros(2 * nl * no, 1);
+    for (o, c) in data.channels.iter().enumerate() {
+        for (k, &fk) in f.iter().enumerate() {
+            let h = c.h[range.start + k];
+            let w = 1.0 / h.norm();
+            let z = c64::from_polar(1.0, 2.0 * std::f64::consts::PI * fk * dt);
+            let row = 2 * (o * nl + k);
+            for j in 0..p {
+                let zj = z.powi(j as i32) * w;
+                a[(row, o * p + j)] = zj.re;
+                a[(row + 1, o * p + j)] = zj.im;
+                let hz = -(h * z.powi(j as i32)) * w;
+                if j < n {
+                    a[(row, no * p + j)] = hz.re;
+                    a[(row + 1, no * p + j)] = hz.im;
+                } else {
+                    b[(row, 0)] = -hz.re;
+                    b[(row + 1, 0)] = -hz.im;
+                }
+            }
+        }
+    }
+    let x = a.col_piv_qr().solve_lstsq(&b);
+    let den: Vec<f64> = (0..n).map(|j| x[(no * p + j, 0)]).chain([1.0]).collect();
+    let comp = Mat::<f64>::from_fn(n, n, |i, j| {
+        if i == 0 {
+            -den[n - 1 - j]
+        } else if j + 1 == i {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let mut twin: Vec<c64> = comp
+        .eigenvalues()
+        .unwrap()
+        .into_iter()
+        .filter(|z| z.im > 0.0)
+        .map(|z| c64::new(z.norm().ln(), z.arg()) / dt)
+        .collect();
+    twin.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let plan = Lscf::new(&data, lo, hi, n, Weighting::InverseMagnitude).unwrap();
+    let fast = plan.poles(n).unwrap();
+    assert_eq!(fast.len(), twin.len(), "number of poles");
+    for (i, (q, t)) in fast.iter().zip(&twin).enumerate() {
+        assert!(
+            (q.lambda - t).norm() <= 1e-6 * t.norm(),
+            "pole {i}: plan {}, twin {t}",
+            q.lambda
+        );
+    }
+}
