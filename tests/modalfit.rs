@@ -273,6 +273,8 @@ fn cli_writes_modes_and_plots() {
         "10:2200",
         "--order",
         "60",
+        "--model",
+        "default",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -296,6 +298,19 @@ fn cli_writes_modes_and_plots() {
     assert_eq!(modes.len(), 5, "{}", String::from_utf8_lossy(&o.stdout));
     let f1 = modes[0]["frequency_hz"].as_f64().unwrap();
     assert!((f1 - 422.3).abs() < 0.5, "first mode at {f1} Hz");
+    // The model's modes the drive cannot excite are listed as not identifiable.
+    let mm = json["model_modes"].as_array().unwrap();
+    let silent: Vec<f64> = mm
+        .iter()
+        .filter(|m| !m["identifiable"].as_bool().unwrap())
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    assert_eq!(silent.len(), 2, "not identifiable: {silent:?}");
+    assert!(
+        mm.iter()
+            .filter(|m| m["identifiable"].as_bool().unwrap())
+            .all(|m| m["mac"].as_f64().unwrap() >= MAC_MIN)
+    );
     // The synthesized FRFs read back and are close to the measured ones.
     let synth = modalfrf::read(&out.join("synthesized.csv"), &ReadOptions::default()).unwrap();
     assert_eq!(synth.data.channels.len(), data.channels.len());

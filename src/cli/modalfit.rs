@@ -53,6 +53,10 @@ pub struct ModalfitArgs {
     /// Keep the LSCF poles (skip the output-error refinement).
     #[arg(long)]
     pub no_refine: bool,
+    /// Compare with a model's base-driven modes in the band: which are identifiable (excited by
+    /// the drive), which identified mode matches each (MAC). `default` for the embedded model.
+    #[arg(long, value_name = "FILE|default")]
+    pub model: Option<PathBuf>,
     /// Directory for the result files.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -122,7 +126,21 @@ struct ModalfitJson<'a> {
     mac: Vec<Vec<f64>>,
     fits: Vec<FitJson>,
     refinement: Option<(f64, f64, usize)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model_modes: Option<Vec<ModelModeJson>>,
     stabilization: Vec<OrderJson>,
+}
+
+#[derive(Serialize)]
+struct ModelModeJson {
+    frequency_hz: f64,
+    damping_ratio: f64,
+    /// Whether the drive excites it (some residue at the data's responses).
+    identifiable: bool,
+    /// The identified mode (1-based) of largest MAC within 20 % in frequency.
+    matched_mode: Option<usize>,
+    mac: Option<f64>,
+    frequency_error: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -197,9 +215,29 @@ pub fn run(args: &ModalfitArgs) -> CliResult {
         ..IdentParams::default()
     };
 
+    let model = match &args.model {
+        None => None,
+        Some(p) => {
+            let path = (p.as_os_str() != "default").then_some(p.as_path());
+            let m = super::common::load_file(path)?.model;
+            for c in &measured.data.channels {
+                if model_node(&m, &c.response).is_none() {
+                    return Err(bad_msg(format!(
+                        "--model: response `{}` is not a channel or node of the model",
+                        c.response
+                    )));
+                }
+            }
+            Some(m)
+        }
+    };
+
     // 2. Compute.
     let id = identify(&measured.data, &params).map_err(ident_err)?;
-    let report = build_json(args, &measured, &id, &params);
+    let mut report = build_json(args, &measured, &id, &params);
+    if let Some(m) = &model {
+        report.model_modes = Some(compare_model(m, &measured.data, &id)?);
+    }
 
     // 3. Write.
     if let Some(dir) = &args.out {
@@ -310,6 +348,7 @@ fn build_json<'a>(
         refinement: id
             .refinement
             .map(|r| (r.cost_before, r.cost_after, r.iterations)),
+        model_modes: None,
         stabilization: id
             .stabilization
             .orders
@@ -324,6 +363,68 @@ fn build_json<'a>(
             })
             .collect(),
     }
+}
+
+fn model_node(m: &crate::model::Model, label: &str) -> Option<usize> {
+    m.channels
+        .iter()
+        .find(|c| c.name == label)
+        .map(|c| c.node)
+        .or_else(|| m.node_index(label))
+}
+
+/// The model's base-driven modes in the band against the identified ones.
+fn compare_model(
+    m: &crate::model::Model,
+    data: &FrfData,
+    id: &Identification,
+) -> Result<Vec<ModelModeJson>, CliError> {
+    let dm = crate::modal::driven::driven_modes(m).map_err(failed_msg)?;
+    let nodes: Vec<usize> = data
+        .channels
+        .iter()
+        .map(|c| model_node(m, &c.response).unwrap_or(0))
+        .collect();
+    let (lo, hi) = id.band_hz;
+    let peak = dm
+        .modes
+        .iter()
+        .map(|md| {
+            nodes
+                .iter()
+                .map(|&n| md.residues[n].norm())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0_f64, f64::max);
+    Ok(dm
+        .modes
+        .iter()
+        .filter(|md| md.frequency_hz >= lo && md.frequency_hz <= hi)
+        .map(|md| {
+            let shape: Vec<c64> = nodes.iter().map(|&n| md.residues[n]).collect();
+            let size = shape.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let best = id
+                .modes
+                .iter()
+                .enumerate()
+                .filter(|(_, im)| {
+                    (im.frequency_hz - md.frequency_hz).abs() <= 0.2 * md.frequency_hz
+                })
+                .map(|(i, im)| (i, mac(&im.residues, &shape), im.frequency_hz))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            let identifiable = md.excited && size > 1e-9 * peak;
+            ModelModeJson {
+                frequency_hz: md.frequency_hz,
+                damping_ratio: md.damping_ratio,
+                identifiable,
+                matched_mode: best.filter(|_| identifiable).map(|b| b.0 + 1),
+                mac: best.filter(|_| identifiable).map(|b| b.1),
+                frequency_error: best
+                    .filter(|_| identifiable)
+                    .map(|b| (b.2 - md.frequency_hz) / md.frequency_hz),
+            }
+        })
+        .collect())
 }
 
 fn sum_frf(data: &FrfData, h: impl Fn(usize, usize) -> c64) -> Vec<f64> {
@@ -481,6 +582,32 @@ fn print_table(
                 .map_or("-".into(), |z| format!("{:.4}", 100.0 * z)),
             c.mac_with_lsfd
         );
+    }
+    if let Some(mm) = &report.model_modes {
+        println!("model modes in the band (base-driven, fixed-base poles):");
+        println!("   freq Hz     zeta %  identifiable  matched  MAC      freq error %");
+        for m in mm {
+            match (m.matched_mode, m.mac, m.frequency_error) {
+                (Some(i), Some(c), Some(e)) => println!(
+                    "{:>10.3} {:>10.4}  yes           {:>5}  {:.5}  {:+.4}",
+                    m.frequency_hz,
+                    100.0 * m.damping_ratio,
+                    i,
+                    c,
+                    100.0 * e
+                ),
+                _ => println!(
+                    "{:>10.3} {:>10.4}  {}",
+                    m.frequency_hz,
+                    100.0 * m.damping_ratio,
+                    if m.identifiable {
+                        "yes (not found)"
+                    } else {
+                        "no: no participation at the drive"
+                    }
+                ),
+            }
+        }
     }
     if let Some(dir) = &args.out {
         println!("wrote {}", dir.display());
