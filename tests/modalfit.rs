@@ -283,6 +283,7 @@ fn cli_writes_modes_and_plots() {
         "modes.json",
         "modes.csv",
         "mac.csv",
+        "shapes.uff",
         "synthesized.csv",
         "synthesized.uff",
         "stabilization.svg",

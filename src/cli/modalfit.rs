@@ -4,7 +4,8 @@
 //! comparison, MAC, synthesized FRFs; JSON, CSV, UFF58 and SVG/PNG out.
 //!
 //! Everything is validated and computed before anything is written; the output directory gets
-//! `modes.json`, `modes.csv`, `mac.csv`, `synthesized.csv`, `synthesized.uff`,
+//! `modes.json`, `modes.csv`, `mac.csv`, `shapes.uff` (dataset 55, the shapes of the FRFs of the
+//! first reference; node numbers in `modes.json`), `synthesized.csv`, `synthesized.uff`,
 //! `stabilization.svg`/`.png` and `synthesis.svg`/`.png`.
 
 use std::f64::consts::PI;
@@ -128,6 +129,8 @@ struct ModalfitJson<'a> {
     refinement: Option<(f64, f64, usize)>,
     #[serde(skip_serializing_if = "Option::is_none")]
     model_modes: Option<Vec<ModelModeJson>>,
+    /// Response label → node number in `shapes.uff`.
+    uff55_nodes: Vec<(String, i64)>,
     stabilization: Vec<OrderJson>,
 }
 
@@ -349,6 +352,17 @@ fn build_json<'a>(
             .refinement
             .map(|r| (r.cost_before, r.cost_after, r.iterations)),
         model_modes: None,
+        uff55_nodes: {
+            let first = data.channels.first().map(|c| c.reference.clone());
+            let labels: Vec<String> = data
+                .channels
+                .iter()
+                .filter(|c| Some(&c.reference) == first.as_ref())
+                .map(|c| c.response.clone())
+                .collect();
+            let nums = crate::io::uff55::node_numbers(&labels);
+            labels.into_iter().zip(nums).collect()
+        },
         stabilization: id
             .stabilization
             .orders
@@ -504,11 +518,27 @@ fn write_outputs(
     let synth_uff = modalfrf::uff_records(&synth, q)
         .and_then(|r| crate::io::uff58::to_bytes(&r, crate::io::uff58::Encoding::Ascii))
         .map_err(|e| failed(miette::Report::new(e)))?;
+    let first = data.channels.first().map(|c| c.reference.clone());
+    let keep: Vec<usize> = (0..data.channels.len())
+        .filter(|&o| Some(&data.channels[o].reference) == first.as_ref())
+        .collect();
+    let nums: Vec<i64> = report.uff55_nodes.iter().map(|n| n.1).collect();
+    let shapes: Vec<(c64, Vec<c64>)> = id
+        .modes
+        .iter()
+        .map(|m| (m.lambda, keep.iter().map(|&o| m.shape[o]).collect()))
+        .collect();
+    let shapes_uff = crate::io::uff55::shapes_to_string(
+        &format!("slipsim modalfit {}", report.input),
+        &nums,
+        &shapes,
+    );
     std::fs::create_dir_all(dir)
         .map_err(|e| failed_msg(format!("creating {}: {e}", dir.display())))?;
     w("modes.json", json)?;
     w("modes.csv", modes_csv)?;
     w("mac.csv", mac_csv)?;
+    w("shapes.uff", shapes_uff)?;
     w("synthesized.csv", synth_csv)?;
     crate::io::write_atomic(&dir.join("synthesized.uff"), &synth_uff)
         .map_err(|e| failed_msg(format!("writing synthesized.uff: {e}")))?;

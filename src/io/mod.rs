@@ -2,6 +2,7 @@
 //! Numerics never import this module.
 
 pub mod timecsv;
+pub mod uff55;
 
 use std::path::Path;
 

@@ -1022,7 +1022,7 @@ pub fn to_bytes(records: &[Uff58], encoding: Encoding) -> Result<Vec<u8>, Uff58E
 
 /// Fortran-style E format: `-1.23450e+00` with `decimals` after the point, right-justified in
 /// `width`. Non-finite values are written as `nan`, `inf`, `-inf` (which readers accept).
-fn fmt_e(v: f64, decimals: usize, width: usize) -> String {
+pub(crate) fn fmt_e(v: f64, decimals: usize, width: usize) -> String {
     let s = if v.is_finite() {
         let raw = format!("{v:.decimals$e}");
         let (mant, exp) = raw.split_once('e').unwrap_or((&raw, "0"));
