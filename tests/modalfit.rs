@@ -251,6 +251,28 @@ fn csv_and_uff_round_trip_the_data() {
     let back = modalfrf::parse_uff(&bytes, &ReadOptions::default()).unwrap();
     assert_eq!(back.data.channels, data.channels, "UFF58b round trip");
     assert!(back.quantities.iter().all(|q| *q == DRIVE_ACC));
+    // Per volt and per amp references (for the voltage drive to come) travel through both.
+    for reference in [ReferenceKind::Voltage, ReferenceKind::Current] {
+        let q = Quantity {
+            response: ResponseKind::Acceleration,
+            reference,
+        };
+        let mut d = data.clone();
+        for c in &mut d.channels {
+            c.reference = "V1".into();
+        }
+        let text = modalfrf::to_csv_string(&d, q);
+        assert!(text.starts_with(&format!("frequency_hz,1/V1:{}:re", q.name())));
+        let back = modalfrf::parse_csv(&text, &ReadOptions::default()).unwrap();
+        assert!(back.quantities.iter().all(|b| *b == q), "{reference:?} CSV");
+        let bytes = slipsim::io::uff58::to_bytes(
+            &modalfrf::uff_records(&d, q).unwrap(),
+            slipsim::io::uff58::Encoding::Ascii,
+        )
+        .unwrap();
+        let back = modalfrf::parse_uff(&bytes, &ReadOptions::default()).unwrap();
+        assert!(back.quantities.iter().all(|b| *b == q), "{reference:?} UFF");
+    }
 }
 
 fn write_csv(dir: &std::path::Path, name: &str, data: &FrfData) -> std::path::PathBuf {

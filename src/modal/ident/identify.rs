@@ -12,7 +12,7 @@ use super::stabilization::{StabilityCriteria, Stabilization, select_poles, stabi
 use super::{FrfData, IdentError, label};
 use crate::modal::driven::normalize_shape;
 
-/// Parameters of [`identify`].
+/// Parameters of [`identify()`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct IdentParams {
     /// Band, Hz; `None`: all lines of the data. Default `None`.
@@ -73,7 +73,7 @@ pub struct RefineReport {
     pub iterations: usize,
 }
 
-/// The result of [`identify`].
+/// The result of [`identify()`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Identification {
     /// Band used (first and last line in it), Hz.
@@ -95,7 +95,8 @@ pub struct Identification {
 /// Identify the modes of `data`.
 ///
 /// # Errors
-/// As [`Lscf::new`], [`stabilization`] and [`fit_residues`].
+/// As [`Lscf::new`], [`stabilization()`](super::stabilization::stabilization) and
+/// [`super::residues::fit_residues`].
 pub fn identify(data: &FrfData, params: &IdentParams) -> Result<Identification, IdentError> {
     data.validate()?;
     let f = &data.frequency_hz;

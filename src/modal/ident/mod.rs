@@ -3,11 +3,12 @@
 //!
 //! The data flow is one file per verb: [`lscf`] (the least-squares complex-frequency estimator:
 //! a common-denominator rational fit of all FRFs, poles at every model order) →
-//! [`stabilization`] (the stabilization diagram over model orders and the automatic selection of
+//! [`stabilization`](mod@stabilization) (the stabilization diagram over model orders and the automatic selection of
 //! stable poles) → [`residues`] (least-squares frequency-domain residues, i.e. the mode shapes,
 //! with lower and upper residuals; FRF synthesis) and, for comparison, [`circle`] (the
-//! Kennedy–Pancu circle fit per mode and channel, as the thesis suggests). [`identify`] runs the
-//! chain; [`mac`] compares shapes.
+//! Kennedy–Pancu circle fit per mode and channel, as the thesis suggests); [`refine`] refines the
+//! selected poles by output-error least squares. [`identify()`] runs the chain; [`mac`] compares
+//! shapes; [`synthetic`] makes drive-referenced test data of a model.
 //!
 //! # Conventions
 //!
@@ -97,8 +98,8 @@ pub struct FrfData {
 }
 
 impl FrfData {
-    /// Check the data: at least one FRF, a positive strictly increasing axis of at least 4
-    /// lines, every FRF as long as the axis and finite.
+    /// Check the data: at least one FRF, a positive strictly increasing axis, every FRF as long
+    /// as the axis and finite.
     ///
     /// # Errors
     /// The matching [`IdentError`].
