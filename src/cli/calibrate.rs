@@ -589,6 +589,17 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         "cost {:.4e} -> {:.4e} in {} iterations",
         report.cost.0, report.cost.1, report.iterations
     );
+    println!("changed connections (old -> new):");
+    for c in &changed {
+        let mut parts = vec![];
+        if c.k_old != c.k_new {
+            parts.push(format!("k {:.5e} -> {:.5e} N/m", c.k_old, c.k_new));
+        }
+        if c.c_old != c.c_new {
+            parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
+        }
+        println!("  {:>5}: {}", c.connection, parts.join(", "));
+    }
     println!("wrote {}", args.out.display());
     Ok(())
 }
