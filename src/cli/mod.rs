@@ -63,6 +63,7 @@ pub mod fe_modes;
 pub mod frf;
 pub mod init;
 pub mod mesh;
+pub mod modalfit;
 pub mod model;
 pub mod modes;
 pub mod run;

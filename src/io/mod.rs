@@ -2,6 +2,7 @@
 //! Numerics never import this module.
 
 pub mod timecsv;
+pub mod uff55;
 
 use std::path::Path;
 
@@ -20,4 +21,5 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 pub mod frfcsv;
 pub mod frfuff;
+pub mod modalfrf;
 pub mod uff58;
