@@ -2252,6 +2252,9 @@ fn run_json(r: &RunResult, with_wall_times: bool) -> serde_json::Value {
         "jumps_out_of_tolerance": t.jumps_out,
         "joint_gap_m": r.joint_gap_m,
         "simulated_s": r.simulated_s,
+        "drive": r.drive,
+        "limits": r.limits.iter().cloned().collect::<BTreeMap<_, _>>(),
+        "closest_limit": closest_limit(r).map(|(k, _)| k),
     });
     if with_wall_times {
         run["wall_s"] = json!(r.wall_s);
@@ -2299,6 +2302,7 @@ pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
         "seed": study.seed,
         "duration_s": study.duration_s,
         "thesis_protocol_s": study.thesis_protocol_s,
+        "amplifiers": { "without_mass": study.amplifiers.0, "with_mass": study.amplifiers.1 },
         "scenarios": sc,
         "time_response": tr,
         "findings": study.findings,
