@@ -38,6 +38,11 @@ const PAD: usize = super::eom::SIMD_PAD;
 /// vs 3.3. With the sizes fixed at compile time the per-row path (1 or 2 rows) runs the
 /// 2-row control plant at 45–72 M samples/s (`per_row_fixed`).
 const MATVEC_MIN_ROWS: usize = 3;
+/// Up to this many output rows the per-row path with its sizes fixed at compile time is used
+/// (the physical drive path's control plant has 5: control, coil force, the armature's relative
+/// velocity and displacement and its acceleration). Measured on the default's 5-row voltage
+/// plant, the 5-minute default test: see `benches/run.rs` and the issue-20 note.
+const PER_ROW_FIXED_MAX: usize = 5;
 /// Samples per block of the matrix-vector path: the modal states of a block are kept and the
 /// rows computed for several samples at once.
 const ROW_BLOCK: usize = 64;
@@ -473,6 +478,9 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
                         $(
                             ($nv, 1, false) => return per_row_fixed::<S, $nv, 1>(simd, pl, self.drive, self.dest),
                             ($nv, 2, false) => return per_row_fixed::<S, $nv, 2>(simd, pl, self.drive, self.dest),
+                            ($nv, 3, false) => return per_row_fixed::<S, $nv, 3>(simd, pl, self.drive, self.dest),
+                            ($nv, 4, false) => return per_row_fixed::<S, $nv, 4>(simd, pl, self.drive, self.dest),
+                            ($nv, 5, false) => return per_row_fixed::<S, $nv, 5>(simd, pl, self.drive, self.dest),
                             ($nv, _, true) => return all_rows_fixed::<S, $nv>(simd, pl, self.drive, self.dest),
                         )*
                         _ => {}
@@ -870,7 +878,12 @@ impl Plant for ExactPlant {
             dest.push(&mut v[r]);
         }
         debug_assert_eq!(dest.len(), self.d.len());
-        if dest.len() < MATVEC_MIN_ROWS || self.per_sample_rows {
+        let per_row = if self.generic_rows {
+            dest.len() < MATVEC_MIN_ROWS
+        } else {
+            dest.len() <= PER_ROW_FIXED_MAX
+        };
+        if per_row || self.per_sample_rows {
             pulp::Arch::new().dispatch(Stream {
                 plant: self,
                 drive,
@@ -989,10 +1002,34 @@ mod tests {
     }
 
     fn rows_agree_with(nodes: &[usize], all: bool, twin: impl Fn(&mut ExactPlant)) {
+        rows_agree_drive(nodes, all, crate::model::DriveKind::Acceleration, twin)
+    }
+
+    /// The physical drive path's control plant: one channel, the coil force and the drive
+    /// path's three observables, 5 rows on the per-row path fixed at compile time, against the
+    /// generic matrix-vector path (where generic sizes put 5 rows) and the generic per-row loop
+    /// (same tolerance as above).
+    #[test]
+    fn five_row_drive_path_plant_equals_its_twins() {
+        let drive = crate::model::DriveKind::Voltage;
+        rows_agree_drive(&[7], false, drive, |p| p.generic_rows = true);
+        rows_agree_drive(&[7], false, drive, |p| {
+            p.generic_rows = true;
+            p.per_sample_rows = true;
+        });
+    }
+
+    fn rows_agree_drive(
+        nodes: &[usize],
+        all: bool,
+        drive: crate::model::DriveKind,
+        twin: impl Fn(&mut ExactPlant),
+    ) {
         let opts = SimOptions {
             outputs: nodes.to_vec(),
             want_velocity: all,
             want_displacement: all,
+            drive,
             ..SimOptions::default()
         };
         let m = Model::los_alamos();
@@ -1011,11 +1048,15 @@ mod tests {
             v.extend(o.velocity.iter().cloned());
             v.extend(o.displacement.iter().cloned());
             v.push(o.force.clone());
+            v.extend(o.extra.iter().cloned());
             v
         };
         let (sa, sb) = (series(&a), series(&b));
         let per = if all { 3 } else { 1 };
-        assert_eq!(sa.len(), per * nodes.len() + 1);
+        assert_eq!(
+            sa.len(),
+            per * nodes.len() + 1 + crate::model::system::observable_count(drive)
+        );
         for (x, y) in sa.iter().zip(&sb) {
             assert_eq!(x.len(), u.len());
             let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
