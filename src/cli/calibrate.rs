@@ -290,22 +290,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
             d.zeta, d.frequency_hz
         ));
     }
-    out_text.insert_str(
-        0,
-        &format!(
-            "# calibrated by slipsim calibrate against {}: {}\n",
-            args.measured.display(),
-            what.join("; ")
-        ),
-    );
-    // Check: the new text reads back to the calibrated model.
-    let (back, _) = load_str(&out_text, &args.out.display().to_string())
-        .map_err(|e| failed_msg(format!("the calibrated file does not read back: {e:?}")))?;
-    if back.connections != new.connections {
-        return Err(failed_msg(
-            "the calibrated file does not read back to the calibrated model",
-        ));
-    }
+    stamp_and_check(&mut out_text, "calibrate", args, &what, &new)?;
 
     // 3. Write.
     crate::io::write_atomic(&args.out, out_text.as_bytes())
@@ -478,21 +463,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         .zip(&u.factors)
         .map(|(p, f)| format!("{} x{f:.6}", p.label))
         .collect();
-    out_text.insert_str(
-        0,
-        &format!(
-            "# calibrated by slipsim calibrate --modes against {}: {}\n",
-            args.measured.display(),
-            what.join("; ")
-        ),
-    );
-    let (back, _) = load_str(&out_text, &args.out.display().to_string())
-        .map_err(|e| failed_msg(format!("the calibrated file does not read back: {e:?}")))?;
-    if back.connections != new.connections {
-        return Err(failed_msg(
-            "the calibrated file does not read back to the calibrated model",
-        ));
-    }
+    stamp_and_check(&mut out_text, "calibrate --modes", args, &what, &new)?;
     let conn_name = |i: usize| {
         let c = &model.connections[i];
         format!("{}-{}", model.nodes[c.a].name, model.nodes[c.b].name)
@@ -601,5 +572,32 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         println!("  {:>5}: {}", c.connection, parts.join(", "));
     }
     println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Head the calibrated file with what was done, and check that it reads back to the calibrated
+/// model `new`.
+fn stamp_and_check(
+    out_text: &mut String,
+    how: &str,
+    args: &CalibrateArgs,
+    what: &[String],
+    new: &crate::model::Model,
+) -> Result<(), CliError> {
+    out_text.insert_str(
+        0,
+        &format!(
+            "# calibrated by slipsim {how} against {}: {}\n",
+            args.measured.display(),
+            what.join("; ")
+        ),
+    );
+    let (back, _) = load_str(out_text, &args.out.display().to_string())
+        .map_err(|e| failed_msg(format!("the calibrated file does not read back: {e:?}")))?;
+    if back.connections != new.connections {
+        return Err(failed_msg(
+            "the calibrated file does not read back to the calibrated model",
+        ));
+    }
     Ok(())
 }
