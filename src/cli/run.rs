@@ -332,13 +332,18 @@ fn loop_line(l: &LoopRecord) -> String {
         Some(v) => format!("drive {v:>6.3} V ({:>6.3} g)", l.drive_rms_g),
         None => format!("drive {:>6.3} g", l.drive_rms_g),
     };
-    let closest = l
-        .limits
-        .iter()
-        .min_by(|a, b| a.margin_pct().total_cmp(&b.margin_pct()))
-        .map_or(String::new(), |r| {
-            format!("  closest limit {} {:.0} %", r.name, r.margin_pct())
-        });
+    // Every limit's margin to its rating, %, by short name (the legend is printed above the
+    // loop lines; the values themselves are in loops.csv and summary.json).
+    let closest = if l.limits.is_empty() {
+        String::new()
+    } else {
+        let m: Vec<String> = l
+            .limits
+            .iter()
+            .map(|r| format!("{} {:.0}", short_limit(r.name), r.margin_pct()))
+            .collect();
+        format!("  margin % {}", m.join(" "))
+    };
     format!(
         "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  {drive}  force {:>7.1} lbf  stroke {:.4} in{closest}{}",
         l.level_db,
@@ -356,6 +361,28 @@ fn loop_line(l: &LoopRecord) -> String {
         }
     )
 }
+
+/// A limit's short name on the loop line.
+fn short_limit(key: &str) -> &'static str {
+    match key {
+        "armature_acceleration_rms" => "a",
+        "armature_acceleration_peak" => "apk",
+        "controller_output_peak" => "out",
+        "amplifier_voltage_rms" => "V",
+        "amplifier_voltage_peak" => "Vpk",
+        "amplifier_current_rms" => "I",
+        "amplifier_current_peak" => "Ipk",
+        "amplifier_power" => "VA",
+        "force_rms" => "F",
+        "force_peak" => "Fpk",
+        "stroke_pp" => "x",
+        "velocity_peak" => "v",
+        _ => "?",
+    }
+}
+
+/// The legend of the loop lines' margins.
+const MARGIN_LEGEND: &str = "margins to the ratings, %: a/apk armature acceleration rms/peak, out controller output, V/Vpk amplifier voltage rms/peak, I/Ipk current rms/peak, VA apparent power, F/Fpk force rms/peak, x stroke, v velocity (peaks as k·σ)";
 
 /// Write every output of a run into `dir` (spectra, transfer functions, summary, plots).
 pub fn write_outputs(
@@ -693,6 +720,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             spec.frames_per_loop,
             spec.discount()
         );
+        println!("{MARGIN_LEGEND}");
         println!(
             "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
         );
