@@ -338,18 +338,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
             d.zeta, d.frequency_hz
         );
     }
-    println!("changed connections (old -> new):");
-    for c in &changed {
-        let mut parts = vec![];
-        if c.k_old != c.k_new {
-            parts.push(format!("k {:.5e} -> {:.5e} N/m", c.k_old, c.k_new));
-        }
-        if c.c_old != c.c_new {
-            parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
-        }
-        println!("  {:>5}: {}", c.connection, parts.join(", "));
-    }
-    println!("wrote {}", args.out.display());
+    print_changes(&changed, &args.out);
     Ok(())
 }
 
@@ -560,18 +549,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         "cost {:.4e} -> {:.4e} in {} iterations",
         report.cost.0, report.cost.1, report.iterations
     );
-    println!("changed connections (old -> new):");
-    for c in &changed {
-        let mut parts = vec![];
-        if c.k_old != c.k_new {
-            parts.push(format!("k {:.5e} -> {:.5e} N/m", c.k_old, c.k_new));
-        }
-        if c.c_old != c.c_new {
-            parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
-        }
-        println!("  {:>5}: {}", c.connection, parts.join(", "));
-    }
-    println!("wrote {}", args.out.display());
+    print_changes(&changed, &args.out);
     Ok(())
 }
 
@@ -600,4 +578,20 @@ fn stamp_and_check(
         ));
     }
     Ok(())
+}
+
+/// The changed connections (old → new) and the file written.
+fn print_changes(changed: &[Change], out: &std::path::Path) {
+    println!("changed connections (old -> new):");
+    for c in changed {
+        let mut parts = vec![];
+        if c.k_old != c.k_new {
+            parts.push(format!("k {:.5e} -> {:.5e} N/m", c.k_old, c.k_new));
+        }
+        if c.c_old != c.c_new {
+            parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
+        }
+        println!("  {:>5}: {}", c.connection, parts.join(", "));
+    }
+    println!("wrote {}", out.display());
 }
