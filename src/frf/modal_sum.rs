@@ -18,8 +18,6 @@
 
 use std::f64::consts::PI;
 
-use faer::Mat;
-
 use super::c64;
 use super::solve::FrfSolver;
 
@@ -88,18 +86,7 @@ impl ModalSum {
         if !(omega.is_finite() && omega > 0.0) {
             return None;
         }
-        let a = Mat::<f64>::from_fn(2 * nf, 2 * nf, |i, j| match (i < nf, j < nf) {
-            (true, true) => 0.0,
-            (true, false) => {
-                if j - nf == i {
-                    omega
-                } else {
-                    0.0
-                }
-            }
-            (false, true) => -kt(i - nf, j) / omega,
-            (false, false) => -ct(i - nf, j - nf),
-        });
+        let a = crate::modal::scaled_state_matrix(nf, omega, kt, ct);
         let evd = a.eigen().ok()?;
         let lam = evd.S().column_vector();
         let vecs = evd.U();

@@ -26,7 +26,7 @@
 
 use std::f64::consts::PI;
 
-use faer::{Mat, c64};
+use faer::c64;
 
 use crate::model::Model;
 
@@ -122,18 +122,7 @@ pub fn driven_modes(model: &Model) -> Result<DrivenModes, DrivenError> {
     if !(omega.is_finite() && omega > 0.0) {
         return Err(DrivenError::Eigen("no stiffness on the free DOFs".into()));
     }
-    let a = Mat::<f64>::from_fn(2 * nf, 2 * nf, |i, j| match (i < nf, j < nf) {
-        (true, true) => 0.0,
-        (true, false) => {
-            if j - nf == i {
-                omega
-            } else {
-                0.0
-            }
-        }
-        (false, true) => -kt(i - nf, j) / omega,
-        (false, false) => -ct(i - nf, j - nf),
-    });
+    let a = crate::modal::scaled_state_matrix(nf, omega, kt, ct);
     let evd = a
         .eigen()
         .map_err(|e| DrivenError::Eigen(format!("{e:?}")))?;

@@ -130,16 +130,27 @@ pub struct Loaded {
     pub source: NamedSource<String>,
 }
 
-/// Read a model from TOML text. Errors come back as miette reports with the source attached.
-pub fn load_str(text: &str, name: &str) -> Result<(Model, Loaded), miette::Report> {
+/// Stage 1 of reading: the TOML text into the spanned [`FileDoc`], with the named source that
+/// every later error attaches.
+pub(crate) fn parse_doc(
+    text: &str,
+    name: &str,
+) -> Result<(FileDoc, NamedSource<String>), miette::Report> {
     let source = NamedSource::new(name, text.to_string());
-    let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
     let doc: FileDoc = toml::from_str(text).map_err(|e| {
-        attach(ModelError::Syntax {
+        miette::Report::new(ModelError::Syntax {
             message: e.message().to_string(),
             span: e.span().map(sp),
         })
+        .with_source_code(source.clone())
     })?;
+    Ok((doc, source))
+}
+
+/// Read a model from TOML text. Errors come back as miette reports with the source attached.
+pub fn load_str(text: &str, name: &str) -> Result<(Model, Loaded), miette::Report> {
+    let (doc, source) = parse_doc(text, name)?;
+    let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
     let test = doc.test.clone();
     let model = build(doc).map_err(attach)?;
     Ok((

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use miette::NamedSource;
 
 use super::build::{ModelError, q, sp};
-use super::file::{FileDoc, SQ, TableDoc};
+use super::file::{SQ, TableDoc};
 use crate::fe::mesh::{Point, PointMass, Rect, TableGeometry};
 use crate::fe::section::Layer;
 use crate::fe::shell::ShellOptions;
@@ -47,14 +47,8 @@ pub struct TableFile {
 
 /// Read a file for its `[table]` (the rest of the file is checked for form only).
 pub fn load_table_str(text: &str, name: &str) -> Result<TableFile, miette::Report> {
-    let source = NamedSource::new(name, text.to_string());
+    let (doc, source) = super::build::parse_doc(text, name)?;
     let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
-    let doc: FileDoc = toml::from_str(text).map_err(|e| {
-        attach(ModelError::Syntax {
-            message: e.message().to_string(),
-            span: e.span().map(sp),
-        })
-    })?;
     let table = doc
         .table
         .as_ref()

@@ -164,18 +164,7 @@ impl ModalForm {
                 "the free nodes have no stiffness to the driven ones".into(),
             ));
         }
-        let a = Mat::<f64>::from_fn(nn, nn, |i, j| match (i < n, j < n) {
-            (true, true) => 0.0,
-            (true, false) => {
-                if j - n == i {
-                    s
-                } else {
-                    0.0
-                }
-            }
-            (false, true) => -kd(i - n, j) / s,
-            (false, false) => -cd(i - n, j - n),
-        });
+        let a = crate::modal::scaled_state_matrix(n, s, kd, cd);
         let evd = a
             .eigen()
             .map_err(|e| SimError::Decomposition(format!("{e:?}")))?;
