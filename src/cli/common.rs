@@ -155,3 +155,36 @@ pub fn apply_variants(
 pub fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
     serde_json::to_string_pretty(v).map_err(|e| super::failed_msg(format!("JSON: {e}")))
 }
+
+/// The text of `drive_frf.csv` and `drive_frf.uff` (the format `slipsim modalfit` reads,
+/// [`crate::io::modalfrf::drive_referenced`]) from every channel's H per unit drive (SI) on
+/// `frequency_hz`, in the model's channel order.
+pub fn drive_frf_files(
+    model: &Model,
+    kind: DriveKind,
+    frequency_hz: &[f64],
+    frfs: Vec<(String, Vec<faer::c64>)>,
+) -> Result<(String, Vec<u8>), CliError> {
+    let driven: Vec<String> = model
+        .channels
+        .iter()
+        .filter(|c| model.driven.contains(&c.node))
+        .map(|c| c.name.clone())
+        .collect();
+    let armature = model
+        .driven
+        .first()
+        .map_or("A", |&i| model.nodes[i].name.as_str());
+    let (data, q) = crate::io::modalfrf::drive_referenced(
+        frequency_hz,
+        frfs,
+        kind == DriveKind::Voltage,
+        armature,
+        &driven,
+    );
+    let csv = crate::io::modalfrf::to_csv_string(&data, q);
+    let uff = crate::io::modalfrf::uff_records(&data, q)
+        .and_then(|r| crate::io::uff58::to_bytes(&r, crate::io::uff58::Encoding::Ascii))
+        .map_err(|e| super::failed(miette::Report::new(e)))?;
+    Ok((csv, uff))
+}

@@ -16,7 +16,7 @@ use serde::Serialize;
 use super::common::to_json;
 use super::{CliError, CliResult, bad, bad_msg, failed, failed_msg};
 use crate::frf::c64;
-use crate::io::modalfrf::{self, MeasuredFrfs, Quantity, ReadOptions};
+use crate::io::modalfrf::{self, MeasuredFrfs, Quantity, ReadOptions, ReferenceKind};
 use crate::modal::ident::{
     FrfData, IdentError, IdentParams, Identification, PoleStatus, RefineParams, Weighting,
     identify, mac, mac_matrix,
@@ -52,8 +52,12 @@ pub struct ModalfitArgs {
     #[arg(long, value_enum, default_value = "inverse-magnitude")]
     pub weighting: WeightingArg,
     /// Keep the LSCF poles (skip the output-error refinement).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "refine")]
     pub no_refine: bool,
+    /// Refine the poles also on FRFs per volt or per amp (by default their LSCF poles are
+    /// kept: see the README).
+    #[arg(long)]
+    pub refine: bool,
     /// Compare with a model's base-driven modes in the band: which are identifiable (excited by
     /// the drive), which identified mode matches each (MAC). `default` for the embedded model.
     #[arg(long, value_name = "FILE|default")]
@@ -187,6 +191,24 @@ fn ident_err(e: IdentError) -> CliError {
     }
 }
 
+/// Whether the FRFs are per volt or per amp (the drive path's electrical input).
+fn per_input(m: &MeasuredFrfs) -> bool {
+    m.quantities
+        .iter()
+        .any(|q| matches!(q.reference, ReferenceKind::Voltage | ReferenceKind::Current))
+}
+
+/// Whether the output-error refinement runs: asked (`--refine`), or not refused
+/// (`--no-refine`) and the FRFs are not per volt or per amp. Per volt the FRFs hold the coil
+/// circuit's real (overdamped) poles besides the modes (4.7, 50 and 1398 Hz on the default:
+/// `slipsim model`), which the refinement's model of complex modes and two residuals does not
+/// have; it then moves the modes to absorb them (on the default's open-loop run, 866.8 Hz
+/// ζ 8.5 % went to 849.5 Hz ζ 8.6 %), while the LSCF poles, whose denominator has room for the
+/// real poles, are right to 0.01 %.
+fn refines(args: &ModalfitArgs, m: &MeasuredFrfs) -> bool {
+    args.refine || (!args.no_refine && !per_input(m))
+}
+
 /// Run `slipsim modalfit`.
 pub fn run(args: &ModalfitArgs) -> CliResult {
     // 1. Validate.
@@ -214,9 +236,18 @@ pub fn run(args: &ModalfitArgs) -> CliResult {
             WeightingArg::InverseMagnitude => Weighting::InverseMagnitude,
             WeightingArg::Uniform => Weighting::Uniform,
         },
-        refine: (!args.no_refine).then(RefineParams::default),
+        refine: refines(args, &measured).then(RefineParams::default),
         ..IdentParams::default()
     };
+    if args.model.is_some() && per_input(&measured) {
+        return Err(bad_msg(format!(
+            "--model: {} holds FRFs {}; the comparison is with the model's base-driven \
+             (fixed-base) modes, which are not the poles of FRFs per volt or per amp (the \
+             assembly on its drive path: see `slipsim model` for those modes)",
+            args.measured.display(),
+            measured.quantities[0].name()
+        )));
+    }
 
     let model = match &args.model {
         None => None,
@@ -598,6 +629,12 @@ fn print_table(
         id.band_hz.1,
         args.order
     );
+    if id.refinement.is_none() && !args.no_refine {
+        println!(
+            "poles as LSCF found them, not refined: FRFs per volt or per amp hold the coil \
+             circuit's real poles, which the refinement's modal model lacks (--refine to refine)"
+        );
+    }
     println!("mode   freq Hz     zeta %  stable  circle-fit Hz  zeta %  MAC(circle,LSFD)");
     for (i, m) in id.modes.iter().enumerate() {
         let c = &report.circle_fit[i];

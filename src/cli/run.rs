@@ -480,6 +480,25 @@ pub fn write_outputs(
         }
         w("transfer_functions.csv", s.as_bytes())?;
     }
+    if !res.drive_frf.is_empty() {
+        let frfs = res
+            .drive_frf
+            .iter()
+            .map(|(ch, f)| {
+                (
+                    ch.clone(),
+                    crate::io::frfuff::from_magnitude_phase(&f.magnitude, &f.phase_deg)
+                        .into_iter()
+                        .map(|z| faer::c64::new(z.re, z.im))
+                        .collect(),
+                )
+            })
+            .collect();
+        let (csv, uff) =
+            super::common::drive_frf_files(model, res.drive, &res.frf_frequency_hz, frfs)?;
+        w("drive_frf.csv", csv.as_bytes())?;
+        w("drive_frf.uff", &uff)?;
+    }
     // Plots.
     let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> Result<(), CliError> {
         for ext in ["svg", "png"] {

@@ -210,6 +210,122 @@ fn read_drive(
     Ok((1.0 / dt, a))
 }
 
+/// Samples per Welch segment of [`drive_frf`] at `fs`: about half a second (2 Hz lines at the
+/// default 8192 Hz).
+fn drive_frf_segment(fs: f64) -> usize {
+    ((fs / 2.0).round() as usize).next_power_of_two().max(256)
+}
+
+/// Oversampling of the measurement run of [`drive_frf`].
+const FRF_OVERSAMPLE: usize = 4;
+
+/// Every channel's H1 per unit drive (`drive_frf.csv` and `.uff` texts, the format `slipsim
+/// modalfit` reads), measured as an analyzer with anti-alias filters would.
+///
+/// The outputs in `time.csv` are the plant's samples at `fs`, unfiltered: the response to the
+/// first-order hold's images near fs − f folds onto f (at the default 8,192 Hz, −10.6 dB on
+/// C/D at 1,978 Hz from their 6,263 Hz mode). So the FRFs come from a second run of the plant
+/// (`opts` at 4 × fs) on the same continuous drive (the hold through `drive`, its knots kept),
+/// whose outputs and drive pass the same 8th-order Butterworth low-pass (1.2 × the band's top,
+/// at most 0.45 fs) before decimation to fs. H1 over Welch segments of [`drive_frf_segment`]
+/// samples (Hann, 50 % overlap), on the lines of the white drive's `band` less two at each
+/// edge (the window's main lobe reaches lines the drive leaves empty), or for a drive file
+/// where S_uu is above 1e-3 of its largest (0 Hz left out); the hold's sinc²(f/4fs) divided out
+/// except on prescribed nodes (ideal shaker), which read the drive itself. `None` when the
+/// record is shorter than two segments or the drive has no power.
+fn drive_frf(
+    model: &crate::model::Model,
+    opts: &SimOptions,
+    drive: &[f64],
+    band: Option<[f64; 2]>,
+) -> Result<Option<(String, Vec<u8>)>, super::CliError> {
+    let fs = opts.fs;
+    let nseg = drive_frf_segment(fs);
+    if drive.len() < 2 * nseg {
+        return Ok(None);
+    }
+    let r = FRF_OVERSAMPLE;
+    let o = SimOptions {
+        fs: fs * r as f64,
+        ..opts.clone()
+    };
+    let mut pl = plant(model, &o).map_err(failed_msg)?;
+    // The hold through the knots at r·fs: knot k at index r·k.
+    let mut d = Vec::with_capacity(r * drive.len());
+    d.push(drive[0]);
+    for w in drive.windows(2) {
+        for j in 1..=r {
+            d.push(w[0] + (w[1] - w[0]) * j as f64 / r as f64);
+        }
+    }
+    let mut out = SimOutput::for_options(&o);
+    for block in d.chunks(4096) {
+        pl.advance(block, &mut out).map_err(failed_msg)?;
+    }
+    let corner = band.map_or(0.4 * fs, |[_, hi]| (1.2 * hi).min(0.45 * fs));
+    let aa =
+        crate::dsp::butter(8, crate::dsp::BandType::Lowpass(corner), o.fs).map_err(failed_msg)?;
+    crate::dsp::SosFilter::new(&aa).process_in_place(&mut d);
+    let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
+    crate::dsp::SosBank::new(&aa, views.len()).process_in_place(&mut views);
+    let dec = |x: &[f64]| -> Vec<f64> { x.iter().step_by(r).copied().collect() };
+    let drive_dec = dec(&d);
+    let acc: Vec<Vec<f64>> = out.accel.iter().map(|x| dec(x)).collect();
+    let mut w = crate::dsp::Welch::new(
+        fs,
+        &crate::dsp::WelchParams {
+            nperseg: nseg,
+            noverlap: Some(nseg / 2),
+            ..crate::dsp::WelchParams::default()
+        },
+    )
+    .map_err(failed_msg)?;
+    let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
+    let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, &drive_dec, &outs)
+        .map_err(failed_msg)?;
+    let Some(first) = ests.first() else {
+        return Ok(None);
+    };
+    let sxx = &first.spectra.sxx;
+    let top = sxx.iter().skip(1).copied().fold(0.0_f64, f64::max);
+    let f = &first.frequency_hz;
+    let df = fs / nseg as f64;
+    let lines: Vec<usize> = (1..sxx.len())
+        .filter(|&k| match band {
+            Some([lo, hi]) => f[k] >= lo + 2.0 * df && f[k] <= hi - 2.0 * df,
+            None => top > 0.0 && sxx[k] > 1e-3 * top,
+        })
+        .collect();
+    if lines.is_empty() {
+        return Ok(None);
+    }
+    let freqs: Vec<f64> = lines.iter().map(|&k| f[k]).collect();
+    let prescribed = opts.drive == crate::model::DriveKind::Acceleration;
+    let frfs = model
+        .channels
+        .iter()
+        .zip(&ests)
+        .map(|(c, e)| {
+            let held = !(prescribed && model.driven.contains(&c.node));
+            let h = lines
+                .iter()
+                .map(|&k| {
+                    let g = if held {
+                        crate::control::run::foh_gain(f[k], o.fs)
+                    } else {
+                        1.0
+                    };
+                    let z = e.h1[k] / g;
+                    faer::c64::new(z.re, z.im)
+                })
+                .collect();
+            (c.name.clone(), h)
+        })
+        .collect();
+    let (csv, uff) = super::common::drive_frf_files(model, opts.drive, &freqs, frfs)?;
+    Ok(Some((csv, uff)))
+}
+
 /// Run `slipsim simulate`.
 pub fn run(args: &SimulateArgs) -> CliResult {
     // 1. Validate everything.
@@ -457,11 +573,18 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         force_rms_lbf: rms(&out.force) / LBF,
         coil_current_rms_a: volts.then(|| rms(&out.force) / bl),
     };
+    let frf = drive_frf(model, &opts, &drive_si, summary.drive.band_hz)?;
     let json = to_json(&summary)?;
     crate::io::write_atomic(&args.out.join("time.csv"), csv.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     crate::io::write_atomic(&args.out.join("summary.json"), json.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+    if let Some((csv, uff)) = frf {
+        crate::io::write_atomic(&args.out.join("drive_frf.csv"), csv.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+        crate::io::write_atomic(&args.out.join("drive_frf.uff"), &uff)
+            .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
+    }
     eprintln!(
         "simulated {simulated:.3} s in {wall:.3} s ({:.0}× real time) → {}",
         simulated / wall.max(1e-12),

@@ -233,7 +233,11 @@ impl Rig {
                 pl.set_output_stride(stride),
             ),
             JointKind::SlideBang { .. } => (
-                MeasureAa::Outputs(SosBank::new(&aa2, all_nodes.len())),
+                MeasureAa::Outputs {
+                    bank: SosBank::new(&aa2, all_nodes.len()),
+                    drive: SosFilter::new(&aa2),
+                    filtered: Vec::with_capacity(2 * self.loop_len),
+                },
                 false,
             ),
         };
@@ -244,9 +248,11 @@ impl Rig {
             strided,
             stride,
             acc: vec![Vec::with_capacity(loops * self.loop_len / self.r); all_nodes.len()],
+            drive_acc: Vec::with_capacity(loops * self.loop_len / self.r),
             warmup_left: warmup,
             prev: 0.0,
             drive: Vec::with_capacity(2 * self.loop_len),
+            fs: o.fs,
         });
         Ok(())
     }
@@ -276,20 +282,31 @@ pub struct Measurement {
     stride: usize,
     /// The decimated accelerations of the loops after the warm-up, one series per channel.
     pub acc: Vec<Vec<f64>>,
+    /// The drive at the same samples, filtered like the channels (V or m/s²).
+    pub drive_acc: Vec<f64>,
     /// Warm-up loops still to run before recording (the filters and the plant settle).
     warmup_left: usize,
     /// The last drive sample of the previous loop.
     prev: f64,
     /// The drive at the measurement rate.
     drive: Vec<f64>,
+    /// The measurement plant's sample rate, Hz.
+    fs: f64,
 }
 
 /// The measurement's anti-alias filtering (see [`Measurement`]).
 enum MeasureAa {
     /// On the drive (linear plant).
     Drive(SosFilter),
-    /// On every channel's output, run together.
-    Outputs(SosBank),
+    /// On every channel's output, run together, and on a copy of the drive.
+    Outputs {
+        /// The channels' filters.
+        bank: SosBank,
+        /// The drive's filter.
+        drive: SosFilter,
+        /// The filtered drive of the loop.
+        filtered: Vec<f64>,
+    },
 }
 
 impl Measurement {
@@ -309,13 +326,21 @@ impl Measurement {
         let record = self.warmup_left == 0;
         self.warmup_left = self.warmup_left.saturating_sub(1);
         match &mut self.aa {
-            MeasureAa::Outputs(bank) => {
+            MeasureAa::Outputs {
+                bank,
+                drive,
+                filtered,
+            } => {
                 let mut dec = Vec::new();
                 decimate(bank, &mut self.out, self.stride, &mut dec);
+                filtered.clear();
+                filtered.extend_from_slice(&self.drive);
+                drive.process_in_place(filtered);
                 if record {
                     for (a, d) in self.acc.iter_mut().zip(dec) {
                         a.extend(d);
                     }
+                    self.drive_acc.extend(filtered.iter().step_by(self.stride));
                 }
             }
             MeasureAa::Drive(_) if record => {
@@ -326,9 +351,16 @@ impl Measurement {
                         a.extend(x.iter().step_by(self.stride));
                     }
                 }
+                self.drive_acc
+                    .extend(self.drive.iter().step_by(self.stride));
             }
             MeasureAa::Drive(_) => {}
         }
         Ok(())
+    }
+
+    /// The measurement plant's sample rate, Hz (the first-order hold's rate; see above).
+    pub fn fs(&self) -> f64 {
+        self.fs
     }
 }

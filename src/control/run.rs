@@ -211,6 +211,12 @@ pub struct RunResult {
     pub frf: Vec<(String, MeasuredFrf)>,
     /// Lines of `frf`, Hz.
     pub frf_frequency_hz: Vec<f64>,
+    /// H1 and coherence of every channel's acceleration per unit drive (the controller's
+    /// output: (m/s²)/V on the physical drive path, (m/s²)/(m/s²) on the ideal shaker), measured
+    /// with `frf` on the same records and lines, the first-order hold's sinc² divided out (see
+    /// [`super::rig::Measurement`]). These are the drive-referenced FRFs modal identification
+    /// takes (`slipsim modalfit`); empty when `frf` is.
+    pub drive_frf: Vec<(String, MeasuredFrf)>,
     /// Slide-and-bang gap used, m (None for a linear joint).
     pub joint_gap_m: Option<f64>,
     /// Every limit's maximum over the run, by key, in check order.
@@ -359,7 +365,7 @@ pub fn run_test(
                 return Ok(s.finish(
                     Status::Aborted,
                     reason,
-                    (Vec::new(), Vec::new()),
+                    (Vec::new(), Vec::new(), Vec::new()),
                     joint_gap_m,
                     t0,
                 ));
@@ -417,12 +423,28 @@ pub fn run_test(
         }
     }
 
-    // Transfer functions over the measured loops (warm-up dropped).
+    // Transfer functions over the measured loops (warm-up dropped): relative to the control
+    // channel, and per unit drive.
     let frf = match (&s.rig.measurement, status) {
         (Some(m), Status::Complete) => {
-            measured_frf(model, spec, &m.acc, s.rig.n, &spec.line_freqs())?
+            let ci = model.channel_index(&spec.control[0]).expect("checked");
+            let freqs = spec.line_freqs();
+            let (rel, lines) = measured_frf(model, spec, &m.acc, &m.acc[ci], s.rig.n, &freqs)?;
+            let (mut per_drive, _) =
+                measured_frf(model, spec, &m.acc, &m.drive_acc, s.rig.n, &freqs)?;
+            for ((_, h), ch) in per_drive.iter_mut().zip(&model.channels) {
+                // A prescribed node reads the drive's own samples (H ≡ 1: the hold's images
+                // fold back to exactly 1); every other channel responds to the hold.
+                if kind == DriveKind::Acceleration && model.driven.contains(&ch.node) {
+                    continue;
+                }
+                for (mag, f) in h.magnitude.iter_mut().zip(&lines) {
+                    *mag /= foh_gain(*f, m.fs());
+                }
+            }
+            (rel, lines, per_drive)
         }
-        _ => (Vec::new(), Vec::new()),
+        _ => (Vec::new(), Vec::new(), Vec::new()),
     };
     Ok(s.finish(status, reason, frf, joint_gap_m, t0))
 }
@@ -444,6 +466,21 @@ struct Session<'a> {
 
 /// Measured transfer functions and their lines.
 type Measured = (Vec<(String, MeasuredFrf)>, Vec<f64>);
+
+/// Measured transfer functions relative to the control channel, their lines, and per unit
+/// drive.
+type MeasuredAll = (
+    Vec<(String, MeasuredFrf)>,
+    Vec<f64>,
+    Vec<(String, MeasuredFrf)>,
+);
+
+/// The first-order hold's gain at `f` Hz for samples at `fs`: sinc²(f/fs) (real: the hold
+/// through the samples is the triangle centred on each, no delay).
+pub fn foh_gain(f: f64, fs: f64) -> f64 {
+    let x = std::f64::consts::PI * f / fs;
+    if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) }
+}
 
 impl Session<'_> {
     /// Drive spectra in the records: g²/Hz on the ideal shaker, V²/Hz on the physical one.
@@ -589,7 +626,7 @@ impl Session<'_> {
         self,
         status: Status,
         reason: String,
-        frf: Measured,
+        frf: MeasuredAll,
         joint_gap_m: Option<f64>,
         t0: Instant,
     ) -> RunResult {
@@ -618,6 +655,7 @@ impl Session<'_> {
             history: self.history,
             frf: frf.0,
             frf_frequency_hz: frf.1,
+            drive_frf: frf.2,
             joint_gap_m,
             limits,
             simulated_s: self.sim_seconds,
@@ -662,12 +700,14 @@ fn limit_maxima(records: &[LoopRecord]) -> Vec<(String, LimitMax)> {
     out
 }
 
-/// H1 and coherence of every channel relative to the first control channel from the measured
-/// accelerations `acc` (frames of [`H1_ZOOM`]·N when the record is long enough).
+/// H1 and coherence of every channel relative to the series `reference` (the first control
+/// channel, or the drive) from the measured accelerations `acc` (frames of [`H1_ZOOM`]·N when
+/// the record is long enough).
 fn measured_frf(
     model: &Model,
     spec: &TestSpec,
     acc: &[Vec<f64>],
+    reference: &[f64],
     n: usize,
     freqs: &[f64],
 ) -> Result<Measured, RunError> {
@@ -692,10 +732,8 @@ fn measured_frf(
             },
         )?;
         frf_frequency_hz = freqs.to_vec();
-        let ci = model.channel_index(&spec.control[0]).expect("checked");
-        let cref = acc[ci].as_slice();
         let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
-        let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, cref, &outs)?;
+        let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, reference, &outs)?;
         for (ch, est) in model.channels.iter().zip(ests) {
             let on_lines = |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
             let magnitude = on_lines(est.h1_magnitude());

@@ -724,3 +724,44 @@ pub fn uff_records(
         })
         .collect()
 }
+
+/// A run's or a simulation's FRFs per unit drive as modal-identification data (what `run` and
+/// `simulate` write as `drive_frf.csv`/`.uff`): `frfs` are (channel, H) of every channel's
+/// acceleration per unit drive on `frequency_hz`, H in SI ((m/s²)/V, or (m/s²)/(m/s²) on the
+/// ideal shaker). On the physical drive path the reference is `drive` (the controller's output,
+/// volts); on the ideal shaker it is `armature` (the name of the first driven node, which the
+/// reader's drive labels include by default) and the driven nodes' own channels, ≡ 1, are left
+/// out (`driven`).
+pub fn drive_referenced(
+    frequency_hz: &[f64],
+    frfs: Vec<(String, Vec<c64>)>,
+    volts: bool,
+    armature: &str,
+    driven: &[String],
+) -> (FrfData, Quantity) {
+    let reference = if volts { "drive" } else { armature };
+    let channels = frfs
+        .into_iter()
+        .filter(|(name, _)| volts || !driven.contains(name))
+        .map(|(response, h)| FrfChannel {
+            response,
+            reference: reference.to_string(),
+            h,
+        })
+        .collect();
+    (
+        FrfData {
+            frequency_hz: frequency_hz.to_vec(),
+            channels,
+            response: ResponseKind::Acceleration,
+        },
+        Quantity {
+            response: ResponseKind::Acceleration,
+            reference: if volts {
+                ReferenceKind::Voltage
+            } else {
+                ReferenceKind::DriveAcceleration
+            },
+        },
+    )
+}
