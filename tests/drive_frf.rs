@@ -302,3 +302,60 @@ fn simulate_writes_drive_referenced_frfs() {
         eprintln!("fs {fs}: worst {worst_db:.3} dB");
     }
 }
+
+/// `frf --input voltage --uff` writes the closed-form FRFs per volt as records `modalfit`
+/// reads; their LSCF poles are the voltage-driven assembly's (noise-free data: within 0.02 % in
+/// frequency and 1 % in damping).
+#[test]
+fn frf_per_volt_uff_feeds_modalfit() {
+    let dir = temp_dir("drive_frf_frf_uff");
+    let path = dir.join("per_volt.uff");
+    let o = slipsim(&[
+        "frf",
+        "--input",
+        "voltage",
+        "--band",
+        "10:2000",
+        "--df",
+        "1.25",
+        "--uff",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = slipsim(&["modalfit", path.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let modes = v["modes"].as_array().unwrap();
+    let poles = voltage_poles(&Model::los_alamos());
+    let top = poles.iter().map(|p| p.peak).fold(0.0, f64::max);
+    for p in poles
+        .iter()
+        .filter(|p| p.frequency_hz > 20.0 && p.frequency_hz < 1950.0 && p.peak > 1e-3 * top)
+    {
+        let (f, z) = modes
+            .iter()
+            .map(|m| {
+                (
+                    m["frequency_hz"].as_f64().unwrap(),
+                    m["damping_ratio"].as_f64().unwrap(),
+                )
+            })
+            .min_by(|a, b| {
+                (a.0 - p.frequency_hz)
+                    .abs()
+                    .total_cmp(&(b.0 - p.frequency_hz).abs())
+            })
+            .unwrap();
+        eprintln!(
+            "{:.3} Hz ζ {:.5}: {f:.3} Hz ζ {z:.5}",
+            p.frequency_hz, p.damping_ratio
+        );
+        assert!(
+            ((f - p.frequency_hz) / p.frequency_hz).abs() <= 2e-4
+                && ((z - p.damping_ratio) / p.damping_ratio).abs() <= 0.01,
+            "{:.3} Hz ζ {:.5}: identified {f:.3} Hz ζ {z:.5}",
+            p.frequency_hz,
+            p.damping_ratio
+        );
+    }
+}

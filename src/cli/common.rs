@@ -157,11 +157,11 @@ pub fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
 }
 
 /// The text of `drive_frf.csv` and `drive_frf.uff` (the format `slipsim modalfit` reads,
-/// [`crate::io::modalfrf::drive_referenced`]) from every channel's H per unit drive (SI) on
-/// `frequency_hz`, in the model's channel order.
+/// [`crate::io::modalfrf::drive_referenced`]) from every channel's H per unit of `reference`
+/// (SI) on `frequency_hz`, in the model's channel order.
 pub fn drive_frf_files(
     model: &Model,
-    kind: DriveKind,
+    reference: crate::io::modalfrf::ReferenceKind,
     frequency_hz: &[f64],
     frfs: Vec<(String, Vec<faer::c64>)>,
 ) -> Result<(String, Vec<u8>), CliError> {
@@ -175,16 +175,19 @@ pub fn drive_frf_files(
         .driven
         .first()
         .map_or("A", |&i| model.nodes[i].name.as_str());
-    let (data, q) = crate::io::modalfrf::drive_referenced(
-        frequency_hz,
-        frfs,
-        kind == DriveKind::Voltage,
-        armature,
-        &driven,
-    );
+    let (data, q) =
+        crate::io::modalfrf::drive_referenced(frequency_hz, frfs, reference, armature, &driven);
     let csv = crate::io::modalfrf::to_csv_string(&data, q);
     let uff = crate::io::modalfrf::uff_records(&data, q)
         .and_then(|r| crate::io::uff58::to_bytes(&r, crate::io::uff58::Encoding::Ascii))
         .map_err(|e| super::failed(miette::Report::new(e)))?;
     Ok((csv, uff))
+}
+
+/// What the drive of `kind` is as an FRF reference.
+pub fn drive_reference(kind: DriveKind) -> crate::io::modalfrf::ReferenceKind {
+    match kind {
+        DriveKind::Voltage => crate::io::modalfrf::ReferenceKind::Voltage,
+        DriveKind::Acceleration => crate::io::modalfrf::ReferenceKind::DriveAcceleration,
+    }
 }

@@ -34,7 +34,9 @@ pub struct FrfArgs {
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Write the transfer functions as UFF dataset 58 (ASCII, one FRF record per channel,
-    /// response = the channel, reference = --control, g/g).
+    /// response = the channel, reference = --control, g/g; with `--input voltage|current`:
+    /// acceleration per volt or per amp in SI, reference `drive` or `current`, the records
+    /// `slipsim modalfit` reads).
     #[arg(long, value_name = "FILE")]
     pub uff: Option<PathBuf>,
     /// Write log-log plots (SVG and PNG) into this directory.
@@ -457,10 +459,23 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
         crate::io::write_atomic(path, s.as_bytes())
             .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
     }
-    if args.uff.is_some() {
-        return Err(bad_msg(
-            "--uff with --input voltage|current: UFF58 output is written for --input acceleration only",
-        ));
+    if let Some(path) = &args.uff {
+        // Per volt (or per amp) in SI, the records `slipsim modalfit` reads.
+        let reference = match per {
+            "A" => crate::io::modalfrf::ReferenceKind::Current,
+            _ => crate::io::modalfrf::ReferenceKind::Voltage,
+        };
+        let frfs = m
+            .channels
+            .iter()
+            .map(|c| {
+                let h = chans[&c.name].iter().map(|h| h * crate::units::G).collect();
+                (c.name.clone(), h)
+            })
+            .collect();
+        let (_, uff) = super::common::drive_frf_files(&m, reference, lines, frfs)?;
+        crate::io::write_atomic(path, &uff)
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(dir) = &args.plot {
         use crate::report::plot::{PlotSpec, Series, line_plot};

@@ -199,12 +199,14 @@ fn per_input(m: &MeasuredFrfs) -> bool {
 }
 
 /// Whether the output-error refinement runs: asked (`--refine`), or not refused
-/// (`--no-refine`) and the FRFs are not per volt or per amp. Per volt the FRFs hold the coil
-/// circuit's real (overdamped) poles besides the modes (4.7, 50 and 1398 Hz on the default:
-/// `slipsim model`), which the refinement's model of complex modes and two residuals does not
-/// have; it then moves the modes to absorb them (on the default's open-loop run, 866.8 Hz
-/// ζ 8.5 % went to 849.5 Hz ζ 8.6 %), while the LSCF poles, whose denominator has room for the
-/// real poles, are right to 0.01 %.
+/// (`--no-refine`) and the FRFs are not per volt or per amp. On the default's FRFs per volt
+/// the LSCF poles agree with the closed form of the voltage-driven assembly to 0.01 % in
+/// frequency and 0.3 % in damping, and the refinement moves them away (866.8 Hz ζ 8.5 % to
+/// 849.5 Hz ζ 8.6 % on an open-loop run; per amp 1867.6 Hz to 1879.5 Hz), while on FRFs per
+/// unit drive acceleration it improves them (tests/modalfit.rs). Per volt the FRFs hold the
+/// coil circuit's real poles (4.7, 50 and 1398 Hz: `slipsim model`), which the refinement's
+/// model of complex modes and two residuals lacks; that is a likely cause, not an established
+/// one (per amp has no coil dynamics and moves too).
 fn refines(args: &ModalfitArgs, m: &MeasuredFrfs) -> bool {
     args.refine || (!args.no_refine && !per_input(m))
 }
@@ -631,8 +633,8 @@ fn print_table(
     );
     if id.refinement.is_none() && !args.no_refine {
         println!(
-            "poles as LSCF found them, not refined: FRFs per volt or per amp hold the coil \
-             circuit's real poles, which the refinement's modal model lacks (--refine to refine)"
+            "poles as LSCF found them, not refined: on FRFs per volt or per amp the refinement \
+             moves the modes away from the closed form (see the README; --refine to refine)"
         );
     }
     println!("mode   freq Hz     zeta %  stable  circle-fit Hz  zeta %  MAC(circle,LSFD)");

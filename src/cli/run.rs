@@ -494,8 +494,12 @@ pub fn write_outputs(
                 )
             })
             .collect();
-        let (csv, uff) =
-            super::common::drive_frf_files(model, res.drive, &res.frf_frequency_hz, frfs)?;
+        let (csv, uff) = super::common::drive_frf_files(
+            model,
+            super::common::drive_reference(res.drive),
+            &res.frf_frequency_hz,
+            frfs,
+        )?;
         w("drive_frf.csv", csv.as_bytes())?;
         w("drive_frf.uff", &uff)?;
     }

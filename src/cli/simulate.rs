@@ -322,7 +322,12 @@ fn drive_frf(
             (c.name.clone(), h)
         })
         .collect();
-    let (csv, uff) = super::common::drive_frf_files(model, opts.drive, &freqs, frfs)?;
+    let (csv, uff) = super::common::drive_frf_files(
+        model,
+        super::common::drive_reference(opts.drive),
+        &freqs,
+        frfs,
+    )?;
     Ok(Some((csv, uff)))
 }
 

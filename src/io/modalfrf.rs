@@ -725,27 +725,33 @@ pub fn uff_records(
         .collect()
 }
 
-/// A run's or a simulation's FRFs per unit drive as modal-identification data (what `run` and
-/// `simulate` write as `drive_frf.csv`/`.uff`): `frfs` are (channel, H) of every channel's
-/// acceleration per unit drive on `frequency_hz`, H in SI ((m/s²)/V, or (m/s²)/(m/s²) on the
-/// ideal shaker). On the physical drive path the reference is `drive` (the controller's output,
-/// volts); on the ideal shaker it is `armature` (the name of the first driven node, which the
-/// reader's drive labels include by default) and the driven nodes' own channels, ≡ 1, are left
-/// out (`driven`).
+/// FRFs per unit drive as modal-identification data (what `run` and `simulate` write as
+/// `drive_frf.csv`/`.uff`, and `frf --input voltage|current --uff`): `frfs` are (channel, H) of
+/// every channel's acceleration per unit of `reference` on `frequency_hz`, H in SI ((m/s²)/V,
+/// (m/s²)/A or (m/s²)/(m/s²)). The reference label is `drive` (the controller's output, volts),
+/// `current` (the coil current), `force`, or on the ideal shaker `armature` (the name of the
+/// first driven node, which the reader's drive labels include by default), whose driven nodes'
+/// own channels, ≡ 1, are then left out (`driven`).
 pub fn drive_referenced(
     frequency_hz: &[f64],
     frfs: Vec<(String, Vec<c64>)>,
-    volts: bool,
+    reference: ReferenceKind,
     armature: &str,
     driven: &[String],
 ) -> (FrfData, Quantity) {
-    let reference = if volts { "drive" } else { armature };
+    let label = match reference {
+        ReferenceKind::Voltage => "drive",
+        ReferenceKind::Current => "current",
+        ReferenceKind::Force => "force",
+        ReferenceKind::DriveAcceleration => armature,
+    };
+    let base = reference == ReferenceKind::DriveAcceleration;
     let channels = frfs
         .into_iter()
-        .filter(|(name, _)| volts || !driven.contains(name))
+        .filter(|(name, _)| !(base && driven.contains(name)))
         .map(|(response, h)| FrfChannel {
             response,
-            reference: reference.to_string(),
+            reference: label.to_string(),
             h,
         })
         .collect();
@@ -757,11 +763,7 @@ pub fn drive_referenced(
         },
         Quantity {
             response: ResponseKind::Acceleration,
-            reference: if volts {
-                ReferenceKind::Voltage
-            } else {
-                ReferenceKind::DriveAcceleration
-            },
+            reference,
         },
     )
 }
