@@ -1396,7 +1396,8 @@ fn run_uff_after_abort_writes_nothing_and_warns() {
         uff.to_str().unwrap(),
     ]);
     let err = stderr_text(&o);
-    assert_eq!(o.status.code(), Some(0), "{err}");
+    // An aborted test exits 3 (issue #22), its outputs written.
+    assert_eq!(o.status.code(), Some(3), "{err}");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "aborted");

@@ -1,7 +1,8 @@
 //! Command-line runners: one file per subcommand. Each runner takes its clap `Args` struct,
 //! validates all input first, computes, and only then writes files (atomically, via
 //! [`crate::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
-//! miette and the file snippet where there is one) and failures (exit code 1).
+//! miette and the file snippet where there is one), failures (exit code 1), and for `run` a
+//! test that aborted (exit code 3, after its outputs are written).
 
 pub mod advise;
 pub mod analyze;
@@ -17,20 +18,25 @@ pub enum CliError {
     BadInput(miette::Report),
     /// The computation failed (numerical trouble, I/O): exit code 1.
     Failed(miette::Report),
+    /// `run` only: the test ran and stopped short (aborted on a tolerance or a rig limit, the
+    /// pre-test included); its outputs are written: exit code 3.
+    Stopped(miette::Report),
 }
 
 impl CliError {
-    /// Exit code for this error: 2 for bad input, 1 otherwise.
+    /// Exit code for this error: 2 for bad input, 3 for a test that stopped short, 1
+    /// otherwise.
     pub fn exit_code(&self) -> ExitCode {
         match self {
             CliError::BadInput(_) => ExitCode::from(2),
             CliError::Failed(_) => ExitCode::from(1),
+            CliError::Stopped(_) => ExitCode::from(3),
         }
     }
     /// The report to print.
     pub fn report(&self) -> &miette::Report {
         match self {
-            CliError::BadInput(r) | CliError::Failed(r) => r,
+            CliError::BadInput(r) | CliError::Failed(r) | CliError::Stopped(r) => r,
         }
     }
 }

@@ -809,7 +809,14 @@ pub fn run(args: &RunArgs) -> CliResult {
         );
         println!("{}", limits_table(&summary));
     }
-    Ok(())
+    match summary.status {
+        Status::Complete => Ok(()),
+        Status::Aborted => Err(super::CliError::Stopped(miette::miette!(
+            "the test aborted (exit code 3): {}; outputs in {}",
+            summary.reason,
+            args.out.display()
+        ))),
+    }
 }
 
 /// The limits over the run as a table: maximum, rating, margin (and the sample peak beside k·σ).
