@@ -19,7 +19,7 @@ use slipsim::report::frf_plot::{channels_plot, variants_plot};
 fn variant(masses: &[&str], pin: Option<f64>) -> Model {
     let mut m = Model::los_alamos();
     let masses: Vec<String> = masses.iter().map(|s| s.to_string()).collect();
-    apply_variants(&mut m, &masses, pin).unwrap_or_else(|e| panic!("{:?}", e.report()));
+    apply_variants(&mut m, &masses, pin, None).unwrap_or_else(|e| panic!("{:?}", e.report()));
     m
 }
 

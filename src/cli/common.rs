@@ -1,5 +1,5 @@
 //! Arguments and steps shared by the subcommands: reading the test file (or the embedded
-//! default) and applying the command-line variants (`--mass`, `--pin-scale`).
+//! default) and applying the command-line variants (`--mass`, `--pin-scale`, `--pin-scale-dampers`).
 
 use std::path::{Path, PathBuf};
 
@@ -16,9 +16,19 @@ pub struct ModelArgs {
     /// default to k_85 and the dampers to c_85.
     #[arg(long = "mass", value_name = "MASS@N1-N2")]
     pub masses: Vec<String>,
-    /// Scale the pin-joint springs and dampers, e.g. 0.8 (§6.6).
+    /// Scale the pin-joint springs, e.g. 0.8 (§6.6 varies the springs only; the dampers stay).
     #[arg(long, value_name = "FACTOR")]
     pub pin_scale: Option<f64>,
+    /// Scale the pin-joint dampers, e.g. 0.8 (separately from `--pin-scale`).
+    #[arg(long, value_name = "FACTOR")]
+    pub pin_scale_dampers: Option<f64>,
+}
+
+impl ModelArgs {
+    /// Whether a variant (`--mass`, `--pin-scale`, `--pin-scale-dampers`) is given.
+    pub fn has_variant(&self) -> bool {
+        !self.masses.is_empty() || self.pin_scale.is_some() || self.pin_scale_dampers.is_some()
+    }
 }
 
 /// Which shaker drives the test.
@@ -95,16 +105,22 @@ impl ModelArgs {
     /// Load the file and apply the variants.
     pub fn load(&self) -> Result<Loaded, CliError> {
         let mut loaded = load_file(self.file.as_deref())?;
-        apply_variants(&mut loaded.model, &self.masses, self.pin_scale)?;
+        apply_variants(
+            &mut loaded.model,
+            &self.masses,
+            self.pin_scale,
+            self.pin_scale_dampers,
+        )?;
         Ok(loaded)
     }
 }
 
-/// Apply `--mass` and `--pin-scale` to a model.
+/// Apply `--mass`, `--pin-scale` (springs) and `--pin-scale-dampers` to a model.
 pub fn apply_variants(
     model: &mut Model,
     masses: &[String],
     pin_scale: Option<f64>,
+    pin_scale_dampers: Option<f64>,
 ) -> Result<(), CliError> {
     for spec in masses {
         let (mass, a, b) = parse_mass_spec(spec)?;
@@ -135,18 +151,25 @@ pub fn apply_variants(
         let name = model.test_mass_name(&a, &b);
         model.add_test_mass(&name, mass, [ia, ib], None, None);
     }
-    if let Some(s) = pin_scale {
+    for (flag, scale) in [
+        ("--pin-scale", pin_scale),
+        ("--pin-scale-dampers", pin_scale_dampers),
+    ] {
+        let Some(s) = scale else { continue };
         if !(s.is_finite() && s > 0.0) {
-            return Err(bad_msg(format!(
-                "--pin-scale {s}: must be a positive number"
-            )));
+            return Err(bad_msg(format!("{flag} {s}: must be a positive number")));
         }
         if model.pin_joint.is_empty() {
-            return Err(bad_msg(
-                "--pin-scale: the file defines no [pin_joint] group",
-            ));
+            return Err(bad_msg(format!(
+                "{flag}: the file defines no [pin_joint] group"
+            )));
         }
+    }
+    if let Some(s) = pin_scale {
         model.scale_pin_joint(s);
+    }
+    if let Some(s) = pin_scale_dampers {
+        model.scale_pin_joint_dampers(s);
     }
     Ok(())
 }

@@ -53,9 +53,9 @@ struct FeModesJson {
 
 /// Run the FE branch of `slipsim modes`.
 pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
-    if !args.model.masses.is_empty() || args.model.pin_scale.is_some() {
+    if args.model.has_variant() {
         return Err(bad_msg(
-            "--mass and --pin-scale apply to the lumped model; this file has only a [table]",
+            "--mass, --pin-scale and --pin-scale-dampers apply to the lumped model; this file has only a [table]",
         ));
     }
     if args.boundary != crate::modal::Boundary::Free {

@@ -204,7 +204,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
     if args.input != InputArg::Acceleration {
         return run_driven(args, model, &lines);
     }
-    let has_variant = !args.model.masses.is_empty() || args.model.pin_scale.is_some();
+    let has_variant = args.model.has_variant();
 
     // 2. Compute.
     let c = compute(model, &args.control, &lines)?;
@@ -298,7 +298,10 @@ pub fn run(args: &FrfArgs) -> CliResult {
 fn variant_label(m: &ModelArgs) -> String {
     let mut parts: Vec<String> = m.masses.iter().map(|s| format!("mass {s}")).collect();
     if let Some(s) = m.pin_scale {
-        parts.push(format!("pin joint x{s}"));
+        parts.push(format!("pin-joint springs x{s}"));
+    }
+    if let Some(s) = m.pin_scale_dampers {
+        parts.push(format!("pin-joint dampers x{s}"));
     }
     if parts.is_empty() {
         "nominal".into()

@@ -180,10 +180,17 @@ impl Model {
         (0..self.n()).filter(|i| !self.driven.contains(i)).collect()
     }
 
-    /// Scale the pin-joint springs and dampers (§6.6).
+    /// Scale the pin-joint springs (§6.6: "spring values … 80 and 120 % of the nominal"); the
+    /// dampers stay ([`Model::scale_pin_joint_dampers`] scales them).
     pub fn scale_pin_joint(&mut self, factor: f64) {
         for &i in &self.pin_joint {
             self.connections[i].k *= factor;
+        }
+    }
+
+    /// Scale the pin-joint dampers; the springs stay.
+    pub fn scale_pin_joint_dampers(&mut self, factor: f64) {
+        for &i in &self.pin_joint {
             self.connections[i].c *= factor;
         }
     }

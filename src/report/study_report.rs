@@ -60,11 +60,11 @@ pub const FIGURES: [(&str, &str); 14] = [
     ),
     (
         "pin_joint_A",
-        "|H| of A re 8 with the pin joint at 80, 100 and 120 % (cf. Fig 6-28)",
+        "|H| of A re 8 with the pin-joint springs at 80, 100 and 120 % (cf. Fig 6-28)",
     ),
     (
         "pin_joint_2",
-        "|H| of 2 re 8 with the pin joint at 80, 100 and 120 %: the three curves coincide (§6.6)",
+        "|H| of 2 re 8 with the pin-joint springs at 80, 100 and 120 %: the three curves coincide (§6.6)",
     ),
     (
         "time_response",
@@ -705,7 +705,7 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     }
     let _ = writeln!(
         s,
-        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios scale the joint's springs and dampers together (THESIS-NOTES.md; §6.6 itself speaks of \"spring values\").\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
+        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios pin-80 and pin-120 scale the joint's springs only, as §6.6 varies its \"spring values\"; pin-80-kc and pin-120-kc scale the springs and the dampers together, as a sensitivity (finding pin-joint-softer-deeper-notch reports both).\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
         study.test_mass_spring_n_per_m,
         study
             .time_response

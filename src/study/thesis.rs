@@ -81,8 +81,10 @@ pub struct Scenario {
     pub control: String,
     /// Test masses attached.
     pub masses: Vec<MassPlacement>,
-    /// Factor on the pin-joint springs and dampers (1 = nominal).
+    /// Factor on the pin-joint springs (1 = nominal; §6.6 varies these).
     pub pin_scale: f64,
+    /// Factor on the pin-joint dampers (1 = nominal).
+    pub pin_damper_scale: f64,
     /// Slide-and-bang pin joint (else linear).
     pub slide_bang: bool,
     /// Also run the test under the thesis simulation's protocol ([`thesis_protocol_spec`]).
@@ -97,6 +99,7 @@ impl Scenario {
             control: control.into(),
             masses: vec![],
             pin_scale: 1.0,
+            pin_damper_scale: 1.0,
             slide_bang: false,
             thesis_protocol: false,
         }
@@ -126,13 +129,17 @@ impl Scenario {
             let name = m.test_mass_name(&p.between[0], &p.between[1]);
             m.add_test_mass(&name, p.mass_kg, [a, b], None, None);
         }
-        if (self.pin_scale != 1.0 || self.slide_bang) && m.pin_joint.is_empty() {
+        let pin_changed = self.pin_scale != 1.0 || self.pin_damper_scale != 1.0;
+        if (pin_changed || self.slide_bang) && m.pin_joint.is_empty() {
             return Err(StudyError::NoPinJoint {
                 scenario: self.name.clone(),
             });
         }
         if self.pin_scale != 1.0 {
             m.scale_pin_joint(self.pin_scale);
+        }
+        if self.pin_damper_scale != 1.0 {
+            m.scale_pin_joint_dampers(self.pin_damper_scale);
         }
         Ok(m)
     }
@@ -173,12 +180,26 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
             )
         });
     }
+    // §6.6 scales the joint's springs; scaling its dampers with them is the sensitivity.
     for pct in [80u32, 120] {
         v.push(Scenario {
             pin_scale: pct as f64 / 100.0,
             ..Scenario::new(
                 &format!("pin-{pct}"),
-                &format!("pin-joint springs and dampers at {pct} %, control at 8"),
+                &format!("pin-joint springs at {pct} % (dampers nominal, §6.6), control at 8"),
+                "8",
+            )
+        });
+    }
+    for pct in [80u32, 120] {
+        v.push(Scenario {
+            pin_scale: pct as f64 / 100.0,
+            pin_damper_scale: pct as f64 / 100.0,
+            ..Scenario::new(
+                &format!("pin-{pct}-kc"),
+                &format!(
+                    "pin-joint springs and dampers at {pct} % (sensitivity), control at 8"
+                ),
                 "8",
             )
         });
@@ -386,6 +407,9 @@ pub struct ScenarioResult {
     pub drive_demand_peak: Peak,
     /// The test mass's node, if the scenario has one.
     pub mass: Option<MassResponse>,
+    /// The excited modes of the base-driven model inside the band: (frequency Hz, damping
+    /// ratio), ascending.
+    pub modes: Vec<(f64, f64)>,
     /// The closed-loop run (the given test spec).
     pub run: RunResult,
     /// The run under [`thesis_protocol_spec`], if the scenario asks for it.
@@ -633,6 +657,18 @@ pub fn run_scenario(
     }
     let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| v.norm()).collect();
     let drive_demand_peak = Peak::of(&lines, &drive_demand);
+    let modes = crate::modal::driven::driven_modes(&model)
+        .map(|d| {
+            d.modes
+                .iter()
+                .filter(|m| {
+                    m.excited
+                        && (params.band.start_hz..=params.band.stop_hz).contains(&m.frequency_hz)
+                })
+                .map(|m| (m.frequency_hz, m.damping_ratio))
+                .collect()
+        })
+        .unwrap_or_default();
     let mass = match model.test_masses.first() {
         None => None,
         Some(tm) => {
@@ -691,6 +727,7 @@ pub fn run_scenario(
         drive_demand,
         drive_demand_peak,
         mass,
+        modes,
         run,
         thesis_run,
     })
@@ -1905,7 +1942,10 @@ fn f_pin_table(study: &Study) -> Finding {
             },
             worst.1
         ),
-        Some("in the model the table sees the joint's stiffness".into()),
+        Some(format!(
+            "in the model the table's first notches follow the joint's springs: {} moves {:+.3} %, over the {UNCHANGED_PCT} % threshold",
+            worst.1, worst.0
+        )),
         nums(&[("table.max_abs_shift_pct", worst.0.abs())]),
     )
 }
@@ -1946,40 +1986,113 @@ fn f_pin_moves(study: &Study) -> Finding {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-        Some("in the model these notches do not follow the joint stiffness both ways".into()),
+        Some(format!(
+            "these channels do not move by more than {UNCHANGED_PCT} % in the joint's direction at both scales: {}",
+            moved
+                .iter()
+                .filter(|(_, a, b)| !(*a < -UNCHANGED_PCT && *b > UNCHANGED_PCT))
+                .map(|(c, a, b)| format!("{c} {a:+.2} % / {b:+.2} %"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
         n,
     )
+}
+
+/// The damped mode of a scenario's base-driven model nearest `f_hz`: (frequency Hz, ζ).
+fn mode_near(s: &ScenarioResult, f_hz: f64) -> Option<(f64, f64)> {
+    s.modes
+        .iter()
+        .copied()
+        .min_by(|a, b| (a.0 - f_hz).abs().total_cmp(&(b.0 - f_hz).abs()))
 }
 
 fn f_pin_depth(study: &Study) -> Finding {
     let c = Check::new(
         "pin-joint-softer-deeper-notch",
         "§6.6",
-        "The magnitude (depth) of the notch at A increases as the joint stiffness is reduced: first-notch depth at 80 % > 100 % > 120 %.",
+        "The magnitude (depth) of the notch at A increases as the joint stiffness is reduced: first-notch depth at 80 % > 100 % > 120 % (springs scaled, dampers nominal, as §6.6 varies them).",
     );
-    let list: Option<Vec<f64>> = ["pin-80", "baseline", "pin-120"]
+    let Some(sc) = study.get_all(["pin-80", "baseline", "pin-120"]) else {
+        return c.missing("no pin scenarios");
+    };
+    let list: Option<Vec<(f64, f64)>> = sc
+        .iter()
+        .map(|s| {
+            let f = fnotch(s, "A")?;
+            Some((f, s.first_notch_depth_db("A")?))
+        })
+        .collect();
+    let Some(fd) = list else {
+        return c.missing("no notch at A");
+    };
+    let d: Vec<f64> = fd.iter().map(|x| x.1).collect();
+    let ok = d[0] > d[1] && d[1] > d[2];
+    let mut n = nums(&[
+        ("depth_db_80", d[0]),
+        ("depth_db_100", d[1]),
+        ("depth_db_120", d[2]),
+    ]);
+    let mut ev = format!(
+        "depth of A's first notch re 8 (springs scaled, dampers nominal): {:.2} dB at 80 %, {:.2} dB at 100 %, {:.2} dB at 120 %",
+        d[0], d[1], d[2]
+    );
+    // Sensitivity: the springs and the dampers scaled together.
+    let kc: Option<Vec<f64>> = ["pin-80-kc", "pin-120-kc"]
         .iter()
         .map(|n| study.get(n)?.first_notch_depth_db("A"))
         .collect();
-    let Some(d) = list else {
-        return c.missing("no pin scenarios or no notch at A");
-    };
-    let ok = d[0] > d[1] && d[1] > d[2];
-    c.done(
-        Verdict::of(ok),
+    if let Some(kc) = &kc {
+        n.insert("kc.depth_db_80".into(), kc[0]);
+        n.insert("kc.depth_db_120".into(), kc[1]);
+        ev.push_str(&format!(
+            "; sensitivity, springs and dampers scaled together: {:.2} dB at 80 %, {:.2} dB at 120 % (the order {} there)",
+            kc[0],
+            kc[1],
+            if kc[0] > d[1] && d[1] > kc[1] {
+                "holds"
+            } else {
+                "does not hold"
+            }
+        ));
+    }
+    // The mode whose resonance at the control point is A's notch, and its damping ratio.
+    let modes: Option<Vec<(f64, f64)>> = sc
+        .iter()
+        .zip(&fd)
+        .map(|(s, (f, _))| mode_near(s, *f))
+        .collect();
+    let why = modes.map(|m| {
+        for (pct, (f, z)) in ["80", "100", "120"].iter().zip(&m) {
+            n.insert(format!("mode_hz_{pct}"), *f);
+            n.insert(format!("mode_zeta_pct_{pct}"), 100.0 * z);
+        }
+        let z_falls = m[0].1 > m[1].1 && m[1].1 > m[2].1;
+        let z_rises = m[0].1 < m[1].1 && m[1].1 < m[2].1;
+        let d_rises = d[0] < d[1] && d[1] < d[2];
         format!(
-            "depth of A's first notch re 8: {:.2} dB at 80 %, {:.2} dB at 100 %, {:.2} dB at 120 %",
-            d[0], d[1], d[2]
-        ),
-        Some(
-            "A's first notch is the control point's resonance (|H_A8| = 1/|Ẍ_8/Ẍ_A|), whose depth follows that mode's damping ratio; with the joint's dampers scaled together with its springs, as in these scenarios, that ratio and so the depth barely change".into(),
-        ),
-        nums(&[
-            ("depth_db_80", d[0]),
-            ("depth_db_100", d[1]),
-            ("depth_db_120", d[2]),
-        ]),
-    )
+            "A's first notch is the control point's resonance (|H_A8| = 1/|Ẍ_8/Ẍ_A|), the base-driven mode at {:.1} / {:.1} / {:.1} Hz (80 / 100 / 120 %) with damping ratio {:.3} / {:.3} / {:.3} %: with the dampers nominal, {} and the depth {}",
+            m[0].0,
+            m[1].0,
+            m[2].0,
+            100.0 * m[0].1,
+            100.0 * m[1].1,
+            100.0 * m[2].1,
+            if z_falls {
+                "the softer joint damps that mode more"
+            } else if z_rises {
+                "the stiffer joint damps that mode more"
+            } else {
+                "the damping ratio does not change monotonically"
+            },
+            if d_rises {
+                format!("rises with the stiffness ({:+.2} dB from 80 % to 120 %)", d[2] - d[0])
+            } else {
+                format!("changes by {:+.2} dB from 80 % to 120 %", d[2] - d[0])
+            }
+        )
+    });
+    c.done(Verdict::of(ok), ev, why, n)
 }
 
 fn f_nl_response(study: &Study) -> Finding {
