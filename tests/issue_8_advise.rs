@@ -61,12 +61,15 @@ fn thesis_candidates_recommend_outboard_specimen_and_control_next_to_it() {
             c.reason
         );
     }
-    // Ranked: feasible first, scores descending within each group.
+    // Ranked: feasible first; the near tie first among them; the input rms ascending within
+    // the rest and within the infeasible (issue 24).
     let first_bad = adv.candidates.iter().position(|c| !c.feasible).unwrap();
     assert!(adv.candidates[first_bad..].iter().all(|c| !c.feasible));
-    for w in adv.candidates.windows(2) {
+    let first_out = adv.candidates.iter().position(|c| !c.near_tie).unwrap();
+    assert!(adv.candidates[first_out..].iter().all(|c| !c.near_tie));
+    for w in adv.candidates[first_out..].windows(2) {
         if w[0].feasible == w[1].feasible {
-            assert!(w[0].score >= w[1].score);
+            assert!(w[0].input.rms_db <= w[1].input.rms_db);
         }
     }
 }
@@ -130,8 +133,8 @@ fn drive_and_force_match_the_transfer_function_route() {
 }
 
 /// A heavier specimen: the shaker must accelerate more mass and the specimen induces a deeper,
-/// lower anti-resonance at the control point (§6.5.2, ω² = k/m), so the drive rises and the
-/// score falls; the first notch of the inboard channel 2 moves down.
+/// lower anti-resonance at the control point (§6.5.2, ω² = k/m), so the drive rises; the first
+/// notch of the inboard channel 2 moves down.
 #[test]
 fn heavier_specimen_costs_drive_and_lowers_the_inboard_notch() {
     let model = Model::los_alamos();
@@ -147,7 +150,6 @@ fn heavier_specimen_costs_drive_and_lowers_the_inboard_notch() {
         b8.drive_rms_g,
         a8.drive_rms_g
     );
-    assert!(b8.score < a8.score, "{} vs {}", b8.score, a8.score);
     let (a2, b2) = (
         find(&a.candidates, "5-8", &["2"], Strategy::Single),
         find(&b.candidates, "5-8", &["2"], Strategy::Single),
@@ -161,7 +163,7 @@ fn heavier_specimen_costs_drive_and_lowers_the_inboard_notch() {
 }
 
 /// A stiffer pin joint couples the table more firmly to the shaker: the drive chain's
-/// anti-resonances move up, so the control point at 8 needs less drive and scores higher.
+/// anti-resonances move up, so the control point at 8 needs less drive.
 #[test]
 fn stiffer_pin_joint_needs_less_drive() {
     let base = Model::los_alamos();
@@ -179,7 +181,6 @@ fn stiffer_pin_joint_needs_less_drive() {
         b8.drive_rms_g,
         a8.drive_rms_g
     );
-    assert!(b8.score > a8.score, "{} vs {}", b8.score, a8.score);
 }
 
 #[test]
@@ -225,10 +226,12 @@ fn cli_json_has_the_issue_shape() {
             "strategy",
             "first_notch_hz",
             "drive_rms_g",
-            "overtest_db",
+            "input",
+            "mass_response",
+            "separation",
+            "near_tie",
             "feasible",
             "reason",
-            "score",
         ] {
             assert!(c.get(key).is_some(), "candidate lacks `{key}`: {c}");
         }

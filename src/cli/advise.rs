@@ -10,7 +10,8 @@ use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::control::{Strategy, TestSpec};
 use crate::model::file::TestDoc;
 use crate::study::advise::{
-    Advice, AdviseError, AdviseParams, Candidate, ControlSet, Verification, advise, explain, verify,
+    Advice, AdviseError, AdviseParams, Candidate, ControlSet, NEAR_TIE_DB, Verification, advise,
+    explain, verify,
 };
 use crate::units::{Dimension, parse_quantity};
 
@@ -158,9 +159,11 @@ fn row(i: usize, c: &Candidate) -> String {
         .first_notch_hz
         .zip(c.first_notch_depth_db)
         .map_or("none".to_string(), |(f, d)| format!("{f:.0} Hz/{d:.0}dB"));
+    let f = &c.input;
     format!(
-        "{:>4}  {:<6} {:<8} {:<7} {:>13} {:>6.2} {:>6.1} {:>7.0} {:>7.2} {:>+6.1} {:>7.2}  {}",
+        "{:>4}{} {:<6} {:<8} {:<7} {:>6.2} {:>5.1} {:>+6.1}@{:<4.0} {:>+5.1} {:>+6.1} {:>3} {:>13} {:>6.2} {:>7.0}  {}",
         i + 1,
+        if c.near_tie { "*" } else { " " },
         c.specimen,
         c.control.join(","),
         match c.strategy {
@@ -168,14 +171,23 @@ fn row(i: usize, c: &Candidate) -> String {
             Strategy::Average => "average",
             Strategy::Maximum => "maximum",
         },
+        f.rms_db,
+        f.outside_pct,
+        f.worst_db,
+        f.worst_hz,
+        f.over_db,
+        f.under_db,
+        c.separation.map_or("-".to_string(), |d| d.to_string()),
         notch,
         c.drive_rms_g,
-        c.peak_line_db,
         c.force_rms_lbf,
-        c.stroke_pp_in,
-        c.overtest_db,
-        c.score,
-        if c.feasible { "ok" } else { &c.reason }
+        if c.feasible {
+            c.closest_limit.as_ref().map_or("ok".to_string(), |(w, m)| {
+                format!("ok; {w} margin {m:.0} %")
+            })
+        } else {
+            c.reason.clone()
+        }
     )
 }
 
@@ -241,7 +253,10 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         advice.candidates.iter().filter(|c| c.feasible).count()
     );
     println!(
-        "rank  spec.  control  strat.   first notch  drive g  peak dB  force lbf stroke in over dB  score  status"
+        "specimen input re reference over the band (* near tie: within {NEAR_TIE_DB} dB of the best feasible rms); sep. = control-specimen grid steps"
+    );
+    println!(
+        "rank  spec.  control  strat.  rms dB out%  worst dB@Hz  over  under sep   first notch drive g force lbf  status"
     );
     for (i, c) in advice.candidates.iter().take(args.top).enumerate() {
         println!("{}", row(i, c));

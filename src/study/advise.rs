@@ -1,7 +1,40 @@
 //! The placement advisor (issue 8; thesis §6.5, §7.1–7.2): for a specimen of given mass, every
 //! candidate specimen location and control set is evaluated in closed form from the base-driven
 //! frequency response ([`crate::frf`]) as the equalized controller would run it, checked against
-//! the shaker's limits, scored and ranked.
+//! the rig's limits and ranked.
+//!
+//! # Objective
+//!
+//! What a test engineer wants from a placement, in this order (issue 24):
+//!
+//! 1. **The specimen's input fidelity.** The specimen's *input* is the x-acceleration at its
+//!    attachment, the mean of its two attachment nodes' responses (where an accelerometer at the
+//!    interface measures it). Its PSD is |Ẍ_in/a|² D on the fine grid of the band (default
+//!    10–2000 Hz at 1 Hz), D the equalized drive, so its per-line deviation from the reference
+//!    is dev = 10·log10(|Ẍ_in/a|² / G) dB (G the control transfer below). The **primary
+//!    measure** is the rms over the band's lines of dev ([`Fidelity::rms_db`]); beside it the
+//!    percentage of lines outside ±3 dB, the worst line with its frequency, and the largest
+//!    over-test (dev > 0, a positive number) and under-test (dev < 0, a negative number),
+//!    separately.
+//! 2. **The control–specimen separation**, in steps of the table grid ([`TABLE_GRID`]): the
+//!    largest, over the control channels, of the Manhattan distance to the nearer attachment node
+//!    (0 on the specimen, 1 next to it). Candidates whose primary measure is within
+//!    [`NEAR_TIE_DB`] of the best feasible candidate's are a **near tie**; within it, control on
+//!    or next to the specimen (separation ≤ 1) ranks first (§7.1: "as close as possible"), each
+//!    group by its primary measure.
+//! 3. **The rig's limits are constraints**, not a score term: a candidate that exceeds one at
+//!    full level is infeasible; for the feasible ones every limit is reported as a margin to its
+//!    rating ([`Candidate::limits`], [`Candidate::closest_limit`]).
+//!
+//! Beside the input, the **mass's own response** (its node's PSD re the reference, the same
+//! measures) and the **mount resonance** of the specimen on its two springs with the table held,
+//! f = √(2k/m)/2π ([`Advice::mount_resonance_hz`]; 1.8 kHz for 56 lb on 2 × k_85) are reported:
+//! that resonance lies in the band and notches the input at every placement, so a worst-line
+//! measure alone cannot tell placements apart, and the rms over the band can.
+//!
+//! The ranking: feasible candidates first — the near tie (control next to the specimen first),
+//! then the rest by the primary measure; then the infeasible ones by the primary measure. Ties
+//! keep the enumeration order (locations, then control sets), so the result is deterministic.
 //!
 //! # Definitions
 //!
@@ -26,27 +59,13 @@
 //!   minimum), as in [`crate::frf::notch`]; the frequency is refined by golden-section search on
 //!   the exact response. For a single channel this is an anti-resonance of Ẍ_c/a itself, not a
 //!   notch of a transfer function relative to another control point as in the thesis's plots.
-//! * **Over-/under-test**: the specimen's PSD is |Ẍ_m/a|² D, so its ratio to the reference is
-//!   |Ẍ_m/a|² / G, evaluated on the fine grid of the band (default 1 Hz). `overtest_db` is the
-//!   signed extreme of 10·log10 of that ratio (positive: over-test, negative: under-test).
 //!
-//! # Feasibility and score
+//! # Feasibility
 //!
 //! A candidate is infeasible when the equalized drive at full level exceeds a limit of the test
-//! ([`crate::control::spec::Limits`], recomputed for the model with the specimen, so the drive
-//! limit is the rated force over the total moving mass *with* the specimen): drive rms, shaker
-//! force rms, 3σ force against the sine peak rating, stroke; or when the first notch of the
-//! control signal inside the band is deeper than [`AdviseParams::max_notch_depth_db`].
-//!
-//! The score, in dB, higher is better, is
-//!
-//! `score = −(max |specimen deviation| dB) − 20·log10(drive rms / reference rms)`
-//!
-//! — what the test is for (the specimen gets the reference) plus how much harder than the
-//! specification the shaker must work (the drive gain; a low, deep notch of the control signal
-//! costs through it). The two terms are both dB and weighted equally. The ranking puts feasible
-//! candidates first, each group by descending score; ties keep the enumeration order
-//! (locations, then control sets), so the result is deterministic.
+//! ([`crate::control::spec::Limits`], for the model with the specimen, as `run --mass` derives
+//! them; the supervisor's checks), or when the first notch of the control signal inside the band
+//! is deeper than [`AdviseParams::max_notch_depth_db`].
 
 use std::cmp::Ordering;
 
@@ -65,6 +84,14 @@ use crate::model::file::TestDoc;
 use crate::model::shaker::AmplifierMode;
 use crate::model::system::{OBS_DISPLACEMENT, OBS_VELOCITY};
 use crate::units::{G, INCH, LB, LBF};
+
+/// Candidates within this of the best feasible candidate's rms input deviation are a near tie,
+/// dB.
+pub const NEAR_TIE_DB: f64 = 0.5;
+
+/// Lines outside this deviation from the reference count as out, dB (the alarm band of Table
+/// 4.4).
+pub const OUT_DB: f64 = 3.0;
 
 /// The slip table's accelerometer grid as labels, inboard row first (1–3 next to the driver
 /// bar, 7–9 outboard; 2, 5, 8 on the centre line). Default candidates come from it.
@@ -183,6 +210,59 @@ pub enum AdviseError {
     NoTestMassSpring,
 }
 
+/// How closely a PSD follows the reference over the band, from its per-line deviation in dB.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fidelity {
+    /// rms over the band's lines of the deviation, dB (the primary measure for the input).
+    pub rms_db: f64,
+    /// Lines outside ±[`OUT_DB`], % of the band's lines.
+    pub outside_pct: f64,
+    /// The worst line's deviation (signed), dB.
+    pub worst_db: f64,
+    /// Its frequency, Hz.
+    pub worst_hz: f64,
+    /// Largest over-test, dB (≥ 0; 0 when no line is above the reference).
+    pub over_db: f64,
+    /// Where, Hz (`None` when 0).
+    pub over_hz: Option<f64>,
+    /// Largest under-test, dB (≤ 0; 0 when no line is below the reference).
+    pub under_db: f64,
+    /// Where, Hz (`None` when 0).
+    pub under_hz: Option<f64>,
+}
+
+impl Fidelity {
+    /// The measures of the deviations `dev_db` on the lines `f`.
+    pub fn of(f: &[f64], dev_db: &[f64]) -> Fidelity {
+        let n = dev_db.len().max(1) as f64;
+        let mut out = Fidelity {
+            rms_db: (dev_db.iter().map(|d| d * d).sum::<f64>() / n).sqrt(),
+            outside_pct: 100.0 * dev_db.iter().filter(|d| d.abs() > OUT_DB).count() as f64 / n,
+            worst_db: dev_db.first().copied().unwrap_or(0.0),
+            worst_hz: f.first().copied().unwrap_or(0.0),
+            over_db: 0.0,
+            over_hz: None,
+            under_db: 0.0,
+            under_hz: None,
+        };
+        for (&fj, &d) in f.iter().zip(dev_db) {
+            if d.abs() > out.worst_db.abs() {
+                out.worst_db = d;
+                out.worst_hz = fj;
+            }
+            if d > out.over_db {
+                out.over_db = d;
+                out.over_hz = Some(fj);
+            }
+            if d < out.under_db {
+                out.under_db = d;
+                out.under_hz = Some(fj);
+            }
+        }
+        out
+    }
+}
+
 /// One evaluated combination of specimen location and control set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Candidate {
@@ -217,22 +297,25 @@ pub struct Candidate {
     pub force_limit_lbf: f64,
     /// Stroke, 6σ of the armature displacement, in pk-pk.
     pub stroke_pp_in: f64,
-    /// Signed extreme of the specimen's PSD re the reference over the band, dB.
-    pub overtest_db: f64,
-    /// Where that extreme is, Hz.
-    pub overtest_hz: f64,
-    /// Largest over-test (≥ 0 or the smallest under-test), dB.
-    pub max_over_db: f64,
-    /// Largest under-test (≤ 0 or the smallest over-test), dB.
-    pub max_under_db: f64,
+    /// The specimen's input (mean of its attachment nodes) re the reference over the band: the
+    /// objective (module doc).
+    pub input: Fidelity,
+    /// The input's deviation at the band line nearest the mount resonance, dB.
+    pub input_at_mount_db: f64,
+    /// The mass's own response re the reference over the band.
+    pub mass_response: Fidelity,
+    /// Control–specimen separation in table-grid steps (`None`: a label off the grid).
+    pub separation: Option<u32>,
+    /// Control on or next to the specimen (separation ≤ 1).
+    pub near_specimen: bool,
+    /// Within [`NEAR_TIE_DB`] of the best feasible candidate's input rms (set by [`rank`]).
+    pub near_tie: bool,
     /// Feasible at full level.
     pub feasible: bool,
     /// Why not (semicolon separated), or "feasible".
     pub reason: String,
     /// Every failed check.
     pub reasons: Vec<String>,
-    /// Score, dB, higher is better (module doc).
-    pub score: f64,
 }
 
 /// The advisor's recommendation: the best feasible candidate.
@@ -257,6 +340,12 @@ pub struct Advice {
     pub reference_grms: f64,
     /// Specimen mass, kg.
     pub specimen_mass_kg: f64,
+    /// The specimen's mount resonance on its two springs with the table held, √(2k/m)/2π, Hz.
+    pub mount_resonance_hz: f64,
+    /// The band's lines of the fidelity measures.
+    pub band_lines: usize,
+    /// Best feasible input rms deviation, dB (`None`: nothing feasible).
+    pub best_feasible_rms_db: Option<f64>,
 }
 
 /// Label of a location, `a-b`.
@@ -320,6 +409,9 @@ struct Plan {
     label: String,
     solver: FrfSolver,
     mass_node: usize,
+    /// The attachment nodes and their grid positions.
+    attach: [usize; 2],
+    attach_pos: [Option<(i32, i32)>; 2],
     spec: TestSpec,
     /// Control lines, Hz, their reference (m/s²)²/Hz, responses and force per unit drive.
     line_f: Vec<f64>,
@@ -571,6 +663,7 @@ impl Plan {
         loc: &[String; 2],
         params: &AdviseParams,
     ) -> Result<Plan, AdviseError> {
+        let attach = check_location(model, loc)?;
         let (m, mass_node) = with_specimen(model, loc, params.specimen_mass)?;
         let mut spec = TestSpec::from_doc(test, &m)?;
         if params.acceleration_limit {
@@ -605,6 +698,8 @@ impl Plan {
             label: location_label(loc),
             solver,
             mass_node,
+            attach,
+            attach_pos: [grid_pos(&loc[0]), grid_pos(&loc[1])],
             spec,
             line_f,
             line_r,
@@ -621,8 +716,9 @@ impl Plan {
         &self,
         set: &ControlSet,
         nodes: &[usize],
+        control_pos: &[Option<(i32, i32)>],
         params: &AdviseParams,
-        ref_rms: f64,
+        mount_hz: f64,
     ) -> Candidate {
         let st = set.strategy;
         let df = self.spec.df();
@@ -644,30 +740,41 @@ impl Plan {
         let fig = self.figures(set, nodes, dvar, fvar, xvar);
         let force_rms = fig.force_rms;
         let stroke = fig.stroke_pp;
-        // Fine grid: control magnitude and specimen ratio.
+        // Fine grid: control magnitude, the input's and the mass's deviation from the reference.
         let gm: Vec<f64> = self
             .fine_x
             .iter()
             .map(|x| combine(x, nodes, st).sqrt())
             .collect();
-        let (mut over, mut over_hz, mut under, mut under_hz) =
-            (f64::NEG_INFINITY, f64::NAN, f64::INFINITY, f64::NAN);
-        for (j, x) in self.fine_x.iter().enumerate() {
-            let r = 20.0 * (x[self.mass_node].norm() / gm[j]).log10();
-            if r > over {
-                over = r;
-                over_hz = self.fine_f[j];
-            }
-            if r < under {
-                under = r;
-                under_hz = self.fine_f[j];
-            }
-        }
-        let (overtest_db, overtest_hz) = if over.abs() >= under.abs() {
-            (over, over_hz)
-        } else {
-            (under, under_hz)
-        };
+        let [a, b] = self.attach;
+        let dev = |x: c64, j: usize| 20.0 * (x.norm() / gm[j]).log10();
+        let dev_in: Vec<f64> = (0..self.fine_f.len())
+            .map(|j| dev((self.fine_x[j][a] + self.fine_x[j][b]) * 0.5, j))
+            .collect();
+        let dev_mass: Vec<f64> = (0..self.fine_f.len())
+            .map(|j| dev(self.fine_x[j][self.mass_node], j))
+            .collect();
+        let input = Fidelity::of(&self.fine_f, &dev_in);
+        let mass_response = Fidelity::of(&self.fine_f, &dev_mass);
+        let input_at_mount_db = (0..self.fine_f.len())
+            .min_by(|&i, &j| {
+                (self.fine_f[i] - mount_hz)
+                    .abs()
+                    .total_cmp(&(self.fine_f[j] - mount_hz).abs())
+            })
+            .map_or(f64::NAN, |j| dev_in[j]);
+        let separation = control_pos
+            .iter()
+            .map(|p| {
+                let p = (*p)?;
+                self.attach_pos
+                    .iter()
+                    .map(|q| q.map(|q| ((p.0 - q.0).abs() + (p.1 - q.1).abs()) as u32))
+                    .min()
+                    .flatten()
+            })
+            .collect::<Option<Vec<u32>>>()
+            .and_then(|v| v.into_iter().max());
         let mut buf = vec![c64::new(0.0, 0.0); self.solver.n_nodes()];
         let notch = first_notch(
             &self.fine_f,
@@ -691,8 +798,6 @@ impl Plan {
                 params.max_notch_depth_db
             ));
         }
-        let deviation = over.abs().max(under.abs());
-        let score = -deviation - 20.0 * (drive_rms / ref_rms).log10();
         Candidate {
             specimen: self.label.clone(),
             control: set.channels.clone(),
@@ -712,10 +817,12 @@ impl Plan {
             force_rms_lbf: force_rms / LBF,
             force_limit_lbf: lim.force_rms / LBF,
             stroke_pp_in: stroke / INCH,
-            overtest_db,
-            overtest_hz,
-            max_over_db: over,
-            max_under_db: under,
+            input,
+            input_at_mount_db,
+            mass_response,
+            separation,
+            near_specimen: separation.is_some_and(|d| d <= 1),
+            near_tie: false,
             feasible: reasons.is_empty(),
             reason: if reasons.is_empty() {
                 "feasible".into()
@@ -723,7 +830,6 @@ impl Plan {
                 reasons.join("; ")
             },
             reasons,
-            score,
         }
     }
 }
@@ -783,6 +889,12 @@ pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Ad
     // The reference is the same for every location (it does not depend on the mass).
     let spec0 = TestSpec::from_doc(test, model)?;
     let ref_rms = spec0.reference_grms();
+    let mount_hz = (2.0 * model.test_mass_default.0 / params.specimen_mass).sqrt()
+        / (2.0 * std::f64::consts::PI);
+    let control_pos: Vec<Vec<Option<(i32, i32)>>> = control_nodes
+        .iter()
+        .map(|ns| ns.iter().map(|&n| grid_pos(&model.nodes[n].name)).collect())
+        .collect();
     let per_location: Vec<Vec<Candidate>> = locations
         .par_iter()
         .map(|loc| {
@@ -790,7 +902,8 @@ pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Ad
             Ok(controls
                 .iter()
                 .zip(&control_nodes)
-                .map(|(set, nodes)| plan.evaluate(set, nodes, params, ref_rms))
+                .zip(&control_pos)
+                .map(|((set, nodes), pos)| plan.evaluate(set, nodes, pos, params, mount_hz))
                 .collect())
         })
         .collect::<Result<_, AdviseError>>()?;
@@ -804,144 +917,255 @@ pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Ad
             control: c.control.clone(),
             strategy: c.strategy,
         });
+    let best_feasible_rms_db = candidates
+        .iter()
+        .filter(|c| c.feasible)
+        .map(|c| c.input.rms_db)
+        .reduce(f64::min);
     Ok(Advice {
         recommendation,
         candidates,
         reference_grms: ref_rms / G,
         specimen_mass_kg: params.specimen_mass,
+        mount_resonance_hz: mount_hz,
+        band_lines: params.band.lines()?.len(),
+        best_feasible_rms_db,
     })
 }
 
-/// Rank: feasible first, then by descending score; a stable sort, so ties keep their order.
+/// Row and column of a table-grid label ([`TABLE_GRID`]).
+pub fn grid_pos(label: &str) -> Option<(i32, i32)> {
+    TABLE_GRID.iter().enumerate().find_map(|(r, row)| {
+        row.iter()
+            .position(|x| *x == label)
+            .map(|c| (r as i32, c as i32))
+    })
+}
+
+/// Rank (module doc): feasible first; among them the near tie (within [`NEAR_TIE_DB`] of the
+/// best feasible input rms), control next to the specimen first, then the rest; the infeasible
+/// last; each group by ascending input rms. A stable sort, so ties keep their order. Sets
+/// [`Candidate::near_tie`].
 pub fn rank(candidates: &mut [Candidate]) {
+    let best = candidates
+        .iter()
+        .filter(|c| c.feasible)
+        .map(|c| c.input.rms_db)
+        .reduce(f64::min);
+    for c in candidates.iter_mut() {
+        c.near_tie = c.feasible && best.is_some_and(|b| c.input.rms_db <= b + NEAR_TIE_DB);
+    }
+    // Group: 0 near tie next to the specimen, 1 near tie farther, 2 other feasible, 3 infeasible.
+    let group = |c: &Candidate| match (c.feasible, c.near_tie, c.near_specimen) {
+        (true, true, true) => 0,
+        (true, true, false) => 1,
+        (true, false, _) => 2,
+        (false, _, _) => 3,
+    };
     candidates.sort_by(|a, b| {
-        b.feasible
-            .cmp(&a.feasible)
-            .then(b.score.total_cmp(&a.score))
+        group(a)
+            .cmp(&group(b))
+            .then(a.input.rms_db.total_cmp(&b.input.rms_db))
     });
 }
 
-/// A short plain-words explanation of the ranking: why the top candidate wins, what the
-/// runner-up loses, and why the infeasible ones fail (grouped by their first reason's kind).
+fn desc(c: &Candidate) -> String {
+    format!(
+        "specimen at {} with control {} ({})",
+        c.specimen,
+        c.control.join(","),
+        strategy_word(c.strategy)
+    )
+}
+
+fn fidelity_words(f: &Fidelity) -> String {
+    let side = |d: f64, hz: Option<f64>, what: &str| match hz {
+        None => format!("no {what}"),
+        Some(hz) => format!("{what} {d:+.1} dB at {hz:.0} Hz"),
+    };
+    format!(
+        "rms deviation {:.2} dB, {:.1} % of lines outside ±{OUT_DB:.0} dB, worst line {:+.1} dB at {:.0} Hz, {}, {}",
+        f.rms_db,
+        f.outside_pct,
+        f.worst_db,
+        f.worst_hz,
+        side(f.over_db, f.over_hz, "largest over-test"),
+        side(f.under_db, f.under_hz, "largest under-test"),
+    )
+}
+
+fn separation_words(c: &Candidate) -> String {
+    match c.separation {
+        Some(0) => "Control on the specimen's attachment nodes (separation 0)".into(),
+        Some(1) => "Control next to the specimen (separation 1 grid step)".into(),
+        Some(d) => format!("Control {d} grid steps from the specimen"),
+        None => "Control off the table grid".into(),
+    }
+}
+
+/// A plain-words explanation of the ranking, every sentence with the numbers it rests on: the
+/// objective and the near tie, why the top candidate wins, the runner-up, the mass's own
+/// response and the mount resonance, and why the infeasible ones fail (per failed check, with
+/// the largest value against its rating).
 pub fn explain(advice: &Advice) -> String {
     let mut s = String::new();
     let feas: Vec<&Candidate> = advice.candidates.iter().filter(|c| c.feasible).collect();
-    let desc = |c: &Candidate| {
-        format!(
-            "specimen at {} with control {} ({})",
-            c.specimen,
-            c.control.join(","),
-            strategy_word(c.strategy)
-        )
-    };
-    let notch = |c: &Candidate| match (c.first_notch_hz, c.first_notch_depth_db) {
-        (Some(f), Some(d)) => {
-            format!("its control signal's first notch is at {f:.0} Hz ({d:.0} dB deep)")
-        }
-        _ => "its control signal has no notch in the band".to_string(),
-    };
+    let tie: Vec<&Candidate> = feas.iter().copied().filter(|c| c.near_tie).collect();
+    if let Some(best) = advice.best_feasible_rms_db {
+        s.push_str(&format!(
+            "Ranked by the specimen's input (the mean x-acceleration of its two attachment nodes): the rms over {} lines of its PSD's deviation from the reference. The best feasible is {best:.2} dB; {} feasible candidates are within {NEAR_TIE_DB} dB of it (a near tie), {} of them with control on or next to the specimen, which rank first.\n",
+            advice.band_lines,
+            tie.len(),
+            tie.iter().filter(|c| c.near_specimen).count(),
+        ));
+    }
     match feas.first() {
-        None => s.push_str(
-            "No candidate is feasible: every combination asks more of the shaker than it is rated for.\n",
-        ),
+        None => s.push_str(&format!(
+            "No candidate is feasible ({} evaluated).\n",
+            advice.candidates.len()
+        )),
         Some(top) => {
             s.push_str(&format!(
-                "Recommended: {}. The specimen gets the reference within {:.1} dB (worst {:+.1} dB at {:.0} Hz), \
-                 the equalized armature acceleration is {:.1} g rms{}, {} and the worst line needs {:.1} dB of drive lift at {:.0} Hz.\n",
+                "Recommended: {}. Input: {}. {}. ",
                 desc(top),
-                top.max_over_db.abs().max(top.max_under_db.abs()),
-                top.overtest_db,
-                top.overtest_hz,
-                top.drive_rms_g,
-                match &top.closest_limit {
-                    Some((what, m)) => format!(
-                        " and its closest limit is the {what}, at {:.0} % of its rating",
-                        100.0 - m
-                    ),
-                    None => String::new(),
-                },
-                notch(top),
-                top.peak_line_db,
-                top.peak_line_hz,
+                fidelity_words(&top.input),
+                separation_words(top)
             ));
-            // The table is symmetric about its centre line: skip the mirror image of the top.
-            let same = |c: &Candidate| (c.score - top.score).abs() <= 1e-9 * top.score.abs().max(1.0);
-            if let Some(m) = feas.iter().skip(1).find(|c| same(c)) {
-                s.push_str(&format!("Equivalent by symmetry: {}.\n", desc(m)));
+            match &top.closest_limit {
+                Some((what, m)) => s.push_str(&format!(
+                    "Closest rig limit: the {what}, at {:.0} % of its rating (margin {m:.0} %); ",
+                    100.0 - m
+                )),
+                None => s.push_str("No rig limit is set; "),
             }
-            if let Some(second) = feas.iter().skip(1).find(|c| !same(c)) {
-                let dev = |c: &Candidate| c.max_over_db.abs().max(c.max_under_db.abs());
-                let gain = |c: &Candidate| 20.0 * (c.drive_rms_g / advice.reference_grms).log10();
-                let mut loses = vec![];
-                let dd = dev(second) - dev(top);
-                if dd > 0.05 {
-                    loses.push(format!("{dd:.1} dB more specimen deviation"));
-                }
-                let dg = gain(second) - gain(top);
-                if dg > 0.05 {
-                    loses.push(format!(
-                        "{dg:.1} dB more drive ({:.1} g rms)",
-                        second.drive_rms_g
-                    ));
-                }
-                if loses.is_empty() {
-                    loses.push(format!(
-                        "{:.2} dB of score in total (a near tie)",
-                        top.score - second.score
-                    ));
-                }
+            s.push_str(&format!(
+                "armature acceleration {:.2} g rms{}, shaker force {:.0} lbf rms of {:.0}, the worst control line needs {:.1} dB of drive lift at {:.0} Hz.\n",
+                top.drive_rms_g,
+                top.drive_rms_v
+                    .map_or(String::new(), |v| format!(" ({v:.3} V rms drive)")),
+                top.force_rms_lbf,
+                top.force_limit_lbf,
+                top.peak_line_db,
+                top.peak_line_hz
+            ));
+            // The table is symmetric about its centre line: name the mirror image of the top.
+            let same = |c: &Candidate| {
+                (c.input.rms_db - top.input.rms_db).abs() <= 1e-9 * top.input.rms_db.max(1.0)
+            };
+            if let Some(m) = feas.iter().skip(1).find(|c| same(c)) {
                 s.push_str(&format!(
-                    "Runner-up: {}; it loses {}.\n",
-                    desc(second),
-                    loses.join(" and ")
+                    "Equivalent by symmetry: {} (input rms {:.2} dB).\n",
+                    desc(m),
+                    m.input.rms_db
                 ));
             }
+            if let Some(second) = feas.iter().skip(1).find(|c| !same(c)) {
+                let why = if second.near_tie && top.near_specimen && !second.near_specimen {
+                    format!(
+                        "it is in the near tie ({:+.2} dB) but its control is {} grid steps from the specimen",
+                        second.input.rms_db - top.input.rms_db,
+                        second
+                            .separation
+                            .map_or("off-grid".to_string(), |d| d.to_string())
+                    )
+                } else {
+                    format!(
+                        "its input rms is {:.2} dB ({:+.2} dB); {}",
+                        second.input.rms_db,
+                        second.input.rms_db - top.input.rms_db,
+                        separation_words(second).to_lowercase()
+                    )
+                };
+                s.push_str(&format!("Runner-up: {}; {why}.\n", desc(second)));
+            }
+            if let Some(far) = tie
+                .iter()
+                .filter(|c| !c.near_specimen)
+                .min_by(|a, b| a.input.rms_db.total_cmp(&b.input.rms_db))
+                && far.input.rms_db < top.input.rms_db
+            {
+                s.push_str(&format!(
+                    "The lowest input rms of the near tie, {:.2} dB, is {} ({}); it ranks below control next to the specimen, which is {:.2} dB worse, inside the {NEAR_TIE_DB} dB of the near tie.\n",
+                    far.input.rms_db,
+                    desc(far),
+                    separation_words(far).to_lowercase(),
+                    top.input.rms_db - far.input.rms_db
+                ));
+            }
+            s.push_str(&format!(
+                "The mass's own response (its node re the reference): {}. Its mount resonance on the two test-mass springs with the table held, √(2k/m)/2π, is {:.0} Hz; there the input deviates by {:+.1} dB for the recommendation and by {:+.1} to {:+.1} dB over the {} feasible candidates.\n",
+                fidelity_words(&top.mass_response),
+                advice.mount_resonance_hz,
+                top.input_at_mount_db,
+                feas.iter().map(|c| c.input_at_mount_db).fold(f64::INFINITY, f64::min),
+                feas.iter().map(|c| c.input_at_mount_db).fold(f64::NEG_INFINITY, f64::max),
+                feas.len()
+            ));
         }
     }
     let infeasible: Vec<&Candidate> = advice.candidates.iter().filter(|c| !c.feasible).collect();
     if !infeasible.is_empty() {
-        let notchn = infeasible
-            .iter()
-            .filter(|c| c.reasons.iter().any(|r| r.starts_with("first notch")))
-            .count();
-        // Per rig limit: how many candidates exceed it (a candidate may exceed several).
-        let mut by_limit: Vec<(String, usize)> = Vec::new();
-        for c in &infeasible {
-            for l in c.limits.iter().filter(|l| l.value > l.rating) {
-                match by_limit.iter_mut().find(|(w, _)| *w == l.what) {
-                    Some(e) => e.1 += 1,
-                    None => by_limit.push((l.what.clone(), 1)),
-                }
-            }
-        }
-        let limits = if by_limit.is_empty() {
-            "none exceeds a rig limit".to_string()
-        } else {
-            by_limit
-                .iter()
-                .map(|(w, n)| format!("{n} exceed the {w} rating"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let shallowest = infeasible
+        let mut parts = vec![];
+        let notched: Vec<f64> = infeasible
             .iter()
             .filter(|c| c.reasons.iter().any(|r| r.starts_with("first notch")))
             .filter_map(|c| c.first_notch_depth_db)
-            .fold(f64::INFINITY, f64::min);
-        let notch = if notchn == 0 {
-            "none on a too-deep first notch".to_string()
-        } else {
-            format!(
-                "{notchn} on a first notch of the control signal beyond the notch limit (the shallowest of them {shallowest:.0} dB deep: the controller must lift the drive by that much within a few lines)"
-            )
-        };
+            .collect();
+        if !notched.is_empty() {
+            parts.push(format!(
+                "{} on a first notch of the control signal deeper than the notch limit ({:.1} to {:.1} dB deep)",
+                notched.len(),
+                notched.iter().copied().fold(f64::INFINITY, f64::min),
+                notched.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ));
+        }
+        // Per rig limit: how many candidates exceed it, and the largest value against the rating.
+        let mut by_limit: Vec<(String, usize, f64, f64, &str)> = Vec::new();
+        for c in &infeasible {
+            for l in c.limits.iter().filter(|l| l.value > l.rating) {
+                match by_limit.iter_mut().find(|e| e.0 == l.what) {
+                    Some(e) => {
+                        e.1 += 1;
+                        e.2 = e.2.max(l.value);
+                    }
+                    None => by_limit.push((l.what.clone(), 1, l.value, l.rating, l.unit)),
+                }
+            }
+        }
+        for (w, n, v, r, u) in &by_limit {
+            parts.push(format!(
+                "{n} exceed the {w} rating (largest {} {u} of {} {u})",
+                sig4(*v),
+                sig4(*r)
+            ));
+        }
+        if by_limit.is_empty() {
+            parts.push("none exceeds a rig limit".into());
+        }
+        let fmax = infeasible
+            .iter()
+            .map(|c| c.force_rms_lbf)
+            .fold(f64::NEG_INFINITY, f64::max);
         s.push_str(&format!(
-            "{} of {} candidates are infeasible: {notch}; {limits}.\n",
+            "{} of {} candidates are infeasible: {}; their shaker force is at most {:.0} lbf rms of the {:.0} lbf rating.\n",
             infeasible.len(),
             advice.candidates.len(),
+            parts.join("; "),
+            fmax,
+            infeasible[0].force_limit_lbf,
         ));
     }
     s
+}
+
+/// Four significant digits.
+fn sig4(v: f64) -> String {
+    let d = if v == 0.0 || !v.is_finite() {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).max(0) as usize
+    };
+    format!("{v:.d$}")
 }
 
 fn strategy_word(s: Strategy) -> &'static str {

@@ -197,9 +197,7 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
             pin_damper_scale: pct as f64 / 100.0,
             ..Scenario::new(
                 &format!("pin-{pct}-kc"),
-                &format!(
-                    "pin-joint springs and dampers at {pct} % (sensitivity), control at 8"
-                ),
+                &format!("pin-joint springs and dampers at {pct} % (sensitivity), control at 8"),
                 "8",
             )
         });
