@@ -528,6 +528,30 @@ pub fn calibrate_joint(
             start_hz,
             stop_hz,
         })?;
+    joint_scale_for_notch(model, &measured.control, &ch.name, f, target, params)
+}
+
+/// The Eq. 5.12 iteration of [`calibrate_joint`] on its own: scale the pin-joint springs of
+/// `model` (dampers unchanged) until the first notch of `channel` relative to `control`, found on
+/// the lines `f_hz`, is within [`JointParams::tol_hz`] of `target_hz`. Returns the calibrated
+/// model. (`params.channel` is not used; `channel` is.)
+///
+/// # Errors
+/// [`CalibrateError::NoPinJoint`], [`CalibrateError::NoNotch`],
+/// [`CalibrateError::NotConverged`] and the frequency response's.
+pub fn joint_scale_for_notch(
+    model: &Model,
+    control: &str,
+    channel: &str,
+    f_hz: &[f64],
+    target_hz: f64,
+    params: &JointParams,
+) -> Result<(Model, JointCalibration), CalibrateError> {
+    if model.pin_joint.is_empty() {
+        return Err(CalibrateError::NoPinJoint);
+    }
+    let (f, target) = (f_hz, target_hz);
+    let (start_hz, stop_hz) = (f[0], f[f.len() - 1]);
     let k0: Vec<f64> = model
         .pin_joint
         .iter()
@@ -539,9 +563,9 @@ pub fn calibrate_joint(
             m.connections[i].k = k * s;
         }
         let solver = FrfSolver::new(&m)?;
-        let (_, n) = model_channel(&solver, &measured.control, &ch.name, f, &params.notch)?;
+        let (_, n) = model_channel(&solver, control, channel, f, &params.notch)?;
         let n = n.ok_or(CalibrateError::NoNotch {
-            channel: ch.name.clone(),
+            channel: channel.to_string(),
             which: "model",
             start_hz,
             stop_hz,
@@ -560,7 +584,7 @@ pub fn calibrate_joint(
             return Ok((
                 m,
                 JointCalibration {
-                    channel: ch.name.clone(),
+                    channel: channel.to_string(),
                     measured_notch_hz: target,
                     scale: s,
                     model_notch_hz: fm,

@@ -4,13 +4,14 @@
 //! closed-loop run, and checks every finding of §6 and §7.1 against the numbers. [`advise`] is
 //! the placement advisor that answers "where do I bolt the specimen, and where does the control
 //! accelerometer go?" (thesis §1.3, §6.5, §7.2). [`calibrate`] tunes the model to measured
-//! transfer functions (§5.2.2, §5.2.3); [`update`] updates connection groups to identified modes
+//! transfer functions (§5.2.2, §5.2.3), and [`notch_cause`] says why a model notch sits where it does; [`update`] updates connection groups to identified modes
 //! (frequencies, damping ratios, MAC).
 //!
 //! Numerics only: the reports are in [`crate::report`], the runners in [`crate::cli`].
 
 pub mod advise;
 pub mod calibrate;
+pub mod notch_cause;
 pub mod thesis;
 pub mod update;
 
