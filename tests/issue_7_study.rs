@@ -1,7 +1,8 @@
 //! Issue 7: `slipsim study thesis`. Parallel output equals serial output (the whole study.json,
 //! wall times aside, and report.md); every verdict follows from the numbers in study.json
 //! (recomputed here, not written down); changing the numbers of a study changes its verdicts;
-//! bad input writes nothing.
+//! bad input writes nothing. Issue 24: the run-based verdicts are recomputed for every seed of the
+//! study (each scenario's `runs`) and are inconclusive where the seeds disagree.
 
 mod common;
 
@@ -103,6 +104,44 @@ fn num(f: &Value, key: &str) -> f64 {
 
 fn v(b: bool) -> &'static str {
     if b { "holds" } else { "does not hold" }
+}
+
+/// The study as each of its seeds saw it: the primary, then each other seed's runs and time
+/// response swapped in (what `Study::seed_view` does, here on the JSON).
+fn seed_views(j: &Value) -> Vec<Value> {
+    let n = j["seeds"].as_array().map_or(1, |a| a.len());
+    let mut out = vec![j.clone()];
+    for k in 0..n.saturating_sub(1) {
+        let mut v = j.clone();
+        for (_, sc) in v["scenarios"].as_object_mut().unwrap().iter_mut() {
+            sc["run"] = sc["runs"][k].clone();
+            if sc.get("run_thesis_protocol").is_some() {
+                sc["run_thesis_protocol"] = sc["runs_thesis_protocol"][k].clone();
+            }
+        }
+        v["time_response"] = j["time_responses"][k].clone();
+        out.push(v);
+    }
+    out
+}
+
+/// The verdict of a run-based finding over the seeds: the verdict each seed's numbers give
+/// when they agree, else inconclusive.
+#[track_caller]
+fn check_seeded(j: &Value, id: &str, verdict: impl Fn(&Value) -> &'static str) {
+    let all: Vec<&str> = seed_views(j).iter().map(&verdict).collect();
+    let want = if all.iter().all(|v| *v == all[0]) {
+        all[0]
+    } else {
+        "inconclusive"
+    };
+    check(j, id, want);
+    let f = finding(j, id);
+    assert_eq!(
+        f["seed_verdicts"].as_array().unwrap().len(),
+        all.len(),
+        "{id}: one verdict per seed"
+    );
 }
 
 #[track_caller]
@@ -300,17 +339,16 @@ fn verdicts_follow_from_the_numbers() {
     }
     check(&j, "notch-frequency-correlation", v(all_close));
 
-    // Control location.
-    let run = |s: &str| &j["scenarios"][s]["run"];
-    let lt = |s: &str| run(s)["loops_to_tolerance"].as_u64();
-    match lt("baseline") {
-        None => check(&j, "control-at-5-slower", "inconclusive"),
-        Some(b) => {
-            let slower =
-                lt("control-5").is_none_or(|a| a as f64 >= SLOWER_FACTOR * b as f64 && a > b);
-            check(&j, "control-at-5-slower", v(slower));
+    // Control location (run-based: every seed).
+    check_seeded(&j, "control-at-5-slower", |j| {
+        let lt = |s: &str| j["scenarios"][s]["run"]["loops_to_tolerance"].as_u64();
+        match lt("baseline") {
+            None => "inconclusive",
+            Some(b) => {
+                v(lt("control-5").is_none_or(|a| a as f64 >= SLOWER_FACTOR * b as f64 && a > b))
+            }
         }
-    }
+    });
     let f = finding(&j, "control-at-5-overdriven");
     assert_eq!(
         num(f, "control-5.drive_demand_peak"),
@@ -323,30 +361,31 @@ fn verdicts_follow_from_the_numbers() {
         "control-at-5-overdriven",
         v(num(f, "h2") > LARGE_H && num(f, "h8") > LARGE_H),
     );
-    let r2 = run("control-2");
-    check(
-        &j,
-        "control-at-2-aborts",
-        v(r2["status"] == "aborted" && r2["full_level_reached"] == false),
-    );
-    let locs = ["baseline", "control-5", "control-2"];
-    let demand: Vec<f64> = locs
-        .iter()
-        .map(|s| {
-            j["scenarios"][s]["drive_demand_peak"]["magnitude"]
-                .as_f64()
-                .unwrap()
-        })
-        .collect();
-    let drive: Vec<f64> = locs
-        .iter()
-        .map(|s| {
-            run(s)["final_drive_rms_g"].as_f64().unwrap()
-                / 10f64.powf(run(s)["final_level_db"].as_f64().unwrap() / 20.0)
-        })
-        .collect();
-    let inc = |x: &[f64]| x.windows(2).all(|w| w[0] < w[1]);
-    check(&j, "control-harder-inboard", v(inc(&demand) && inc(&drive)));
+    check_seeded(&j, "control-at-2-aborts", |j| {
+        let r2 = &j["scenarios"]["control-2"]["run"];
+        v(r2["status"] == "aborted" && r2["full_level_reached"] == false)
+    });
+    check_seeded(&j, "control-harder-inboard", |j| {
+        let run = |s: &str| &j["scenarios"][s]["run"];
+        let locs = ["baseline", "control-5", "control-2"];
+        let demand: Vec<f64> = locs
+            .iter()
+            .map(|s| {
+                j["scenarios"][s]["drive_demand_peak"]["magnitude"]
+                    .as_f64()
+                    .unwrap()
+            })
+            .collect();
+        let drive: Vec<f64> = locs
+            .iter()
+            .map(|s| {
+                run(s)["final_drive_rms_g"].as_f64().unwrap()
+                    / 10f64.powf(run(s)["final_level_db"].as_f64().unwrap() / 20.0)
+            })
+            .collect();
+        let inc = |x: &[f64]| x.windows(2).all(|w| w[0] < w[1]);
+        v(inc(&demand) && inc(&drive))
+    });
 
     // Masses: the induced anti-resonance at 8.
     let f = finding(&j, "mass-driven-peak");
@@ -455,25 +494,24 @@ fn verdicts_follow_from_the_numbers() {
         v(depth("pin-80") > depth("baseline") && depth("baseline") > depth("pin-120")),
     );
 
-    // Slide-and-bang: time response, tolerance jumps, H1, shutdown.
-    let t = &j["time_response"];
-    let (l, n) = (&t["linear"], &t["slide_bang"]);
-    let ratio = n["rms_g"].as_f64().unwrap() / l["rms_g"].as_f64().unwrap();
-    check(
-        &j,
-        "nonlinear-joint-larger-response",
-        v(ratio > LARGER_RMS_RATIO && n["kurtosis"].as_f64() > l["kurtosis"].as_f64()),
-    );
-    let tp = |s: &str, k: &str| j["scenarios"][s]["run_thesis_protocol"][k].clone();
-    if tp("slide-bang", "full_level_loops").as_u64() == Some(0) {
-        check(&j, "nonlinear-joint-tolerance-jumps", "inconclusive");
-    } else {
-        let jumps = tp("slide-bang", "jumps_out_of_tolerance").as_u64().unwrap();
-        let ok = tp("slide-bang", "first_in_tolerance").is_number()
-            && jumps >= 2
-            && jumps > tp("baseline", "jumps_out_of_tolerance").as_u64().unwrap();
-        check(&j, "nonlinear-joint-tolerance-jumps", v(ok));
-    }
+    // Slide-and-bang: time response, tolerance jumps, H1, shutdown (run-based: every seed).
+    check_seeded(&j, "nonlinear-joint-larger-response", |j| {
+        let t = &j["time_response"];
+        let (l, n) = (&t["linear"], &t["slide_bang"]);
+        let ratio = n["rms_g"].as_f64().unwrap() / l["rms_g"].as_f64().unwrap();
+        v(ratio > LARGER_RMS_RATIO && n["kurtosis"].as_f64() > l["kurtosis"].as_f64())
+    });
+    check_seeded(&j, "nonlinear-joint-tolerance-jumps", |j| {
+        let tp = |s: &str, k: &str| j["scenarios"][s]["run_thesis_protocol"][k].clone();
+        if tp("slide-bang", "full_level_loops").as_u64() == Some(0) {
+            "inconclusive"
+        } else {
+            let jumps = tp("slide-bang", "jumps_out_of_tolerance").as_u64().unwrap();
+            v(tp("slide-bang", "first_in_tolerance").is_number()
+                && jumps >= 2
+                && jumps > tp("baseline", "jumps_out_of_tolerance").as_u64().unwrap())
+        }
+    });
     let f = finding(&j, "nonlinear-joint-frf-unchanged");
     if f["verdict"] != "inconclusive" {
         check(
@@ -482,11 +520,10 @@ fn verdicts_follow_from_the_numbers() {
             v(num(f, "rms_db") <= FRF_UNCHANGED_DB),
         );
     }
-    check(
-        &j,
-        "nonlinear-joint-shuts-down",
-        v(run("slide-bang")["status"] == "aborted" && run("baseline")["status"] == "complete"),
-    );
+    check_seeded(&j, "nonlinear-joint-shuts-down", |j| {
+        let run = |s: &str| &j["scenarios"][s]["run"];
+        v(run("slide-bang")["status"] == "aborted" && run("baseline")["status"] == "complete")
+    });
     check(
         &j,
         "rocking-and-out-of-axis",
@@ -498,7 +535,10 @@ fn verdicts_follow_from_the_numbers() {
 #[test]
 fn verdicts_change_with_the_numbers() {
     use slipsim::control::TestSpec;
-    use slipsim::study::{StudyParams, Verdict, run_study, thesis::findings};
+    use slipsim::study::{
+        StudyParams, Verdict, run_study,
+        thesis::{findings, findings_over_seeds},
+    };
     let (model, _) = slipsim::model::load_str(slipsim::model::DEFAULT_TOML, "default").unwrap();
     let mut spec = TestSpec::table_4_4(&model);
     spec.duration_s = 2.0 * spec.loop_seconds();
@@ -507,6 +547,7 @@ fn verdicts_change_with_the_numbers() {
         &spec,
         &StudyParams {
             thesis_protocol_s: 4.0 * spec.loop_seconds(),
+            seeds: 2,
             ..StudyParams::default()
         },
         &|_| {},
@@ -550,6 +591,35 @@ fn verdicts_change_with_the_numbers() {
     assert_eq!(verdict(&s, "control-at-5-slower"), Verdict::Holds);
     s.scenarios[c5].run.loops_to_tolerance = Some(10);
     assert_eq!(verdict(&s, "control-at-5-slower"), Verdict::DoesNotHold);
+
+    // Seeds: the second seed's runs agree, the verdict stays; they disagree, it is inconclusive
+    // and says so with each seed's verdict.
+    let merged = |s: &slipsim::study::Study| {
+        findings_over_seeds(s)
+            .into_iter()
+            .find(|f| f.id == "control-at-5-slower")
+            .unwrap()
+    };
+    let mut s = study.clone();
+    let (b, c5) = (idx(&s, "baseline"), idx(&s, "control-5"));
+    for (sc, l) in [(b, 10), (c5, 20)] {
+        s.scenarios[sc].run.loops_to_tolerance = Some(l);
+        s.scenarios[sc].runs[0].loops_to_tolerance = Some(l);
+    }
+    let f = merged(&s);
+    assert_eq!(f.verdict, Verdict::Holds, "{}", f.evidence);
+    assert_eq!(f.seed_verdicts, [Verdict::Holds, Verdict::Holds]);
+    s.scenarios[c5].runs[0].loops_to_tolerance = Some(10);
+    let f = merged(&s);
+    assert_eq!(f.verdict, Verdict::Inconclusive, "{}", f.evidence);
+    assert_eq!(f.seed_verdicts, [Verdict::Holds, Verdict::DoesNotHold]);
+    assert!(
+        f.evidence.contains("changes with the drive's seed")
+            && f.evidence
+                .contains("control-5.loops_to_tolerance 10.00 to 20.00"),
+        "{}",
+        f.evidence
+    );
 
     // Let control at 2 complete: the abort finding no longer holds.
     let mut s = study.clone();

@@ -536,8 +536,17 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let _ = writeln!(s, "# Thesis study: {}\n", study.model_title);
     let _ = writeln!(
         s,
-        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). Every run uses seed {} (the same drive phases in every scenario). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why.\n",
-        study.duration_s, study.thesis_protocol_s, study.seed
+        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). The runs shown use seed {} (the same drive phases in every scenario); every run is repeated with the seeds {} for the seed-to-seed scatter, and a verdict that changes with the seed is inconclusive. Each scenario's limits are its own model's (with the TA360 for the masses). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why, from the study's numbers; what the thesis's rig had and the model does not is marked as the thesis's context.\n",
+        study.duration_s,
+        study.thesis_protocol_s,
+        study.seed,
+        study
+            .seeds
+            .iter()
+            .skip(1)
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(
         s,
@@ -568,13 +577,13 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let _ = writeln!(s, "## Scenarios\n");
     let _ = writeln!(
         s,
-        "| scenario | description | run | loops | loops to tolerance | final level (dB) | final drive (g rms) | final control error rms (dB) |\n|---|---|---|---|---|---|---|---|"
+        "| scenario | description | run | loops | loops to tolerance | final level (dB) | final drive (g rms) | final control error rms (dB) | closest limit (margin) |\n|---|---|---|---|---|---|---|---|---|"
     );
     let row = |s: &mut String, name: &str, desc: &str, r: &crate::control::RunResult| {
         let last = r.loops.iter().rev().find(|l| !l.pretest);
         let _ = writeln!(
             s,
-            "| {name} | {desc} | {} | {} | {} | {} | {} | {} |",
+            "| {name} | {desc} | {} | {} | {} | {} | {} | {} | {} |",
             match r.status {
                 Status::Complete => "complete",
                 Status::Aborted => "**aborted**",
@@ -585,6 +594,13 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
             opt(last.map(|l| l.level_db), 0),
             opt(last.map(|l| l.drive_rms_g), 3),
             opt(last.map(|l| l.error_rms_db), 2),
+            r.limits
+                .iter()
+                .min_by(|a, b| a.1.margin_pct.total_cmp(&b.1.margin_pct))
+                .map_or("–".to_string(), |(k, m)| format!(
+                    "{k} ({:.0} %)",
+                    m.margin_pct
+                )),
         );
     };
     for r in &study.scenarios {
@@ -677,6 +693,16 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     if !words.is_empty() {
         let _ = writeln!(s, "\nIn words: the model puts {}.", words.join(", "));
     }
+    if let Some(nc) = &study.notch_cause {
+        let _ = writeln!(
+            s,
+            "\n### Why {}'s notch is at {:.0} Hz, not ≈ {:.0}\n\n{}.",
+            nc.channel,
+            nc.model_hz,
+            nc.target_hz,
+            crate::study::thesis::notch_cause_words(nc)
+        );
+    }
 
     let _ = writeln!(s, "\n## Findings of §6 and §7.1\n");
     for f in &study.findings {
@@ -691,6 +717,12 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
         );
         if let Some(e) = &f.explanation {
             let _ = writeln!(s, "\n*Why:* {e}.");
+        }
+        if let Some(n) = &f.thesis_note {
+            let _ = writeln!(
+                s,
+                "\n*The thesis's context (not computed here, not a reason for the verdict):* {n}."
+            );
         }
         let _ = writeln!(s);
     }

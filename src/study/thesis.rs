@@ -242,6 +242,22 @@ pub struct StudyParams {
     /// What the runs drive: `None` (default) the model's `[shaker] drive` (volts into the
     /// amplifier: the physical drive path), or the thesis's prescribed armature acceleration.
     pub drive: Option<DriveKind>,
+    /// Number of drive seeds every closed-loop run is repeated with: the base seed (the
+    /// primary, whose runs the findings and the report show) and the next ones (`seed + 1`, …),
+    /// which give the seed-to-seed scatter. Default [`STUDY_SEEDS`].
+    pub seeds: usize,
+}
+
+/// Default number of drive seeds of the study's runs ([`StudyParams::seeds`]).
+pub const STUDY_SEEDS: usize = 5;
+
+impl StudyParams {
+    /// The seeds of the runs, the primary first.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (0..self.seeds.max(1) as u64)
+            .map(|k| self.seed.wrapping_add(k))
+            .collect()
+    }
 }
 
 impl Default for StudyParams {
@@ -260,6 +276,7 @@ impl Default for StudyParams {
             window_s: 0.03,
             response_oversample: 4,
             drive: None,
+            seeds: STUDY_SEEDS,
         }
     }
 }
@@ -408,10 +425,16 @@ pub struct ScenarioResult {
     /// The excited modes of the base-driven model inside the band: (frequency Hz, damping
     /// ratio), ascending.
     pub modes: Vec<(f64, f64)>,
-    /// The closed-loop run (the given test spec).
+    /// The test spec of its runs, derived from the scenario's own model ([`scenario_spec`]).
+    pub spec: TestSpec,
+    /// The closed-loop run (the given test spec), primary seed.
     pub run: RunResult,
-    /// The run under [`thesis_protocol_spec`], if the scenario asks for it.
+    /// The run under [`thesis_protocol_spec`], if the scenario asks for it, primary seed.
     pub thesis_run: Option<RunResult>,
+    /// The same runs with the other seeds ([`StudyParams::seed_list`] after the first).
+    pub runs: Vec<RunResult>,
+    /// The thesis-protocol runs with the other seeds (empty when the scenario has none).
+    pub thesis_runs: Vec<RunResult>,
 }
 
 impl ScenarioResult {
@@ -540,6 +563,19 @@ pub struct Finding {
     pub explanation: Option<String>,
     /// The same numbers, keyed, for scripts.
     pub numbers: BTreeMap<String, f64>,
+    /// What the thesis's rig had and the model does not, where the finding touches it: the
+    /// thesis's context, not a reason computed by this study.
+    pub thesis_note: Option<String>,
+    /// The verdict with each seed of [`Study::seeds`] (empty before they are merged).
+    pub seed_verdicts: Vec<Verdict>,
+}
+
+impl Finding {
+    /// The finding with the thesis's context ([`Finding::thesis_note`]).
+    fn with_note(mut self, note: &str) -> Finding {
+        self.thesis_note = Some(note.to_string());
+        self
+    }
 }
 
 /// One experimental value the thesis states in words (THESIS-NOTES.md), against the model.
@@ -560,8 +596,10 @@ pub struct ExperimentRow {
 pub struct Study {
     /// Model title.
     pub model_title: String,
-    /// Seed of every run.
+    /// Seed of every primary run.
     pub seed: u64,
+    /// Every seed of the runs, the primary first ([`StudyParams::seed_list`]).
+    pub seeds: Vec<u64>,
     /// Test time at full level of every run, s.
     pub duration_s: f64,
     /// Test time at full level of the thesis-protocol runs, s.
@@ -578,10 +616,14 @@ pub struct Study {
     pub scenarios: Vec<ScenarioResult>,
     /// Channel-2 time responses, linear vs slide-and-bang (if both scenarios ran).
     pub time_response: Option<TimeResponses>,
+    /// The same with the other seeds.
+    pub time_responses: Vec<Option<TimeResponses>>,
     /// Checked findings.
     pub findings: Vec<Finding>,
     /// Experimental comparison.
     pub experiment: Vec<ExperimentRow>,
+    /// Why the baseline's C notch re 8 is where it is, against [`THESIS_PIN_NOTCH_HZ`].
+    pub notch_cause: Option<super::notch_cause::NotchCause>,
     /// Wall time of the whole study, s.
     pub wall_s: f64,
 }
@@ -590,6 +632,27 @@ impl Study {
     /// A scenario's result by name.
     pub fn get(&self, name: &str) -> Option<&ScenarioResult> {
         self.scenarios.iter().find(|s| s.scenario.name == name)
+    }
+
+    /// The study as its `k`-th other seed saw it (`k` from 0: the seed after the primary): every
+    /// run and time response swapped for that seed's; the closed-form numbers are shared. `None`
+    /// when there is no such seed.
+    pub fn seed_view(&self, k: usize) -> Option<Study> {
+        let seed = *self.seeds.get(k + 1)?;
+        let mut v = self.clone();
+        v.seed = seed;
+        v.seeds = vec![seed];
+        for s in &mut v.scenarios {
+            s.seed = seed;
+            s.run = s.runs.get(k)?.clone();
+            s.thesis_run = s.thesis_runs.get(k).cloned();
+            s.runs.clear();
+            s.thesis_runs.clear();
+        }
+        v.time_response = self.time_responses.get(k).cloned().flatten();
+        v.time_responses.clear();
+        v.findings.clear();
+        Some(v)
     }
 
     /// Several scenarios by name, or `None` if any is missing.
@@ -681,40 +744,48 @@ pub fn run_scenario(
             })
         }
     };
-    // Closed loop; the mass tests on the large amplifier (§4.5).
-    let mut s = if sc.masses.is_empty() {
-        spec.clone()
-    } else {
-        spec.with_amplifier(&model, MASS_TEST_AMPLIFIER)
-    };
-    s.control = vec![sc.control.clone()];
-    s.strategy = Strategy::Single;
-    let mut opts = RunOptions {
-        seed,
-        integrator: IntegratorKind::Exact,
-        joint: if sc.slide_bang {
-            JointKind::SlideBang { gap_m: None }
-        } else {
-            JointKind::Linear
-        },
-        drive: params.drive,
-        ..RunOptions::default()
-    };
+    // Closed loop, on the scenario's own model's limits; the mass tests on the large amplifier
+    // (§4.5). Every seed, in parallel.
+    let s = scenario_spec(spec, &model, sc);
     let run_err = |source| StudyError::Run {
         scenario: sc.name.clone(),
         source,
     };
-    let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
-    let thesis_run = if sc.thesis_protocol {
-        if let Some(g) = run.joint_gap_m {
-            // The same joint as the Table 4.4 run.
-            opts.joint = JointKind::SlideBang { gap_m: Some(g) };
-        }
-        let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
-        Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
-    } else {
-        None
+    let one = |&seed: &u64| -> Result<(RunResult, Option<RunResult>), StudyError> {
+        let mut opts = RunOptions {
+            seed,
+            integrator: IntegratorKind::Exact,
+            joint: if sc.slide_bang {
+                JointKind::SlideBang { gap_m: None }
+            } else {
+                JointKind::Linear
+            },
+            drive: params.drive,
+            ..RunOptions::default()
+        };
+        let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
+        let thesis_run = if sc.thesis_protocol {
+            if let Some(g) = run.joint_gap_m {
+                // The same joint as the Table 4.4 run.
+                opts.joint = JointKind::SlideBang { gap_m: Some(g) };
+            }
+            let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
+            Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
+        } else {
+            None
+        };
+        Ok((run, thesis_run))
     };
+    let seeds = params.seed_list();
+    let all: Vec<Result<(RunResult, Option<RunResult>), StudyError>> = if params.parallel {
+        seeds.par_iter().map(one).collect()
+    } else {
+        seeds.iter().map(one).collect()
+    };
+    let mut all = all.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter();
+    let (run, thesis_run) = all.next().expect("at least one seed");
+    let (runs, thesis_runs): (Vec<RunResult>, Vec<Option<RunResult>>) = all.unzip();
+    let thesis_runs = thesis_runs.into_iter().flatten().collect();
     Ok(ScenarioResult {
         scenario: sc.clone(),
         seed,
@@ -726,9 +797,40 @@ pub fn run_scenario(
         drive_demand_peak,
         mass,
         modes,
+        spec: s,
         run,
         thesis_run,
+        runs,
+        thesis_runs,
     })
+}
+
+/// The test of a scenario's runs, derived from the scenario's own model (its masses, pin-joint
+/// scales) as `slipsim run` derives it from the model it loads ([`TestSpec::from_doc`]): the
+/// rig's limits of that model's shaker, with [`MASS_TEST_AMPLIFIER`] when the scenario has a
+/// mass (as `run` with `[test.limits] amplifier = "TA360"`), the controller's settings and any
+/// armature-acceleration limits of `spec`; control at the scenario's channel alone.
+pub fn scenario_spec(spec: &TestSpec, model: &Model, sc: &Scenario) -> TestSpec {
+    let mut s = match (sc.masses.is_empty(), spec.amplifier) {
+        (false, _) => spec.with_amplifier(model, MASS_TEST_AMPLIFIER),
+        (true, Some(p)) => spec.with_amplifier(model, p),
+        (true, None) => {
+            let mut s = spec.clone();
+            let l = spec.limits;
+            s.limits = crate::control::spec::Limits {
+                drive_rms: l.drive_rms,
+                drive_peak: l.drive_peak,
+                controller_output_peak: l.controller_output_peak,
+                crest_factor: l.crest_factor,
+                drive_clipping: l.drive_clipping,
+                ..crate::control::spec::Limits::of_shaker(&model.shaker)
+            };
+            s
+        }
+    };
+    s.control = vec![sc.control.clone()];
+    s.strategy = Strategy::Single;
+    s
 }
 
 /// Channel-2 acceleration of `model` under a drive with the PSD `drive_g2hz` on the test's
@@ -788,38 +890,43 @@ fn channel_response(
 
 /// The time responses of Figs 6-29/6-30: the baseline's last drive through the linear and the
 /// slide-and-bang model (the slide-and-bang scenario's gap), same phases.
+/// `other`: the `k`-th other seed's runs and seed instead of the primary's.
 fn time_responses(
     base: &Model,
     spec: &TestSpec,
     params: &StudyParams,
     scenarios: &[ScenarioResult],
+    other: Option<usize>,
 ) -> Result<Option<TimeResponses>, StudyError> {
     let get = |n: &str| scenarios.iter().find(|s| s.scenario.name == n);
     let (Some(b), Some(sb)) = (get("baseline"), get("slide-bang")) else {
         return Ok(None);
     };
-    let (Some(gap), Some(last)) = (sb.run.joint_gap_m, b.run.loops.last()) else {
+    let pick = |s: &'_ ScenarioResult| -> Option<RunResult> {
+        match other {
+            None => Some(s.run.clone()),
+            Some(k) => s.runs.get(k).cloned(),
+        }
+    };
+    let (Some(b_run), Some(sb_run)) = (pick(b), pick(sb)) else {
         return Ok(None);
     };
-    let d = match b.run.drive {
-        DriveKind::Acceleration => (&b.run.drive_g2hz[..], DriveKind::Acceleration),
-        DriveKind::Voltage => (&b.run.drive_v2hz[..], DriveKind::Voltage),
+    let seed = match other {
+        None => params.seed,
+        Some(k) => params.seed_list()[k + 1],
+    };
+    let (Some(gap), Some(last)) = (sb_run.joint_gap_m, b_run.loops.last()) else {
+        return Ok(None);
+    };
+    let d = match b_run.drive {
+        DriveKind::Acceleration => (&b_run.drive_g2hz[..], DriveKind::Acceleration),
+        DriveKind::Voltage => (&b_run.drive_v2hz[..], DriveKind::Voltage),
     };
     if base.channel_index("2").is_none() || d.0.is_empty() {
         return Ok(None);
     }
     let model = b.scenario.model(base)?;
-    let lin = || {
-        channel_response(
-            &model,
-            spec,
-            d,
-            JointKind::Linear,
-            params,
-            params.seed,
-            "baseline",
-        )
-    };
+    let lin = || channel_response(&model, spec, d, JointKind::Linear, params, seed, "baseline");
     let nl = || {
         channel_response(
             &model,
@@ -827,7 +934,7 @@ fn time_responses(
             d,
             JointKind::SlideBang { gap_m: Some(gap) },
             params,
-            params.seed,
+            seed,
             "slide-bang",
         )
     };
@@ -885,10 +992,18 @@ pub fn run_study(
         .into_iter()
         .map(|(_, r)| r)
         .collect::<Result<Vec<_>, _>>()?;
-    let time_response = time_responses(base, spec, params, &scenarios)?;
+    let time_response = time_responses(base, spec, params, &scenarios, None)?;
+    let others: Vec<usize> = (0..params.seed_list().len() - 1).collect();
+    let other_tr = |&k: &usize| time_responses(base, spec, params, &scenarios, Some(k));
+    let time_responses: Vec<Option<TimeResponses>> = if params.parallel {
+        others.par_iter().map(other_tr).collect::<Result<_, _>>()?
+    } else {
+        others.iter().map(other_tr).collect::<Result<_, _>>()?
+    };
     let mut study = Study {
         model_title: base.title.clone(),
         seed: params.seed,
+        seeds: params.seed_list(),
         duration_s: spec.duration_s,
         thesis_protocol_s: params.thesis_protocol_s.min(spec.duration_s),
         test_mass_spring_n_per_m: base.test_mass_default.0,
@@ -899,15 +1014,26 @@ pub fn run_study(
         ),
         scenarios,
         time_response,
+        time_responses,
         findings: vec![],
         experiment: vec![],
+        notch_cause: None,
         wall_s: 0.0,
     };
     study.experiment = experiment(&study);
-    study.findings = findings(&study);
+    let others: Vec<&str> = EXPERIMENT.iter().map(|e| e.0).collect();
+    study.notch_cause = study.get("baseline").and_then(|b| {
+        let m = b.scenario.model(base).ok()?;
+        super::notch_cause::notch_cause(&m, &b.scenario.control, "C", THESIS_PIN_NOTCH_HZ, &others)
+            .ok()
+    });
+    study.findings = findings_over_seeds(&study);
     study.wall_s = t0.elapsed().as_secs_f64();
     Ok(study)
 }
+
+/// The C/D notch re 8 the thesis tuned the pin joint to, Hz (§5.2.2: "~ 380 Hz or 2405 rad/sec").
+pub const THESIS_PIN_NOTCH_HZ: f64 = 380.0;
 
 /// The experimental first notches the thesis states in words (control at 8, no mass), Hz.
 pub const EXPERIMENT: [(&str, f64, f64); 6] = [
@@ -1015,6 +1141,8 @@ impl Check {
                 None
             },
             numbers,
+            thesis_note: None,
+            seed_verdicts: vec![],
         }
     }
     fn missing(self, what: &str) -> Finding {
@@ -1027,7 +1155,92 @@ impl Check {
     }
 }
 
-/// Check every finding of §6 and §7.1 against the study's numbers.
+/// The findings with every seed of the study ([`findings`] on the primary and on each
+/// [`Study::seed_view`]): a finding whose verdict is the same with every seed keeps it, with the
+/// seed-to-seed range of its numbers added to the evidence; one whose verdict changes with the
+/// seed is inconclusive — its margin lies inside the seed-to-seed scatter — and says so, with
+/// each seed's verdict and the range of the numbers that moved.
+pub fn findings_over_seeds(study: &Study) -> Vec<Finding> {
+    let primary = findings(study);
+    let others: Vec<Vec<Finding>> = (0..study.seeds.len().saturating_sub(1))
+        .filter_map(|k| study.seed_view(k).map(|v| findings(&v)))
+        .collect();
+    primary
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut f)| {
+            let all: Vec<&Finding> = std::iter::once(&f)
+                .chain(others.iter().map(|o| &o[i]))
+                .collect();
+            let verdicts: Vec<Verdict> = all.iter().map(|x| x.verdict).collect();
+            // The numbers that move with the seed: key, min, max.
+            let mut moved: Vec<(String, f64, f64)> = vec![];
+            for (key, &v0) in &f.numbers {
+                let vals: Vec<f64> = all
+                    .iter()
+                    .filter_map(|x| x.numbers.get(key).copied())
+                    .collect();
+                let (lo, hi) = vals
+                    .iter()
+                    .fold((v0, v0), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                if hi - lo > 1e-9 * hi.abs().max(lo.abs()).max(1e-300) {
+                    moved.push((key.clone(), lo, hi));
+                }
+            }
+            let ranges = moved
+                .iter()
+                .map(|(k, lo, hi)| format!("{k} {} to {}", sig(*lo), sig(*hi)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let seeds = study
+                .seeds
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ");
+            if verdicts.iter().all(|v| *v == verdicts[0]) {
+                if !moved.is_empty() {
+                    f.evidence.push_str(&format!(
+                        "; the same verdict with each of the seeds {seeds} (seed-to-seed range: {ranges})"
+                    ));
+                }
+            } else {
+                f.evidence = format!(
+                    "{}; the verdict changes with the drive's seed ({}): the margin is inside the seed-to-seed scatter{}",
+                    f.evidence,
+                    study
+                        .seeds
+                        .iter()
+                        .zip(&verdicts)
+                        .map(|(s, v)| format!("seed {s} {}", v.as_str()))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if moved.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({ranges})")
+                    }
+                );
+                f.verdict = Verdict::Inconclusive;
+                f.explanation = None;
+            }
+            f.seed_verdicts = verdicts;
+            f
+        })
+        .collect()
+}
+
+/// Four significant digits.
+fn sig(v: f64) -> String {
+    let d = if v == 0.0 || !v.is_finite() {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).max(0) as usize
+    };
+    format!("{v:.d$}")
+}
+
+/// Check every finding of §6 and §7.1 against the study's numbers (the primary seed's runs).
 pub fn findings(study: &Study) -> Vec<Finding> {
     vec![
         f_rises_outboard(study),
@@ -1243,11 +1456,12 @@ fn f_side_only_notch(study: &Study) -> Finding {
         Verdict::of(ok),
         ev.join("; "),
         Some(format!(
-            "the model does have notches the centre line lacks (the reversed mode), but for channel(s) {} none falls in {lo:.0}–{hi:.0} Hz; above 1500 Hz the modes are dense and the thesis itself calls mode matching there approximate (§6.3)",
+            "the model does have notches the centre line lacks (the reversed mode), but for channel(s) {} none falls in {lo:.0}–{hi:.0} Hz",
             off.join(", ")
         )),
         n,
     )
+    .with_note("the thesis calls mode matching above 1500 Hz approximate (§6.3)")
 }
 
 fn f_channel_2(study: &Study) -> Finding {
@@ -1294,8 +1508,14 @@ fn f_channel_2(study: &Study) -> Finding {
             p.frequency_hz
         ),
         Some(format!(
-            "the model's extra notch(es) and its {:.2} peak at {:.0} Hz lie above 1500 Hz, where its modes are dense and its damping is the thesis's rough estimate (Table 5.11; §6.4.3 finds magnitudes the model's weakest point)",
-            p.magnitude, p.frequency_hz
+            "the model's channel 2 has {} notches ({}) and a {:.2} peak at {:.0} Hz",
+            list.len(),
+            list.iter()
+                .map(|f| format!("{f:.1} Hz"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p.magnitude,
+            p.frequency_hz
         )),
         nums(&[
             ("notches", list.len() as f64),
@@ -1303,6 +1523,7 @@ fn f_channel_2(study: &Study) -> Finding {
             ("peak_hz", p.frequency_hz),
         ]),
     )
+    .with_note("the model's damping is the thesis's rough estimate (Table 5.11), and §6.4.3 finds the magnitudes the model's weakest point")
 }
 
 fn f_uncontrolled(study: &Study) -> Finding {
@@ -1373,32 +1594,74 @@ fn f_correlation(study: &Study) -> Finding {
         .iter()
         .map(|e| (format!("{}.error_pct", e.channel), e.error_pct.unwrap()))
         .collect();
-    let sens = study
-        .get("pin-80")
-        .zip(study.get("baseline"))
-        .and_then(|(p, b)| Some(100.0 * (fnotch(p, "C")? / fnotch(b, "C")? - 1.0)));
-    let shaker_side = bad
+    let missed = bad
         .iter()
-        .all(|e| ["A", "G", "C"].contains(&e.channel.as_str()));
-    let explanation = if shaker_side {
-        format!(
-            "only the shaker-side notches ({}) miss; those are set by the pin-joint stiffness{}, which the thesis tuned to the measured ≈ 380 Hz C/D notch (§5.2.2), while the values of Table 5.10 put them higher",
-            bad.iter()
-                .map(|e| e.channel.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            sens.map_or(String::new(), |s| format!(
-                " (C moves {s:+.1} % with the joint at 80 %)"
-            ))
-        )
-    } else {
-        "the model's mass and stiffness estimates (§6.4.3: solid interfaces, lumped masses) put these notches off".into()
+        .map(|e| format!("{} {:+.1} %", e.channel, e.error_pct.unwrap()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let explanation = match &study.notch_cause {
+        Some(nc) => format!(
+            "{missed} miss the ±{CORRELATION_PCT:.0} %. {}",
+            notch_cause_words(nc)
+        ),
+        None => format!("{missed} miss the ±{CORRELATION_PCT:.0} %"),
     };
     c.done(
         Verdict::of(bad.is_empty()),
         format!("model − stated, against the middle of a stated range: {ev}"),
         Some(explanation),
         n,
+    )
+}
+
+/// The numbers of a [`NotchCause`](super::notch_cause::NotchCause) in words.
+pub fn notch_cause_words(nc: &super::notch_cause::NotchCause) -> String {
+    let at = nc
+        .notches_at_scale
+        .iter()
+        .map(|(c, f)| {
+            let err = EXPERIMENT
+                .iter()
+                .find(|e| e.0 == c)
+                .zip(*f)
+                .map_or(String::new(), |(e, f)| {
+                    format!(" ({:+.1} %)", 100.0 * (f / (0.5 * (e.1 + e.2)) - 1.0))
+                });
+            format!("{c} {}{err}", hz(*f))
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    use super::notch_cause::{THESIS_SDOF_MASS_KG, THESIS_SDOF_PIN_K};
+    let w = 2.0 * std::f64::consts::PI;
+    format!(
+        "The thesis first sized the pin joint as one degree of freedom (§5.2.2, Eq. 5.9): Σk = ω²m = {:.4e} N/m, {:.1} Hz on the {:.2} kg of table and driver bar; it then raised the springs by Eq. 5.12 until its model's {} notch matched the measured one, to Table 5.10's Σk = {:.4e} N/m (×{:.3}), the springs of this model. With them this model puts {}'s notch re {} at {:.1} Hz ({:+.1} % over {:.0} Hz); the mass that resonates on Σk at that frequency is {:.1} kg, against {:.1} kg outboard of the joint (E, F, 1–9). The notch follows the pin-joint springs with ∂ln f/∂ln k = {:.3} (0.5 for one degree of freedom); the largest single springs: {}. With the one-degree-of-freedom springs (×{:.3}) this model puts {} at {} Hz; the springs alone at {:.3} × Table 5.10 (Eq. 5.12 iterated, {} steps) put it at {:.0} Hz, and then the first notches are {at}. So the same springs give {:.0} Hz in the thesis's model and {:.1} Hz in this one: Table 5.10's pin joint does not reproduce its own tuning target here",
+        THESIS_SDOF_PIN_K,
+        (THESIS_SDOF_PIN_K / THESIS_SDOF_MASS_KG).sqrt() / w,
+        THESIS_SDOF_MASS_KG,
+        nc.channel,
+        nc.pin_joint_k_n_per_m,
+        nc.pin_joint_k_n_per_m / THESIS_SDOF_PIN_K,
+        nc.channel,
+        nc.control,
+        nc.model_hz,
+        100.0 * (nc.model_hz / nc.target_hz - 1.0),
+        nc.target_hz,
+        nc.effective_mass_kg,
+        nc.outboard_mass_kg,
+        nc.pin_joint.dlnf_dlnk,
+        nc.top
+            .iter()
+            .map(|s| format!("{} {:.3}", s.connection, s.dlnf_dlnk))
+            .collect::<Vec<_>>()
+            .join(", "),
+        nc.sdof_scale,
+        nc.channel,
+        hz(nc.sdof_springs_hz),
+        nc.scale_for_target,
+        nc.iterations,
+        nc.target_hz,
+        nc.target_hz,
+        nc.model_hz,
     )
 }
 
@@ -1460,11 +1723,16 @@ fn f_control_5_slower(study: &Study) -> Finding {
             err(b),
             err(c5)
         ),
-        Some(
-            "for a linear plant the update D_i = D^E_(i−1)·R/C^E_i (Eqs 4.1–4.3) converges at a rate set by P = 8 alone, whatever |H| is at the control point, so in the model the control location changes how hard the shaker works, not how fast it equalizes; the slower equalization the thesis saw needs what the model leaves out (the 3.4 s update lag, measurement noise in 5's deeper anti-resonance, nonlinearity)".into(),
-        ),
+        Some(format!(
+            "control 8 reaches tolerance in {} loops and control 5 in {}, with mean rms control errors {:.2} and {:.2} dB over those loops: for a linear plant the update D_i = D^E_(i−1)·R/C^E_i (Eqs 4.1–4.3) converges at a rate set by the discount P alone, whatever |H| is at the control point, and these runs share P and the seed",
+            show(l8),
+            show(l5),
+            err(b),
+            err(c5)
+        )),
         n,
     )
+    .with_note("the thesis's rig had a 3.4 s update lag, measurement noise in 5's deeper anti-resonance and a nonlinear joint, which the model does not; they may explain the slower equalization the thesis saw, but this study does not compute them")
 }
 
 fn f_control_5_overdriven(study: &Study) -> Finding {
@@ -2393,31 +2661,49 @@ pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
             "mass": s.mass.as_ref().map(|m| json!({
                 "name": m.name, "first_notch_hz": m.first_notch_hz, "peak": m.peak
             })),
+            "limits": s.spec.limits,
+            "amplifier": s.spec.amplifier.map(|p| p.name),
             "run": run_json(&s.run, with_wall_times),
+            "runs": s.runs.iter().map(|r| run_json(r, with_wall_times)).collect::<Vec<_>>(),
         });
         if let Some(t) = &s.thesis_run {
             v["run_thesis_protocol"] = run_json(t, with_wall_times);
+            v["runs_thesis_protocol"] = s
+                .thesis_runs
+                .iter()
+                .map(|r| run_json(r, with_wall_times))
+                .collect::<Vec<_>>()
+                .into();
         }
         sc.insert(s.scenario.name.clone(), v);
     }
-    let tr = study.time_response.as_ref().map(|t| {
+    let tr_json = |t: &TimeResponses| {
         let st =
             |x: &TimeTrace| json!({"rms_g": x.rms_g, "peak_g": x.peak_g, "kurtosis": x.kurtosis});
         json!({
             "channel": t.channel, "fs_hz": t.fs_hz, "gap_m": t.gap_m, "drive": t.drive,
             "linear": st(&t.linear), "slide_bang": st(&t.slide_bang),
         })
-    });
+    };
+    let tr = study.time_response.as_ref().map(tr_json);
+    let trs: Vec<Option<serde_json::Value>> = study
+        .time_responses
+        .iter()
+        .map(|t| t.as_ref().map(tr_json))
+        .collect();
     let mut v = json!({
         "model": study.model_title,
         "seed": study.seed,
+        "seeds": study.seeds,
         "duration_s": study.duration_s,
         "thesis_protocol_s": study.thesis_protocol_s,
         "amplifiers": { "without_mass": study.amplifiers.0, "with_mass": study.amplifiers.1 },
         "scenarios": sc,
         "time_response": tr,
+        "time_responses": trs,
         "findings": study.findings,
         "experiment": study.experiment,
+        "notch_cause": study.notch_cause,
     });
     if with_wall_times {
         v["wall_s"] = json!(study.wall_s);
