@@ -60,11 +60,11 @@ pub const FIGURES: [(&str, &str); 14] = [
     ),
     (
         "pin_joint_A",
-        "|H| of A re 8 with the pin joint at 80, 100 and 120 % (cf. Fig 6-28)",
+        "|H| of A re 8 with the pin-joint springs at 80, 100 and 120 % (cf. Fig 6-28)",
     ),
     (
         "pin_joint_2",
-        "|H| of 2 re 8 with the pin joint at 80, 100 and 120 %: the three curves coincide (§6.6)",
+        "|H| of 2 re 8 with the pin-joint springs at 80, 100 and 120 %: the three curves coincide (§6.6)",
     ),
     (
         "time_response",
@@ -536,8 +536,17 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let _ = writeln!(s, "# Thesis study: {}\n", study.model_title);
     let _ = writeln!(
         s,
-        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). Every run uses seed {} (the same drive phases in every scenario). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why.\n",
-        study.duration_s, study.thesis_protocol_s, study.seed
+        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). The runs shown use seed {} (the same drive phases in every scenario); every run is repeated with the seeds {} for the seed-to-seed scatter, and a verdict that changes with the seed is inconclusive. Each scenario's limits are its own model's (with the TA360 for the masses). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why, from the study's numbers; what the thesis's rig had and the model does not is marked as the thesis's context.\n",
+        study.duration_s,
+        study.thesis_protocol_s,
+        study.seed,
+        study
+            .seeds
+            .iter()
+            .skip(1)
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(
         s,
@@ -568,13 +577,13 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let _ = writeln!(s, "## Scenarios\n");
     let _ = writeln!(
         s,
-        "| scenario | description | run | loops | loops to tolerance | final level (dB) | final drive (g rms) | final control error rms (dB) |\n|---|---|---|---|---|---|---|---|"
+        "| scenario | description | run | loops | loops to tolerance | final level (dB) | final drive (g rms) | final control error rms (dB) | closest limit (margin) |\n|---|---|---|---|---|---|---|---|---|"
     );
     let row = |s: &mut String, name: &str, desc: &str, r: &crate::control::RunResult| {
         let last = r.loops.iter().rev().find(|l| !l.pretest);
         let _ = writeln!(
             s,
-            "| {name} | {desc} | {} | {} | {} | {} | {} | {} |",
+            "| {name} | {desc} | {} | {} | {} | {} | {} | {} | {} |",
             match r.status {
                 Status::Complete => "complete",
                 Status::Aborted => "**aborted**",
@@ -585,6 +594,13 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
             opt(last.map(|l| l.level_db), 0),
             opt(last.map(|l| l.drive_rms_g), 3),
             opt(last.map(|l| l.error_rms_db), 2),
+            r.limits
+                .iter()
+                .min_by(|a, b| a.1.margin_pct.total_cmp(&b.1.margin_pct))
+                .map_or("–".to_string(), |(k, m)| format!(
+                    "{k} ({:.0} %)",
+                    m.margin_pct
+                )),
         );
     };
     for r in &study.scenarios {
@@ -677,6 +693,16 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     if !words.is_empty() {
         let _ = writeln!(s, "\nIn words: the model puts {}.", words.join(", "));
     }
+    if let Some(nc) = &study.notch_cause {
+        let _ = writeln!(
+            s,
+            "\n### Why {}'s notch is at {:.0} Hz, not ≈ {:.0}\n\n{}.",
+            nc.channel,
+            nc.model_hz,
+            nc.target_hz,
+            crate::study::thesis::notch_cause_words(nc)
+        );
+    }
 
     let _ = writeln!(s, "\n## Findings of §6 and §7.1\n");
     for f in &study.findings {
@@ -692,6 +718,12 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
         if let Some(e) = &f.explanation {
             let _ = writeln!(s, "\n*Why:* {e}.");
         }
+        if let Some(n) = &f.thesis_note {
+            let _ = writeln!(
+                s,
+                "\n*The thesis's context (not computed here, not a reason for the verdict):* {n}."
+            );
+        }
         let _ = writeln!(s);
     }
     let _ = writeln!(s, "## Figures\n");
@@ -705,7 +737,7 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     }
     let _ = writeln!(
         s,
-        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios scale the joint's springs and dampers together (THESIS-NOTES.md; §6.6 itself speaks of \"spring values\").\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
+        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios pin-80 and pin-120 scale the joint's springs only, as §6.6 varies its \"spring values\"; pin-80-kc and pin-120-kc scale the springs and the dampers together, as a sensitivity (finding pin-joint-softer-deeper-notch reports both).\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
         study.test_mass_spring_n_per_m,
         study
             .time_response

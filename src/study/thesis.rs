@@ -81,8 +81,10 @@ pub struct Scenario {
     pub control: String,
     /// Test masses attached.
     pub masses: Vec<MassPlacement>,
-    /// Factor on the pin-joint springs and dampers (1 = nominal).
+    /// Factor on the pin-joint springs (1 = nominal; §6.6 varies these).
     pub pin_scale: f64,
+    /// Factor on the pin-joint dampers (1 = nominal).
+    pub pin_damper_scale: f64,
     /// Slide-and-bang pin joint (else linear).
     pub slide_bang: bool,
     /// Also run the test under the thesis simulation's protocol ([`thesis_protocol_spec`]).
@@ -97,6 +99,7 @@ impl Scenario {
             control: control.into(),
             masses: vec![],
             pin_scale: 1.0,
+            pin_damper_scale: 1.0,
             slide_bang: false,
             thesis_protocol: false,
         }
@@ -126,13 +129,17 @@ impl Scenario {
             let name = m.test_mass_name(&p.between[0], &p.between[1]);
             m.add_test_mass(&name, p.mass_kg, [a, b], None, None);
         }
-        if (self.pin_scale != 1.0 || self.slide_bang) && m.pin_joint.is_empty() {
+        let pin_changed = self.pin_scale != 1.0 || self.pin_damper_scale != 1.0;
+        if (pin_changed || self.slide_bang) && m.pin_joint.is_empty() {
             return Err(StudyError::NoPinJoint {
                 scenario: self.name.clone(),
             });
         }
         if self.pin_scale != 1.0 {
             m.scale_pin_joint(self.pin_scale);
+        }
+        if self.pin_damper_scale != 1.0 {
+            m.scale_pin_joint_dampers(self.pin_damper_scale);
         }
         Ok(m)
     }
@@ -173,12 +180,24 @@ pub fn thesis_scenarios() -> Vec<Scenario> {
             )
         });
     }
+    // §6.6 scales the joint's springs; scaling its dampers with them is the sensitivity.
     for pct in [80u32, 120] {
         v.push(Scenario {
             pin_scale: pct as f64 / 100.0,
             ..Scenario::new(
                 &format!("pin-{pct}"),
-                &format!("pin-joint springs and dampers at {pct} %, control at 8"),
+                &format!("pin-joint springs at {pct} % (dampers nominal, §6.6), control at 8"),
+                "8",
+            )
+        });
+    }
+    for pct in [80u32, 120] {
+        v.push(Scenario {
+            pin_scale: pct as f64 / 100.0,
+            pin_damper_scale: pct as f64 / 100.0,
+            ..Scenario::new(
+                &format!("pin-{pct}-kc"),
+                &format!("pin-joint springs and dampers at {pct} % (sensitivity), control at 8"),
                 "8",
             )
         });
@@ -223,6 +242,22 @@ pub struct StudyParams {
     /// What the runs drive: `None` (default) the model's `[shaker] drive` (volts into the
     /// amplifier: the physical drive path), or the thesis's prescribed armature acceleration.
     pub drive: Option<DriveKind>,
+    /// Number of drive seeds every closed-loop run is repeated with: the base seed (the
+    /// primary, whose runs the findings and the report show) and the next ones (`seed + 1`, …),
+    /// which give the seed-to-seed scatter. Default [`STUDY_SEEDS`].
+    pub seeds: usize,
+}
+
+/// Default number of drive seeds of the study's runs ([`StudyParams::seeds`]).
+pub const STUDY_SEEDS: usize = 5;
+
+impl StudyParams {
+    /// The seeds of the runs, the primary first.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (0..self.seeds.max(1) as u64)
+            .map(|k| self.seed.wrapping_add(k))
+            .collect()
+    }
 }
 
 impl Default for StudyParams {
@@ -241,6 +276,7 @@ impl Default for StudyParams {
             window_s: 0.03,
             response_oversample: 4,
             drive: None,
+            seeds: STUDY_SEEDS,
         }
     }
 }
@@ -386,10 +422,19 @@ pub struct ScenarioResult {
     pub drive_demand_peak: Peak,
     /// The test mass's node, if the scenario has one.
     pub mass: Option<MassResponse>,
-    /// The closed-loop run (the given test spec).
+    /// The excited modes of the base-driven model inside the band: (frequency Hz, damping
+    /// ratio), ascending.
+    pub modes: Vec<(f64, f64)>,
+    /// The test spec of its runs, derived from the scenario's own model ([`scenario_spec`]).
+    pub spec: TestSpec,
+    /// The closed-loop run (the given test spec), primary seed.
     pub run: RunResult,
-    /// The run under [`thesis_protocol_spec`], if the scenario asks for it.
+    /// The run under [`thesis_protocol_spec`], if the scenario asks for it, primary seed.
     pub thesis_run: Option<RunResult>,
+    /// The same runs with the other seeds ([`StudyParams::seed_list`] after the first).
+    pub runs: Vec<RunResult>,
+    /// The thesis-protocol runs with the other seeds (empty when the scenario has none).
+    pub thesis_runs: Vec<RunResult>,
 }
 
 impl ScenarioResult {
@@ -518,6 +563,19 @@ pub struct Finding {
     pub explanation: Option<String>,
     /// The same numbers, keyed, for scripts.
     pub numbers: BTreeMap<String, f64>,
+    /// What the thesis's rig had and the model does not, where the finding touches it: the
+    /// thesis's context, not a reason computed by this study.
+    pub thesis_note: Option<String>,
+    /// The verdict with each seed of [`Study::seeds`] (empty before they are merged).
+    pub seed_verdicts: Vec<Verdict>,
+}
+
+impl Finding {
+    /// The finding with the thesis's context ([`Finding::thesis_note`]).
+    fn with_note(mut self, note: &str) -> Finding {
+        self.thesis_note = Some(note.to_string());
+        self
+    }
 }
 
 /// One experimental value the thesis states in words (THESIS-NOTES.md), against the model.
@@ -538,8 +596,10 @@ pub struct ExperimentRow {
 pub struct Study {
     /// Model title.
     pub model_title: String,
-    /// Seed of every run.
+    /// Seed of every primary run.
     pub seed: u64,
+    /// Every seed of the runs, the primary first ([`StudyParams::seed_list`]).
+    pub seeds: Vec<u64>,
     /// Test time at full level of every run, s.
     pub duration_s: f64,
     /// Test time at full level of the thesis-protocol runs, s.
@@ -556,10 +616,14 @@ pub struct Study {
     pub scenarios: Vec<ScenarioResult>,
     /// Channel-2 time responses, linear vs slide-and-bang (if both scenarios ran).
     pub time_response: Option<TimeResponses>,
+    /// The same with the other seeds.
+    pub time_responses: Vec<Option<TimeResponses>>,
     /// Checked findings.
     pub findings: Vec<Finding>,
     /// Experimental comparison.
     pub experiment: Vec<ExperimentRow>,
+    /// Why the baseline's C notch re 8 is where it is, against [`THESIS_PIN_NOTCH_HZ`].
+    pub notch_cause: Option<super::notch_cause::NotchCause>,
     /// Wall time of the whole study, s.
     pub wall_s: f64,
 }
@@ -568,6 +632,27 @@ impl Study {
     /// A scenario's result by name.
     pub fn get(&self, name: &str) -> Option<&ScenarioResult> {
         self.scenarios.iter().find(|s| s.scenario.name == name)
+    }
+
+    /// The study as its `k`-th other seed saw it (`k` from 0: the seed after the primary): every
+    /// run and time response swapped for that seed's; the closed-form numbers are shared. `None`
+    /// when there is no such seed.
+    pub fn seed_view(&self, k: usize) -> Option<Study> {
+        let seed = *self.seeds.get(k + 1)?;
+        let mut v = self.clone();
+        v.seed = seed;
+        v.seeds = vec![seed];
+        for s in &mut v.scenarios {
+            s.seed = seed;
+            s.run = s.runs.get(k)?.clone();
+            s.thesis_run = s.thesis_runs.get(k).cloned();
+            s.runs.clear();
+            s.thesis_runs.clear();
+        }
+        v.time_response = self.time_responses.get(k).cloned().flatten();
+        v.time_responses.clear();
+        v.findings.clear();
+        Some(v)
     }
 
     /// Several scenarios by name, or `None` if any is missing.
@@ -633,6 +718,18 @@ pub fn run_scenario(
     }
     let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| v.norm()).collect();
     let drive_demand_peak = Peak::of(&lines, &drive_demand);
+    let modes = crate::modal::driven::driven_modes(&model)
+        .map(|d| {
+            d.modes
+                .iter()
+                .filter(|m| {
+                    m.excited
+                        && (params.band.start_hz..=params.band.stop_hz).contains(&m.frequency_hz)
+                })
+                .map(|m| (m.frequency_hz, m.damping_ratio))
+                .collect()
+        })
+        .unwrap_or_default();
     let mass = match model.test_masses.first() {
         None => None,
         Some(tm) => {
@@ -647,40 +744,48 @@ pub fn run_scenario(
             })
         }
     };
-    // Closed loop; the mass tests on the large amplifier (§4.5).
-    let mut s = if sc.masses.is_empty() {
-        spec.clone()
-    } else {
-        spec.with_amplifier(&model, MASS_TEST_AMPLIFIER)
-    };
-    s.control = vec![sc.control.clone()];
-    s.strategy = Strategy::Single;
-    let mut opts = RunOptions {
-        seed,
-        integrator: IntegratorKind::Exact,
-        joint: if sc.slide_bang {
-            JointKind::SlideBang { gap_m: None }
-        } else {
-            JointKind::Linear
-        },
-        drive: params.drive,
-        ..RunOptions::default()
-    };
+    // Closed loop, on the scenario's own model's limits; the mass tests on the large amplifier
+    // (§4.5). Every seed, in parallel.
+    let s = scenario_spec(spec, &model, sc);
     let run_err = |source| StudyError::Run {
         scenario: sc.name.clone(),
         source,
     };
-    let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
-    let thesis_run = if sc.thesis_protocol {
-        if let Some(g) = run.joint_gap_m {
-            // The same joint as the Table 4.4 run.
-            opts.joint = JointKind::SlideBang { gap_m: Some(g) };
-        }
-        let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
-        Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
-    } else {
-        None
+    let one = |&seed: &u64| -> Result<(RunResult, Option<RunResult>), StudyError> {
+        let mut opts = RunOptions {
+            seed,
+            integrator: IntegratorKind::Exact,
+            joint: if sc.slide_bang {
+                JointKind::SlideBang { gap_m: None }
+            } else {
+                JointKind::Linear
+            },
+            drive: params.drive,
+            ..RunOptions::default()
+        };
+        let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
+        let thesis_run = if sc.thesis_protocol {
+            if let Some(g) = run.joint_gap_m {
+                // The same joint as the Table 4.4 run.
+                opts.joint = JointKind::SlideBang { gap_m: Some(g) };
+            }
+            let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
+            Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
+        } else {
+            None
+        };
+        Ok((run, thesis_run))
     };
+    let seeds = params.seed_list();
+    let all: Vec<Result<(RunResult, Option<RunResult>), StudyError>> = if params.parallel {
+        seeds.par_iter().map(one).collect()
+    } else {
+        seeds.iter().map(one).collect()
+    };
+    let mut all = all.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter();
+    let (run, thesis_run) = all.next().expect("at least one seed");
+    let (runs, thesis_runs): (Vec<RunResult>, Vec<Option<RunResult>>) = all.unzip();
+    let thesis_runs = thesis_runs.into_iter().flatten().collect();
     Ok(ScenarioResult {
         scenario: sc.clone(),
         seed,
@@ -691,9 +796,41 @@ pub fn run_scenario(
         drive_demand,
         drive_demand_peak,
         mass,
+        modes,
+        spec: s,
         run,
         thesis_run,
+        runs,
+        thesis_runs,
     })
+}
+
+/// The test of a scenario's runs, derived from the scenario's own model (its masses, pin-joint
+/// scales) as `slipsim run` derives it from the model it loads ([`TestSpec::from_doc`]): the
+/// rig's limits of that model's shaker, with [`MASS_TEST_AMPLIFIER`] when the scenario has a
+/// mass (as `run` with `[test.limits] amplifier = "TA360"`), the controller's settings and any
+/// armature-acceleration limits of `spec`; control at the scenario's channel alone.
+pub fn scenario_spec(spec: &TestSpec, model: &Model, sc: &Scenario) -> TestSpec {
+    let mut s = match (sc.masses.is_empty(), spec.amplifier) {
+        (false, _) => spec.with_amplifier(model, MASS_TEST_AMPLIFIER),
+        (true, Some(p)) => spec.with_amplifier(model, p),
+        (true, None) => {
+            let mut s = spec.clone();
+            let l = spec.limits;
+            s.limits = crate::control::spec::Limits {
+                drive_rms: l.drive_rms,
+                drive_peak: l.drive_peak,
+                controller_output_peak: l.controller_output_peak,
+                crest_factor: l.crest_factor,
+                drive_clipping: l.drive_clipping,
+                ..crate::control::spec::Limits::of_shaker(&model.shaker)
+            };
+            s
+        }
+    };
+    s.control = vec![sc.control.clone()];
+    s.strategy = Strategy::Single;
+    s
 }
 
 /// Channel-2 acceleration of `model` under a drive with the PSD `drive_g2hz` on the test's
@@ -753,38 +890,43 @@ fn channel_response(
 
 /// The time responses of Figs 6-29/6-30: the baseline's last drive through the linear and the
 /// slide-and-bang model (the slide-and-bang scenario's gap), same phases.
+/// `other`: the `k`-th other seed's runs and seed instead of the primary's.
 fn time_responses(
     base: &Model,
     spec: &TestSpec,
     params: &StudyParams,
     scenarios: &[ScenarioResult],
+    other: Option<usize>,
 ) -> Result<Option<TimeResponses>, StudyError> {
     let get = |n: &str| scenarios.iter().find(|s| s.scenario.name == n);
     let (Some(b), Some(sb)) = (get("baseline"), get("slide-bang")) else {
         return Ok(None);
     };
-    let (Some(gap), Some(last)) = (sb.run.joint_gap_m, b.run.loops.last()) else {
+    let pick = |s: &'_ ScenarioResult| -> Option<RunResult> {
+        match other {
+            None => Some(s.run.clone()),
+            Some(k) => s.runs.get(k).cloned(),
+        }
+    };
+    let (Some(b_run), Some(sb_run)) = (pick(b), pick(sb)) else {
         return Ok(None);
     };
-    let d = match b.run.drive {
-        DriveKind::Acceleration => (&b.run.drive_g2hz[..], DriveKind::Acceleration),
-        DriveKind::Voltage => (&b.run.drive_v2hz[..], DriveKind::Voltage),
+    let seed = match other {
+        None => params.seed,
+        Some(k) => params.seed_list()[k + 1],
+    };
+    let (Some(gap), Some(last)) = (sb_run.joint_gap_m, b_run.loops.last()) else {
+        return Ok(None);
+    };
+    let d = match b_run.drive {
+        DriveKind::Acceleration => (&b_run.drive_g2hz[..], DriveKind::Acceleration),
+        DriveKind::Voltage => (&b_run.drive_v2hz[..], DriveKind::Voltage),
     };
     if base.channel_index("2").is_none() || d.0.is_empty() {
         return Ok(None);
     }
     let model = b.scenario.model(base)?;
-    let lin = || {
-        channel_response(
-            &model,
-            spec,
-            d,
-            JointKind::Linear,
-            params,
-            params.seed,
-            "baseline",
-        )
-    };
+    let lin = || channel_response(&model, spec, d, JointKind::Linear, params, seed, "baseline");
     let nl = || {
         channel_response(
             &model,
@@ -792,7 +934,7 @@ fn time_responses(
             d,
             JointKind::SlideBang { gap_m: Some(gap) },
             params,
-            params.seed,
+            seed,
             "slide-bang",
         )
     };
@@ -850,10 +992,18 @@ pub fn run_study(
         .into_iter()
         .map(|(_, r)| r)
         .collect::<Result<Vec<_>, _>>()?;
-    let time_response = time_responses(base, spec, params, &scenarios)?;
+    let time_response = time_responses(base, spec, params, &scenarios, None)?;
+    let others: Vec<usize> = (0..params.seed_list().len() - 1).collect();
+    let other_tr = |&k: &usize| time_responses(base, spec, params, &scenarios, Some(k));
+    let time_responses: Vec<Option<TimeResponses>> = if params.parallel {
+        others.par_iter().map(other_tr).collect::<Result<_, _>>()?
+    } else {
+        others.iter().map(other_tr).collect::<Result<_, _>>()?
+    };
     let mut study = Study {
         model_title: base.title.clone(),
         seed: params.seed,
+        seeds: params.seed_list(),
         duration_s: spec.duration_s,
         thesis_protocol_s: params.thesis_protocol_s.min(spec.duration_s),
         test_mass_spring_n_per_m: base.test_mass_default.0,
@@ -864,15 +1014,26 @@ pub fn run_study(
         ),
         scenarios,
         time_response,
+        time_responses,
         findings: vec![],
         experiment: vec![],
+        notch_cause: None,
         wall_s: 0.0,
     };
     study.experiment = experiment(&study);
-    study.findings = findings(&study);
+    let others: Vec<&str> = EXPERIMENT.iter().map(|e| e.0).collect();
+    study.notch_cause = study.get("baseline").and_then(|b| {
+        let m = b.scenario.model(base).ok()?;
+        super::notch_cause::notch_cause(&m, &b.scenario.control, "C", THESIS_PIN_NOTCH_HZ, &others)
+            .ok()
+    });
+    study.findings = findings_over_seeds(&study);
     study.wall_s = t0.elapsed().as_secs_f64();
     Ok(study)
 }
+
+/// The C/D notch re 8 the thesis tuned the pin joint to, Hz (§5.2.2: "~ 380 Hz or 2405 rad/sec").
+pub const THESIS_PIN_NOTCH_HZ: f64 = 380.0;
 
 /// The experimental first notches the thesis states in words (control at 8, no mass), Hz.
 pub const EXPERIMENT: [(&str, f64, f64); 6] = [
@@ -980,6 +1141,8 @@ impl Check {
                 None
             },
             numbers,
+            thesis_note: None,
+            seed_verdicts: vec![],
         }
     }
     fn missing(self, what: &str) -> Finding {
@@ -992,7 +1155,92 @@ impl Check {
     }
 }
 
-/// Check every finding of §6 and §7.1 against the study's numbers.
+/// The findings with every seed of the study ([`findings`] on the primary and on each
+/// [`Study::seed_view`]): a finding whose verdict is the same with every seed keeps it, with the
+/// seed-to-seed range of its numbers added to the evidence; one whose verdict changes with the
+/// seed is inconclusive — its margin lies inside the seed-to-seed scatter — and says so, with
+/// each seed's verdict and the range of the numbers that moved.
+pub fn findings_over_seeds(study: &Study) -> Vec<Finding> {
+    let primary = findings(study);
+    let others: Vec<Vec<Finding>> = (0..study.seeds.len().saturating_sub(1))
+        .filter_map(|k| study.seed_view(k).map(|v| findings(&v)))
+        .collect();
+    primary
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut f)| {
+            let all: Vec<&Finding> = std::iter::once(&f)
+                .chain(others.iter().map(|o| &o[i]))
+                .collect();
+            let verdicts: Vec<Verdict> = all.iter().map(|x| x.verdict).collect();
+            // The numbers that move with the seed: key, min, max.
+            let mut moved: Vec<(String, f64, f64)> = vec![];
+            for (key, &v0) in &f.numbers {
+                let vals: Vec<f64> = all
+                    .iter()
+                    .filter_map(|x| x.numbers.get(key).copied())
+                    .collect();
+                let (lo, hi) = vals
+                    .iter()
+                    .fold((v0, v0), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                if hi - lo > 1e-9 * hi.abs().max(lo.abs()).max(1e-300) {
+                    moved.push((key.clone(), lo, hi));
+                }
+            }
+            let ranges = moved
+                .iter()
+                .map(|(k, lo, hi)| format!("{k} {} to {}", sig(*lo), sig(*hi)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let seeds = study
+                .seeds
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ");
+            if verdicts.iter().all(|v| *v == verdicts[0]) {
+                if !moved.is_empty() {
+                    f.evidence.push_str(&format!(
+                        "; the same verdict with each of the seeds {seeds} (seed-to-seed range: {ranges})"
+                    ));
+                }
+            } else {
+                f.evidence = format!(
+                    "{}; the verdict changes with the drive's seed ({}): the margin is inside the seed-to-seed scatter{}",
+                    f.evidence,
+                    study
+                        .seeds
+                        .iter()
+                        .zip(&verdicts)
+                        .map(|(s, v)| format!("seed {s} {}", v.as_str()))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if moved.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({ranges})")
+                    }
+                );
+                f.verdict = Verdict::Inconclusive;
+                f.explanation = None;
+            }
+            f.seed_verdicts = verdicts;
+            f
+        })
+        .collect()
+}
+
+/// Four significant digits.
+fn sig(v: f64) -> String {
+    let d = if v == 0.0 || !v.is_finite() {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).max(0) as usize
+    };
+    format!("{v:.d$}")
+}
+
+/// Check every finding of §6 and §7.1 against the study's numbers (the primary seed's runs).
 pub fn findings(study: &Study) -> Vec<Finding> {
     vec![
         f_rises_outboard(study),
@@ -1208,11 +1456,12 @@ fn f_side_only_notch(study: &Study) -> Finding {
         Verdict::of(ok),
         ev.join("; "),
         Some(format!(
-            "the model does have notches the centre line lacks (the reversed mode), but for channel(s) {} none falls in {lo:.0}–{hi:.0} Hz; above 1500 Hz the modes are dense and the thesis itself calls mode matching there approximate (§6.3)",
+            "the model does have notches the centre line lacks (the reversed mode), but for channel(s) {} none falls in {lo:.0}–{hi:.0} Hz",
             off.join(", ")
         )),
         n,
     )
+    .with_note("the thesis calls mode matching above 1500 Hz approximate (§6.3)")
 }
 
 fn f_channel_2(study: &Study) -> Finding {
@@ -1259,8 +1508,14 @@ fn f_channel_2(study: &Study) -> Finding {
             p.frequency_hz
         ),
         Some(format!(
-            "the model's extra notch(es) and its {:.2} peak at {:.0} Hz lie above 1500 Hz, where its modes are dense and its damping is the thesis's rough estimate (Table 5.11; §6.4.3 finds magnitudes the model's weakest point)",
-            p.magnitude, p.frequency_hz
+            "the model's channel 2 has {} notches ({}) and a {:.2} peak at {:.0} Hz",
+            list.len(),
+            list.iter()
+                .map(|f| format!("{f:.1} Hz"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p.magnitude,
+            p.frequency_hz
         )),
         nums(&[
             ("notches", list.len() as f64),
@@ -1268,6 +1523,7 @@ fn f_channel_2(study: &Study) -> Finding {
             ("peak_hz", p.frequency_hz),
         ]),
     )
+    .with_note("the model's damping is the thesis's rough estimate (Table 5.11), and §6.4.3 finds the magnitudes the model's weakest point")
 }
 
 fn f_uncontrolled(study: &Study) -> Finding {
@@ -1338,32 +1594,74 @@ fn f_correlation(study: &Study) -> Finding {
         .iter()
         .map(|e| (format!("{}.error_pct", e.channel), e.error_pct.unwrap()))
         .collect();
-    let sens = study
-        .get("pin-80")
-        .zip(study.get("baseline"))
-        .and_then(|(p, b)| Some(100.0 * (fnotch(p, "C")? / fnotch(b, "C")? - 1.0)));
-    let shaker_side = bad
+    let missed = bad
         .iter()
-        .all(|e| ["A", "G", "C"].contains(&e.channel.as_str()));
-    let explanation = if shaker_side {
-        format!(
-            "only the shaker-side notches ({}) miss; those are set by the pin-joint stiffness{}, which the thesis tuned to the measured ≈ 380 Hz C/D notch (§5.2.2), while the values of Table 5.10 put them higher",
-            bad.iter()
-                .map(|e| e.channel.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            sens.map_or(String::new(), |s| format!(
-                " (C moves {s:+.1} % with the joint at 80 %)"
-            ))
-        )
-    } else {
-        "the model's mass and stiffness estimates (§6.4.3: solid interfaces, lumped masses) put these notches off".into()
+        .map(|e| format!("{} {:+.1} %", e.channel, e.error_pct.unwrap()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let explanation = match &study.notch_cause {
+        Some(nc) => format!(
+            "{missed} miss the ±{CORRELATION_PCT:.0} %. {}",
+            notch_cause_words(nc)
+        ),
+        None => format!("{missed} miss the ±{CORRELATION_PCT:.0} %"),
     };
     c.done(
         Verdict::of(bad.is_empty()),
         format!("model − stated, against the middle of a stated range: {ev}"),
         Some(explanation),
         n,
+    )
+}
+
+/// The numbers of a [`NotchCause`](super::notch_cause::NotchCause) in words.
+pub fn notch_cause_words(nc: &super::notch_cause::NotchCause) -> String {
+    let at = nc
+        .notches_at_scale
+        .iter()
+        .map(|(c, f)| {
+            let err = EXPERIMENT
+                .iter()
+                .find(|e| e.0 == c)
+                .zip(*f)
+                .map_or(String::new(), |(e, f)| {
+                    format!(" ({:+.1} %)", 100.0 * (f / (0.5 * (e.1 + e.2)) - 1.0))
+                });
+            format!("{c} {}{err}", hz(*f))
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    use super::notch_cause::{THESIS_SDOF_MASS_KG, THESIS_SDOF_PIN_K};
+    let w = 2.0 * std::f64::consts::PI;
+    format!(
+        "The thesis first sized the pin joint as one degree of freedom (§5.2.2, Eq. 5.9): Σk = ω²m = {:.4e} N/m, {:.1} Hz on the {:.2} kg of table and driver bar; it then raised the springs by Eq. 5.12 until its model's {} notch matched the measured one, to Table 5.10's Σk = {:.4e} N/m (×{:.3}), the springs of this model. With them this model puts {}'s notch re {} at {:.1} Hz ({:+.1} % over {:.0} Hz); the mass that resonates on Σk at that frequency is {:.1} kg, against {:.1} kg outboard of the joint (E, F, 1–9). The notch follows the pin-joint springs with ∂ln f/∂ln k = {:.3} (0.5 for one degree of freedom); the largest single springs: {}. With the one-degree-of-freedom springs (×{:.3}) this model puts {} at {} Hz; the springs alone at {:.3} × Table 5.10 (Eq. 5.12 iterated, {} steps) put it at {:.0} Hz, and then the first notches are {at}. So the same springs give {:.0} Hz in the thesis's model (by §5.2.2's account of its iteration) and {:.1} Hz in this one: Table 5.10's pin joint does not reproduce its own tuning target here",
+        THESIS_SDOF_PIN_K,
+        (THESIS_SDOF_PIN_K / THESIS_SDOF_MASS_KG).sqrt() / w,
+        THESIS_SDOF_MASS_KG,
+        nc.channel,
+        nc.pin_joint_k_n_per_m,
+        nc.pin_joint_k_n_per_m / THESIS_SDOF_PIN_K,
+        nc.channel,
+        nc.control,
+        nc.model_hz,
+        100.0 * (nc.model_hz / nc.target_hz - 1.0),
+        nc.target_hz,
+        nc.effective_mass_kg,
+        nc.outboard_mass_kg,
+        nc.pin_joint.dlnf_dlnk,
+        nc.top
+            .iter()
+            .map(|s| format!("{} {:.3}", s.connection, s.dlnf_dlnk))
+            .collect::<Vec<_>>()
+            .join(", "),
+        nc.sdof_scale,
+        nc.channel,
+        hz(nc.sdof_springs_hz),
+        nc.scale_for_target,
+        nc.iterations,
+        nc.target_hz,
+        nc.target_hz,
+        nc.model_hz,
     )
 }
 
@@ -1425,11 +1723,16 @@ fn f_control_5_slower(study: &Study) -> Finding {
             err(b),
             err(c5)
         ),
-        Some(
-            "for a linear plant the update D_i = D^E_(i−1)·R/C^E_i (Eqs 4.1–4.3) converges at a rate set by P = 8 alone, whatever |H| is at the control point, so in the model the control location changes how hard the shaker works, not how fast it equalizes; the slower equalization the thesis saw needs what the model leaves out (the 3.4 s update lag, measurement noise in 5's deeper anti-resonance, nonlinearity)".into(),
-        ),
+        Some(format!(
+            "control 8 reaches tolerance in {} loops and control 5 in {}, with mean rms control errors {:.2} and {:.2} dB over those loops: for a linear plant the update D_i = D^E_(i−1)·R/C^E_i (Eqs 4.1–4.3) converges at a rate set by the discount P alone, whatever |H| is at the control point, and these runs share P and the seed",
+            show(l8),
+            show(l5),
+            err(b),
+            err(c5)
+        )),
         n,
     )
+    .with_note("the thesis's rig had a 3.4 s update lag, measurement noise in 5's deeper anti-resonance and a nonlinear joint, which the model does not; they may explain the slower equalization the thesis saw, but this study does not compute them")
 }
 
 fn f_control_5_overdriven(study: &Study) -> Finding {
@@ -1905,7 +2208,10 @@ fn f_pin_table(study: &Study) -> Finding {
             },
             worst.1
         ),
-        Some("in the model the table sees the joint's stiffness".into()),
+        Some(format!(
+            "in the model the table's first notches follow the joint's springs: {} moves {:+.3} %, over the {UNCHANGED_PCT} % threshold",
+            worst.1, worst.0
+        )),
         nums(&[("table.max_abs_shift_pct", worst.0.abs())]),
     )
 }
@@ -1946,40 +2252,113 @@ fn f_pin_moves(study: &Study) -> Finding {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-        Some("in the model these notches do not follow the joint stiffness both ways".into()),
+        Some(format!(
+            "these channels do not move by more than {UNCHANGED_PCT} % in the joint's direction at both scales: {}",
+            moved
+                .iter()
+                .filter(|(_, a, b)| !(*a < -UNCHANGED_PCT && *b > UNCHANGED_PCT))
+                .map(|(c, a, b)| format!("{c} {a:+.2} % / {b:+.2} %"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
         n,
     )
+}
+
+/// The damped mode of a scenario's base-driven model nearest `f_hz`: (frequency Hz, ζ).
+fn mode_near(s: &ScenarioResult, f_hz: f64) -> Option<(f64, f64)> {
+    s.modes
+        .iter()
+        .copied()
+        .min_by(|a, b| (a.0 - f_hz).abs().total_cmp(&(b.0 - f_hz).abs()))
 }
 
 fn f_pin_depth(study: &Study) -> Finding {
     let c = Check::new(
         "pin-joint-softer-deeper-notch",
         "§6.6",
-        "The magnitude (depth) of the notch at A increases as the joint stiffness is reduced: first-notch depth at 80 % > 100 % > 120 %.",
+        "The magnitude (depth) of the notch at A increases as the joint stiffness is reduced: first-notch depth at 80 % > 100 % > 120 % (springs scaled, dampers nominal, as §6.6 varies them).",
     );
-    let list: Option<Vec<f64>> = ["pin-80", "baseline", "pin-120"]
+    let Some(sc) = study.get_all(["pin-80", "baseline", "pin-120"]) else {
+        return c.missing("no pin scenarios");
+    };
+    let list: Option<Vec<(f64, f64)>> = sc
+        .iter()
+        .map(|s| {
+            let f = fnotch(s, "A")?;
+            Some((f, s.first_notch_depth_db("A")?))
+        })
+        .collect();
+    let Some(fd) = list else {
+        return c.missing("no notch at A");
+    };
+    let d: Vec<f64> = fd.iter().map(|x| x.1).collect();
+    let ok = d[0] > d[1] && d[1] > d[2];
+    let mut n = nums(&[
+        ("depth_db_80", d[0]),
+        ("depth_db_100", d[1]),
+        ("depth_db_120", d[2]),
+    ]);
+    let mut ev = format!(
+        "depth of A's first notch re 8 (springs scaled, dampers nominal): {:.2} dB at 80 %, {:.2} dB at 100 %, {:.2} dB at 120 %",
+        d[0], d[1], d[2]
+    );
+    // Sensitivity: the springs and the dampers scaled together.
+    let kc: Option<Vec<f64>> = ["pin-80-kc", "pin-120-kc"]
         .iter()
         .map(|n| study.get(n)?.first_notch_depth_db("A"))
         .collect();
-    let Some(d) = list else {
-        return c.missing("no pin scenarios or no notch at A");
-    };
-    let ok = d[0] > d[1] && d[1] > d[2];
-    c.done(
-        Verdict::of(ok),
+    if let Some(kc) = &kc {
+        n.insert("kc.depth_db_80".into(), kc[0]);
+        n.insert("kc.depth_db_120".into(), kc[1]);
+        ev.push_str(&format!(
+            "; sensitivity, springs and dampers scaled together: {:.2} dB at 80 %, {:.2} dB at 120 % (the order {} there)",
+            kc[0],
+            kc[1],
+            if kc[0] > d[1] && d[1] > kc[1] {
+                "holds"
+            } else {
+                "does not hold"
+            }
+        ));
+    }
+    // The mode whose resonance at the control point is A's notch, and its damping ratio.
+    let modes: Option<Vec<(f64, f64)>> = sc
+        .iter()
+        .zip(&fd)
+        .map(|(s, (f, _))| mode_near(s, *f))
+        .collect();
+    let why = modes.map(|m| {
+        for (pct, (f, z)) in ["80", "100", "120"].iter().zip(&m) {
+            n.insert(format!("mode_hz_{pct}"), *f);
+            n.insert(format!("mode_zeta_pct_{pct}"), 100.0 * z);
+        }
+        let z_falls = m[0].1 > m[1].1 && m[1].1 > m[2].1;
+        let z_rises = m[0].1 < m[1].1 && m[1].1 < m[2].1;
+        let d_rises = d[0] < d[1] && d[1] < d[2];
         format!(
-            "depth of A's first notch re 8: {:.2} dB at 80 %, {:.2} dB at 100 %, {:.2} dB at 120 %",
-            d[0], d[1], d[2]
-        ),
-        Some(
-            "A's first notch is the control point's resonance (|H_A8| = 1/|Ẍ_8/Ẍ_A|), whose depth follows that mode's damping ratio; with the joint's dampers scaled together with its springs, as in these scenarios, that ratio and so the depth barely change".into(),
-        ),
-        nums(&[
-            ("depth_db_80", d[0]),
-            ("depth_db_100", d[1]),
-            ("depth_db_120", d[2]),
-        ]),
-    )
+            "A's first notch is the control point's resonance (|H_A8| = 1/|Ẍ_8/Ẍ_A|), the base-driven mode at {:.1} / {:.1} / {:.1} Hz (80 / 100 / 120 %) with damping ratio {:.3} / {:.3} / {:.3} %: with the dampers nominal, {} and the depth {}",
+            m[0].0,
+            m[1].0,
+            m[2].0,
+            100.0 * m[0].1,
+            100.0 * m[1].1,
+            100.0 * m[2].1,
+            if z_falls {
+                "the softer joint damps that mode more"
+            } else if z_rises {
+                "the stiffer joint damps that mode more"
+            } else {
+                "the damping ratio does not change monotonically"
+            },
+            if d_rises {
+                format!("rises with the stiffness ({:+.2} dB from 80 % to 120 %)", d[2] - d[0])
+            } else {
+                format!("changes by {:+.2} dB from 80 % to 120 %", d[2] - d[0])
+            }
+        )
+    });
+    c.done(Verdict::of(ok), ev, why, n)
 }
 
 fn f_nl_response(study: &Study) -> Finding {
@@ -2282,31 +2661,49 @@ pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
             "mass": s.mass.as_ref().map(|m| json!({
                 "name": m.name, "first_notch_hz": m.first_notch_hz, "peak": m.peak
             })),
+            "limits": s.spec.limits,
+            "amplifier": s.spec.amplifier.map(|p| p.name),
             "run": run_json(&s.run, with_wall_times),
+            "runs": s.runs.iter().map(|r| run_json(r, with_wall_times)).collect::<Vec<_>>(),
         });
         if let Some(t) = &s.thesis_run {
             v["run_thesis_protocol"] = run_json(t, with_wall_times);
+            v["runs_thesis_protocol"] = s
+                .thesis_runs
+                .iter()
+                .map(|r| run_json(r, with_wall_times))
+                .collect::<Vec<_>>()
+                .into();
         }
         sc.insert(s.scenario.name.clone(), v);
     }
-    let tr = study.time_response.as_ref().map(|t| {
+    let tr_json = |t: &TimeResponses| {
         let st =
             |x: &TimeTrace| json!({"rms_g": x.rms_g, "peak_g": x.peak_g, "kurtosis": x.kurtosis});
         json!({
             "channel": t.channel, "fs_hz": t.fs_hz, "gap_m": t.gap_m, "drive": t.drive,
             "linear": st(&t.linear), "slide_bang": st(&t.slide_bang),
         })
-    });
+    };
+    let tr = study.time_response.as_ref().map(tr_json);
+    let trs: Vec<Option<serde_json::Value>> = study
+        .time_responses
+        .iter()
+        .map(|t| t.as_ref().map(tr_json))
+        .collect();
     let mut v = json!({
         "model": study.model_title,
         "seed": study.seed,
+        "seeds": study.seeds,
         "duration_s": study.duration_s,
         "thesis_protocol_s": study.thesis_protocol_s,
         "amplifiers": { "without_mass": study.amplifiers.0, "with_mass": study.amplifiers.1 },
         "scenarios": sc,
         "time_response": tr,
+        "time_responses": trs,
         "findings": study.findings,
         "experiment": study.experiment,
+        "notch_cause": study.notch_cause,
     });
     if with_wall_times {
         v["wall_s"] = json!(study.wall_s);
