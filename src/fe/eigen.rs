@@ -426,3 +426,15 @@ pub fn dense_modes(k: &Csc, m: &Csc, shift: Option<f64>) -> Result<Modes, EigenE
         basis: n,
     })
 }
+
+/// Solve (K − σM) X = B in place for the columns of `b`, with one sparse Cholesky factor of
+/// K − σM (σ below the lowest eigenvalue; for a free structure a negative shift makes the
+/// singular K definite). The static solves of [`super::reduce`] use it.
+///
+/// # Errors
+/// [`EigenError::NotPositive`] when K − σM is not positive definite.
+pub fn shifted_solve(k: &Csc, m: &Csc, shift: f64, b: &mut Mat<f64>) -> Result<(), EigenError> {
+    let a = Shifted::new(k, m, shift)?;
+    a.llt.solve_in_place_with_conj(Conj::No, b.as_mut());
+    Ok(())
+}

@@ -7,7 +7,8 @@
 //! form, named points), [`shell`] (the MITC4 element: stiffness and mass), [`assemble`] (sparse
 //! global K and M over the free DOFs), [`support`] (oil film and hydrostatic bearings into K and
 //! C), [`eigen`] (shift-invert block Lanczos with faer's sparse Cholesky, and its slow dense
-//! twin).
+//! twin), [`reduce`] (the table's modes plus static residual vectors at the attachment line, for
+//! the hybrid model of [`crate::model::hybrid`]).
 //!
 //! # Conventions
 //!
@@ -29,6 +30,7 @@
 pub mod assemble;
 pub mod eigen;
 pub mod mesh;
+pub mod reduce;
 pub mod section;
 pub mod shell;
 pub mod support;
