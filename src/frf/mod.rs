@@ -28,8 +28,10 @@
 //! with faer and validated against the direct solve when the plan is built; if that check fails
 //! (defective or badly conditioned modes) the solver falls back to the direct complex LU solve
 //! ([`solve`]) at every line. [`naive`] is the slow, obviously correct twin used in tests: a
-//! dense Gauss–Jordan inverse of the full dynamic stiffness.
+//! dense Gauss–Jordan inverse of the full dynamic stiffness. [`hybrid`] gives the channels of the
+//! hybrid FE-table model (issue #21) and its slow twin with every DOF of the table.
 
+pub mod hybrid;
 pub mod modal_sum;
 pub mod naive;
 pub mod notch;

@@ -107,11 +107,25 @@ pub fn channel_notches(
     if p == c {
         return Ok(vec![]);
     }
-    let f = &frf.frequency_hz;
     let m: Vec<f64> = ch.h.iter().map(|v| v.norm()).collect();
-    let n = m.len();
     let mut buf = vec![c64::new(0.0, 0.0); solver.n_nodes()];
-    let mut mag = |x: f64| solver.ratio_at(x, p, c, &mut buf).map(|v| v.norm());
+    let mag = |x: f64| solver.ratio_at(x, p, c, &mut buf).map(|v| v.norm());
+    notches_of(&frf.frequency_hz, &m, mag, params)
+}
+
+/// The notches of a transfer function given by its magnitudes `m` on the grid `f` and the
+/// exact magnitude `mag(f)` for the refinement (see the module doc): what [`channel_notches`]
+/// runs on a solver's ratio, and the hybrid model ([`super::hybrid`]) on its own.
+///
+/// # Errors
+/// Those of `mag`.
+pub fn notches_of(
+    f: &[f64],
+    m: &[f64],
+    mut mag: impl FnMut(f64) -> Result<f64, FrfError>,
+    params: &NotchParams,
+) -> Result<Vec<Notch>, FrfError> {
+    let n = m.len();
     let mut out = vec![];
     let mut k = 1;
     while k + 1 < n {

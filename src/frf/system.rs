@@ -69,18 +69,7 @@ impl SystemFrf {
 
     /// An observable of the response `x` (from [`SystemFrf::response`] at `f_hz`), per unit input.
     pub fn observable(&self, o: &Observable, x: &[c64], f_hz: f64) -> c64 {
-        let w = 2.0 * PI * f_hz;
-        let mut v = c64::new(o.input, 0.0);
-        for &(i, wt) in &o.accel {
-            v += x[i] * (-w * w * wt);
-        }
-        for &(i, wt) in &o.vel {
-            v += x[i] * c64::new(0.0, w * wt);
-        }
-        for &(i, wt) in &o.disp {
-            v += x[i] * wt;
-        }
-        v
+        observable_at(o, x, f_hz)
     }
 
     /// The force output per unit input (Σ m ẍ over the model's nodes, or the coil force).
@@ -105,7 +94,11 @@ impl SystemFrf {
 /// Gaussian elimination with partial pivoting of the n × (n+1) augmented matrix `a` (row major)
 /// after scaling each row to a largest coefficient of 1; returns the solution, or (unknown,
 /// pivot) of the first pivot at or below `tiny` (relative to the scaled rows).
-fn solve_augmented(a: &mut [c64], n: usize, tiny: f64) -> Result<Vec<c64>, (usize, f64)> {
+pub(crate) fn solve_augmented(
+    a: &mut [c64],
+    n: usize,
+    tiny: f64,
+) -> Result<Vec<c64>, (usize, f64)> {
     let cols = n + 1;
     // Row equilibration: the coil charge's row (ohms, henries) is ten orders of magnitude below
     // the structure's (N/m); scaled rows keep partial pivoting accurate for both.
@@ -147,4 +140,20 @@ fn solve_augmented(a: &mut [c64], n: usize, tiny: f64) -> Result<Vec<c64>, (usiz
         x[i] = s / a[i * cols + i];
     }
     Ok(x)
+}
+
+/// An observable `o` of the response `x` (absolute displacements per unit input at `f_hz`).
+pub fn observable_at(o: &Observable, x: &[c64], f_hz: f64) -> c64 {
+    let w = 2.0 * PI * f_hz;
+    let mut v = c64::new(o.input, 0.0);
+    for &(i, wt) in &o.accel {
+        v += x[i] * (-w * w * wt);
+    }
+    for &(i, wt) in &o.vel {
+        v += x[i] * c64::new(0.0, w * wt);
+    }
+    for &(i, wt) in &o.disp {
+        v += x[i] * wt;
+    }
+    v
 }

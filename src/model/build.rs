@@ -247,11 +247,19 @@ fn pair(v: &Spanned<Vec<SName>>, names: &Names, context: &str) -> Result<[usize;
     Ok([a, b])
 }
 
-fn build(doc: FileDoc) -> Result<Model, ModelError> {
+pub(crate) fn build(doc: FileDoc) -> Result<Model, ModelError> {
     // A `[table]` is checked here too, so a broken one is reported by every command; the
-    // lumped model does not use it.
+    // lumped model does not use it. A table linked to the lumped nodes is the hybrid model
+    // ([`super::hybrid`]), which only some commands take.
     if let Some(t) = &doc.table {
         super::table::build_table(t)?;
+        if let Some(l) = t.links.first() {
+            return Err(ModelError::Invalid {
+                message: "this file links its [table] to the lumped model (the hybrid FE model, issue #21): `slipsim frf` and `slipsim modes` take it; this command takes lumped models only".into(),
+                span: sp(l.node.span()),
+                label: "table link".into(),
+            });
+        }
     }
     let mut names = Names {
         index: HashMap::new(),

@@ -83,6 +83,28 @@ pub struct TableDoc {
     /// Hydrostatic bearings.
     #[serde(default)]
     pub bearings: Vec<BearingDoc>,
+    /// Links from lumped nodes (the driver bar) to a line of the table: the hybrid model.
+    #[serde(default, rename = "link")]
+    pub links: Vec<LinkDoc>,
+}
+
+/// `[[table.link]]`: a spring (and damper) in x from a lumped node to the table nodes on the
+/// line x = `x`, `y[0]` ≤ y ≤ `y[1]`, at height `z` above the table's underside.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkDoc {
+    /// The lumped node.
+    pub node: SName,
+    /// x of the line.
+    pub x: SQ,
+    /// [from, to] along y.
+    pub y: Spanned<Vec<SQ>>,
+    /// Height of the attachment above the underside (default: the neutral plane).
+    pub z: Option<SQ>,
+    /// Total stiffness of the link, spread over the line.
+    pub k: SQ,
+    /// Total damping (default 0).
+    pub c: Option<SQ>,
 }
 
 /// `[table.oil_film]`
@@ -344,7 +366,7 @@ pub struct DrivenDoc {
 }
 
 /// `[[channel]]`
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelDoc {
     /// Channel label.

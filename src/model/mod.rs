@@ -9,11 +9,13 @@
 //!
 //! A model is read in two stages ([`file`] mirrors the TOML with spans; [`build`] validates and
 //! assembles), so every error can point at the item in the file. A `[table]` (the continuous
-//! table of [`crate::fe`]) has its own stage 2 in [`table`].
+//! table of [`crate::fe`]) has its own stage 2 in [`table`]; a table linked to the lumped
+//! shaker, fixture and driver bar is the hybrid model of [`hybrid`].
 
 pub mod build;
 pub mod element;
 pub mod file;
+pub mod hybrid;
 pub mod shaker;
 pub mod system;
 pub mod table;
