@@ -63,6 +63,12 @@ pub enum InputArg {
     Current,
 }
 
+/// True when `path` reads as a hybrid file (a `[table]` with links); unreadable files are left
+/// to the ordinary loader's errors.
+pub fn is_hybrid_file(path: &std::path::Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| crate::model::hybrid::is_hybrid_text(&t))
+}
+
 /// Parse `START:STOP` with the line spacing into a validated band.
 pub fn parse_band(text: &str, df: f64) -> Result<Band, CliError> {
     let (a, b) = text.split_once(':').ok_or_else(|| {
@@ -175,6 +181,11 @@ pub fn frf_csv(frf: &Frf) -> String {
 
 /// Run `slipsim frf`.
 pub fn run(args: &FrfArgs) -> CliResult {
+    if let Some(path) = &args.model.file
+        && is_hybrid_file(path)
+    {
+        return super::hybrid::frf(args, path);
+    }
     // 1. Validate everything.
     let band = parse_band(&args.band, args.df)?;
     let loaded = args.model.load()?;

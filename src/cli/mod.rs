@@ -61,6 +61,7 @@ pub type CliResult = Result<(), CliError>;
 pub mod common;
 pub mod fe_modes;
 pub mod frf;
+pub mod hybrid;
 pub mod init;
 pub mod mesh;
 pub mod modalfit;

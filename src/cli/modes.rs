@@ -51,6 +51,9 @@ pub fn run(args: &ModesArgs) -> CliResult {
         if tf.table.is_some() && !tf.has_lumped_model {
             return super::fe_modes::run(args, &tf);
         }
+        if crate::model::hybrid::is_hybrid_text(&text) {
+            return super::hybrid::modes(args, path);
+        }
     }
     if args.count == Some(0) {
         return Err(super::bad_msg("--count must be at least 1"));

@@ -1,0 +1,365 @@
+//! `slipsim frf` and `slipsim modes` on a hybrid file (issue #21): the FE table linked to the
+//! lumped shaker, fixture and driver bar ([`crate::model::hybrid`]), reduced by
+//! [`crate::fe::reduce`] (modes to 6 kHz plus residual vectors at the attachment line).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::common::to_json;
+use super::frf::{FrfArgs, InputArg, parse_band};
+use super::modes::ModesArgs;
+use super::{CliError, CliResult, bad_msg, failed_msg};
+use crate::fe::reduce::ReduceOptions;
+use crate::frf::hybrid::{HybridFrf, notches, transfer};
+use crate::frf::{Notch, NotchParams};
+use crate::modal::Boundary;
+use crate::model::DriveKind;
+use crate::model::hybrid::{ChannelAt, Hybrid, HybridSystem, load_hybrid_str};
+
+/// Read a hybrid file.
+fn load(path: &Path) -> Result<Hybrid, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
+    load_hybrid_str(&text, &path.display().to_string()).map_err(CliError::BadInput)
+}
+
+/// The reduced system for the thesis's prescribed armature acceleration.
+fn reduced(h: &Hybrid) -> Result<HybridSystem, CliError> {
+    let red = h
+        .reduce(&ReduceOptions::default())
+        .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
+    Ok(h.system(DriveKind::Acceleration, red))
+}
+
+#[derive(Serialize)]
+struct Reduction {
+    table_dof: usize,
+    kept_modes: usize,
+    highest_kept_hz: f64,
+    keep_hz: f64,
+    residual_vectors: usize,
+    coordinates: usize,
+    x_mass_kg: f64,
+}
+
+fn reduction(h: &Hybrid, hs: &HybridSystem) -> Reduction {
+    Reduction {
+        table_dof: h.asm.k.n,
+        kept_modes: hs.reduced.kept_modes,
+        highest_kept_hz: hs.reduced.highest_kept_hz,
+        keep_hz: ReduceOptions::default().keep_hz,
+        residual_vectors: hs.reduced.residual_vectors,
+        coordinates: hs.reduced.len(),
+        x_mass_kg: hs.x_mass,
+    }
+}
+
+#[derive(Serialize)]
+struct FrfJson<'a> {
+    control: &'a str,
+    model: &'a str,
+    method: &'static str,
+    reduction: Reduction,
+    frequency_hz: &'a [f64],
+    channels: BTreeMap<&'a str, MagPhase>,
+    notches: BTreeMap<&'a str, &'a [Notch]>,
+    first_notch: BTreeMap<&'a str, Option<Notch>>,
+}
+
+#[derive(Serialize)]
+struct MagPhase {
+    magnitude: Vec<f64>,
+    phase_deg: Vec<f64>,
+}
+
+/// `slipsim frf` on a hybrid file.
+pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
+    let band = parse_band(&args.band, args.df)?;
+    if args.input != InputArg::Acceleration {
+        return Err(bad_msg(
+            "--input voltage|current: not yet for the hybrid FE model (acceleration only)",
+        ));
+    }
+    if args.uff.is_some() || args.plot.is_some() {
+        return Err(bad_msg(
+            "--uff and --plot: not yet for the hybrid FE model (use --csv or --json)",
+        ));
+    }
+    if !args.model.masses.is_empty() || args.model.pin_scale.is_some() {
+        return Err(bad_msg(
+            "--mass and --pin-scale: not for the hybrid FE model (give masses in [table])",
+        ));
+    }
+    let h = load(path)?;
+    let lines = band.lines().map_err(|e| bad_msg(format!("--band: {e}")))?;
+    let hs = reduced(&h)?;
+    let plan = HybridFrf::new(&hs);
+    let control = plan
+        .channel_index(&args.control)
+        .map_err(|e| bad_msg(format!("--control: {e}")))?;
+    let names: Vec<String> = plan.channels.iter().map(|(n, _)| n.clone()).collect();
+    let fail = |e: crate::frf::FrfError| failed_msg(e.to_string());
+    let t = transfer(&names, control, &lines, |f| plan.channel_accels(f)).map_err(fail)?;
+    let nt = notches(&t, &NotchParams::default(), |f| plan.channel_accels(f)).map_err(fail)?;
+    if let Some(p) = &args.csv {
+        let mut s = String::from("frequency_hz");
+        for n in &names {
+            s.push_str(&format!(",{n},{n}_phase_deg"));
+        }
+        s.push('\n');
+        for (i, f) in t.frequency_hz.iter().enumerate() {
+            s.push_str(&format!("{f}"));
+            for (_, h) in &t.channels {
+                s.push_str(&format!(
+                    ",{:e},{:.6}",
+                    h[i].norm(),
+                    crate::frf::transfer::phase_deg(h[i])
+                ));
+            }
+            s.push('\n');
+        }
+        crate::io::write_atomic(p, s.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
+    }
+    if args.json {
+        let out = FrfJson {
+            control: &args.control,
+            model: &h.title,
+            method: "hybrid, reduced table (direct solve per line)",
+            reduction: reduction(&h, &hs),
+            frequency_hz: &t.frequency_hz,
+            channels: t
+                .channels
+                .iter()
+                .map(|(n, v)| {
+                    (
+                        n.as_str(),
+                        MagPhase {
+                            magnitude: v.iter().map(|x| x.norm()).collect(),
+                            phase_deg: v
+                                .iter()
+                                .map(|x| crate::frf::transfer::phase_deg(*x))
+                                .collect(),
+                        },
+                    )
+                })
+                .collect(),
+            notches: nt.iter().map(|(n, v)| (n.as_str(), v.as_slice())).collect(),
+            first_notch: nt
+                .iter()
+                .map(|(n, v)| (n.as_str(), v.first().copied()))
+                .collect(),
+        };
+        println!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    let r = reduction(&h, &hs);
+    println!(
+        "{} — hybrid FE model: {} table DOF reduced to {} ({} modes to {:.0} Hz, highest {:.0} Hz, + {} residual vectors); x mass {:.1} kg",
+        h.title,
+        r.table_dof,
+        r.coordinates,
+        r.kept_modes,
+        r.keep_hz,
+        r.highest_kept_hz,
+        r.residual_vectors,
+        r.x_mass_kg
+    );
+    println!(
+        "transfer functions re control {} over {}:{} Hz (df {} Hz); notches ≥ {} dB deep",
+        args.control,
+        band.start_hz,
+        band.stop_hz,
+        band.df_hz,
+        NotchParams::default().min_depth_db
+    );
+    println!(
+        "{:>8}  {:>12}  {:>9}  further notches, Hz",
+        "channel", "1st notch Hz", "depth dB"
+    );
+    for (n, v) in &nt {
+        match v.first() {
+            None => println!("{n:>8}  {:>12}  {:>9}", "-", "-"),
+            Some(f) => println!(
+                "{n:>8}  {:>12.1}  {:>9.1}  {}",
+                f.frequency_hz,
+                f.depth_db,
+                v[1..]
+                    .iter()
+                    .take(6)
+                    .map(|x| format!("{:.0}", x.frequency_hz))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct ModeJson {
+    index: usize,
+    frequency_hz: f64,
+    /// Share of the mode's kinetic energy in the lumped nodes.
+    lumped_share: f64,
+    /// Shares of Σ d² of the table's translations in x, y, z.
+    table_uvw: [f64; 3],
+    /// Symmetry about the table's centre line y = width/2: +1 symmetric, −1 antisymmetric.
+    symmetry: f64,
+    /// Displacement at every channel (mass-normalized mode).
+    shape: BTreeMap<String, f64>,
+}
+
+#[derive(Serialize)]
+struct ModesJson {
+    model: String,
+    boundary: Boundary,
+    reduction: Reduction,
+    modes: Vec<ModeJson>,
+}
+
+/// `slipsim modes` on a hybrid file: the undamped modes of the reduced hybrid (shaker free, or
+/// the driven nodes held with `--boundary fixed`).
+pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
+    if !args.model.masses.is_empty() || args.model.pin_scale.is_some() {
+        return Err(bad_msg(
+            "--mass and --pin-scale: not for the hybrid FE model (give masses in [table])",
+        ));
+    }
+    if args.count == Some(0) {
+        return Err(bad_msg("--count must be at least 1"));
+    }
+    let h = load(path)?;
+    let hs = reduced(&h)?;
+    let s = &hs.sys;
+    let dofs: Vec<usize> = match args.boundary {
+        Boundary::Free => (0..s.n()).collect(),
+        Boundary::Fixed => s.free(),
+    };
+    let nf = dofs.len();
+    let sq: Vec<f64> = dofs.iter().map(|&i| s.masses[i].sqrt()).collect();
+    let a = faer::Mat::<f64>::from_fn(nf, nf, |i, j| {
+        0.5 * (s.k[dofs[i]][dofs[j]] + s.k[dofs[j]][dofs[i]]) / (sq[i] * sq[j])
+    });
+    let evd = a
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| failed_msg(format!("eigen: {e:?}")))?;
+    let o = hs.table_offset;
+    let r = hs.reduced.len();
+    let w = h.table.geometry.width;
+    // Mirror of every mesh node about y = width/2.
+    let mirror: Vec<usize> = h
+        .mesh
+        .nodes
+        .iter()
+        .map(|p| h.mesh.nearest(p[0], w - p[1]).0)
+        .collect();
+    let count = args.count.unwrap_or(30).min(nf);
+    let mut out = Vec::new();
+    for m in 0..count {
+        let lam = evd.S().column_vector()[m];
+        let mut phi = vec![0.0; s.n()];
+        for (i, &d) in dofs.iter().enumerate() {
+            phi[d] = evd.U()[(i, m)] / sq[i];
+        }
+        let lumped: f64 = (0..o).map(|i| s.masses[i] * phi[i] * phi[i]).sum();
+        let qt = &phi[o..o + r];
+        let table_e: f64 = qt.iter().map(|v| v * v).sum();
+        let mut d = vec![0.0; h.asm.k.n];
+        for (j, &qj) in qt.iter().enumerate() {
+            for (x, b) in d.iter_mut().zip(hs.reduced.basis.col_as_slice(j)) {
+                *x += qj * b;
+            }
+        }
+        let comp = |n: usize, c: usize| {
+            let f = h.asm.dofs.free[n][c];
+            if f == crate::fe::assemble::FIXED {
+                0.0
+            } else {
+                d[f]
+            }
+        };
+        let mut uvw = [0.0; 3];
+        let (mut num, mut den) = (0.0, 0.0);
+        for n in 0..h.mesh.nodes.len() {
+            let v = [comp(n, 0), comp(n, 1), comp(n, 2)];
+            let mv = [comp(mirror[n], 0), -comp(mirror[n], 1), comp(mirror[n], 2)];
+            for c in 0..3 {
+                uvw[c] += v[c] * v[c];
+                num += v[c] * mv[c];
+                den += v[c] * v[c];
+            }
+        }
+        let tot: f64 = uvw.iter().sum();
+        if tot > 0.0 {
+            uvw.iter_mut().for_each(|x| *x /= tot);
+        }
+        let shape = hs
+            .channels
+            .iter()
+            .map(|(n, ob)| (n.clone(), ob.accel.iter().map(|&(i, wt)| wt * phi[i]).sum()))
+            .collect();
+        out.push(ModeJson {
+            index: m + 1,
+            frequency_hz: lam.max(0.0).sqrt() / (2.0 * std::f64::consts::PI),
+            lumped_share: lumped / (lumped + table_e),
+            table_uvw: uvw,
+            symmetry: if den > 0.0 { num / den } else { 0.0 },
+            shape,
+        });
+    }
+    let red = reduction(&h, &hs);
+    if args.json {
+        let j = ModesJson {
+            model: h.title.clone(),
+            boundary: args.boundary,
+            reduction: red,
+            modes: out,
+        };
+        println!("{}", to_json(&j)?);
+        return Ok(());
+    }
+    println!(
+        "{} — hybrid FE model, boundary {:?}: lowest {count} modes ({} lumped DOF + {} table coordinates from {} table DOF)",
+        h.title, args.boundary, o, red.coordinates, red.table_dof
+    );
+    let ch8 = h
+        .channels
+        .iter()
+        .any(|c| c.name == "8" && matches!(c.at, ChannelAt::Table { .. }));
+    println!(
+        "{:>4}  {:>9}  {:>7}  {:>17}  {:>9}{}",
+        "mode",
+        "Hz",
+        "lumped",
+        "table x / y / z",
+        "symmetry",
+        if ch8 { "  shape at 8:x" } else { "" }
+    );
+    for m in &out {
+        println!(
+            "{:>4}  {:>9.1}  {:>6.0}%  {:>4.0}% {:>4.0}% {:>4.0}%  {:>9}{}",
+            m.index,
+            m.frequency_hz,
+            100.0 * m.lumped_share,
+            100.0 * m.table_uvw[0],
+            100.0 * m.table_uvw[1],
+            100.0 * m.table_uvw[2],
+            if m.symmetry > 0.9 {
+                "sym".to_string()
+            } else if m.symmetry < -0.9 {
+                "antisym".to_string()
+            } else {
+                format!("{:+.2}", m.symmetry)
+            },
+            if ch8 {
+                format!("  {:+.3e}", m.shape.get("8").copied().unwrap_or(0.0))
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}

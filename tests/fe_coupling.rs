@@ -1,0 +1,277 @@
+//! issue #21 (items 4, 6, 7): the FE table coupled to the lumped shaker, fixture and driver bar
+//! (the hybrid model), its modal reduction (the table's modes to 6 kHz plus static residual
+//! vectors at the attachment line), and `examples/kimball-fe.toml`.
+
+mod common;
+
+use common::{assert_close, slipsim};
+use slipsim::fe::reduce::ReduceOptions;
+use slipsim::frf::hybrid::{HybridFrf, coupled_channels, transfer};
+use slipsim::frf::notch::notches_of;
+use slipsim::frf::{NotchParams, c64};
+use slipsim::model::hybrid::{Hybrid, load_hybrid_str};
+use slipsim::model::{DriveKind, Model};
+
+const KIMBALL_FE: &str = include_str!("../examples/kimball-fe.toml");
+
+fn kimball() -> Hybrid {
+    load_hybrid_str(KIMBALL_FE, "kimball-fe.toml").unwrap()
+}
+
+/// The example on a coarse mesh (8 in: 6 × 6 elements, 294 table DOF), small enough for the
+/// dense full twin.
+fn coarse() -> Hybrid {
+    let text = KIMBALL_FE.replace("mesh = \"3 in\"", "mesh = \"8 in\"");
+    load_hybrid_str(&text, "kimball-fe-coarse.toml").unwrap()
+}
+
+#[test]
+fn the_fe_table_replaces_the_lumped_table_and_no_mass_is_counted_twice() {
+    let h = kimball();
+    let lumped_default = Model::los_alamos();
+    let table_nodes = ["1", "2", "3", "4", "5", "6", "7", "8", "9"];
+    for n in table_nodes {
+        assert!(h.lumped.node_index(n).is_none(), "lumped node {n} kept");
+    }
+    // Kept: A–H, K, L with the masses of Table 5.2.
+    let kept: f64 = h.lumped.nodes.iter().map(|n| n.mass).sum();
+    let default_kept: f64 = lumped_default
+        .nodes
+        .iter()
+        .filter(|n| !table_nodes.contains(&n.name.as_str()))
+        .map(|n| n.mass)
+        .sum();
+    assert_close("kept lumped mass", kept, default_kept, 0.0, 1e-12);
+    assert_close("kept lumped mass (Table 5.2)", kept, 66.0, 0.0, 1e-12);
+    // The table: its mass from the geometry, once.
+    let table = h.table_mass();
+    let geometry = h.table.geometry.mass_from_geometry();
+    assert_close("FE table mass vs geometry", table, geometry, 0.0, 1e-9);
+    // No connection of the lumped part touches a table node (there are none), and the
+    // driver-bar-to-table springs are only the links: their totals are the lumped springs'.
+    let k_e = 1.5878e9 + 4.3688e9;
+    for l in &h.links {
+        assert_close(&format!("link {} k", l.name), l.k, k_e, 0.0, 1e-12);
+    }
+    // The reduced hybrid: x mass = lumped + table, and the reduced coordinates carry the
+    // table's x translation exactly (the rigid x mode is kept).
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Acceleration, red);
+    assert_close("hybrid x mass", hs.x_mass, kept + table, 0.0, 1e-9);
+    let sum_lumped: f64 = hs.sys.masses[..hs.sys.n_nodes].iter().sum();
+    assert_close("lumped DOF masses", sum_lumped, kept, 0.0, 1e-12);
+    // Against the lumped default: 246.6 kg there, the FE table is 1.0 kg heavier (181.6 vs
+    // 180.6 kg of Table 5.2).
+    let default_total: f64 = lumped_default.nodes.iter().map(|n| n.mass).sum();
+    assert!(
+        (hs.x_mass - default_total - (table - 180.6)).abs() < 1e-6,
+        "hybrid {} kg, default {default_total} kg, FE table {table} kg",
+        hs.x_mass
+    );
+}
+
+#[test]
+fn the_reduced_basis_is_mass_orthonormal_and_diagonalizes_k() {
+    let h = coarse();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let n = h.asm.k.n;
+    let r = red.len();
+    assert!(red.kept_modes >= 1 && red.residual_vectors >= 1 && r < n / 2);
+    let mut mt = vec![0.0; n];
+    let mut kt = vec![0.0; n];
+    let kmax = red.lambda.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for j in 0..r {
+        h.asm.m.mul_vec(red.basis.col_as_slice(j), &mut mt);
+        h.asm.k.mul_vec(red.basis.col_as_slice(j), &mut kt);
+        for i in 0..r {
+            let bi = red.basis.col_as_slice(i);
+            let m: f64 = bi.iter().zip(&mt).map(|(a, b)| a * b).sum();
+            let k: f64 = bi.iter().zip(&kt).map(|(a, b)| a * b).sum();
+            let (me, ke) = if i == j {
+                (1.0, red.lambda[j])
+            } else {
+                (0.0, 0.0)
+            };
+            assert!((m - me).abs() < 1e-9, "TᵀMT[{i}][{j}] = {m}");
+            assert!(
+                (k - ke).abs() < 1e-9 * kmax,
+                "TᵀKT[{i}][{j}] = {k}, λ = {ke}"
+            );
+        }
+    }
+}
+
+/// Lines of the comparison band, Hz: 10 to 2000 Hz (the control band of Table 4.4) every 5 Hz.
+fn lines() -> Vec<f64> {
+    (0..=398).map(|k| 10.0 + 5.0 * k as f64).collect()
+}
+
+/// Reduced vs full (every table DOF, dense, full consistent M) on the coarse mesh:
+/// |H| within 0.1 dB wherever |H| is above 20 dB below its median over the band, and every
+/// notch of the full model found by the reduced one within 0.2 % (issue #21, item 6).
+#[test]
+fn reduced_frf_matches_the_full_solve_below_the_band_top() {
+    let h = coarse();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let kept = red.kept_modes;
+    let hs = h.system(DriveKind::Acceleration, red);
+    let plan = HybridFrf::new(&hs);
+    let full = h.full(DriveKind::Acceleration);
+    let names: Vec<String> = plan.channels.iter().map(|(n, _)| n.clone()).collect();
+    let control = plan.channel_index("8").unwrap();
+    let lines = lines();
+    let tr = transfer(&names, control, &lines, |f| plan.channel_accels(f)).unwrap();
+    let tf = transfer(&names, control, &lines, |f| coupled_channels(&full, f)).unwrap();
+    let mut worst = (0.0f64, String::new());
+    for ((name, hr), (_, hf)) in tr.channels.iter().zip(&tf.channels) {
+        let db: Vec<f64> = hf.iter().map(|v| 20.0 * v.norm().log10()).collect();
+        // A channel the symmetric drive does not excite (5:y on the centre line) is round-off
+        // everywhere (below -200 dB): nothing to compare.
+        if db.iter().all(|&d| d < -200.0) {
+            continue;
+        }
+        let mut sorted = db.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        for (k, (a, b)) in hr.iter().zip(hf).enumerate() {
+            if db[k] < median - 20.0 {
+                continue;
+            }
+            let e = (20.0 * (a.norm() / b.norm()).log10()).abs();
+            assert!(
+                e <= 0.1,
+                "channel {name} at {} Hz: reduced {:.4} dB, full {:.4} dB",
+                lines[k],
+                20.0 * a.norm().log10(),
+                db[k]
+            );
+            if e > worst.0 {
+                worst = (e, format!("{name} at {} Hz", lines[k]));
+            }
+        }
+    }
+    let p = NotchParams::default();
+    let mut count = 0;
+    let mut worst_notch = 0.0f64;
+    for (ch, ((name, hr), (_, hf))) in tr.channels.iter().zip(&tf.channels).enumerate() {
+        if ch == control || hf.iter().all(|v| v.norm() < 1e-10) {
+            continue;
+        }
+        let mag = |h: &[c64]| h.iter().map(|v| v.norm()).collect::<Vec<f64>>();
+        let ratio = |a: Vec<c64>| (a[ch] / a[control]).norm();
+        let a = notches_of(&lines, &mag(hr), |f| plan.channel_accels(f).map(ratio), &p).unwrap();
+        let b = notches_of(
+            &lines,
+            &mag(hf),
+            |f| coupled_channels(&full, f).map(ratio),
+            &p,
+        )
+        .unwrap();
+        for nb in &b {
+            let hit = a
+                .iter()
+                .map(|na| (na.frequency_hz / nb.frequency_hz - 1.0).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                hit <= 2e-3,
+                "channel {name}: full notch at {:.2} Hz, nearest reduced off by {:.3} %",
+                nb.frequency_hz,
+                100.0 * hit
+            );
+            worst_notch = worst_notch.max(hit);
+            count += 1;
+        }
+    }
+    assert!(count >= 5, "only {count} notches compared");
+    eprintln!(
+        "coarse mesh: {} table DOF, {} reduced ({kept} modes to 6 kHz + residuals); worst |H| error {:.2e} dB ({}); {count} notches, worst {:.2e} %",
+        h.asm.k.n,
+        hs.reduced.len(),
+        worst.0,
+        worst.1,
+        100.0 * worst_notch
+    );
+}
+
+/// At 1 Hz the assembly moves as a rigid body in x: every x channel follows the drive, the y
+/// and z channels stay still (to the film's and bearings' quasi-static share).
+#[test]
+fn at_low_frequency_the_hybrid_moves_as_a_rigid_body_in_x() {
+    let h = kimball();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Acceleration, red);
+    let plan = HybridFrf::new(&hs);
+    let a = plan.channel_accels(1.0).unwrap();
+    for ((name, _), v) in plan.channels.iter().zip(&a) {
+        if name.contains(":y") || name.contains(":z") {
+            assert!(v.norm() < 1e-3, "{name}: {v}");
+        } else {
+            assert!(
+                (v.re - 1.0).abs() < 1e-3 && v.im.abs() < 1e-2,
+                "{name}: {v}"
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_hybrid_input_is_named() {
+    let cases = [
+        (
+            KIMBALL_FE.replace("node = \"E\"\nx = \"0 in\"", "node = \"Q\"\nx = \"0 in\""),
+            "unknown node `Q`",
+        ),
+        (
+            KIMBALL_FE.replace("node = \"7:z\"", "node = \"7:q\""),
+            "unknown axis `q`",
+        ),
+        (
+            KIMBALL_FE.replace("node = \"9:z\"", "node = \"12:z\""),
+            "neither a lumped node nor a table point",
+        ),
+        (
+            KIMBALL_FE.replace("y = [\"24 in\", \"48 in\"]", "y = [\"24 in\", \"60 in\"]"),
+            "within the table",
+        ),
+        (
+            KIMBALL_FE.replace(
+                "k = \"5.9566e9 N/m\"\nc = \"6726 kg/s\"\n\n",
+                "k = \"-1 N/m\"\nc = \"6726 kg/s\"\n\n",
+            ),
+            "must be positive",
+        ),
+    ];
+    for (text, want) in &cases {
+        assert_ne!(text, KIMBALL_FE, "case {want}: replacement did not apply");
+        let e = load_hybrid_str(text, "bad.toml").unwrap_err();
+        let msg = format!("{e:?}");
+        assert!(msg.contains(want), "case {want}: got {msg}");
+    }
+    // The lumped reader refuses a hybrid file by name.
+    let e = slipsim::model::load_str(KIMBALL_FE, "kimball-fe.toml").unwrap_err();
+    assert!(format!("{e:?}").contains("hybrid"), "{e:?}");
+}
+
+#[test]
+fn cli_frf_and_modes_run_on_the_hybrid_example() {
+    let out = slipsim(&["frf", "examples/kimball-fe.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["control"], "8");
+    assert!(v["first_notch"]["E"]["frequency_hz"].as_f64().is_some());
+    let out = slipsim(&["modes", "examples/kimball-fe.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["modes"].as_array().unwrap().len() >= 10);
+    // A lumped-only command refuses it with exit 2.
+    let out = slipsim(&["model", "examples/kimball-fe.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+}
