@@ -275,3 +275,82 @@ fn cli_frf_and_modes_run_on_the_hybrid_example() {
     let out = slipsim(&["model", "examples/kimball-fe.toml"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Least-squares phasor (cos − i sin convention of e^{+iωt}) of `y` at `f` over samples
+/// `from..` at `fs`.
+fn phasor(y: &[f64], f: f64, fs: f64, from: usize) -> c64 {
+    // y ≈ a cos ωt + b sin ωt = Re[(a − i b) e^{iωt}].
+    let w = 2.0 * std::f64::consts::PI * f;
+    let (mut cc, mut ss, mut cs, mut yc, mut ys) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (k, &v) in y.iter().enumerate().skip(from) {
+        let t = k as f64 / fs;
+        let (c, s) = ((w * t).cos(), (w * t).sin());
+        cc += c * c;
+        ss += s * s;
+        cs += c * s;
+        yc += v * c;
+        ys += v * s;
+    }
+    let det = cc * ss - cs * cs;
+    let a = (yc * ss - ys * cs) / det;
+    let b = (ys * cc - yc * cs) / det;
+    c64::new(a, -b)
+}
+
+/// The exact integrator runs the reduced hybrid unchanged on the physical drive path (volts
+/// into the amplifier; β = 0, so the equations need no rigid-body vector of ones, which modal
+/// coordinates do not have): under a sine of drive its steady-state channel ratios
+/// H_p = Ẍ_p / Ẍ_8 are the frequency response's within 0.2 % and 0.2°. The sample rate is
+/// 65,536 Hz: at 16,384 Hz the plant's linearly interpolated drive (its convention) puts the
+/// ratio A/8 1.2 % off the continuous response on the lumped default too (measured; 4e-7 at
+/// 65,536 Hz); the fit runs over the second of two seconds, after the transient. Under the
+/// prescribed acceleration the plant refuses the hybrid.
+#[test]
+fn the_exact_integrator_runs_the_reduced_hybrid() {
+    use slipsim::sim::{SimOptions, SimOutput, system_plant};
+    let h = kimball();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Voltage, red.clone());
+    let plan = HybridFrf::new(&hs);
+    let sys = hs.with_channel_observables();
+    let opts = SimOptions {
+        fs: 65536.0,
+        drive: DriveKind::Voltage,
+        ..SimOptions::default()
+    };
+    let f = 600.0;
+    let n = (2.0 * opts.fs) as usize;
+    let drive: Vec<f64> = (0..n)
+        .map(|k| (2.0 * std::f64::consts::PI * f * k as f64 / opts.fs).sin())
+        .collect();
+    let mut plant = system_plant(&sys, &opts).unwrap();
+    let mut out = SimOutput::for_system(&opts, &sys);
+    plant.advance(&drive, &mut out).unwrap();
+    let first = sys.observables.len() - hs.channels.len();
+    let a = plan.channel_accels(f).unwrap();
+    let c8 = plan.channel_index("8").unwrap();
+    let from = n - (1.0 * opts.fs) as usize;
+    let y8 = phasor(&out.extra[first + c8], f, opts.fs, from);
+    let mut compared = 0;
+    for (j, (name, _)) in hs.channels.iter().enumerate() {
+        let want = a[j] / a[c8];
+        if want.norm() < 1e-6 {
+            continue;
+        }
+        let got = phasor(&out.extra[first + j], f, opts.fs, from) / y8;
+        let dphase = (got / want).arg().to_degrees();
+        assert!(
+            (got.norm() / want.norm() - 1.0).abs() < 2e-3 && dphase.abs() < 0.2,
+            "channel {name} at {f} Hz: simulated {got}, frequency response {want}"
+        );
+        compared += 1;
+    }
+    assert!(compared >= 15, "{compared} channels compared");
+    let ideal = h
+        .system(DriveKind::Acceleration, red)
+        .with_channel_observables();
+    let e = system_plant(&ideal, &SimOptions::default())
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("K·1 = 0"), "{e}");
+}

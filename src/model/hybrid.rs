@@ -464,6 +464,18 @@ pub fn load_hybrid_str(text: &str, name: &str) -> Result<Hybrid, miette::Report>
     })
 }
 
+impl HybridSystem {
+    /// The system with the channels appended to its observables (after the drive path's), so
+    /// that a time simulation ([`crate::sim::system_plant`]) outputs every channel's absolute
+    /// acceleration in its `extra` series, channel order.
+    pub fn with_channel_observables(&self) -> LinearSystem {
+        let mut s = self.sys.clone();
+        s.observables
+            .extend(self.channels.iter().map(|(_, o)| o.clone()));
+        s
+    }
+}
+
 impl Hybrid {
     /// The table's translational mass in x, kg (rᵀ M r).
     pub fn table_mass(&self) -> f64 {

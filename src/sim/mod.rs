@@ -178,6 +178,13 @@ impl SimOutput {
         }
     }
 
+    /// Empty buffers shaped for `opts` and the observables of `sys` (for [`system_plant`]).
+    pub fn for_system(opts: &SimOptions, sys: &crate::model::LinearSystem) -> SimOutput {
+        let mut o = SimOutput::for_options(opts);
+        o.extra = vec![Vec::new(); sys.observables.len()];
+        o
+    }
+
     /// Empty every history, keeping the shape and the allocations.
     pub fn clear(&mut self) {
         self.force.clear();
@@ -337,6 +344,58 @@ pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimErro
             // takes, a decomposition that passes its checks); else the physical ones.
             if gap.is_none()
                 && opts.modal_coordinates
+                && let Ok(mf) = exact::ModalForm::new(&eom)
+            {
+                eom.use_modal(&mf);
+            }
+            Box::new(adaptive::AdaptivePlant::new(eom, dp54::Dp54::new(), opts))
+        }
+        IntegratorKind::Rk4 => Box::new(adaptive::AdaptivePlant::new(eom, rk4::Rk4::new(), opts)),
+    })
+}
+
+/// Build a streaming plant for an assembled linear system with a linear joint: the hybrid FE
+/// model's reduced system ([`crate::model::hybrid::HybridSystem::with_channel_observables`])
+/// runs through the same equations of motion and integrators as a lumped model. `opts.outputs`
+/// index the system's DOFs; its observables come out in [`SimOutput::extra`].
+///
+/// # Errors
+/// [`SimError::BadModel`] for a slide-and-bang joint (a system carries no pin-joint springs)
+/// or a system without driven DOFs; the integrators' own errors.
+pub fn system_plant(
+    sys: &crate::model::LinearSystem,
+    opts: &SimOptions,
+) -> Result<Box<dyn Plant>, SimError> {
+    if !matches!(opts.joint, JointKind::Linear) {
+        return Err(SimError::BadModel(
+            "a linear system takes the linear joint only".into(),
+        ));
+    }
+    if sys.driven.is_empty() {
+        return Err(SimError::BadModel("no driven nodes".into()));
+    }
+    // Under a prescribed base motion (β ≠ 0) the equations of motion run in coordinates
+    // relative to the rigid-body vector 1, which needs K·1 = 0 and C·1 = 0. A system whose
+    // coordinates are not all translations (the hybrid's modal coordinates) only runs on the
+    // physical drive path, where β = 0 and nothing moves the frame.
+    if sys.base_gain != 0.0 {
+        let scale = sys.k.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = sys
+            .k
+            .iter()
+            .map(|r| r.iter().sum::<f64>().abs())
+            .fold(0.0f64, f64::max);
+        if worst > 1e-9 * scale * sys.n() as f64 {
+            return Err(SimError::BadModel(
+                "a prescribed base acceleration needs K·1 = 0 (every DOF a translation in x); drive this system through its shaker (volts) instead".into(),
+            ));
+        }
+    }
+    let mut eom = eom::Eom::from_system(sys, &[], opts, None)?;
+    Ok(match opts.integrator {
+        IntegratorKind::Exact => Box::new(exact::ExactPlant::new(&eom)?),
+        IntegratorKind::Dp54 => {
+            if opts.modal_coordinates
                 && let Ok(mf) = exact::ModalForm::new(&eom)
             {
                 eom.use_modal(&mf);
