@@ -11,7 +11,8 @@
 //! 2. One residual vector per attachment load pattern bᵢ: ψᵢ = (K − σM)⁻¹ bᵢ with the eigen
 //!    shift σ < 0. Made M-orthogonal to the kept modes (step 3), ψᵢ keeps only the modes above
 //!    the cut-off, each weighted 1/(λⱼ − σ) instead of the residual flexibility's 1/λⱼ: for
-//!    λⱼ > (2π·keep_hz)² ≫ |σ| the two differ by |σ|/λⱼ (below 10⁻⁸ for the Kimball table).
+//!    λⱼ > (2π·keep_hz)² ≫ |σ| the two differ by |σ|/λⱼ: at most 1.7·10⁻⁵ for the Kimball table
+//!    on its 3 in mesh (σ = −(2π·24.8 Hz)², the eigensolver's default shift; 5·10⁻⁵ at 1.5 in).
 //!    The shift plays the part of inertia relief: K − σM is definite although K is singular in
 //!    x, and the rigid-body load is removed by the orthogonalization, not by a pseudo-inverse.
 //! 3. Rayleigh–Ritz: [Φ, Ψ] is M-orthonormalized (classical Gram–Schmidt twice; vectors whose
