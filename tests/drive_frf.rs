@@ -181,9 +181,70 @@ fn voltage_poles(model: &Model) -> Vec<Pole> {
     out
 }
 
+/// `slipsim modalfit FILE --json` finds every drive-path mode of the default in 20–1950 Hz
+/// that the drive excites (peak above 1e-3 of the largest) within `freq_tol` (relative) in
+/// frequency and `zeta_tol` (relative) in damping.
+fn modalfit_finds_the_excited_modes(path: &std::path::Path, freq_tol: f64, zeta_tol: f64) {
+    let case = path.display();
+    let o = slipsim(&["modalfit", path.to_str().unwrap(), "--json"]);
+    assert!(
+        o.status.success(),
+        "{case}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let modes: Vec<(f64, f64)> = v["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| {
+            (
+                m["frequency_hz"].as_f64().unwrap(),
+                m["damping_ratio"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let poles = voltage_poles(&Model::los_alamos());
+    let top = poles.iter().map(|p| p.peak).fold(0.0, f64::max);
+    let excited: Vec<&Pole> = poles
+        .iter()
+        .filter(|p| p.frequency_hz > 20.0 && p.frequency_hz < 1950.0 && p.peak > 1e-3 * top)
+        .collect();
+    assert!(
+        excited.len() >= 4,
+        "{case}: {} excited modes",
+        excited.len()
+    );
+    for p in excited {
+        let (f, z) = *modes
+            .iter()
+            .min_by(|a, b| {
+                (a.0 - p.frequency_hz)
+                    .abs()
+                    .total_cmp(&(b.0 - p.frequency_hz).abs())
+            })
+            .unwrap();
+        let df = (f - p.frequency_hz) / p.frequency_hz;
+        let dz = (z - p.damping_ratio) / p.damping_ratio;
+        eprintln!(
+            "{case}: {:.3} Hz ζ {:.5}: identified {f:.3} Hz ζ {z:.5} ({:+.4} %, {:+.2} %)",
+            p.frequency_hz,
+            p.damping_ratio,
+            100.0 * df,
+            100.0 * dz
+        );
+        assert!(
+            df.abs() <= freq_tol && dz.abs() <= zeta_tol,
+            "{case}: mode {:.3} Hz ζ {:.5} identified at {f:.3} Hz ζ {z:.5}",
+            p.frequency_hz,
+            p.damping_ratio
+        );
+    }
+}
+
 /// `run --open-loop --out` writes `drive_frf.csv` and `.uff`; `modalfit` reads both as they
-/// are and finds every drive-path mode in 20–1950 Hz that the drive excites (peak above 1e-3
-/// of the largest) within 0.2 % in frequency and 10 % in damping (the limits).
+/// are and finds the excited drive-path modes within 0.2 % in frequency and 10 % in damping
+/// (the limits; measured: 0.008 % and 0.27 %).
 #[test]
 fn modalfit_reads_the_open_loop_run() {
     let dir = temp_dir("drive_frf_open_loop");
@@ -198,13 +259,6 @@ fn modalfit_reads_the_open_loop_run() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let poles = voltage_poles(&Model::los_alamos());
-    let top = poles.iter().map(|p| p.peak).fold(0.0, f64::max);
-    let excited: Vec<&Pole> = poles
-        .iter()
-        .filter(|p| p.frequency_hz > 20.0 && p.frequency_hz < 1950.0 && p.peak > 1e-3 * top)
-        .collect();
-    assert!(excited.len() >= 4, "{} excited modes", excited.len());
     for file in ["drive_frf.csv", "drive_frf.uff"] {
         let path = out.join(file);
         let back = modalfrf::read(&path, &ReadOptions::default()).unwrap();
@@ -215,49 +269,7 @@ fn modalfit_reads_the_open_loop_run() {
             "{file}"
         );
         assert_eq!(back.data.channels.len(), 17, "{file}");
-        let o = slipsim(&["modalfit", path.to_str().unwrap(), "--json"]);
-        assert!(
-            o.status.success(),
-            "{file}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let modes = v["modes"].as_array().unwrap();
-        for p in &excited {
-            let best = modes
-                .iter()
-                .map(|m| {
-                    (
-                        m["frequency_hz"].as_f64().unwrap(),
-                        m["damping_ratio"].as_f64().unwrap(),
-                    )
-                })
-                .min_by(|a, b| {
-                    (a.0 - p.frequency_hz)
-                        .abs()
-                        .total_cmp(&(b.0 - p.frequency_hz).abs())
-                })
-                .unwrap();
-            let df = (best.0 - p.frequency_hz) / p.frequency_hz;
-            let dz = (best.1 - p.damping_ratio) / p.damping_ratio;
-            eprintln!(
-                "{file}: {:.2} Hz ζ {:.4}: identified {:.2} Hz ζ {:.4} ({:+.4} %, {:+.2} %)",
-                p.frequency_hz,
-                p.damping_ratio,
-                best.0,
-                best.1,
-                100.0 * df,
-                100.0 * dz
-            );
-            assert!(
-                df.abs() <= 0.002 && dz.abs() <= 0.10,
-                "{file}: mode {:.2} Hz identified at {:.2} Hz, ζ {:.4} vs {:.4}",
-                p.frequency_hz,
-                best.0,
-                best.1,
-                p.damping_ratio
-            );
-        }
+        modalfit_finds_the_excited_modes(&path, 0.002, 0.10);
     }
 }
 
@@ -322,40 +334,5 @@ fn frf_per_volt_uff_feeds_modalfit() {
         path.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = slipsim(&["modalfit", path.to_str().unwrap(), "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let modes = v["modes"].as_array().unwrap();
-    let poles = voltage_poles(&Model::los_alamos());
-    let top = poles.iter().map(|p| p.peak).fold(0.0, f64::max);
-    for p in poles
-        .iter()
-        .filter(|p| p.frequency_hz > 20.0 && p.frequency_hz < 1950.0 && p.peak > 1e-3 * top)
-    {
-        let (f, z) = modes
-            .iter()
-            .map(|m| {
-                (
-                    m["frequency_hz"].as_f64().unwrap(),
-                    m["damping_ratio"].as_f64().unwrap(),
-                )
-            })
-            .min_by(|a, b| {
-                (a.0 - p.frequency_hz)
-                    .abs()
-                    .total_cmp(&(b.0 - p.frequency_hz).abs())
-            })
-            .unwrap();
-        eprintln!(
-            "{:.3} Hz ζ {:.5}: {f:.3} Hz ζ {z:.5}",
-            p.frequency_hz, p.damping_ratio
-        );
-        assert!(
-            ((f - p.frequency_hz) / p.frequency_hz).abs() <= 2e-4
-                && ((z - p.damping_ratio) / p.damping_ratio).abs() <= 0.01,
-            "{:.3} Hz ζ {:.5}: identified {f:.3} Hz ζ {z:.5}",
-            p.frequency_hz,
-            p.damping_ratio
-        );
-    }
+    modalfit_finds_the_excited_modes(&path, 2e-4, 0.01);
 }

@@ -105,15 +105,7 @@ impl HybridFrf {
         self.channels
             .iter()
             .position(|(n, _)| n == name)
-            .ok_or_else(|| FrfError::UnknownChannel {
-                name: name.into(),
-                known: self
-                    .channels
-                    .iter()
-                    .map(|(n, _)| n.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+            .ok_or_else(|| FrfError::unknown_channel(name, &self.channels))
     }
 }
 

@@ -96,3 +96,17 @@ pub enum FrfError {
         reason: String,
     },
 }
+
+impl FrfError {
+    /// [`FrfError::UnknownChannel`] for `name` among the `(label, _)` pairs of `channels`.
+    pub(crate) fn unknown_channel<T>(name: &str, channels: &[(String, T)]) -> FrfError {
+        FrfError::UnknownChannel {
+            name: name.to_string(),
+            known: channels
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        }
+    }
+}

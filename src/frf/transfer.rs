@@ -236,15 +236,7 @@ impl FrfSolver {
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, i)| *i)
-            .ok_or_else(|| FrfError::UnknownChannel {
-                name: name.to_string(),
-                known: self
-                    .channels
-                    .iter()
-                    .map(|(n, _)| n.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+            .ok_or_else(|| FrfError::unknown_channel(name, &self.channels))
     }
 
     /// |H_p(f)| = |Ẍ_p / Ẍ_c| at one frequency, for node indices `p` and `c` (exact, used to

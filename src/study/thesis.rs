@@ -1495,25 +1495,22 @@ fn f_channel_2(study: &Study) -> Finding {
         .map(|n| n.frequency_hz)
         .collect();
     let ok = list.len() == 2 && p.magnitude <= LARGE_H;
+    let listed = list
+        .iter()
+        .map(|f| format!("{f:.1} Hz"))
+        .collect::<Vec<_>>()
+        .join(", ");
     c.done(
         Verdict::of(ok),
         format!(
-            "|H| of 2 re 8: {} notches ({}), largest |H| outside 1500–1700 Hz {:.2} at {:.0} Hz",
+            "|H| of 2 re 8: {} notches ({listed}), largest |H| outside 1500–1700 Hz {:.2} at {:.0} Hz",
             list.len(),
-            list.iter()
-                .map(|f| format!("{f:.1} Hz"))
-                .collect::<Vec<_>>()
-                .join(", "),
             p.magnitude,
             p.frequency_hz
         ),
         Some(format!(
-            "the model's channel 2 has {} notches ({}) and a {:.2} peak at {:.0} Hz",
+            "the model's channel 2 has {} notches ({listed}) and a {:.2} peak at {:.0} Hz",
             list.len(),
-            list.iter()
-                .map(|f| format!("{f:.1} Hz"))
-                .collect::<Vec<_>>()
-                .join(", "),
             p.magnitude,
             p.frequency_hz
         )),
