@@ -5,7 +5,7 @@
 //! The setup (model, spec) is outside the timed part; the run itself — pre-test, level schedule,
 //! 5 minutes at full level and the transfer-function measurement — is inside. Criterion's
 //! throughput is in simulated seconds of test (elements = simulated seconds, printed once
-//! before measuring).
+//! before measuring). Beside them: building the run's `report.html` (issue 23: ≤ 50 ms).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use slipsim::control::{RunOptions, TestSpec, run_test};
@@ -40,6 +40,18 @@ fn bench(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| run_test(&model, &spec, &opts, |_| {}).expect("default run"))
         });
+        if drive == DriveKind::Voltage {
+            // Issue 23: writing the report adds ≤ 50 ms to the default run (the page in memory;
+            // the file write is one atomic write of ~150 kB).
+            let meta = slipsim::report::run_report::ReportMeta::default();
+            g.throughput(Throughput::Elements(1));
+            g.bench_function("report.html of the default run", |b| {
+                b.iter(|| {
+                    slipsim::report::run_report::run_report_html(&meta, &once, &spec, &model)
+                        .expect("report")
+                })
+            });
+        }
     }
     g.finish();
 }

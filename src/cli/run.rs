@@ -10,7 +10,7 @@ use super::{CliError, CliResult, bad_msg, failed, failed_msg};
 use crate::control::run::{LoopRecord, RunResult};
 use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test};
 use crate::model::Model;
-use crate::report::plot::{PlotSpec, Series, line_plot};
+use crate::report::plot::line_plot;
 use crate::sim::{IntegratorKind, JointKind};
 use crate::units::{Dimension, G, parse_quantity};
 
@@ -69,6 +69,10 @@ pub struct RunArgs {
     /// stderr says why, and the exit status is the run's.
     #[arg(long, value_name = "FILE")]
     pub uff: Option<PathBuf>,
+    /// Where to write the HTML report (one self-contained page: verdict, specification, setup,
+    /// plots, event log, limits). Default `DIR/report.html`.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
     #[arg(long)]
     pub json: bool,
@@ -504,153 +508,47 @@ pub fn write_outputs(
         w("drive_frf.uff", &uff)?;
     }
     // Plots.
-    let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> Result<(), CliError> {
+    for p in crate::report::run_report::run_plots(res, spec, model) {
         for ext in ["svg", "png"] {
-            line_plot(&dir.join(format!("{stem}.{ext}")), spec, series)
+            line_plot(&dir.join(format!("{}.{ext}", p.stem)), &p.spec, &p.series)
                 .map_err(|e| failed_msg(e.to_string()))?;
         }
-        Ok(())
-    };
-    let last = res.loops.iter().rev().find(|l| !l.pretest);
-    let g = last.map_or(1.0, |l| 10f64.powf(l.level_db / 10.0));
-    let fr = &res.frequency_hz;
-    let rl: Vec<f64> = res.reference_g2hz.iter().map(|r| r * g).collect();
-    let band = |db: f64| {
-        rl.iter()
-            .map(|r| r * 10f64.powf(db / 10.0))
-            .collect::<Vec<_>>()
-    };
-    let a = spec.alarm_db[0];
-    let b = spec.abort_db[0];
-    let mut series = vec![
-        Series {
-            label: format!("control C^E ({})", spec.control.join(",")),
-            x: fr.clone(),
-            y: res.control_g2hz.clone(),
-        },
-        Series {
-            label: "reference".into(),
-            x: fr.clone(),
-            y: rl.clone(),
-        },
-        Series {
-            label: format!("alarm +{a} dB"),
-            x: fr.clone(),
-            y: band(a),
-        },
-        Series {
-            label: format!("alarm -{a} dB"),
-            x: fr.clone(),
-            y: band(-a),
-        },
-        Series {
-            label: format!("abort +{b} dB"),
-            x: fr.clone(),
-            y: band(b),
-        },
-        Series {
-            label: format!("abort -{b} dB"),
-            x: fr.clone(),
-            y: band(-b),
-        },
-    ];
-    series.retain(|s| !s.y.is_empty());
-    plot(
-        "control",
-        &PlotSpec {
-            title: format!(
-                "Control vs reference, loop {} ({:+.1} dB)",
-                last.map_or(0, |l| l.index),
-                last.map_or(0.0, |l| l.level_db)
-            ),
-            x_label: "Frequency (Hz)".into(),
-            y_label: "PSD (g²/Hz)".into(),
-            log_x: true,
-            log_y: true,
-            ..PlotSpec::default()
-        },
-        &series,
-    )?;
-    let first = res
-        .history
-        .iter()
-        .zip(&res.loops)
-        .find(|(_, l)| !l.pretest)
-        .map(|(h, _)| h.drive.clone());
-    let volts = res.drive == crate::model::DriveKind::Voltage;
-    let mut ds = vec![Series {
-        label: "drive, last loop".into(),
-        x: fr.clone(),
-        y: if volts {
-            res.drive_v2hz.clone()
-        } else {
-            res.drive_g2hz.clone()
-        },
-    }];
-    if let Some(d) = first {
-        ds.push(Series {
-            label: "drive, first loop".into(),
-            x: fr.clone(),
-            y: d,
-        });
-    }
-    // The reference shares the drive's axis only when both are accelerations.
-    if !volts {
-        ds.push(Series {
-            label: "reference (at that level)".into(),
-            x: fr.clone(),
-            y: rl,
-        });
-    }
-    plot(
-        "drive",
-        &PlotSpec {
-            title: match res.drive {
-                crate::model::DriveKind::Acceleration => {
-                    "Drive spectrum (armature acceleration)".into()
-                }
-                crate::model::DriveKind::Voltage => "Drive spectrum (controller output)".into(),
-            },
-            x_label: "Frequency (Hz)".into(),
-            y_label: match res.drive {
-                crate::model::DriveKind::Acceleration => "PSD (g²/Hz)".into(),
-                crate::model::DriveKind::Voltage => "PSD (V²/Hz)".into(),
-            },
-            log_x: true,
-            log_y: true,
-            ..PlotSpec::default()
-        },
-        &ds,
-    )?;
-    if !res.frf.is_empty() {
-        let want = ["A", "G", "C", "E", "2", "5", "8"];
-        let fs: Vec<Series> = res
-            .frf
-            .iter()
-            .filter(|(c, _)| want.contains(&c.as_str()) || model.channels.len() <= 7)
-            .map(|(c, f)| Series {
-                label: c.clone(),
-                x: res.frf_frequency_hz.clone(),
-                y: f.magnitude.clone(),
-            })
-            .collect();
-        plot(
-            "transfer_functions",
-            &PlotSpec {
-                title: format!(
-                    "Transfer functions relative to channel {} (H1, full level)",
-                    spec.control[0]
-                ),
-                x_label: "Frequency (Hz)".into(),
-                y_label: "|H| (g/g)".into(),
-                log_x: true,
-                log_y: true,
-                ..PlotSpec::default()
-            },
-            &fs,
-        )?;
     }
     Ok(())
+}
+
+/// The report's header facts: the time (`SOURCE_DATE_EPOCH` if set, for reproducible pages),
+/// the version, the input file and its SHA-256, the command line.
+fn report_meta(args: &RunArgs, shaker: &str) -> crate::report::run_report::ReportMeta {
+    use sha2::Digest as _;
+    let secs = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs())
+        });
+    let (input, input_sha256) = match &args.model.file {
+        None => ("embedded default (Los Alamos T-1000)".to_string(), None),
+        Some(p) => (
+            p.display().to_string(),
+            std::fs::read(p).ok().map(|b| {
+                sha2::Sha256::digest(&b)
+                    .iter()
+                    .map(|x| format!("{x:02x}"))
+                    .collect::<String>()
+            }),
+        ),
+    };
+    crate::report::run_report::ReportMeta {
+        generated_utc: crate::report::run_report::utc_string(secs),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        input,
+        input_sha256,
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        shaker: shaker.to_string(),
+    }
 }
 
 /// The measured H1 of every channel relative to the (first) control channel as UFF58 records
@@ -770,7 +668,20 @@ pub fn run(args: &RunArgs) -> CliResult {
         Some(_) => uff_records(&res, &spec)?,
         None => None,
     };
+    let html = crate::report::run_report::run_report_html(
+        &report_meta(args, &summary.shaker_name),
+        &res,
+        &spec,
+        model,
+    )
+    .map_err(|e| failed_msg(format!("the report: {e}")))?;
     write_outputs(&args.out, &res, &spec, &summary, model)?;
+    let report = args
+        .report
+        .clone()
+        .unwrap_or_else(|| args.out.join("report.html"));
+    crate::io::write_atomic(&report, html.as_bytes())
+        .map_err(|e| failed_msg(format!("writing {}: {e}", report.display())))?;
     if let Some(path) = &args.uff {
         write_uff(path, uff.as_deref(), &res)?;
     }

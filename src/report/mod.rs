@@ -7,6 +7,7 @@
 pub mod frf_plot;
 pub mod mesh_plot;
 pub mod plot;
+pub mod run_report;
 pub mod stabilization_plot;
 pub mod study_report;
 
