@@ -62,11 +62,19 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => cli::calibrate::run(a),
         Command::Modalfit(a) => cli::modalfit::run(a),
     };
-    match result {
+    let code = match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{:?}", e.report());
+            slipsim::errln!("{:?}", e.report());
             e.exit_code()
         }
+    };
+    // A write error other than a closed pipe (see `cli::out`) is a failure of its own.
+    match cli::out::take_error() {
+        Some(msg) if code == ExitCode::SUCCESS => {
+            slipsim::errln!("error: {msg}");
+            ExitCode::from(1)
+        }
+        _ => code,
     }
 }

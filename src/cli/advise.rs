@@ -234,7 +234,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         }
     };
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             to_json(&Output {
                 advice: &advice,
@@ -243,7 +243,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         );
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — specimen {:.1} kg ({}), reference {:.3} Grms; {} candidates, {} feasible",
         loaded.model.title,
         mass,
@@ -252,14 +252,14 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         advice.candidates.len(),
         advice.candidates.iter().filter(|c| c.feasible).count()
     );
-    println!(
+    crate::outln!(
         "specimen input re reference over the band (* near tie: within {NEAR_TIE_DB} dB of the best feasible rms); sep. = control-specimen grid steps"
     );
-    println!(
+    crate::outln!(
         "rank  spec.  control  strat.  rms dB out%  worst dB@Hz  over  under sep   first notch drive g force lbf  status"
     );
     for (i, c) in advice.candidates.iter().take(args.top).enumerate() {
-        println!("{}", row(i, c));
+        crate::outln!("{}", row(i, c));
     }
     let infeasible: Vec<(usize, &Candidate)> = advice
         .candidates
@@ -268,22 +268,22 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         .filter(|(_, c)| !c.feasible)
         .collect();
     if !infeasible.is_empty() {
-        println!("\ninfeasible ({}):", infeasible.len());
+        crate::outln!("\ninfeasible ({}):", infeasible.len());
         for (i, c) in infeasible.iter().take(args.top.max(10)) {
-            println!("{}", row(*i, c));
+            crate::outln!("{}", row(*i, c));
         }
         if infeasible.len() > args.top.max(10) {
-            println!(
+            crate::outln!(
                 "  … and {} more (--json lists every candidate)",
                 infeasible.len() - args.top.max(10)
             );
         }
     }
-    println!("\n{}", explain(&advice));
+    crate::outln!("\n{}", explain(&advice));
     if let Some(v) = &verification {
-        println!("closed-loop verification ({} s at full level):", duration);
+        crate::outln!("closed-loop verification ({} s at full level):", duration);
         for r in v {
-            println!(
+            crate::outln!(
                 "  specimen {} control {} ({:?}): {:?} — {}; loops to tolerance {}; drive {:.2} g rms at {:+.1} dB",
                 r.specimen,
                 r.control.join(","),

@@ -296,7 +296,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     crate::io::write_atomic(&args.out, out_text.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             to_json(&CalibrateJson {
                 out: args.out.display().to_string(),
@@ -308,34 +308,41 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         );
         return Ok(());
     }
-    println!("{}", model.title);
+    crate::outln!("{}", model.title);
     if let Some(j) = &joint {
-        println!(
+        crate::outln!(
             "pin joint from channel {}: measured first notch {:.2} Hz",
-            j.channel, j.measured_notch_hz
+            j.channel,
+            j.measured_notch_hz
         );
         for (i, it) in j.iterations.iter().enumerate() {
-            println!(
+            crate::outln!(
                 "  iteration {i}: scale {:.6}, model notch {:.3} Hz",
-                it.scale, it.notch_hz
+                it.scale,
+                it.notch_hz
             );
         }
-        println!(
+        crate::outln!(
             "  result: pin-joint springs x{:.6}, model notch {:.3} Hz",
-            j.scale, j.model_notch_hz
+            j.scale,
+            j.model_notch_hz
         );
     }
     if let Some(d) = &damping {
-        println!("damping (half-power bandwidth, Eq. 5.14):");
+        crate::outln!("damping (half-power bandwidth, Eq. 5.14):");
         for (ch, p) in &d.peaks {
-            println!(
+            crate::outln!(
                 "  channel {ch}: peak {:.2} Hz, half-power {:.2}–{:.2} Hz, zeta {:.5}",
-                p.frequency_hz, p.lower_hz, p.upper_hz, p.zeta
+                p.frequency_hz,
+                p.lower_hz,
+                p.upper_hz,
+                p.zeta
             );
         }
-        println!(
+        crate::outln!(
             "  mean zeta {:.5} at {:.1} Hz; c = 2 zeta m omega with m = |k|/omega^2 (listed connections)",
-            d.zeta, d.frequency_hz
+            d.zeta,
+            d.frequency_hz
         );
     }
     print_changes(&changed, &args.out);
@@ -489,7 +496,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
     crate::io::write_atomic(&args.out, out_text.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             to_json(&CalibrateJson {
                 out: args.out.display().to_string(),
@@ -501,8 +508,8 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         );
         return Ok(());
     }
-    println!("{}", model.title);
-    println!(
+    crate::outln!("{}", model.title);
+    crate::outln!(
         "modes identified from {} ({} FRFs): {}",
         args.measured.display(),
         measured.data.channels.len(),
@@ -513,9 +520,9 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!("parameters (factor on today's values; sensitivity ∂ln f/∂ln p per mode):");
+    crate::outln!("parameters (factor on today's values; sensitivity ∂ln f/∂ln p per mode):");
     for p in &report.parameters {
-        println!(
+        crate::outln!(
             "  {:<28} x{:.5}{}  bounds {}..{}  [{}]",
             p.label,
             p.factor,
@@ -529,14 +536,14 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
                 .join(" ")
         );
     }
-    println!("correlation  measured              before                      after");
-    println!("mode   f Hz     ζ %      f Hz     ζ %    MAC       f Hz     ζ %    MAC");
+    crate::outln!("correlation  measured              before                      after");
+    crate::outln!("mode   f Hz     ζ %      f Hz     ζ %    MAC       f Hz     ζ %    MAC");
     for (b, a) in report.before.iter().zip(&report.after) {
         let fmt = |p: &Pair| match (p.model_frequency_hz, p.model_damping_ratio) {
             (Some(f), Some(z)) => format!("{f:>8.2} {:>7.3} {:>6.4}", 100.0 * z, p.mac),
             _ => "   (unpaired)          ".to_string(),
         };
-        println!(
+        crate::outln!(
             "{:>4} {:>8.2} {:>7.3}  {}   {}",
             b.target + 1,
             b.frequency_hz,
@@ -545,9 +552,11 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
             fmt(a)
         );
     }
-    println!(
+    crate::outln!(
         "cost {:.4e} -> {:.4e} in {} iterations",
-        report.cost.0, report.cost.1, report.iterations
+        report.cost.0,
+        report.cost.1,
+        report.iterations
     );
     print_changes(&changed, &args.out);
     Ok(())
@@ -582,7 +591,7 @@ fn stamp_and_check(
 
 /// The changed connections (old → new) and the file written.
 fn print_changes(changed: &[Change], out: &std::path::Path) {
-    println!("changed connections (old -> new):");
+    crate::outln!("changed connections (old -> new):");
     for c in changed {
         let mut parts = vec![];
         if c.k_old != c.k_new {
@@ -591,7 +600,7 @@ fn print_changes(changed: &[Change], out: &std::path::Path) {
         if c.c_old != c.c_new {
             parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
         }
-        println!("  {:>5}: {}", c.connection, parts.join(", "));
+        crate::outln!("  {:>5}: {}", c.connection, parts.join(", "));
     }
-    println!("wrote {}", out.display());
+    crate::outln!("wrote {}", out.display());
 }

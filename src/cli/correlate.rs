@@ -266,23 +266,29 @@ pub fn run(args: &CorrelateArgs) -> CliResult {
             .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
     }
     if args.json {
-        println!("{json}");
+        crate::outln!("{json}");
         return Ok(());
     }
-    println!("{}", model.title);
-    println!(
+    crate::outln!("{}", model.title);
+    crate::outln!(
         "measured {} re control {} ({} channels)",
         args.measured.display(),
         corr.control,
         corr.channels.len()
     );
-    println!(
+    crate::outln!(
         "{:>7} {:>6} {:>8} {:>6} {:>13} {:>13} {:>9}",
-        "channel", "lines", "FRAC", "phase", "meas notch Hz", "model notch Hz", "error %"
+        "channel",
+        "lines",
+        "FRAC",
+        "phase",
+        "meas notch Hz",
+        "model notch Hz",
+        "error %"
     );
     let opt = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |x| format!("{x:.d$}"));
     for c in &corr.channels {
-        println!(
+        crate::outln!(
             "{:>7} {:>6} {:>8.4} {:>6} {:>13} {:>13} {:>9}",
             c.channel,
             c.lines,
@@ -294,7 +300,7 @@ pub fn run(args: &CorrelateArgs) -> CliResult {
         );
     }
     if corr.channels.iter().any(|c| !c.phase_used) {
-        println!("phase = no: the measured data have no phase; FRAC compares magnitudes only");
+        crate::outln!("phase = no: the measured data have no phase; FRAC compares magnitudes only");
     }
     Ok(())
 }

@@ -163,18 +163,23 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
                 .then_some(["x_m", "y_m", "u", "v", "w", "rx", "ry", "rz"]),
             modes: out,
         };
-        println!("{}", to_json(&j)?);
+        crate::outln!("{}", to_json(&j)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — FE table, {boundary}: lowest {count} modes ({n} DOF, {} elements)",
         tf.title.as_deref().unwrap_or("slip table"),
         mesh.elements.len()
     );
-    println!("shapes are mass-normalized; share of kinetic energy (φᵀMφ) per direction\n");
-    println!(
+    crate::outln!("shapes are mass-normalized; share of kinetic energy (φᵀMφ) per direction\n");
+    crate::outln!(
         "{:>4} {:>11}  {:>5} {:>5} {:>5} {:>5}",
-        "mode", "freq Hz", "x", "y", "z", "rot"
+        "mode",
+        "freq Hz",
+        "x",
+        "y",
+        "z",
+        "rot"
     );
     for m in &out {
         let label = if m.rigid {
@@ -184,7 +189,7 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
         };
         // Off-diagonal mass terms can make a share a hair below zero; show it as 0.
         let s = |k: &str| m.energy_share[k].max(0.0);
-        println!(
+        crate::outln!(
             "{:>4} {:>11}  {:5.2} {:5.2} {:5.2} {:5.2}",
             m.index,
             label,

@@ -301,7 +301,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
                     .collect::<Vec<_>>(),
             ),
         };
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
     print_table(model, &args.control, &band, &c, &variant_label, has_variant);
@@ -331,8 +331,8 @@ fn print_table(
     variant: &str,
     has_variant: bool,
 ) {
-    println!("{}", model.title);
-    println!(
+    crate::outln!("{}", model.title);
+    crate::outln!(
         "transfer functions re control {control}, {}–{} Hz at {} Hz ({} lines, {} method){}",
         band.start_hz,
         band.stop_hz,
@@ -345,10 +345,14 @@ fn print_table(
             String::new()
         }
     );
-    println!("notch depth: below the smaller of the two neighbouring maxima\n");
-    println!(
+    crate::outln!("notch depth: below the smaller of the two neighbouring maxima\n");
+    crate::outln!(
         "{:>7} {:>15} {:>10} {:>8} {:>9}",
-        "channel", "1st notch Hz", "depth dB", "notches", "max |H|"
+        "channel",
+        "1st notch Hz",
+        "depth dB",
+        "notches",
+        "max |H|"
     );
     for name in load_path_order(&c.frf.channel_names()) {
         let ch = c.frf.channel(&name).expect("from the list");
@@ -359,14 +363,18 @@ fn print_table(
             .expect("one entry per channel");
         let hmax = ch.h.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
         if ch.node == c.frf.control_node {
-            println!(
+            crate::outln!(
                 "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
-                name, "(control)", "", "", hmax
+                name,
+                "(control)",
+                "",
+                "",
+                hmax
             );
             continue;
         }
         match n.first() {
-            Some(f) => println!(
+            Some(f) => crate::outln!(
                 "{:>7} {:>15.1} {:>10.1} {:>8} {:>9.3}",
                 name,
                 f.frequency_hz,
@@ -374,9 +382,13 @@ fn print_table(
                 n.notches.len(),
                 hmax
             ),
-            None => println!(
+            None => crate::outln!(
                 "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
-                name, "none", "", 0, hmax
+                name,
+                "none",
+                "",
+                0,
+                hmax
             ),
         }
     }
@@ -557,10 +569,10 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
             impedance_ohm: mp(&imp),
             force_lbf: mp(&force),
         };
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — transfer functions per {per} of drive ({amplifier}), {:.0}–{:.0} Hz",
         m.title,
         lines[0],
@@ -577,17 +589,17 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
         .iter()
         .map(|&f| at(f))
         .collect();
-    print!("{:<22}", "quantity");
+    crate::out!("{:<22}", "quantity");
     for &k in &probes {
-        print!(" {:>11}", format!("{:.0} Hz", lines[k]));
+        crate::out!(" {:>11}", format!("{:.0} Hz", lines[k]));
     }
-    println!();
+    crate::outln!();
     let row = |name: &str, v: &[c64]| {
-        print!("{name:<22}");
+        crate::out!("{name:<22}");
         for &k in &probes {
-            print!(" {:>11.4e}", v[k].norm());
+            crate::out!(" {:>11.4e}", v[k].norm());
         }
-        println!();
+        crate::outln!();
     };
     for n in &names {
         row(&format!("{n} ({unit})"), &chans[n]);

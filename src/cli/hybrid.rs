@@ -152,11 +152,11 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
                 .map(|(n, v)| (n.as_str(), v.first().copied()))
                 .collect(),
         };
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
     let r = reduction(&h, &hs);
-    println!(
+    crate::outln!(
         "{} — hybrid FE model: {} table DOF reduced to {} ({} modes to {:.0} Hz, highest {:.0} Hz, + {} residual vectors); x mass {:.1} kg",
         h.title,
         r.table_dof,
@@ -167,7 +167,7 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
         r.residual_vectors,
         r.x_mass_kg
     );
-    println!(
+    crate::outln!(
         "transfer functions re control {} over {}:{} Hz (df {} Hz); notches ≥ {} dB deep",
         args.control,
         band.start_hz,
@@ -175,14 +175,16 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
         band.df_hz,
         NotchParams::default().min_depth_db
     );
-    println!(
+    crate::outln!(
         "{:>8}  {:>12}  {:>9}  further notches, Hz",
-        "channel", "1st notch Hz", "depth dB"
+        "channel",
+        "1st notch Hz",
+        "depth dB"
     );
     for (n, v) in &nt {
         match v.first() {
-            None => println!("{n:>8}  {:>12}  {:>9}", "-", "-"),
-            Some(f) => println!(
+            None => crate::outln!("{n:>8}  {:>12}  {:>9}", "-", "-"),
+            Some(f) => crate::outln!(
                 "{n:>8}  {:>12.1}  {:>9.1}  {}",
                 f.frequency_hz,
                 f.depth_db,
@@ -318,18 +320,22 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
             reduction: red,
             modes: out,
         };
-        println!("{}", to_json(&j)?);
+        crate::outln!("{}", to_json(&j)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — hybrid FE model, boundary {:?}: lowest {count} modes ({} lumped DOF + {} table coordinates from {} table DOF)",
-        h.title, args.boundary, o, red.coordinates, red.table_dof
+        h.title,
+        args.boundary,
+        o,
+        red.coordinates,
+        red.table_dof
     );
     let ch8 = h
         .channels
         .iter()
         .any(|c| c.name == "8" && matches!(c.at, ChannelAt::Table { .. }));
-    println!(
+    crate::outln!(
         "{:>4}  {:>9}  {:>7}  {:>17}  {:>9}{}",
         "mode",
         "Hz",
@@ -339,7 +345,7 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
         if ch8 { "  shape at 8:x" } else { "" }
     );
     for m in &out {
-        println!(
+        crate::outln!(
             "{:>4}  {:>9.1}  {:>6.0}%  {:>4.0}% {:>4.0}% {:>4.0}%  {:>9}{}",
             m.index,
             m.frequency_hz,

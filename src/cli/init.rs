@@ -20,7 +20,7 @@ pub fn run(args: &InitArgs) -> CliResult {
     let text = crate::model::DEFAULT_TOML;
     match &args.out {
         None => {
-            print!("{text}");
+            crate::out!("{text}");
             Ok(())
         }
         Some(p) => {
@@ -32,7 +32,7 @@ pub fn run(args: &InitArgs) -> CliResult {
             }
             crate::io::write_atomic(p, text.as_bytes())
                 .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
-            eprintln!("wrote {}", p.display());
+            crate::errln!("wrote {}", p.display());
             Ok(())
         }
     }

@@ -141,14 +141,14 @@ pub fn run(args: &MeshArgs) -> CliResult {
         .map_err(|e| failed(miette::miette!("{e}")))?;
     }
     if args.json {
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — FE mesh of the table",
         tf.title.as_deref().unwrap_or("slip table")
     );
-    println!(
+    crate::outln!(
         "  {:.3} in × {:.3} in, {} × {} elements of {:.4} in × {:.4} in (MITC4 flat shell)",
         g.length / INCH,
         g.width / INCH,
@@ -157,18 +157,20 @@ pub fn run(args: &MeshArgs) -> CliResult {
         out.element_size_in[0],
         out.element_size_in[1]
     );
-    println!(
+    crate::outln!(
         "  {} nodes, {} elements, {} DOF (u, v, w, θx, θy, θz per node)",
-        out.nodes, out.elements, out.dof
+        out.nodes,
+        out.elements,
+        out.dof
     );
-    println!(
+    crate::outln!(
         "  {} layers, {:.4} in thick, neutral plane {:.4} in above the bottom face",
         g.layers.len(),
         out.thickness_in,
         out.neutral_plane_in
     );
     let rel = (out.mass_assembled_kg - out.mass_geometry_kg) / out.mass_geometry_kg;
-    println!(
+    crate::outln!(
         "  mass: {:.3} kg ({:.2} lb) from the geometry, {:.3} kg assembled (rᵀMr in x), difference {:.1e}",
         out.mass_geometry_kg,
         out.mass_geometry_kg / LB,
@@ -176,11 +178,11 @@ pub fn run(args: &MeshArgs) -> CliResult {
         rel
     );
     if table.supports.is_empty() {
-        println!("  supports: none (the free plate)");
+        crate::outln!("  supports: none (the free plate)");
     } else {
         let [kx, ky, kz] = out.support_stiffness_n_per_m;
         let [cx, cy, cz] = out.support_damping_kg_per_s;
-        println!(
+        crate::outln!(
             "  supports: {} ({} bearings); stiffness x {kx:.3e}, y {ky:.3e}, z {kz:.3e} N/m; damping x {cx:.3e}, y {cy:.3e}, z {cz:.3e} kg/s",
             if table.supports.oil_film.is_some() {
                 "oil film"
@@ -191,18 +193,23 @@ pub fn run(args: &MeshArgs) -> CliResult {
         );
     }
     if !out.points.is_empty() {
-        println!(
+        crate::outln!(
             "  points (read by the shape functions of the element holding them; nearest node):"
         );
         for p in &out.points {
-            println!(
+            crate::outln!(
                 "    {:>6}  element {:>6}  nearest node {:>6} at x {:8.3} in, y {:8.3} in ({:.3} in away)",
-                p.name, p.element, p.node, p.x_in, p.y_in, p.offset_in
+                p.name,
+                p.element,
+                p.node,
+                p.x_in,
+                p.y_in,
+                p.offset_in
             );
         }
     }
     if let Some(p) = &args.plot {
-        println!("  wrote {}", p.display());
+        crate::outln!("  wrote {}", p.display());
     }
     Ok(())
 }

@@ -73,6 +73,7 @@ pub mod mesh;
 pub mod modalfit;
 pub mod model;
 pub mod modes;
+pub mod out;
 pub mod run;
 pub mod simulate;
 pub mod study;

@@ -280,7 +280,7 @@ pub fn run(args: &ModalfitArgs) -> CliResult {
         write_outputs(dir, &measured, &id, &report)?;
     }
     if args.json {
-        println!("{}", to_json(&report)?);
+        crate::outln!("{}", to_json(&report)?);
         return Ok(());
     }
     print_table(args, &measured, &id, &report);
@@ -622,7 +622,7 @@ fn print_table(
     id: &Identification,
     report: &ModalfitJson<'_>,
 ) {
-    println!(
+    crate::outln!(
         "{}: {} FRFs ({}), band {:.1}–{:.1} Hz, orders 2–{}",
         args.measured.display(),
         measured.data.channels.len(),
@@ -632,15 +632,15 @@ fn print_table(
         args.order
     );
     if id.refinement.is_none() && !args.no_refine {
-        println!(
+        crate::outln!(
             "poles as LSCF found them, not refined: on FRFs per volt or per amp the refinement \
              moves the modes away from the closed form (see the README; --refine to refine)"
         );
     }
-    println!("mode   freq Hz     zeta %  stable  circle-fit Hz  zeta %  MAC(circle,LSFD)");
+    crate::outln!("mode   freq Hz     zeta %  stable  circle-fit Hz  zeta %  MAC(circle,LSFD)");
     for (i, m) in id.modes.iter().enumerate() {
         let c = &report.circle_fit[i];
-        println!(
+        crate::outln!(
             "{:>4} {:>9.3} {:>10.4} {:>7} {:>14} {:>7} {:>10.4}",
             i + 1,
             m.frequency_hz,
@@ -653,11 +653,11 @@ fn print_table(
         );
     }
     if let Some(mm) = &report.model_modes {
-        println!("model modes in the band (base-driven, fixed-base poles):");
-        println!("   freq Hz     zeta %  identifiable  matched  MAC      freq error %");
+        crate::outln!("model modes in the band (base-driven, fixed-base poles):");
+        crate::outln!("   freq Hz     zeta %  identifiable  matched  MAC      freq error %");
         for m in mm {
             match (m.matched_mode, m.mac, m.frequency_error) {
-                (Some(i), Some(c), Some(e)) => println!(
+                (Some(i), Some(c), Some(e)) => crate::outln!(
                     "{:>10.3} {:>10.4}  yes           {:>5}  {:.5}  {:+.4}",
                     m.frequency_hz,
                     100.0 * m.damping_ratio,
@@ -665,7 +665,7 @@ fn print_table(
                     c,
                     100.0 * e
                 ),
-                _ => println!(
+                _ => crate::outln!(
                     "{:>10.3} {:>10.4}  {}",
                     m.frequency_hz,
                     100.0 * m.damping_ratio,
@@ -679,6 +679,6 @@ fn print_table(
         }
     }
     if let Some(dir) = &args.out {
-        println!("wrote {}", dir.display());
+        crate::outln!("wrote {}", dir.display());
     }
 }

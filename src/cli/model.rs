@@ -98,25 +98,27 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
     let loaded = args.model.load()?;
     let m = &loaded.model;
     if args.json {
-        println!("{}", to_json(&to_view(m))?);
+        crate::outln!("{}", to_json(&to_view(m))?);
         return Ok(());
     }
     let nm = |i: usize| m.nodes[i].name.as_str();
-    println!("{}", m.title);
-    println!(
+    crate::outln!("{}", m.title);
+    crate::outln!(
         "{} nodes, {} connections, total mass {:.1} kg ({:.1} lb)\n",
         m.n(),
         m.connections.len(),
         m.total_mass(),
         m.total_mass() / crate::units::LB
     );
-    println!("{:<10} {:>10}", "node", "mass kg");
+    crate::outln!("{:<10} {:>10}", "node", "mass kg");
     for n in &m.nodes {
-        println!("{:<10} {:>10.3}", n.name, n.mass);
+        crate::outln!("{:<10} {:>10.3}", n.name, n.mass);
     }
-    println!(
+    crate::outln!(
         "\n{:<12} {:>14} {:>10}  note",
-        "connection", "k N/m", "c kg/s"
+        "connection",
+        "k N/m",
+        "c kg/s"
     );
     for (i, c) in m.connections.iter().enumerate() {
         let note = match (c.kind, m.pin_joint.contains(&i)) {
@@ -125,7 +127,7 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
             (ConnectionKind::TestMass, _) => "test mass".to_string(),
             _ => String::new(),
         };
-        println!(
+        crate::outln!(
             "{:<12} {:>14.5e} {:>10.1}  {}",
             format!("{}-{}", nm(c.a), nm(c.b)),
             c.k,
@@ -133,7 +135,7 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
             note
         );
     }
-    println!(
+    crate::outln!(
         "\ndriven: {}",
         m.driven
             .iter()
@@ -141,7 +143,7 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!(
+    crate::outln!(
         "channels: {}",
         m.channels
             .iter()
@@ -162,8 +164,8 @@ fn print_shaker(m: &Model) {
     use crate::units::{INCH, LB, LBF};
     let s = &m.shaker;
     let a = &s.amplifier;
-    println!("\nshaker: {} (drive: {:?})", s.name, s.drive);
-    println!(
+    crate::outln!("\nshaker: {} (drive: {:?})", s.name, s.drive);
+    crate::outln!(
         "  ratings: random {:.0} lbf rms, sine {:.0} lbf peak, stroke {:.2} in pk-pk, velocity {:.0} in/s peak, armature {:.1} lb",
         s.random_force_rms / LBF,
         s.sine_force_peak / LBF,
@@ -171,14 +173,14 @@ fn print_shaker(m: &Model) {
         s.velocity_peak / INCH,
         s.armature_mass / LB
     );
-    println!(
+    crate::outln!(
         "  coil: Bl {:.2} N/A, R {:.4} Ω, L {:.2} µH; back-EMF damping Bl²/R {:.0} kg/s",
         s.force_constant,
         s.coil_resistance,
         s.coil_inductance * 1e6,
         s.back_emf_damping()
     );
-    println!(
+    crate::outln!(
         "  suspension: k_s {:.4e} N/m, c_s {:.0} kg/s; body {}",
         s.suspension_stiffness,
         s.suspension_damping,
@@ -190,7 +192,7 @@ fn print_shaker(m: &Model) {
             ),
         }
     );
-    println!(
+    crate::outln!(
         "  amplifier {} ({:?} mode, gain {:.3} {}): {:.1} V rms / {:.1} V peak, {:.1} A rms / {:.1} A peak, {:.0} VA",
         a.name,
         a.mode,
@@ -206,13 +208,13 @@ fn print_shaker(m: &Model) {
         a.power
     );
     if !s.derived.is_empty() {
-        println!("  derived (not given in the file):");
+        crate::outln!("  derived (not given in the file):");
         for d in &s.derived {
-            println!("    - {d}");
+            crate::outln!("    - {d}");
         }
     }
     let poles = s.bare_armature_poles();
-    println!(
+    crate::outln!(
         "  bare armature ({:.1} kg) on k_s with c_s + Bl²/R, voltage mode: poles at {:.1} and {:.1} Hz{}",
         s.armature_mass,
         poles[0].norm() / (2.0 * std::f64::consts::PI),
@@ -224,11 +226,11 @@ fn print_shaker(m: &Model) {
         }
     );
     if let Ok(modes) = crate::modal::drive_path::drive_path_modes(m) {
-        println!(
+        crate::outln!(
             "  drive-path modes of the assembly (voltage mode), with the armature's and coil's energy shares:"
         );
         for md in modes.iter().filter(|md| md.frequency_hz < 25_000.0) {
-            println!(
+            crate::outln!(
                 "    {:>9.1} Hz  ζ {:>6.3}{}  armature {:>5.1} %  coil {:>5.1} %",
                 md.frequency_hz,
                 md.damping_ratio,

@@ -93,17 +93,17 @@ pub fn run(args: &ModesArgs) -> CliResult {
                 })
                 .collect(),
         };
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — undamped modes, boundary {:?} ({} DOF)",
         m.title,
         args.boundary,
         res.nodes.len()
     );
-    println!("shapes are mass-normalized (kg^-1/2); largest participants listed\n");
-    println!("{:>4} {:>11}  largest participants", "mode", "freq Hz");
+    crate::outln!("shapes are mass-normalized (kg^-1/2); largest participants listed\n");
+    crate::outln!("{:>4} {:>11}  largest participants", "mode", "freq Hz");
     for (i, md) in &indexed {
         let mut parts: Vec<(usize, f64)> = md.shape.iter().copied().enumerate().collect();
         parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
@@ -117,7 +117,7 @@ pub fn run(args: &ModesArgs) -> CliResult {
         } else {
             format!("{:.1}", md.frequency_hz)
         };
-        println!("{:>4} {:>11}  {}", i, label, top.join(", "));
+        crate::outln!("{:>4} {:>11}  {}", i, label, top.join(", "));
     }
     Ok(())
 }

@@ -695,7 +695,7 @@ fn write_uff(
                         .to_string()
                 }
             };
-            eprintln!(
+            crate::errln!(
                 "warning: --uff {}: not written: no transfer functions were measured: {why}",
                 path.display()
             );
@@ -732,7 +732,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         None
     };
     if show {
-        println!(
+        crate::outln!(
             "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
             model.title,
             spec.control.join(","),
@@ -743,8 +743,8 @@ pub fn run(args: &RunArgs) -> CliResult {
             spec.frames_per_loop,
             spec.discount()
         );
-        println!("{MARGIN_LEGEND}");
-        println!(
+        crate::outln!("{MARGIN_LEGEND}");
+        crate::outln!(
             "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
         );
     }
@@ -756,7 +756,7 @@ pub fn run(args: &RunArgs) -> CliResult {
                     b.println(line);
                     b.inc(1);
                 }
-                None => println!("{line}"),
+                None => crate::outln!("{line}"),
             }
         }
     })
@@ -775,9 +775,9 @@ pub fn run(args: &RunArgs) -> CliResult {
         write_uff(path, uff.as_deref(), &res)?;
     }
     if args.json {
-        println!("{}", to_json(&summary)?);
+        crate::outln!("{}", to_json(&summary)?);
     } else if !args.quiet {
-        println!(
+        crate::outln!(
             "\n{}: {}\nloops {} (+{} pre-test), full level {}, loops to tolerance {}\ncontrol error max {:.2} dB rms {:.2} dB; control {:.3} Grms (reference {:.3})\ndrive {:.3} g rms, {:.2} g peak; shaker {:.0} lbf rms, {:.0} lbf 3σ; stroke {:.4} in pk-pk\nsimulated {:.1} s in {:.2} s wall; outputs in {}",
             match summary.status {
                 Status::Complete => "COMPLETE",
@@ -807,7 +807,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             summary.wall_s,
             args.out.display()
         );
-        println!("{}", limits_table(&summary));
+        crate::outln!("{}", limits_table(&summary));
     }
     match summary.status {
         Status::Complete => Ok(()),

@@ -102,7 +102,7 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     crate::io::write_atomic(&path, json.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
     if !args.quiet {
-        println!(
+        crate::outln!(
             "{}: {} scenarios, {:.0} s test each, in {:.1} s wall ({})",
             study.model_title,
             study.scenarios.len(),
@@ -117,9 +117,9 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
                 Verdict::NotCheckable => "not checkable",
                 Verdict::Inconclusive => "inconclusive",
             };
-            println!("  {:<34} {mark}", f.id);
+            crate::outln!("  {:<34} {mark}", f.id);
         }
-        println!("report: {}", args.out.join("report.md").display());
+        crate::outln!("report: {}", args.out.join("report.md").display());
     }
     Ok(())
 }
