@@ -53,7 +53,10 @@ impl From<WindowArg> for Window {
                   other channel's H1 = S_xy/S_xx (magnitude g/g, phase in degrees, negative = \
                   output lags the reference) and coherence. The CSV has a header row of channel \
                   names; its first column is time in seconds (uniform to 1e-6 relative) unless \
-                  --fs is given, in which case every column is a channel."
+                  --fs is given, in which case every column is a channel except a first \
+                  column named t_s, t, time or time_s. Columns named force_lbf and current_a \
+                  (what slipsim simulate writes besides accelerations) are not analysed, and a \
+                  _g unit suffix is dropped from channel names (8_g is channel 8)."
 )]
 pub struct AnalyzeArgs {
     /// Time-history CSV: header row of channel names, one row per sample, values in g.
@@ -152,15 +155,32 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
     let text = std::fs::read_to_string(&args.data)
         .map_err(|e| bad_msg(format!("{}: {e}", args.data.display())))?;
     let data = parse_time_csv(&text, &args.data.display().to_string(), args.fs).map_err(bad)?;
+    let (data, skipped) = accelerations_only(data, args.fs.is_some());
+    if !skipped.is_empty() {
+        crate::errln!(
+            "note: not analysed (not accelerations in g): {}",
+            skipped.join(", ")
+        );
+    }
+    if data.names.is_empty() {
+        return Err(bad_msg(format!(
+            "{}: no acceleration channels to analyse",
+            args.data.display()
+        )));
+    }
     let reference = match &args.reference {
         None => None,
-        Some(r) => Some(data.channel_index(r).ok_or_else(|| {
-            bad_msg(format!(
-                "--reference {r:?} is not a channel of {}; channels: {}",
-                args.data.display(),
-                data.names.join(", ")
-            ))
-        })?),
+        Some(r) => Some(
+            data.channel_index(r)
+                .or_else(|| r.strip_suffix("_g").and_then(|b| data.channel_index(b)))
+                .ok_or_else(|| {
+                    bad_msg(format!(
+                        "--reference {r:?} is not a channel of {}; channels: {}",
+                        args.data.display(),
+                        data.names.join(", ")
+                    ))
+                })?,
+        ),
     };
     if let Some(path) = &args.uff {
         if reference.is_none() {
@@ -230,6 +250,47 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
         }
         _ => Ok(()),
     }
+}
+
+/// Time columns, recognised by name when `--fs` is given (without it the first column is time
+/// whatever its name).
+pub const TIME_COLUMNS: [&str; 4] = ["t_s", "t", "time", "time_s"];
+
+/// Columns `slipsim simulate` writes that are not accelerations in g: the shaker force (lbf)
+/// and the coil current (A).
+pub const NON_ACCELERATION_COLUMNS: [&str; 2] = ["force_lbf", "current_a"];
+
+/// `data` without its non-data columns ([`NON_ACCELERATION_COLUMNS`], and with `fs_given` a
+/// leading column named as in [`TIME_COLUMNS`]), and the names of those left out. A `_g` unit
+/// suffix (`8_g`, as `simulate` writes) is dropped from a channel's name, so the results are
+/// keyed by the model's channel labels (`correlate` and `calibrate` match on them), unless two
+/// columns would then share a name.
+fn accelerations_only(data: TimeHistory, fs_given: bool) -> (TimeHistory, Vec<String>) {
+    let mut kept = TimeHistory {
+        fs: data.fs,
+        names: Vec::new(),
+        channels: Vec::new(),
+    };
+    let mut skipped = Vec::new();
+    for (i, (name, ch)) in data.names.into_iter().zip(data.channels).enumerate() {
+        let time = fs_given && i == 0 && TIME_COLUMNS.contains(&name.to_ascii_lowercase().as_str());
+        if time || NON_ACCELERATION_COLUMNS.contains(&name.as_str()) {
+            skipped.push(name);
+        } else {
+            kept.names.push(name);
+            kept.channels.push(ch);
+        }
+    }
+    let bare: Vec<&str> = kept
+        .names
+        .iter()
+        .map(|n| n.strip_suffix("_g").filter(|b| !b.is_empty()).unwrap_or(n))
+        .collect();
+    let unique = bare.iter().enumerate().all(|(i, b)| !bare[..i].contains(b));
+    if unique {
+        kept.names = bare.into_iter().map(str::to_string).collect();
+    }
+    (kept, skipped)
 }
 
 fn analyze(

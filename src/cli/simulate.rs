@@ -44,9 +44,15 @@ pub struct SimulateArgs {
     /// Physical or ideal shaker.
     pub shaker: ShakerArgs,
     /// Drive CSV: time (s), drive (V on the physical shaker, armature acceleration in g on the
-    /// ideal one); uniform time steps.
+    /// ideal one); uniform time steps. The drive is the second column unless `--drive-column`
+    /// names another.
     #[arg(long, value_name = "DRIVE.csv", conflicts_with = "white")]
     pub drive: Option<PathBuf>,
+    /// The drive file's column to use as the drive, by its header name (e.g. `A_g` to replay a
+    /// `simulate` output's armature acceleration on the ideal shaker). Default: the second
+    /// column.
+    #[arg(long, value_name = "NAME", requires = "drive")]
+    pub drive_column: Option<String>,
     /// Band-limited white-noise drive, LO:HI in Hz (the default, 10:2000).
     #[arg(long, value_name = "LO:HI")]
     pub white: Option<String>,
@@ -139,17 +145,20 @@ fn parse_band(s: &str) -> Result<(f64, f64), super::CliError> {
     Ok((lo, hi))
 }
 
-/// Read a drive CSV: (fs, samples in SI: the second column times `scale`), `what` naming the
-/// column for messages.
+/// Read a drive CSV: (fs, samples in SI: the drive column times `scale`), `what` naming the
+/// column for messages. The drive column is the one the header calls `column`, or the second.
 fn read_drive(
     path: &std::path::Path,
     scale: f64,
     what: &str,
+    column: Option<&str>,
 ) -> Result<(f64, Vec<f64>), super::CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
     let mut t = Vec::new();
     let mut a = Vec::new();
+    let mut col = 1;
+    let mut header_seen = false;
     for (ln, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -159,12 +168,29 @@ fn read_drive(
             .split([',', ';', '\t', ' '])
             .filter(|c| !c.is_empty())
             .collect();
-        let parsed: Option<(f64, f64)> = match cols.as_slice() {
-            [x, y, ..] => x.parse::<f64>().ok().zip(y.parse::<f64>().ok()),
+        if let (Some(name), false) = (column, header_seen) {
+            header_seen = true;
+            col = cols.iter().position(|c| c == &name).ok_or_else(|| {
+                bad_msg(format!(
+                    "--drive-column {name:?}: not in the header of {} ({})",
+                    path.display(),
+                    cols.join(", ")
+                ))
+            })?;
+            if col == 0 {
+                return Err(bad_msg(format!(
+                    "--drive-column {name:?}: the first column of {} is time",
+                    path.display()
+                )));
+            }
+            continue;
+        }
+        let parsed: Option<(f64, f64)> = match (cols.first(), cols.get(col)) {
+            (Some(x), Some(y)) => x.parse::<f64>().ok().zip(y.parse::<f64>().ok()),
             _ => None,
         };
         let Some((ti, ai)) = parsed else {
-            if t.is_empty() && ln == 0 {
+            if t.is_empty() && ln == 0 && column.is_none() {
                 continue; // header
             }
             return Err(bad_msg(format!(
@@ -389,7 +415,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         }
     };
     let (fs, drive_si, drive_json) = if let Some(path) = &args.drive {
-        let (fs_file, mut a) = read_drive(path, scale, what)?;
+        let (fs_file, mut a) = read_drive(path, scale, what, args.drive_column.as_deref())?;
         if let Some(fs) = fs_flag
             && (fs - fs_file).abs() > 1e-6 * fs_file
         {
@@ -544,7 +570,8 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     });
     let bl = model.shaker.force_constant;
     for k in 0..n {
-        csv.push_str(&format!("{:.9e}", k as f64 / fs));
+        // Shortest round-trip form: `analyze` and `--drive` read back the exact times.
+        csv.push_str(&format!("{}", k as f64 / fs));
         for a in &out.accel {
             csv.push_str(&format!(",{:.6e}", a[k] / G));
         }
