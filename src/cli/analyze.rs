@@ -92,6 +92,10 @@ pub struct AnalyzeArgs {
     /// Also write plots (psd, and with --reference frf and coherence; .svg and .png) here.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// H1 of one channel against the reference.
@@ -132,6 +136,16 @@ struct Analysis {
 
 /// Run `slipsim analyze`.
 pub fn run(args: &AnalyzeArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.csv {
+        super::common::check_output_file(p, "--csv", args.force)?;
+    }
+    if let Some(p) = &args.uff {
+        super::common::check_output_file(p, "--uff", args.force)?;
+    }
+    if let Some(p) = &args.plot {
+        super::common::check_output_dir(p, "--plot", args.force)?;
+    }
     // 1. Validate everything before computing or writing.
     if !(args.overlap.is_finite() && (0.0..1.0).contains(&args.overlap)) {
         return Err(bad_msg(format!(

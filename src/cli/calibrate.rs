@@ -60,6 +60,10 @@ pub struct CalibrateArgs {
     /// The calibrated test file to write.
     #[arg(long, value_name = "CALIBRATED.toml")]
     pub out: PathBuf,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -213,6 +217,8 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
 
 /// Run `slipsim calibrate`.
 pub fn run(args: &CalibrateArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_file(&args.out, "--out", args.force)?;
     // 1. Validate.
     if args.modes && args.params.is_empty() {
         return Err(bad_msg(

@@ -214,3 +214,47 @@ pub fn drive_reference(kind: DriveKind) -> crate::io::modalfrf::ReferenceKind {
         DriveKind::Acceleration => crate::io::modalfrf::ReferenceKind::DriveAcceleration,
     }
 }
+
+/// Refuse to overwrite an existing non-empty file `path` (given as `flag`) unless `force`;
+/// a directory there is always refused. Called before any work starts (issue #22, item 2):
+/// exit 2, nothing written.
+pub fn check_output_file(path: &Path, flag: &str, force: bool) -> Result<(), CliError> {
+    match std::fs::metadata(path) {
+        Err(_) => Ok(()),
+        Ok(m) if m.is_dir() => Err(bad_msg(format!(
+            "{flag} {}: is a directory (expected a file)",
+            path.display()
+        ))),
+        Ok(m) if m.len() > 0 && !force => Err(bad_msg(format!(
+            "{flag} {}: exists; pass --force to overwrite it",
+            path.display()
+        ))),
+        Ok(_) => Ok(()),
+    }
+}
+
+/// Refuse an existing non-empty directory `path` (given as `flag`) unless `force` (which
+/// overwrites the files slipsim writes there and leaves the others alone); a file there is
+/// always refused. Called before any work starts: exit 2, nothing written.
+pub fn check_output_dir(path: &Path, flag: &str, force: bool) -> Result<(), CliError> {
+    match std::fs::metadata(path) {
+        Err(_) => Ok(()),
+        Ok(m) if !m.is_dir() => Err(bad_msg(format!(
+            "{flag} {}: is a file (expected a directory)",
+            path.display()
+        ))),
+        Ok(_) => {
+            let non_empty = std::fs::read_dir(path)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(false);
+            if non_empty && !force {
+                Err(bad_msg(format!(
+                    "{flag} {}: exists and is not empty; pass --force to overwrite its files",
+                    path.display()
+                )))
+            } else {
+                Ok(())
+            }
+        }
+    }
+}

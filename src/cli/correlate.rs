@@ -29,6 +29,10 @@ pub struct CorrelateArgs {
     /// Write overlay plots (SVG and PNG) and `correlation.json` into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -238,6 +242,10 @@ fn overlay(c: &crate::study::calibrate::ChannelCorrelation, control: &str) -> Lo
 
 /// Run `slipsim correlate`.
 pub fn run(args: &CorrelateArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.out {
+        super::common::check_output_dir(p, "--out", args.force)?;
+    }
     // 1. Validate.
     let loaded = args.model.load()?;
     let model = &loaded.model;

@@ -42,6 +42,10 @@ pub struct FrfArgs {
     /// Write log-log plots (SVG and PNG) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// Channels overlaid in `frf_channels` (comma separated; Figs 6-3, 6-12).
     #[arg(long, default_value = "A,G,C,E,2,5,8", value_delimiter = ',')]
     pub plot_channels: Vec<String>,
@@ -183,6 +187,16 @@ pub fn frf_csv(frf: &Frf) -> String {
 
 /// Run `slipsim frf`.
 pub fn run(args: &FrfArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.csv {
+        super::common::check_output_file(p, "--csv", args.force)?;
+    }
+    if let Some(p) = &args.uff {
+        super::common::check_output_file(p, "--uff", args.force)?;
+    }
+    if let Some(p) = &args.plot {
+        super::common::check_output_dir(p, "--plot", args.force)?;
+    }
     if let Some(path) = &args.model.file
         && is_hybrid_file(path)
     {

@@ -21,6 +21,10 @@ pub struct MeshArgs {
     /// Write a plan view of the mesh and the named points (`.svg` or `.png`).
     #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -75,6 +79,10 @@ struct MeshJson {
 
 /// Run `slipsim mesh`.
 pub fn run(args: &MeshArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.plot {
+        super::common::check_output_file(p, "--plot", args.force)?;
+    }
     if let Some(p) = &args.plot {
         let ext = p
             .extension()

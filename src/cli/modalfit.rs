@@ -65,6 +65,10 @@ pub struct ModalfitArgs {
     /// Directory for the result files.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON on standard output instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -213,6 +217,10 @@ fn refines(args: &ModalfitArgs, m: &MeasuredFrfs) -> bool {
 
 /// Run `slipsim modalfit`.
 pub fn run(args: &ModalfitArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.out {
+        super::common::check_output_dir(p, "--out", args.force)?;
+    }
     // 1. Validate.
     let band = args.band.as_deref().map(parse_band).transpose()?;
     let options = ReadOptions {

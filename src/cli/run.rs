@@ -69,6 +69,10 @@ pub struct RunArgs {
     /// stderr says why, and the exit status is the run's.
     #[arg(long, value_name = "FILE")]
     pub uff: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
     #[arg(long)]
     pub json: bool,
@@ -706,6 +710,11 @@ fn write_uff(
 
 /// Run `slipsim run`.
 pub fn run(args: &RunArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_dir(&args.out, "--out", args.force)?;
+    if let Some(p) = &args.uff {
+        super::common::check_output_file(p, "--uff", args.force)?;
+    }
     let loaded = args.model.load()?;
     let spec = spec_for(
         &loaded,

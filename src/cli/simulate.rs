@@ -85,6 +85,10 @@ pub struct SimulateArgs {
     /// Output directory.
     #[arg(long, default_value = "slipsim-simulate", value_name = "DIR")]
     pub out: PathBuf,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Serialize)]
@@ -359,6 +363,8 @@ fn drive_frf(
 
 /// Run `slipsim simulate`.
 pub fn run(args: &SimulateArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_dir(&args.out, "--out", args.force)?;
     // 1. Validate everything.
     let loaded = args.model.load()?;
     let model = &loaded.model;

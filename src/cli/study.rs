@@ -35,6 +35,10 @@ pub struct StudyThesisArgs {
     /// Output directory (report.md, figures, study.json).
     #[arg(long, default_value = "slipsim-study")]
     pub out: PathBuf,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// Seed of the drive phases, the same for every scenario (so that scenarios differ only by
     /// their configuration).
     #[arg(long, default_value_t = crate::control::run::DEFAULT_RUN_SEED)]
@@ -62,6 +66,8 @@ pub fn run(args: &StudyArgs) -> CliResult {
 }
 
 fn thesis(args: &StudyThesisArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_dir(&args.out, "--out", args.force)?;
     // 1. Validate everything.
     let loaded = load_file(args.file.as_deref())?;
     let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
