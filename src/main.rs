@@ -35,6 +35,9 @@ enum Command {
     Analyze(cli::analyze::AnalyzeArgs),
     /// Studies made of many runs: `study thesis` reruns the thesis's chapter-6 investigation.
     Study(cli::study::StudyArgs),
+    /// The effective test of a file: reference, band, Grms, the reference's velocity and
+    /// displacement, tolerances, limits and level schedule (what `run` would do).
+    Spec(cli::spec::SpecArgs),
     /// Placement advisor: where to put the specimen and the control accelerometer(s).
     Advise(cli::advise::AdviseArgs),
     /// Measured vs model transfer functions: overlays, notch table, FRAC per channel.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cli::run::run(a),
         Command::Analyze(a) => cli::analyze::run(a),
         Command::Study(a) => cli::study::run(a),
+        Command::Spec(a) => cli::spec::run(a),
         Command::Advise(a) => cli::advise::run(a),
         Command::Correlate(a) => cli::correlate::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),

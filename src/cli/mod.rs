@@ -76,4 +76,5 @@ pub mod modes;
 pub mod out;
 pub mod run;
 pub mod simulate;
+pub mod spec;
 pub mod study;
