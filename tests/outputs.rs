@@ -61,13 +61,12 @@ fn snapshot(p: &Path) -> Vec<(String, Vec<u8>)> {
 fn simulate_refuses_an_existing_out_dir_and_force_overwrites() {
     let dir = temp_dir("out-simulate");
     let out = dir.join("sim");
-    let o = dir.join("sim");
     let base = [
         "simulate",
         "--duration",
         "0.5s",
         "--out",
-        o.to_str().unwrap(),
+        out.to_str().unwrap(),
     ];
     let first = slipsim(&base);
     assert_eq!(code(&first), Some(0), "{}", stderr(&first));
