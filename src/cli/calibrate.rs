@@ -60,6 +60,10 @@ pub struct CalibrateArgs {
     /// The calibrated test file to write.
     #[arg(long, value_name = "CALIBRATED.toml")]
     pub out: PathBuf,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -213,6 +217,8 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
 
 /// Run `slipsim calibrate`.
 pub fn run(args: &CalibrateArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_file(&args.out, "--out", args.force)?;
     // 1. Validate.
     if args.modes && args.params.is_empty() {
         return Err(bad_msg(
@@ -296,7 +302,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     crate::io::write_atomic(&args.out, out_text.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             to_json(&CalibrateJson {
                 out: args.out.display().to_string(),
@@ -308,34 +314,41 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         );
         return Ok(());
     }
-    println!("{}", model.title);
+    crate::outln!("{}", model.title);
     if let Some(j) = &joint {
-        println!(
+        crate::outln!(
             "pin joint from channel {}: measured first notch {:.2} Hz",
-            j.channel, j.measured_notch_hz
+            j.channel,
+            j.measured_notch_hz
         );
         for (i, it) in j.iterations.iter().enumerate() {
-            println!(
+            crate::outln!(
                 "  iteration {i}: scale {:.6}, model notch {:.3} Hz",
-                it.scale, it.notch_hz
+                it.scale,
+                it.notch_hz
             );
         }
-        println!(
+        crate::outln!(
             "  result: pin-joint springs x{:.6}, model notch {:.3} Hz",
-            j.scale, j.model_notch_hz
+            j.scale,
+            j.model_notch_hz
         );
     }
     if let Some(d) = &damping {
-        println!("damping (half-power bandwidth, Eq. 5.14):");
+        crate::outln!("damping (half-power bandwidth, Eq. 5.14):");
         for (ch, p) in &d.peaks {
-            println!(
+            crate::outln!(
                 "  channel {ch}: peak {:.2} Hz, half-power {:.2}–{:.2} Hz, zeta {:.5}",
-                p.frequency_hz, p.lower_hz, p.upper_hz, p.zeta
+                p.frequency_hz,
+                p.lower_hz,
+                p.upper_hz,
+                p.zeta
             );
         }
-        println!(
+        crate::outln!(
             "  mean zeta {:.5} at {:.1} Hz; c = 2 zeta m omega with m = |k|/omega^2 (listed connections)",
-            d.zeta, d.frequency_hz
+            d.zeta,
+            d.frequency_hz
         );
     }
     print_changes(&changed, &args.out);
@@ -489,7 +502,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
     crate::io::write_atomic(&args.out, out_text.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             to_json(&CalibrateJson {
                 out: args.out.display().to_string(),
@@ -501,8 +514,8 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         );
         return Ok(());
     }
-    println!("{}", model.title);
-    println!(
+    crate::outln!("{}", model.title);
+    crate::outln!(
         "modes identified from {} ({} FRFs): {}",
         args.measured.display(),
         measured.data.channels.len(),
@@ -513,9 +526,9 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!("parameters (factor on today's values; sensitivity ∂ln f/∂ln p per mode):");
+    crate::outln!("parameters (factor on today's values; sensitivity ∂ln f/∂ln p per mode):");
     for p in &report.parameters {
-        println!(
+        crate::outln!(
             "  {:<28} x{:.5}{}  bounds {}..{}  [{}]",
             p.label,
             p.factor,
@@ -529,14 +542,14 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
                 .join(" ")
         );
     }
-    println!("correlation  measured              before                      after");
-    println!("mode   f Hz     ζ %      f Hz     ζ %    MAC       f Hz     ζ %    MAC");
+    crate::outln!("correlation  measured              before                      after");
+    crate::outln!("mode   f Hz     ζ %      f Hz     ζ %    MAC       f Hz     ζ %    MAC");
     for (b, a) in report.before.iter().zip(&report.after) {
         let fmt = |p: &Pair| match (p.model_frequency_hz, p.model_damping_ratio) {
             (Some(f), Some(z)) => format!("{f:>8.2} {:>7.3} {:>6.4}", 100.0 * z, p.mac),
             _ => "   (unpaired)          ".to_string(),
         };
-        println!(
+        crate::outln!(
             "{:>4} {:>8.2} {:>7.3}  {}   {}",
             b.target + 1,
             b.frequency_hz,
@@ -545,9 +558,11 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
             fmt(a)
         );
     }
-    println!(
+    crate::outln!(
         "cost {:.4e} -> {:.4e} in {} iterations",
-        report.cost.0, report.cost.1, report.iterations
+        report.cost.0,
+        report.cost.1,
+        report.iterations
     );
     print_changes(&changed, &args.out);
     Ok(())
@@ -582,7 +597,7 @@ fn stamp_and_check(
 
 /// The changed connections (old → new) and the file written.
 fn print_changes(changed: &[Change], out: &std::path::Path) {
-    println!("changed connections (old -> new):");
+    crate::outln!("changed connections (old -> new):");
     for c in changed {
         let mut parts = vec![];
         if c.k_old != c.k_new {
@@ -591,7 +606,7 @@ fn print_changes(changed: &[Change], out: &std::path::Path) {
         if c.c_old != c.c_new {
             parts.push(format!("c {:.5e} -> {:.5e} kg/s", c.c_old, c.c_new));
         }
-        println!("  {:>5}: {}", c.connection, parts.join(", "));
+        crate::outln!("  {:>5}: {}", c.connection, parts.join(", "));
     }
-    println!("wrote {}", out.display());
+    crate::outln!("wrote {}", out.display());
 }

@@ -29,6 +29,10 @@ pub struct CorrelateArgs {
     /// Write overlay plots (SVG and PNG) and `correlation.json` into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -238,6 +242,10 @@ fn overlay(c: &crate::study::calibrate::ChannelCorrelation, control: &str) -> Lo
 
 /// Run `slipsim correlate`.
 pub fn run(args: &CorrelateArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.out {
+        super::common::check_output_dir(p, "--out", args.force)?;
+    }
     // 1. Validate.
     let loaded = args.model.load()?;
     let model = &loaded.model;
@@ -266,23 +274,29 @@ pub fn run(args: &CorrelateArgs) -> CliResult {
             .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
     }
     if args.json {
-        println!("{json}");
+        crate::outln!("{json}");
         return Ok(());
     }
-    println!("{}", model.title);
-    println!(
+    crate::outln!("{}", model.title);
+    crate::outln!(
         "measured {} re control {} ({} channels)",
         args.measured.display(),
         corr.control,
         corr.channels.len()
     );
-    println!(
+    crate::outln!(
         "{:>7} {:>6} {:>8} {:>6} {:>13} {:>13} {:>9}",
-        "channel", "lines", "FRAC", "phase", "meas notch Hz", "model notch Hz", "error %"
+        "channel",
+        "lines",
+        "FRAC",
+        "phase",
+        "meas notch Hz",
+        "model notch Hz",
+        "error %"
     );
     let opt = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |x| format!("{x:.d$}"));
     for c in &corr.channels {
-        println!(
+        crate::outln!(
             "{:>7} {:>6} {:>8.4} {:>6} {:>13} {:>13} {:>9}",
             c.channel,
             c.lines,
@@ -294,7 +308,7 @@ pub fn run(args: &CorrelateArgs) -> CliResult {
         );
     }
     if corr.channels.iter().any(|c| !c.phase_used) {
-        println!("phase = no: the measured data have no phase; FRAC compares magnitudes only");
+        crate::outln!("phase = no: the measured data have no phase; FRAC compares magnitudes only");
     }
     Ok(())
 }

@@ -21,6 +21,10 @@ pub struct MeshArgs {
     /// Write a plan view of the mesh and the named points (`.svg` or `.png`).
     #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -75,6 +79,10 @@ struct MeshJson {
 
 /// Run `slipsim mesh`.
 pub fn run(args: &MeshArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    if let Some(p) = &args.plot {
+        super::common::check_output_file(p, "--plot", args.force)?;
+    }
     if let Some(p) = &args.plot {
         let ext = p
             .extension()
@@ -141,14 +149,14 @@ pub fn run(args: &MeshArgs) -> CliResult {
         .map_err(|e| failed(miette::miette!("{e}")))?;
     }
     if args.json {
-        println!("{}", to_json(&out)?);
+        crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} — FE mesh of the table",
         tf.title.as_deref().unwrap_or("slip table")
     );
-    println!(
+    crate::outln!(
         "  {:.3} in × {:.3} in, {} × {} elements of {:.4} in × {:.4} in (MITC4 flat shell)",
         g.length / INCH,
         g.width / INCH,
@@ -157,18 +165,20 @@ pub fn run(args: &MeshArgs) -> CliResult {
         out.element_size_in[0],
         out.element_size_in[1]
     );
-    println!(
+    crate::outln!(
         "  {} nodes, {} elements, {} DOF (u, v, w, θx, θy, θz per node)",
-        out.nodes, out.elements, out.dof
+        out.nodes,
+        out.elements,
+        out.dof
     );
-    println!(
+    crate::outln!(
         "  {} layers, {:.4} in thick, neutral plane {:.4} in above the bottom face",
         g.layers.len(),
         out.thickness_in,
         out.neutral_plane_in
     );
     let rel = (out.mass_assembled_kg - out.mass_geometry_kg) / out.mass_geometry_kg;
-    println!(
+    crate::outln!(
         "  mass: {:.3} kg ({:.2} lb) from the geometry, {:.3} kg assembled (rᵀMr in x), difference {:.1e}",
         out.mass_geometry_kg,
         out.mass_geometry_kg / LB,
@@ -176,11 +186,11 @@ pub fn run(args: &MeshArgs) -> CliResult {
         rel
     );
     if table.supports.is_empty() {
-        println!("  supports: none (the free plate)");
+        crate::outln!("  supports: none (the free plate)");
     } else {
         let [kx, ky, kz] = out.support_stiffness_n_per_m;
         let [cx, cy, cz] = out.support_damping_kg_per_s;
-        println!(
+        crate::outln!(
             "  supports: {} ({} bearings); stiffness x {kx:.3e}, y {ky:.3e}, z {kz:.3e} N/m; damping x {cx:.3e}, y {cy:.3e}, z {cz:.3e} kg/s",
             if table.supports.oil_film.is_some() {
                 "oil film"
@@ -191,18 +201,23 @@ pub fn run(args: &MeshArgs) -> CliResult {
         );
     }
     if !out.points.is_empty() {
-        println!(
+        crate::outln!(
             "  points (read by the shape functions of the element holding them; nearest node):"
         );
         for p in &out.points {
-            println!(
+            crate::outln!(
                 "    {:>6}  element {:>6}  nearest node {:>6} at x {:8.3} in, y {:8.3} in ({:.3} in away)",
-                p.name, p.element, p.node, p.x_in, p.y_in, p.offset_in
+                p.name,
+                p.element,
+                p.node,
+                p.x_in,
+                p.y_in,
+                p.offset_in
             );
         }
     }
     if let Some(p) = &args.plot {
-        println!("  wrote {}", p.display());
+        crate::outln!("  wrote {}", p.display());
     }
     Ok(())
 }

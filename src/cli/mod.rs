@@ -73,6 +73,8 @@ pub mod mesh;
 pub mod modalfit;
 pub mod model;
 pub mod modes;
+pub mod out;
 pub mod run;
 pub mod simulate;
+pub mod spec;
 pub mod study;

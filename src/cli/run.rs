@@ -73,6 +73,10 @@ pub struct RunArgs {
     /// plots, event log, limits). Default `DIR/report.html`.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Overwrite existing outputs. Without it an existing non-empty output file or directory
+    /// is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
     #[arg(long)]
     pub json: bool,
@@ -593,7 +597,7 @@ fn write_uff(
                         .to_string()
                 }
             };
-            eprintln!(
+            crate::errln!(
                 "warning: --uff {}: not written: no transfer functions were measured: {why}",
                 path.display()
             );
@@ -604,6 +608,14 @@ fn write_uff(
 
 /// Run `slipsim run`.
 pub fn run(args: &RunArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    super::common::check_output_dir(&args.out, "--out", args.force)?;
+    if let Some(p) = &args.uff {
+        super::common::check_output_file(p, "--uff", args.force)?;
+    }
+    if let Some(p) = &args.report {
+        super::common::check_output_file(p, "--report", args.force)?;
+    }
     let loaded = args.model.load()?;
     let spec = spec_for(
         &loaded,
@@ -630,7 +642,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         None
     };
     if show {
-        println!(
+        crate::outln!(
             "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
             model.title,
             spec.control.join(","),
@@ -641,8 +653,8 @@ pub fn run(args: &RunArgs) -> CliResult {
             spec.frames_per_loop,
             spec.discount()
         );
-        println!("{MARGIN_LEGEND}");
-        println!(
+        crate::outln!("{MARGIN_LEGEND}");
+        crate::outln!(
             "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
         );
     }
@@ -654,7 +666,7 @@ pub fn run(args: &RunArgs) -> CliResult {
                     b.println(line);
                     b.inc(1);
                 }
-                None => println!("{line}"),
+                None => crate::outln!("{line}"),
             }
         }
     })
@@ -686,9 +698,9 @@ pub fn run(args: &RunArgs) -> CliResult {
         write_uff(path, uff.as_deref(), &res)?;
     }
     if args.json {
-        println!("{}", to_json(&summary)?);
+        crate::outln!("{}", to_json(&summary)?);
     } else if !args.quiet {
-        println!(
+        crate::outln!(
             "\n{}: {}\nloops {} (+{} pre-test), full level {}, loops to tolerance {}\ncontrol error max {:.2} dB rms {:.2} dB; control {:.3} Grms (reference {:.3})\ndrive {:.3} g rms, {:.2} g peak; shaker {:.0} lbf rms, {:.0} lbf 3σ; stroke {:.4} in pk-pk\nsimulated {:.1} s in {:.2} s wall; outputs in {}",
             match summary.status {
                 Status::Complete => "COMPLETE",
@@ -718,7 +730,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             summary.wall_s,
             args.out.display()
         );
-        println!("{}", limits_table(&summary));
+        crate::outln!("{}", limits_table(&summary));
     }
     match summary.status {
         Status::Complete => Ok(()),
