@@ -185,6 +185,19 @@ impl SimOutput {
         o
     }
 
+    /// Empty buffers for [`channel_plant`]: `channels` acceleration series (in place of the
+    /// output nodes) and the observables of `sys`.
+    pub fn for_channels(
+        opts: &SimOptions,
+        sys: &crate::model::LinearSystem,
+        channels: usize,
+    ) -> SimOutput {
+        let mut o = SimOutput::for_system(opts, sys);
+        o.nodes.clear();
+        o.accel = vec![Vec::new(); channels];
+        o
+    }
+
     /// Empty every history, keeping the shape and the allocations.
     pub fn clear(&mut self) {
         self.force.clear();
@@ -404,6 +417,78 @@ pub fn system_plant(
         }
         IntegratorKind::Rk4 => Box::new(adaptive::AdaptivePlant::new(eom, rk4::Rk4::new(), opts)),
     })
+}
+
+/// Build a streaming plant for a linear system whose *channels* are observables rather than
+/// DOFs (the hybrid model's table points, [`crate::model::hybrid::HybridSystem::channels`]):
+/// as [`system_plant`], with each channel's value (its observable, an absolute acceleration)
+/// appended to [`SimOutput::accel`] in `channels` order, where a lumped plant puts its output
+/// nodes, and the system's own observables (the drive path's) in [`SimOutput::extra`] as
+/// usual. Shape the output with [`SimOutput::for_channels`]. `opts.outputs` must be empty.
+///
+/// The channels run as further output rows of the same plant; [`Plant::advance`] moves them
+/// from its own scratch into `accel` (one copy per sample and channel, nothing against the
+/// plant's per-sample work).
+///
+/// # Errors
+/// [`SimError::BadOption`] for output nodes or velocity/displacement outputs; those of
+/// [`system_plant`].
+pub fn channel_plant(
+    sys: &crate::model::LinearSystem,
+    channels: &[crate::model::system::Observable],
+    opts: &SimOptions,
+) -> Result<Box<dyn Plant>, SimError> {
+    if !opts.outputs.is_empty() || opts.want_velocity || opts.want_displacement {
+        return Err(SimError::BadOption(
+            "a plant with observable channels takes no output nodes, velocities or displacements"
+                .into(),
+        ));
+    }
+    let mut full = sys.clone();
+    full.observables.extend(channels.iter().cloned());
+    let inner = system_plant(&full, opts)?;
+    Ok(Box::new(ChannelPlant {
+        inner,
+        first: sys.observables.len(),
+        scratch: SimOutput::for_system(opts, &full),
+    }))
+}
+
+/// [`channel_plant`]'s plant: the system with its channels as trailing observables.
+struct ChannelPlant {
+    inner: Box<dyn Plant>,
+    /// Index of the first channel among the inner plant's observables.
+    first: usize,
+    scratch: SimOutput,
+}
+
+impl Plant for ChannelPlant {
+    fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
+        self.scratch.clear();
+        let r = self.inner.advance(drive, &mut self.scratch);
+        // Whatever was produced, also before an error (the contract of `advance`).
+        out.force.extend_from_slice(&self.scratch.force);
+        let (own, channels) = self.scratch.extra.split_at(self.first);
+        for (dst, src) in out.extra.iter_mut().zip(own) {
+            dst.extend_from_slice(src);
+        }
+        for (dst, src) in out.accel.iter_mut().zip(channels) {
+            dst.extend_from_slice(src);
+        }
+        r
+    }
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    fn stats(&self) -> StepStats {
+        self.inner.stats()
+    }
+    fn samples(&self) -> u64 {
+        self.inner.samples()
+    }
+    fn set_output_stride(&mut self, stride: usize) -> bool {
+        self.inner.set_output_stride(stride)
+    }
 }
 
 /// Simulate a whole drive record (see [`Plant::advance`] for the sample convention). A
