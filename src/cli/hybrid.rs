@@ -27,10 +27,100 @@ fn load(path: &Path) -> Result<Hybrid, CliError> {
 
 /// The reduced system for the thesis's prescribed armature acceleration.
 fn reduced(h: &Hybrid) -> Result<HybridSystem, CliError> {
+    reduced_for(h, DriveKind::Acceleration)
+}
+
+/// The reduced system for the drive `kind`.
+fn reduced_for(h: &Hybrid, kind: DriveKind) -> Result<HybridSystem, CliError> {
     let red = h
         .reduce(&ReduceOptions::default())
         .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
-    Ok(h.system(DriveKind::Acceleration, red))
+    Ok(h.system(kind, red))
+}
+
+/// The sample rate of `simulate` on a hybrid file without `--fs`, Hz. The plant's output
+/// samples are unfiltered, so the response to the first-order hold's images near fs − f folds
+/// onto f: at 16,384 Hz that put the ratio A/8 1.2 % off the frequency response under a 600 Hz
+/// sine, at 65,536 Hz 4e-7 (`tests/fe_coupling.rs`). The exact plant's cost per sample does not
+/// depend on fs.
+pub const HYBRID_SIMULATE_FS: f64 = 65536.0;
+
+/// Refuse what the hybrid does not take yet: the ideal shaker (a prescribed base acceleration
+/// needs every coordinate a translation in x, which the table's modal coordinates are not),
+/// the slide-and-bang joint, and the lumped model's variants.
+fn physical_only(
+    shaker: &super::common::ShakerArgs,
+    model: &super::common::ModelArgs,
+    slide_bang: bool,
+    h: &Hybrid,
+) -> Result<DriveKind, CliError> {
+    if model.has_variant() {
+        return Err(bad_msg(
+            "--mass, --pin-scale and --pin-scale-dampers: not for the hybrid FE model (give masses in [table])",
+        ));
+    }
+    if slide_bang {
+        return Err(bad_msg(
+            "--joint slide-bang: not yet for the hybrid FE model (the linear joint only)",
+        ));
+    }
+    let kind = shaker.drive(&h.lumped);
+    if kind == DriveKind::Acceleration {
+        return Err(bad_msg(
+            "the ideal shaker (--shaker ideal, or [shaker] drive = \"acceleration\") is not yet for the hybrid FE model: a prescribed base acceleration needs every coordinate a translation in x, and the table's modal coordinates are not; drive it through its shaker (--shaker physical, volts)",
+        ));
+    }
+    Ok(kind)
+}
+
+/// `slipsim simulate` on a hybrid file: the reduced hybrid on the physical drive path (volts),
+/// its channels (lumped nodes and table points) as the plant's outputs; white noise at
+/// [`HYBRID_SIMULATE_FS`] unless `--fs` says otherwise. Writes what the lumped case writes.
+pub fn simulate(args: &super::simulate::SimulateArgs, path: &Path) -> CliResult {
+    use super::simulate::{Job, JointArg, JointJson, drive_of, execute};
+    use crate::sim::{SimOptions, SimOutput, channel_plant};
+    let h = load(path)?;
+    let kind = physical_only(
+        &args.shaker,
+        &args.model,
+        args.joint == JointArg::SlideBang,
+        &h,
+    )?;
+    if args.gap.is_some() {
+        return Err(bad_msg("--gap needs --joint slide-bang"));
+    }
+    if !(args.rtol > 0.0 && args.rtol < 1.0) {
+        return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
+    }
+    let (fs, drive_si, drive_json) = drive_of(args, kind, HYBRID_SIMULATE_FS)?;
+    let hs = reduced_for(&h, kind)?;
+    let observables: Vec<_> = hs.channels.iter().map(|(_, o)| o.clone()).collect();
+    let opts = SimOptions {
+        fs,
+        integrator: args.integrator.unwrap_or_default(),
+        rtol: args.rtol,
+        drive: kind,
+        ..SimOptions::default()
+    };
+    let make = |o: &SimOptions| {
+        Ok((
+            channel_plant(&hs.sys, &observables, o)?,
+            SimOutput::for_channels(o, &hs.sys, observables.len()),
+        ))
+    };
+    let job = Job {
+        title: &h.title,
+        // On the physical drive path every channel responds to the hold.
+        channels: hs.channels.iter().map(|(n, _)| (n.clone(), true)).collect(),
+        labels: &h.lumped,
+        make: &make,
+        joint: JointJson {
+            kind: JointArg::Linear,
+            gap_m: None,
+            gap_source: None,
+        },
+    };
+    execute(args, &job, &opts, drive_si, drive_json)
 }
 
 #[derive(Serialize)]
@@ -362,4 +452,43 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
         );
     }
     Ok(())
+}
+
+/// `slipsim run` on a hybrid file: the closed-loop test on the reduced hybrid, physical drive
+/// path and linear joint only ([`crate::control::run_test_hybrid`]); the same outputs and exit
+/// codes as on a lumped file.
+pub fn run(args: &super::run::RunArgs, path: &Path) -> CliResult {
+    use super::run::{JointArg, SpecFlags, execute, options_for, spec_from};
+    let h = load(path)?;
+    physical_only(
+        &args.shaker,
+        &args.model,
+        args.joint == JointArg::SlideBang,
+        &h,
+    )?;
+    let names: Vec<&str> = h.channels.iter().map(|c| c.name.as_str()).collect();
+    let spec = spec_from(
+        h.test.as_ref(),
+        &h.source,
+        &h.lumped.shaker,
+        &names,
+        &SpecFlags {
+            control: &args.control,
+            strategy: args.strategy,
+            duration: args.duration.as_deref(),
+        },
+    )?;
+    let opts = options_for(args, &h.lumped)?;
+    let red = h
+        .reduce(&ReduceOptions::default())
+        .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
+    execute(
+        args,
+        &h.title,
+        &names,
+        &h.lumped,
+        &spec,
+        &opts,
+        |progress| crate::control::run_test_hybrid(&h, &red, &spec, &opts, progress),
+    )
 }

@@ -193,21 +193,50 @@ pub fn spec_for(
     duration: Option<&str>,
 ) -> Result<TestSpec, CliError> {
     let model = &loaded.model;
-    let doc = loaded.test.clone().unwrap_or_default();
-    let mut spec = TestSpec::from_doc(&doc, model).map_err(|e| {
-        CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone()))
-    })?;
+    let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
+    let flags = SpecFlags {
+        control,
+        strategy,
+        duration,
+    };
+    spec_from(
+        loaded.test.as_ref(),
+        &loaded.source,
+        &model.shaker,
+        &names,
+        &flags,
+    )
+}
+
+/// The flags that shape the test spec.
+pub struct SpecFlags<'a> {
+    /// `--control`.
+    pub control: &'a [String],
+    /// `--strategy`.
+    pub strategy: Option<Strategy>,
+    /// `--duration`.
+    pub duration: Option<&'a str>,
+}
+
+/// [`spec_for`] from a `[test]` part (its file `source` for errors), the structure's shaker and
+/// channel labels.
+pub fn spec_from(
+    test: Option<&crate::model::file::TestDoc>,
+    source: &miette::NamedSource<String>,
+    shaker: &crate::model::Shaker,
+    names: &[&str],
+    flags: &SpecFlags<'_>,
+) -> Result<TestSpec, CliError> {
+    let (control, strategy, duration) = (flags.control, flags.strategy, flags.duration);
+    let doc = test.cloned().unwrap_or_default();
+    let mut spec = TestSpec::from_doc_for(&doc, shaker, names)
+        .map_err(|e| CliError::BadInput(miette::Report::new(e).with_source_code(source.clone())))?;
     if !control.is_empty() {
         for c in control {
-            if model.channel_index(c).is_none() {
+            if !names.contains(&c.as_str()) {
                 return Err(bad_msg(format!(
                     "--control {c}: unknown channel (known: {})",
-                    model
-                        .channels
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    names.join(", ")
                 )));
             }
         }
@@ -627,7 +656,7 @@ pub fn write_outputs(
         let fs: Vec<Series> = res
             .frf
             .iter()
-            .filter(|(c, _)| want.contains(&c.as_str()) || model.channels.len() <= 7)
+            .filter(|(c, _)| want.contains(&c.as_str()) || res.frf.len() <= 7)
             .map(|(c, f)| Series {
                 label: c.clone(),
                 x: res.frf_frequency_hz.clone(),
@@ -706,6 +735,11 @@ fn write_uff(
 
 /// Run `slipsim run`.
 pub fn run(args: &RunArgs) -> CliResult {
+    if let Some(path) = &args.model.file
+        && super::frf::is_hybrid_file(path)
+    {
+        return super::hybrid::run(args, path);
+    }
     let loaded = args.model.load()?;
     let spec = spec_for(
         &loaded,
@@ -715,8 +749,33 @@ pub fn run(args: &RunArgs) -> CliResult {
     )?;
     let model = &loaded.model;
     let opts = options_for(args, model)?;
+    let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
+    execute(
+        args,
+        &model.title,
+        &names,
+        model,
+        &spec,
+        &opts,
+        |progress| run_test(model, &spec, &opts, progress),
+    )
+}
+
+/// The common part of `run` once the input is read: check `--uff`'s labels, run (`runner`,
+/// which sees every loop record), show and write everything. `labels` names the driven
+/// channels and the armature in the drive-referenced files.
+pub(super) fn execute(
+    args: &RunArgs,
+    title: &str,
+    names: &[&str],
+    labels: &Model,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    runner: impl FnOnce(&mut dyn FnMut(&LoopRecord)) -> Result<RunResult, crate::control::RunError>,
+) -> CliResult {
+    let model = labels;
     if let Some(path) = &args.uff {
-        crate::io::frfuff::check_labels(model.channels.iter().map(|c| c.name.as_str()))
+        crate::io::frfuff::check_labels(names.iter().copied())
             .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
     }
     let show = !args.quiet && !args.json;
@@ -734,7 +793,7 @@ pub fn run(args: &RunArgs) -> CliResult {
     if show {
         println!(
             "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
-            model.title,
+            title,
             spec.control.join(","),
             spec.strategy,
             spec.reference_grms() / G,
@@ -748,7 +807,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
         );
     }
-    let res = run_test(model, &spec, &opts, |l| {
+    let res = runner(&mut |l: &LoopRecord| {
         if show {
             let line = loop_line(l);
             match &bar {
@@ -764,13 +823,13 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let summary = summarize(&res, &spec, &opts, &spec.rig(model).shaker.name);
+    let summary = summarize(&res, spec, opts, &spec.rig(model).shaker.name);
     // Built before anything is written, so a record that cannot be built writes nothing.
     let uff = match &args.uff {
-        Some(_) => uff_records(&res, &spec)?,
+        Some(_) => uff_records(&res, spec)?,
         None => None,
     };
-    write_outputs(&args.out, &res, &spec, &summary, model)?;
+    write_outputs(&args.out, &res, spec, &summary, model)?;
     if let Some(path) = &args.uff {
         write_uff(path, uff.as_deref(), &res)?;
     }

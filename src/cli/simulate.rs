@@ -81,17 +81,17 @@ pub struct SimulateArgs {
     pub out: PathBuf,
 }
 
-#[derive(Serialize)]
-struct JointJson {
-    kind: JointArg,
+#[derive(Clone, Serialize)]
+pub(super) struct JointJson {
+    pub(super) kind: JointArg,
     #[serde(skip_serializing_if = "Option::is_none")]
-    gap_m: Option<f64>,
+    pub(super) gap_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    gap_source: Option<&'static str>,
+    pub(super) gap_source: Option<&'static str>,
 }
 
 #[derive(Serialize)]
-struct DriveJson {
+pub(super) struct DriveJson {
     source: String,
     kind: crate::model::DriveKind,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -210,14 +210,19 @@ fn read_drive(
     Ok((1.0 / dt, a))
 }
 
-/// Samples per Welch segment of [`drive_frf`] at `fs`: about half a second (2 Hz lines at the
+/// Samples per Welch segment of [`drive_frf_of`] at `fs`: about half a second (2 Hz lines at the
 /// default 8192 Hz).
 fn drive_frf_segment(fs: f64) -> usize {
     ((fs / 2.0).round() as usize).next_power_of_two().max(256)
 }
 
-/// Oversampling of the measurement run of [`drive_frf`].
+/// Oversampling of the measurement run of [`drive_frf_of`].
 const FRF_OVERSAMPLE: usize = 4;
+
+/// How [`drive_frf_of`] gets its measurement plant at the oversampled options: the plant and
+/// its output buffers, every channel in `accel`.
+pub(super) type MakePlant<'a> =
+    dyn Fn(&SimOptions) -> Result<(Box<dyn Plant>, SimOutput), crate::sim::SimError> + 'a;
 
 /// Every channel's H1 per unit drive (`drive_frf.csv` and `.uff` texts, the format `slipsim
 /// modalfit` reads), measured as an analyzer with anti-alias filters would.
@@ -233,8 +238,14 @@ const FRF_OVERSAMPLE: usize = 4;
 /// where S_uu is above 1e-3 of its largest (0 Hz left out); the hold's sinc²(f/4fs) divided out
 /// except on prescribed nodes (ideal shaker), which read the drive itself. `None` when the
 /// record is shorter than two segments or the drive has no power.
-fn drive_frf(
-    model: &crate::model::Model,
+///
+/// `make` builds the plant (lumped or hybrid); `channels` = (label, whether it responds to the
+/// hold: false only for a prescribed node), in the plant's `accel` order; `labels` names the
+/// drive's reference and the driven channels in the files ([`super::common::drive_frf_files`]).
+pub(super) fn drive_frf_of(
+    make: &MakePlant<'_>,
+    channels: &[(String, bool)],
+    labels: &crate::model::Model,
     opts: &SimOptions,
     drive: &[f64],
     band: Option<[f64; 2]>,
@@ -249,7 +260,7 @@ fn drive_frf(
         fs: fs * r as f64,
         ..opts.clone()
     };
-    let mut pl = plant(model, &o).map_err(failed_msg)?;
+    let (mut pl, mut out) = make(&o).map_err(failed_msg)?;
     // The hold through the knots at r·fs: knot k at index r·k.
     let mut d = Vec::with_capacity(r * drive.len());
     d.push(drive[0]);
@@ -258,7 +269,6 @@ fn drive_frf(
             d.push(w[0] + (w[1] - w[0]) * j as f64 / r as f64);
         }
     }
-    let mut out = SimOutput::for_options(&o);
     for block in d.chunks(4096) {
         pl.advance(block, &mut out).map_err(failed_msg)?;
     }
@@ -300,13 +310,11 @@ fn drive_frf(
         return Ok(None);
     }
     let freqs: Vec<f64> = lines.iter().map(|&k| f[k]).collect();
-    let prescribed = opts.drive == crate::model::DriveKind::Acceleration;
-    let frfs = model
-        .channels
+    let frfs = channels
         .iter()
         .zip(&ests)
-        .map(|(c, e)| {
-            let held = !(prescribed && model.driven.contains(&c.node));
+        .map(|((name, held), e)| {
+            let held = *held;
             let h = lines
                 .iter()
                 .map(|&k| {
@@ -319,11 +327,11 @@ fn drive_frf(
                     faer::c64::new(z.re, z.im)
                 })
                 .collect();
-            (c.name.clone(), h)
+            (name.clone(), h)
         })
         .collect();
     let (csv, uff) = super::common::drive_frf_files(
-        model,
+        labels,
         super::common::drive_reference(opts.drive),
         &freqs,
         frfs,
@@ -331,11 +339,13 @@ fn drive_frf(
     Ok(Some((csv, uff)))
 }
 
-/// Run `slipsim simulate`.
-pub fn run(args: &SimulateArgs) -> CliResult {
-    // 1. Validate everything.
-    let loaded = args.model.load()?;
-    let model = &loaded.model;
+/// The drive of `simulate` in SI (volts, or m/s² on the ideal shaker) with its sample rate and
+/// its description: the drive file, or the seeded white noise at `--fs` (default `default_fs`).
+pub(super) fn drive_of(
+    args: &SimulateArgs,
+    kind: crate::model::DriveKind,
+    default_fs: f64,
+) -> Result<(f64, Vec<f64>, DriveJson), super::CliError> {
     let fs_flag = args
         .fs
         .as_deref()
@@ -358,23 +368,6 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     {
         return Err(bad_msg(format!("--duration {d} s: must be positive")));
     }
-    if !(args.rtol > 0.0 && args.rtol < 1.0) {
-        return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
-    }
-    let gap = args
-        .gap
-        .as_deref()
-        .map(|s| parse_quantity(s, Dimension::Length).map_err(|e| bad_msg(format!("--gap: {e}"))))
-        .transpose()?;
-    if let Some(g) = gap {
-        if g < 0.0 {
-            return Err(bad_msg(format!("--gap {g} m: must be ≥ 0")));
-        }
-        if args.joint != JointArg::SlideBang {
-            return Err(bad_msg("--gap needs --joint slide-bang"));
-        }
-    }
-    let kind = args.shaker.drive(model);
     let volts = kind == crate::model::DriveKind::Voltage;
     let (scale, what) = if volts {
         (1.0, "drive V")
@@ -437,7 +430,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         if level <= 0.0 {
             return Err(bad_msg(format!("--level {level}: must be positive")));
         }
-        let fs = fs_flag.unwrap_or(8192.0);
+        let fs = fs_flag.unwrap_or(default_fs);
         if fs < 2.0 * hi {
             return Err(bad_msg(format!(
                 "--fs {fs} Hz is below twice the drive band's upper edge ({hi} Hz)"
@@ -478,6 +471,38 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         };
         (fs, a, j)
     };
+    Ok((fs, drive_si, drive_json))
+}
+
+/// Run `slipsim simulate`.
+pub fn run(args: &SimulateArgs) -> CliResult {
+    if let Some(path) = &args.model.file
+        && super::frf::is_hybrid_file(path)
+    {
+        return super::hybrid::simulate(args, path);
+    }
+    // 1. Validate everything.
+    let loaded = args.model.load()?;
+    let model = &loaded.model;
+    if !(args.rtol > 0.0 && args.rtol < 1.0) {
+        return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
+    }
+    let gap = args
+        .gap
+        .as_deref()
+        .map(|s| parse_quantity(s, Dimension::Length).map_err(|e| bad_msg(format!("--gap: {e}"))))
+        .transpose()?;
+    if let Some(g) = gap {
+        if g < 0.0 {
+            return Err(bad_msg(format!("--gap {g} m: must be ≥ 0")));
+        }
+        if args.joint != JointArg::SlideBang {
+            return Err(bad_msg("--gap needs --joint slide-bang"));
+        }
+    }
+    let kind = args.shaker.drive(model);
+    let volts = kind == crate::model::DriveKind::Voltage;
+    let (fs, drive_si, drive_json) = drive_of(args, kind, 8192.0)?;
     if args.joint == JointArg::SlideBang && model.pin_joint.is_empty() {
         return Err(bad_msg(
             "--joint slide-bang: the file defines no [pin_joint] group",
@@ -507,8 +532,58 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         drive: kind,
         ..SimOptions::default()
     };
-    let mut p: Box<dyn Plant> = plant(model, &opts).map_err(failed_msg)?;
-    let mut out = SimOutput::for_options(&opts);
+    let prescribed = !volts;
+    let make = |o: &SimOptions| Ok((plant(model, o)?, SimOutput::for_options(o)));
+    let job = Job {
+        title: &model.title,
+        channels: model
+            .channels
+            .iter()
+            .map(|c| {
+                (
+                    c.name.clone(),
+                    !(prescribed && model.driven.contains(&c.node)),
+                )
+            })
+            .collect(),
+        labels: model,
+        make: &make,
+        joint: JointJson {
+            kind: args.joint,
+            gap_m,
+            gap_source,
+        },
+    };
+    execute(args, &job, &opts, drive_si, drive_json)
+}
+
+/// What [`execute`] simulates and writes: a lumped model or the hybrid.
+pub(super) struct Job<'a> {
+    /// The model's title.
+    pub title: &'a str,
+    /// The channels in the plant's `accel` order: label and whether it responds to the hold
+    /// (see [`drive_frf_of`]).
+    pub channels: Vec<(String, bool)>,
+    /// The lumped model for the files' labels and the coil's force constant.
+    pub labels: &'a crate::model::Model,
+    /// The plant and its output buffers at given options.
+    pub make: &'a MakePlant<'a>,
+    /// The joint, for the summary.
+    pub joint: JointJson,
+}
+
+/// Steps 2 and 3 of `simulate`: run `job`'s plant on `drive_si` at `opts` (validated), then
+/// write `time.csv`, `summary.json` and the drive-referenced FRFs.
+pub(super) fn execute(
+    args: &SimulateArgs,
+    job: &Job<'_>,
+    opts: &SimOptions,
+    drive_si: Vec<f64>,
+    drive_json: DriveJson,
+) -> CliResult {
+    let fs = opts.fs;
+    let volts = opts.drive == crate::model::DriveKind::Voltage;
+    let (mut p, mut out): (Box<dyn Plant>, SimOutput) = (job.make)(opts).map_err(failed_msg)?;
     let n = drive_si.len();
     let pb = if std::io::stderr().is_terminal() && n > 8 * 8192 {
         let pb = indicatif::ProgressBar::new(n as u64);
@@ -532,17 +607,17 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     let simulated = n as f64 / fs;
 
     // 3. Write.
-    let mut csv = String::with_capacity(n * (model.channels.len() + 2) * 14);
+    let mut csv = String::with_capacity(n * (job.channels.len() + 2) * 14);
     csv.push_str("t_s");
-    for c in &model.channels {
-        csv.push_str(&format!(",{}_g", c.name));
+    for (name, _) in &job.channels {
+        csv.push_str(&format!(",{name}_g"));
     }
     csv.push_str(if volts {
         ",force_lbf,current_a\n"
     } else {
         ",force_lbf\n"
     });
-    let bl = model.shaker.force_constant;
+    let bl = job.labels.shaker.force_constant;
     for k in 0..n {
         csv.push_str(&format!("{:.9e}", k as f64 / fs));
         for a in &out.accel {
@@ -555,13 +630,9 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         csv.push('\n');
     }
     let summary = SummaryJson {
-        model: model.title.clone(),
-        integrator,
-        joint: JointJson {
-            kind: args.joint,
-            gap_m,
-            gap_source,
-        },
+        model: job.title.to_string(),
+        integrator: opts.integrator,
+        joint: job.joint.clone(),
         drive: drive_json,
         fs_hz: fs,
         samples: n,
@@ -569,16 +640,23 @@ pub fn run(args: &SimulateArgs) -> CliResult {
         wall_s: wall,
         realtime_factor: simulated / wall.max(1e-12),
         steps: p.stats(),
-        rms_g: model
+        rms_g: job
             .channels
             .iter()
             .zip(&out.accel)
-            .map(|(c, a)| (c.name.clone(), rms(a) / G))
+            .map(|((name, _), a)| (name.clone(), rms(a) / G))
             .collect(),
         force_rms_lbf: rms(&out.force) / LBF,
         coil_current_rms_a: volts.then(|| rms(&out.force) / bl),
     };
-    let frf = drive_frf(model, &opts, &drive_si, summary.drive.band_hz)?;
+    let frf = drive_frf_of(
+        job.make,
+        &job.channels,
+        job.labels,
+        opts,
+        &drive_si,
+        summary.drive.band_hz,
+    )?;
     let json = to_json(&summary)?;
     crate::io::write_atomic(&args.out.join("time.csv"), csv.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;

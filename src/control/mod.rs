@@ -20,5 +20,5 @@ pub mod run;
 pub mod spec;
 pub mod supervisor;
 
-pub use run::{RunError, RunOptions, RunResult, Status, Synthesis, run_test};
+pub use run::{RunError, RunOptions, RunResult, Status, Synthesis, run_test, run_test_hybrid};
 pub use spec::{Strategy, TestSpec};

@@ -14,13 +14,149 @@
 //!
 //! A second plant, the [`Measurement`], records every channel over the last loops at full level
 //! for the transfer functions (see its doc).
+//!
+//! What the rig drives is a [`Structure`]: a lumped model, whose channels read nodes, or the
+//! hybrid FE model's reduced system ([`crate::model::hybrid`]), whose channels are observables
+//! (table points along x, y or z as well as lumped nodes). Both run through the same
+//! integrators; a channel is addressed by its index in the structure's channel order.
 
 use super::RunError;
 use super::run::{RunOptions, Synthesis};
 use super::spec::TestSpec;
 use crate::dsp::{BandType, PsdSynth, SosBank, SosFilter, butter};
-use crate::model::{DriveKind, Model};
-use crate::sim::{JointKind, Plant, SimOptions, SimOutput, plant};
+use crate::frf::c64;
+use crate::model::hybrid::HybridSystem;
+use crate::model::{DriveKind, Model, Shaker};
+use crate::sim::{JointKind, Plant, SimError, SimOptions, SimOutput, channel_plant, plant};
+
+/// What the rig drives: the structure with its shaker and amplifier (the test's amplifier
+/// applied), and its channels, by index in the structure's channel order.
+#[derive(Debug, Clone)]
+pub enum Structure {
+    /// A lumped model: each channel reads a node.
+    Lumped(Model),
+    /// The hybrid FE model's reduced system for the test's drive ([`HybridSystem`]): each
+    /// channel is an observable (a lumped node, or a table point along an axis). The lumped
+    /// part (shaker, fixture, driver bar) holds the shaker.
+    Hybrid {
+        /// The reduced system and its channels.
+        system: Box<HybridSystem>,
+        /// The lumped part it was built from.
+        lumped: Model,
+    },
+}
+
+impl Structure {
+    /// The shaker and its amplifier.
+    pub fn shaker(&self) -> &Shaker {
+        match self {
+            Structure::Lumped(m) => &m.shaker,
+            Structure::Hybrid { lumped, .. } => &lumped.shaker,
+        }
+    }
+
+    /// The channels' labels, in order.
+    pub fn channel_names(&self) -> Vec<String> {
+        match self {
+            Structure::Lumped(m) => m.channels.iter().map(|c| c.name.clone()).collect(),
+            Structure::Hybrid { system, .. } => {
+                system.channels.iter().map(|(n, _)| n.clone()).collect()
+            }
+        }
+    }
+
+    /// Index of the channel `name`.
+    pub fn channel_index(&self, name: &str) -> Option<usize> {
+        match self {
+            Structure::Lumped(m) => m.channel_index(name),
+            Structure::Hybrid { system, .. } => system.channels.iter().position(|(n, _)| n == name),
+        }
+    }
+
+    /// Whether channel `ch` reads a driven node (which follows the drive itself on the ideal
+    /// shaker).
+    pub fn reads_driven(&self, ch: usize) -> bool {
+        match self {
+            Structure::Lumped(m) => m.driven.contains(&m.channels[ch].node),
+            Structure::Hybrid { system, .. } => {
+                let acc = &system.channels[ch].1.accel;
+                acc.len() == 1 && system.sys.driven.contains(&acc[0].0)
+            }
+        }
+    }
+
+    /// A plant at `opts` (its `outputs` ignored) whose `accel` outputs are the channels
+    /// `channels`, in that order, with its output buffers; the options the plant runs at.
+    pub fn plant(
+        &self,
+        opts: &SimOptions,
+        channels: &[usize],
+    ) -> Result<(Box<dyn Plant>, SimOutput, SimOptions), SimError> {
+        match self {
+            Structure::Lumped(m) => {
+                let o = SimOptions {
+                    outputs: channels.iter().map(|&c| m.channels[c].node).collect(),
+                    ..opts.clone()
+                };
+                let p = plant(m, &o)?;
+                let out = SimOutput::for_options(&o);
+                Ok((p, out, o))
+            }
+            Structure::Hybrid { system, .. } => {
+                let o = SimOptions {
+                    outputs: Vec::new(),
+                    ..opts.clone()
+                };
+                let obs: Vec<_> = channels
+                    .iter()
+                    .map(|&c| system.channels[c].1.clone())
+                    .collect();
+                let p = channel_plant(&system.sys, &obs, &o)?;
+                let out = SimOutput::for_channels(&o, &system.sys, obs.len());
+                Ok((p, out, o))
+            }
+        }
+    }
+
+    /// Each of `channels`' absolute acceleration per unit drive of `kind` at every line of
+    /// `freqs` (the frequency response of the structure as driven), `[line][channel]`.
+    pub fn channel_response(
+        &self,
+        kind: DriveKind,
+        freqs: &[f64],
+        channels: &[usize],
+    ) -> Result<Vec<Vec<c64>>, crate::frf::FrfError> {
+        match self {
+            Structure::Lumped(m) => {
+                let frf = crate::frf::SystemFrf::new(m.system(kind));
+                let nodes: Vec<usize> = channels.iter().map(|&c| m.channels[c].node).collect();
+                freqs
+                    .iter()
+                    .map(|&f| {
+                        let x = frf.response(f)?;
+                        Ok(nodes.iter().map(|&i| frf.accel(&x, i, f)).collect())
+                    })
+                    .collect()
+            }
+            Structure::Hybrid { system, .. } => {
+                // Built for the test's drive; `kind` is that drive.
+                let frf = crate::frf::SystemFrf::new(system.sys.clone());
+                freqs
+                    .iter()
+                    .map(|&f| {
+                        let x = frf.response(f)?;
+                        Ok(channels
+                            .iter()
+                            .map(|&c| {
+                                crate::frf::system::observable_at(&system.channels[c].1, &x, f)
+                            })
+                            .collect())
+                    })
+                    .collect()
+            }
+        }
+    }
+}
 
 /// The rig.
 pub struct Rig {
@@ -36,7 +172,7 @@ pub struct Rig {
     pub loop_len: usize,
     /// What the drive is.
     pub drive_kind: DriveKind,
-    /// The plant's options (the control channels' nodes as outputs).
+    /// The plant's options (on a lumped model the control channels' nodes as outputs).
     pub sim_opts: SimOptions,
     /// Anti-alias filters, one per control channel.
     aa: SosBank,
@@ -76,14 +212,15 @@ fn decimate(aa: &mut SosBank, out: &mut SimOutput, r: usize, dec: &mut Vec<Vec<f
 }
 
 impl Rig {
-    /// Build the rig for `model` (with the test's amplifier applied), the control channels'
-    /// `nodes`, the drive `kind` and the pin joint's gap (None: linear).
+    /// Build the rig for `structure` (with the test's amplifier applied), the control
+    /// `channels` (indices in the structure's channel order), the drive `kind` and the pin
+    /// joint's gap (None: linear).
     pub fn new(
-        model: &Model,
+        structure: &Structure,
         spec: &TestSpec,
         opts: &RunOptions,
         kind: DriveKind,
-        nodes: Vec<usize>,
+        channels: Vec<usize>,
         gap: Option<f64>,
     ) -> Result<Rig, RunError> {
         let fs = spec.fs();
@@ -91,22 +228,24 @@ impl Rig {
         let lines = spec.lines;
         let r = opts.oversample.max(1);
         let fs_sim = fs * r as f64;
-        let sim_opts = SimOptions {
+        let base = SimOptions {
             fs: fs_sim,
             integrator: opts.integrator,
             joint: match gap {
                 None => JointKind::Linear,
                 Some(g) => JointKind::SlideBang { gap_m: Some(g) },
             },
-            outputs: nodes,
             drive: kind,
             ..SimOptions::default()
         };
-        let plant0 = plant(model, &sim_opts).map_err(|e| RunError::Sim {
-            loop_index: 0,
-            level_db: spec.start_level_db,
-            source: e,
-        })?;
+        let (plant0, out, sim_opts) =
+            structure
+                .plant(&base, &channels)
+                .map_err(|e| RunError::Sim {
+                    loop_index: 0,
+                    level_db: spec.start_level_db,
+                    source: e,
+                })?;
         let filter = match &spec.drive_filter {
             None => None,
             Some(f) => Some(SosFilter::new(&butter(
@@ -124,7 +263,7 @@ impl Rig {
             r,
             loop_len: n * spec.frames_per_loop * r,
             drive_kind: kind,
-            aa: SosBank::new(&aa, sim_opts.outputs.len()),
+            aa: SosBank::new(&aa, channels.len()),
             control: Vec::new(),
             // The drive has power on the control lines only (`Rig::grid`).
             synth: PsdSynth::band_limited(fs_sim, &vec![0.0; n * r / 2 + 1], opts.seed, lines)?,
@@ -136,7 +275,7 @@ impl Rig {
                 .limits
                 .drive_clipping
                 .then_some(spec.limits.crest_factor),
-            out: SimOutput::for_options(&sim_opts),
+            out,
             plant: plant0,
             drive: Vec::with_capacity(n * spec.frames_per_loop * r),
             measurement: None,
@@ -204,24 +343,23 @@ impl Rig {
         }
     }
 
-    /// Start recording every channel of `model` on a second plant (see [`Measurement`]), its
-    /// first `warmup` loops dropped; `at` = (loop, level dB) for errors.
+    /// Start recording every channel of `structure` on a second plant (see [`Measurement`]),
+    /// its first `warmup` loops dropped; `at` = (loop, level dB) for errors.
     pub fn start_measurement(
         &mut self,
-        model: &Model,
+        structure: &Structure,
         spec: &TestSpec,
         warmup: usize,
         loops: usize,
         at: (usize, f64),
     ) -> Result<(), RunError> {
-        let all_nodes: Vec<usize> = model.channels.iter().map(|c| c.node).collect();
+        let all: Vec<usize> = (0..structure.channel_names().len()).collect();
         let o = SimOptions {
-            outputs: all_nodes.clone(),
             fs: 2.0 * self.fs_sim(),
             ..self.sim_opts.clone()
         };
         let aa2 = aa_filter(spec, 2.0 * self.fs_sim())?;
-        let mut pl = plant(model, &o).map_err(|e| RunError::Sim {
+        let (mut pl, out, o) = structure.plant(&o, &all).map_err(|e| RunError::Sim {
             loop_index: at.0,
             level_db: at.1,
             source: e,
@@ -234,7 +372,7 @@ impl Rig {
             ),
             JointKind::SlideBang { .. } => (
                 MeasureAa::Outputs {
-                    bank: SosBank::new(&aa2, all_nodes.len()),
+                    bank: SosBank::new(&aa2, all.len()),
                     drive: SosFilter::new(&aa2),
                     filtered: Vec::with_capacity(2 * self.loop_len),
                 },
@@ -243,11 +381,11 @@ impl Rig {
         };
         self.measurement = Some(Measurement {
             plant: pl,
-            out: SimOutput::for_options(&o),
+            out,
             aa,
             strided,
             stride,
-            acc: vec![Vec::with_capacity(loops * self.loop_len / self.r); all_nodes.len()],
+            acc: vec![Vec::with_capacity(loops * self.loop_len / self.r); all.len()],
             drive_acc: Vec::with_capacity(loops * self.loop_len / self.r),
             warmup_left: warmup,
             prev: 0.0,

@@ -17,10 +17,12 @@ use serde::Serialize;
 
 use super::analyzer::{Analyzer, LoopFigures};
 use super::equalize::Equalizer;
-use super::rig::Rig;
+use super::rig::{Rig, Structure};
 use super::spec::TestSpec;
 use super::supervisor::{Decision, LimitReading, Supervisor, Tolerance, level};
 use crate::dsp::{PsdSynth, Welch, WelchParams};
+use crate::fe::reduce::Reduced;
+use crate::model::hybrid::Hybrid;
 use crate::model::{DriveKind, Model};
 use crate::sim::{IntegratorKind, JointKind};
 use crate::units::{G, INCH, LBF};
@@ -261,10 +263,10 @@ pub enum RunError {
 }
 
 /// The rig's nominal gain |H|² for the pre-test: the mean over the control lines of |control
-/// per unit drive|² from the model's frequency response (the physical drive path's loop
+/// per unit drive|² from the structure's frequency response (the physical drive path's loop
 /// check), (m/s²)²/V²; 1 on the ideal drive, whose drive is the armature's acceleration.
 fn nominal_gain(
-    model: &Model,
+    structure: &Structure,
     spec: &TestSpec,
     kind: DriveKind,
     control: &[usize],
@@ -272,18 +274,13 @@ fn nominal_gain(
     if kind == DriveKind::Acceleration {
         return Ok(1.0);
     }
-    let frf = crate::frf::SystemFrf::new(model.system(kind));
     let freqs = spec.line_freqs();
+    let h = structure
+        .channel_response(kind, &freqs, control)
+        .map_err(|e| RunError::Setup(format!("the rig's frequency response: {e}")))?;
     let mut sum = 0.0;
-    for &f in &freqs {
-        let x = frf
-            .response(f)
-            .map_err(|e| RunError::Setup(format!("the rig's frequency response: {e}")))?;
-        let h2: f64 = control
-            .iter()
-            .map(|&c| frf.accel(&x, c, f).norm_sqr())
-            .sum::<f64>()
-            / control.len() as f64;
+    for line in &h {
+        let h2: f64 = line.iter().map(|a| a.norm_sqr()).sum::<f64>() / control.len() as f64;
         sum += h2;
     }
     Ok(sum / freqs.len() as f64)
@@ -295,27 +292,83 @@ pub fn run_test(
     model: &Model,
     spec: &TestSpec,
     opts: &RunOptions,
-    mut progress: impl FnMut(&LoopRecord),
+    progress: impl FnMut(&LoopRecord),
 ) -> Result<RunResult, RunError> {
     let t0 = Instant::now();
-    let model = &spec.rig(model);
+    let model = spec.rig(model);
     let kind = opts.drive.unwrap_or(model.shaker.drive);
+    run_on(&Structure::Lumped(model), kind, spec, opts, progress, t0)
+}
+
+/// Run the test `spec` on the hybrid FE model `hybrid` with its table reduced to `reduced`
+/// ([`crate::model::hybrid`]; the test's amplifier applied to its shaker), as [`run_test`]. The
+/// physical drive path (volts) and the linear joint only for now.
+///
+/// # Errors
+/// [`RunError::Setup`] for the ideal drive (a prescribed base acceleration needs every
+/// coordinate a translation in x, which the table's modal coordinates are not) or a
+/// slide-and-bang joint; the run's own errors.
+pub fn run_test_hybrid(
+    hybrid: &Hybrid,
+    reduced: &Reduced,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    progress: impl FnMut(&LoopRecord),
+) -> Result<RunResult, RunError> {
+    let t0 = Instant::now();
+    let mut h = hybrid.clone();
+    h.lumped = spec.rig(&hybrid.lumped);
+    let kind = opts.drive.unwrap_or(h.lumped.shaker.drive);
+    if kind == DriveKind::Acceleration {
+        return Err(RunError::Setup(
+            "the hybrid FE model takes the physical drive path (volts) only: a prescribed armature acceleration needs every coordinate a translation in x".into(),
+        ));
+    }
+    if !matches!(opts.joint, JointKind::Linear) {
+        return Err(RunError::Setup(
+            "the hybrid FE model takes the linear pin joint only".into(),
+        ));
+    }
+    let system = Box::new(h.system(kind, reduced.clone()));
+    let structure = Structure::Hybrid {
+        system,
+        lumped: h.lumped,
+    };
+    run_on(&structure, kind, spec, opts, progress, t0)
+}
+
+/// The test on a structure (the test's amplifier applied), driven by `kind`; `t0` when the
+/// run started.
+fn run_on(
+    structure: &Structure,
+    kind: DriveKind,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    mut progress: impl FnMut(&LoopRecord),
+    t0: Instant,
+) -> Result<RunResult, RunError> {
     let control: Vec<usize> = spec
         .control
         .iter()
         .map(|c| {
-            model
+            structure
                 .channel_index(c)
-                .map(|i| model.channels[i].node)
                 .ok_or_else(|| RunError::Setup(format!("unknown control channel `{c}`")))
         })
         .collect::<Result<_, _>>()?;
-    let joint_gap_m = match opts.joint {
-        JointKind::Linear => None,
-        JointKind::SlideBang { gap_m: Some(g) } => Some(g),
-        JointKind::SlideBang { gap_m: None } => Some(derive_gap(model, spec, opts, kind)?),
+    let joint_gap_m = match (opts.joint, structure) {
+        (JointKind::Linear, _) => None,
+        (JointKind::SlideBang { gap_m: Some(g) }, _) => Some(g),
+        (JointKind::SlideBang { gap_m: None }, Structure::Lumped(model)) => {
+            Some(derive_gap(model, spec, opts, kind)?)
+        }
+        (JointKind::SlideBang { gap_m: None }, Structure::Hybrid { .. }) => {
+            return Err(RunError::Setup(
+                "the slide-and-bang gap rule needs a lumped model".into(),
+            ));
+        }
     };
-    let rig = Rig::new(model, spec, opts, kind, control.clone(), joint_gap_m)?;
+    let rig = Rig::new(structure, spec, opts, kind, control.clone(), joint_gap_m)?;
     let an = Analyzer::new(spec, &rig)?;
     let start_db = if opts.open_loop {
         0.0
@@ -329,14 +382,14 @@ pub fn run_test(
         start_db,
         opts.equalize_timeout_loops,
     );
-    let gain0 = nominal_gain(model, spec, kind, &control)?;
+    let gain0 = nominal_gain(structure, spec, kind, &control)?;
     let mut s = Session {
         spec,
         kind,
         rig,
         an,
         sup,
-        shaker: model.shaker.clone(),
+        shaker: structure.shaker().clone(),
         r_full: spec.reference_lines(),
         records: Vec::new(),
         history: Vec::new(),
@@ -397,7 +450,7 @@ pub fn run_test(
             && s.rig.measurement.is_none()
         {
             s.rig
-                .start_measurement(model, spec, warmup, measure, (index, level_db))?;
+                .start_measurement(structure, spec, warmup, measure, (index, level_db))?;
         }
         s.rig.measure().map_err(sim_err)?;
         let c = s.an.control_psd(&s.rig);
@@ -427,15 +480,16 @@ pub fn run_test(
     // channel, and per unit drive.
     let frf = match (&s.rig.measurement, status) {
         (Some(m), Status::Complete) => {
-            let ci = model.channel_index(&spec.control[0]).expect("checked");
+            let ci = structure.channel_index(&spec.control[0]).expect("checked");
             let freqs = spec.line_freqs();
-            let (rel, lines) = measured_frf(model, spec, &m.acc, &m.acc[ci], s.rig.n, &freqs)?;
+            let names = structure.channel_names();
+            let (rel, lines) = measured_frf(&names, spec, &m.acc, &m.acc[ci], s.rig.n, &freqs)?;
             let (mut per_drive, _) =
-                measured_frf(model, spec, &m.acc, &m.drive_acc, s.rig.n, &freqs)?;
-            for ((_, h), ch) in per_drive.iter_mut().zip(&model.channels) {
+                measured_frf(&names, spec, &m.acc, &m.drive_acc, s.rig.n, &freqs)?;
+            for (ch, (_, h)) in per_drive.iter_mut().enumerate() {
                 // A prescribed node reads the drive's own samples (H ≡ 1: the hold's images
                 // fold back to exactly 1); every other channel responds to the hold.
-                if kind == DriveKind::Acceleration && model.driven.contains(&ch.node) {
+                if kind == DriveKind::Acceleration && structure.reads_driven(ch) {
                     continue;
                 }
                 for (mag, f) in h.magnitude.iter_mut().zip(&lines) {
@@ -704,7 +758,7 @@ fn limit_maxima(records: &[LoopRecord]) -> Vec<(String, LimitMax)> {
 /// channel, or the drive) from the measured accelerations `acc` (frames of [`H1_ZOOM`]·N when
 /// the record is long enough).
 fn measured_frf(
-    model: &Model,
+    names: &[String],
     spec: &TestSpec,
     acc: &[Vec<f64>],
     reference: &[f64],
@@ -734,11 +788,11 @@ fn measured_frf(
         frf_frequency_hz = freqs.to_vec();
         let outs: Vec<&[f64]> = acc.iter().map(Vec::as_slice).collect();
         let ests = crate::dsp::TransferEstimate::estimate_many(&mut w, reference, &outs)?;
-        for (ch, est) in model.channels.iter().zip(ests) {
+        for (name, est) in names.iter().zip(ests) {
             let on_lines = |v: Vec<f64>| -> Vec<f64> { (1..=lines).map(|l| v[l * zoom]).collect() };
             let magnitude = on_lines(est.h1_magnitude());
             frf.push((
-                ch.name.clone(),
+                name.clone(),
                 MeasuredFrf {
                     magnitude,
                     phase_deg: on_lines(est.h1_phase_deg()),

@@ -274,6 +274,17 @@ impl TestSpec {
     /// not increasing, non-positive levels, an abort band inside the alarm band and frames per
     /// loop below 1 are errors that point at the value.
     pub fn from_doc(doc: &TestDoc, model: &Model) -> Result<TestSpec, ModelError> {
+        let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
+        TestSpec::from_doc_for(doc, &model.shaker, &names)
+    }
+
+    /// [`TestSpec::from_doc`] for any structure: its `shaker` and channel labels (the hybrid
+    /// FE model's channels are table points as well as lumped nodes).
+    pub fn from_doc_for(
+        doc: &TestDoc,
+        shaker: &Shaker,
+        channels: &[&str],
+    ) -> Result<TestSpec, ModelError> {
         let inv = |message: String, span: Range<usize>, label: &str| ModelError::Invalid {
             message,
             span: sp(span),
@@ -440,16 +451,11 @@ impl TestSpec {
         if let Some(c) = &doc.control {
             control.clear();
             for ch in c.get_ref() {
-                if model.channel_index(ch.get_ref()).is_none() {
+                if !channels.contains(&ch.get_ref().as_str()) {
                     return Err(ModelError::UnknownNode {
                         name: ch.get_ref().clone(),
                         context: "the control channels (no such channel)".into(),
-                        known: model
-                            .channels
-                            .iter()
-                            .map(|c| c.name.clone())
-                            .collect::<Vec<_>>()
-                            .join(", "),
+                        known: channels.join(", "),
                         span: sp(ch.span()),
                     });
                 }
@@ -458,14 +464,8 @@ impl TestSpec {
             if control.is_empty() {
                 return Err(inv("no control channel given".into(), c.span(), "empty"));
             }
-        } else if model.channel_index("8").is_none() {
-            control = vec![
-                model
-                    .channels
-                    .first()
-                    .map(|c| c.name.clone())
-                    .unwrap_or_default(),
-            ];
+        } else if !channels.contains(&"8") {
+            control = vec![channels.first().map(|c| c.to_string()).unwrap_or_default()];
         }
         let strategy = match doc.strategy.as_ref().map(|s| s.get_ref().as_str()) {
             None => {
@@ -542,8 +542,8 @@ impl TestSpec {
             })?),
         };
         let shaker = match amplifier {
-            None => model.shaker.clone(),
-            Some(p) => model.shaker.with_amplifier(p),
+            None => shaker.clone(),
+            Some(p) => shaker.with_amplifier(p),
         };
         let mut limits = Limits::of_shaker(&shaker);
         if let Some(l) = lim_doc {

@@ -102,6 +102,8 @@ pub struct Hybrid {
     pub links: Vec<Link>,
     /// All channels, file order.
     pub channels: Vec<HybridChannel>,
+    /// The `[test]` part as written (validated by the control module).
+    pub test: Option<super::file::TestDoc>,
     /// The file, for rendering errors.
     pub source: NamedSource<String>,
 }
@@ -267,6 +269,7 @@ pub fn load_hybrid_str(text: &str, name: &str) -> Result<Hybrid, miette::Report>
         table_ch.push((i, c.name.get_ref().clone(), point, axis, c.name.span()));
     }
     doc.channels = kept.iter().map(|(_, c)| c.clone()).collect();
+    let test = doc.test.clone();
     let lumped = super::build::build(doc).map_err(attach)?;
     // Links.
     let z0 = table.geometry.section().z0;
@@ -460,6 +463,7 @@ pub fn load_hybrid_str(text: &str, name: &str) -> Result<Hybrid, miette::Report>
         asm,
         links,
         channels: channels.into_iter().map(|(_, c)| c).collect(),
+        test,
         source,
     })
 }
