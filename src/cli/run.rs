@@ -201,21 +201,50 @@ pub fn spec_for(
     duration: Option<&str>,
 ) -> Result<TestSpec, CliError> {
     let model = &loaded.model;
-    let doc = loaded.test.clone().unwrap_or_default();
-    let mut spec = TestSpec::from_doc(&doc, model).map_err(|e| {
-        CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone()))
-    })?;
+    let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
+    let flags = SpecFlags {
+        control,
+        strategy,
+        duration,
+    };
+    spec_from(
+        loaded.test.as_ref(),
+        &loaded.source,
+        &model.shaker,
+        &names,
+        &flags,
+    )
+}
+
+/// The flags that shape the test spec.
+pub struct SpecFlags<'a> {
+    /// `--control`.
+    pub control: &'a [String],
+    /// `--strategy`.
+    pub strategy: Option<Strategy>,
+    /// `--duration`.
+    pub duration: Option<&'a str>,
+}
+
+/// [`spec_for`] from a `[test]` part (its file `source` for errors), the structure's shaker and
+/// channel labels.
+pub fn spec_from(
+    test: Option<&crate::model::file::TestDoc>,
+    source: &miette::NamedSource<String>,
+    shaker: &crate::model::Shaker,
+    names: &[&str],
+    flags: &SpecFlags<'_>,
+) -> Result<TestSpec, CliError> {
+    let (control, strategy, duration) = (flags.control, flags.strategy, flags.duration);
+    let doc = test.cloned().unwrap_or_default();
+    let mut spec = TestSpec::from_doc_for(&doc, shaker, names)
+        .map_err(|e| CliError::BadInput(miette::Report::new(e).with_source_code(source.clone())))?;
     if !control.is_empty() {
         for c in control {
-            if model.channel_index(c).is_none() {
+            if !names.contains(&c.as_str()) {
                 return Err(bad_msg(format!(
                     "--control {c}: unknown channel (known: {})",
-                    model
-                        .channels
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    names.join(", ")
                 )));
             }
         }
@@ -616,6 +645,11 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(p) = &args.report {
         super::common::check_output_file(p, "--report", args.force)?;
     }
+    if let Some(path) = &args.model.file
+        && super::frf::is_hybrid_file(path)
+    {
+        return super::hybrid::run(args, path);
+    }
     let loaded = args.model.load()?;
     let spec = spec_for(
         &loaded,
@@ -625,8 +659,33 @@ pub fn run(args: &RunArgs) -> CliResult {
     )?;
     let model = &loaded.model;
     let opts = options_for(args, model)?;
+    let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
+    execute(
+        args,
+        &model.title,
+        &names,
+        model,
+        &spec,
+        &opts,
+        |progress| run_test(model, &spec, &opts, progress),
+    )
+}
+
+/// The common part of `run` once the input is read: check `--uff`'s labels, run (`runner`,
+/// which sees every loop record), show and write everything. `labels` names the driven
+/// channels and the armature in the drive-referenced files.
+pub(super) fn execute(
+    args: &RunArgs,
+    title: &str,
+    names: &[&str],
+    labels: &Model,
+    spec: &TestSpec,
+    opts: &RunOptions,
+    runner: impl FnOnce(&mut dyn FnMut(&LoopRecord)) -> Result<RunResult, crate::control::RunError>,
+) -> CliResult {
+    let model = labels;
     if let Some(path) = &args.uff {
-        crate::io::frfuff::check_labels(model.channels.iter().map(|c| c.name.as_str()))
+        crate::io::frfuff::check_labels(names.iter().copied())
             .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
     }
     let show = !args.quiet && !args.json;
@@ -644,7 +703,7 @@ pub fn run(args: &RunArgs) -> CliResult {
     if show {
         crate::outln!(
             "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
-            model.title,
+            title,
             spec.control.join(","),
             spec.strategy,
             spec.reference_grms() / G,
@@ -658,7 +717,7 @@ pub fn run(args: &RunArgs) -> CliResult {
             "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
         );
     }
-    let res = run_test(model, &spec, &opts, |l| {
+    let res = runner(&mut |l: &LoopRecord| {
         if show {
             let line = loop_line(l);
             match &bar {
@@ -674,20 +733,20 @@ pub fn run(args: &RunArgs) -> CliResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let summary = summarize(&res, &spec, &opts, &spec.rig(model).shaker.name);
+    let summary = summarize(&res, spec, opts, &spec.rig(model).shaker.name);
     // Built before anything is written, so a record that cannot be built writes nothing.
     let uff = match &args.uff {
-        Some(_) => uff_records(&res, &spec)?,
+        Some(_) => uff_records(&res, spec)?,
         None => None,
     };
     let html = crate::report::run_report::run_report_html(
         &report_meta(args, &summary.shaker_name),
         &res,
-        &spec,
+        spec,
         model,
     )
     .map_err(|e| failed_msg(format!("the report: {e}")))?;
-    write_outputs(&args.out, &res, &spec, &summary, model)?;
+    write_outputs(&args.out, &res, spec, &summary, model)?;
     let report = args
         .report
         .clone()
