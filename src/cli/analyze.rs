@@ -137,15 +137,12 @@ struct Analysis {
 /// Run `slipsim analyze`.
 pub fn run(args: &AnalyzeArgs) -> CliResult {
     // Outputs are checked before any work starts (issue #22, item 2).
-    if let Some(p) = &args.csv {
-        super::common::check_output_file(p, "--csv", args.force)?;
-    }
-    if let Some(p) = &args.uff {
-        super::common::check_output_file(p, "--uff", args.force)?;
-    }
-    if let Some(p) = &args.plot {
-        super::common::check_output_dir(p, "--plot", args.force)?;
-    }
+    super::common::check_table_outputs(
+        args.csv.as_deref(),
+        args.uff.as_deref(),
+        args.plot.as_deref(),
+        args.force,
+    )?;
     // 1. Validate everything before computing or writing.
     if !(args.overlap.is_finite() && (0.0..1.0).contains(&args.overlap)) {
         return Err(bad_msg(format!(

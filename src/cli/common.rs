@@ -258,3 +258,23 @@ pub fn check_output_dir(path: &Path, flag: &str, force: bool) -> Result<(), CliE
         }
     }
 }
+
+/// The `--csv FILE`, `--uff FILE` and `--plot DIR` targets of `frf` and `analyze`, checked
+/// before any work starts ([`check_output_file`], [`check_output_dir`]).
+pub fn check_table_outputs(
+    csv: Option<&Path>,
+    uff: Option<&Path>,
+    plot: Option<&Path>,
+    force: bool,
+) -> Result<(), CliError> {
+    if let Some(p) = csv {
+        check_output_file(p, "--csv", force)?;
+    }
+    if let Some(p) = uff {
+        check_output_file(p, "--uff", force)?;
+    }
+    if let Some(p) = plot {
+        check_output_dir(p, "--plot", force)?;
+    }
+    Ok(())
+}

@@ -188,15 +188,12 @@ pub fn frf_csv(frf: &Frf) -> String {
 /// Run `slipsim frf`.
 pub fn run(args: &FrfArgs) -> CliResult {
     // Outputs are checked before any work starts (issue #22, item 2).
-    if let Some(p) = &args.csv {
-        super::common::check_output_file(p, "--csv", args.force)?;
-    }
-    if let Some(p) = &args.uff {
-        super::common::check_output_file(p, "--uff", args.force)?;
-    }
-    if let Some(p) = &args.plot {
-        super::common::check_output_dir(p, "--plot", args.force)?;
-    }
+    super::common::check_table_outputs(
+        args.csv.as_deref(),
+        args.uff.as_deref(),
+        args.plot.as_deref(),
+        args.force,
+    )?;
     if let Some(path) = &args.model.file
         && is_hybrid_file(path)
     {
