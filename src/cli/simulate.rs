@@ -701,7 +701,7 @@ pub(super) fn execute(
         crate::io::write_atomic(&args.out.join("drive_frf.uff"), &uff)
             .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;
     }
-    eprintln!(
+    crate::errln!(
         "simulated {simulated:.3} s in {wall:.3} s ({:.0}× real time) → {}",
         simulated / wall.max(1e-12),
         args.out.display()
