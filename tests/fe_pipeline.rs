@@ -185,7 +185,7 @@ fn simulate_runs_the_hybrid_and_agrees_with_its_frequency_response() {
             .iter()
             .zip(&grid.f)
             .filter(|(_, fl)| (10.0..=2000.0).contains(*fl))
-            .map(|(z, &fl)| z[i].norm_sqr() * slipsim::control::run::foh_gain(fl, fs).powi(2) * su)
+            .map(|(z, &fl)| z[i].norm_sqr() * slipsim::sim::foh_gain(fl, fs).powi(2) * su)
             .sum();
         let want = var.sqrt() / g;
         let got = summary["rms_g"][name].as_f64().unwrap();

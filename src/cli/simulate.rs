@@ -349,7 +349,7 @@ pub(super) fn drive_frf_of(
                 .iter()
                 .map(|&k| {
                     let g = if held {
-                        crate::control::run::foh_gain(f[k], o.fs)
+                        crate::sim::foh_gain(f[k], o.fs)
                     } else {
                         1.0
                     };

@@ -493,7 +493,7 @@ fn run_on(
                     continue;
                 }
                 for (mag, f) in h.magnitude.iter_mut().zip(&lines) {
-                    *mag /= foh_gain(*f, m.fs());
+                    *mag /= crate::sim::foh_gain(*f, m.fs());
                 }
             }
             (rel, lines, per_drive)
@@ -528,13 +528,6 @@ type MeasuredAll = (
     Vec<f64>,
     Vec<(String, MeasuredFrf)>,
 );
-
-/// The first-order hold's gain at `f` Hz for samples at `fs`: sinc²(f/fs) (real: the hold
-/// through the samples is the triangle centred on each, no delay).
-pub fn foh_gain(f: f64, fs: f64) -> f64 {
-    let x = std::f64::consts::PI * f / fs;
-    if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) }
-}
 
 impl Session<'_> {
     /// Drive spectra in the records: g²/Hz on the ideal shaker, V²/Hz on the physical one.

@@ -335,6 +335,15 @@ pub trait Plant {
     }
 }
 
+/// The gain at `f` Hz of the first-order hold through drive samples at `fs` that every plant
+/// integrates (the drive is linear between samples): sinc²(f/fs), real (the hold is the
+/// triangle centred on each sample, no delay). An H1 of a plant's outputs per drive sample is
+/// the plant's frequency response times this.
+pub fn foh_gain(f: f64, fs: f64) -> f64 {
+    let x = std::f64::consts::PI * f / fs;
+    if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) }
+}
+
 /// Build a streaming plant for `model`.
 pub fn plant(model: &Model, opts: &SimOptions) -> Result<Box<dyn Plant>, SimError> {
     validate(model, opts)?;
