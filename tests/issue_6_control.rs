@@ -63,7 +63,16 @@ fn default_test_is_table_4_4() {
     );
     assert_eq!(s.control, vec!["8".to_string()]);
     let g = slipsim::units::G;
-    assert!((s.grms_alarm / g - 3.0).abs() < 1e-12 && (s.grms_abort / g - 4.0).abs() < 1e-12);
+    // Table 4.4's 3.0 and 4.0 Grms are relative to the reference now (issue #22 item 7):
+    // +6.5 and +9 dB, which give 2.99 and 3.99 g on its 1.414 Grms profile.
+    use slipsim::control::GrmsLimit;
+    assert_eq!(
+        (s.grms_alarm, s.grms_abort),
+        (GrmsLimit::RelativeDb(6.5), GrmsLimit::RelativeDb(9.0))
+    );
+    let r = s.reference_grms();
+    assert!((s.grms_alarm.at(r) / g - 3.0).abs() < 0.015);
+    assert!((s.grms_abort.at(r) / g - 4.0).abs() < 0.015);
     // 0.001 g²/Hz flat over the 400 lines of 5 Hz: √(0.001 · 2000) = 1.414 Grms (the thesis's
     // 1.417 is within 0.02 dB of it).
     assert!((s.reference_grms() / g - 2f64.sqrt()).abs() < 1e-12);

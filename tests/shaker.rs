@@ -5,12 +5,13 @@
 //! acceleration (`--shaker ideal`, today's acceleration limit set explicitly) with the records
 //! written by the commit before the drive path existed (0f9589d): `tests/data/run_ideal_0f9589d.json`
 //! was made by `make_ideal_golden` at that commit (run it with `--ignored` and
-//! `SLIPSIM_WRITE_GOLDEN=1` to see how).
+//! `SLIPSIM_WRITE_GOLDEN=1` to see how), with that commit's absolute Grms levels and pre-test
+//! gain ([`PretestGain::Legacy`]).
 
 mod common;
 
 use common::assert_close;
-use slipsim::control::{RunOptions, RunResult, Status, TestSpec, run_test};
+use slipsim::control::{GrmsLimit, PretestGain, RunOptions, RunResult, Status, TestSpec, run_test};
 use slipsim::frf::{SystemFrf, c64};
 use slipsim::model::shaker::{AmplifierMode, Shaker, ShakerInput};
 use slipsim::model::system::{OBS_DISPLACEMENT, OBS_VELOCITY};
@@ -61,8 +62,13 @@ fn golden_run(control: &str, duration_s: f64) -> serde_json::Value {
     spec.limits = spec.limits.with_acceleration_proxy(&model);
     spec.control = vec![control.to_string()];
     spec.duration_s = duration_s;
+    // That commit's Grms levels (Table 4.4's absolute 3.0 and 4.0 g) and its pre-test gain of 1
+    // on the ideal shaker (issue #22 item 7 made both relative to the reference).
+    spec.grms_alarm = GrmsLimit::Absolute(3.0 * slipsim::units::G);
+    spec.grms_abort = GrmsLimit::Absolute(4.0 * slipsim::units::G);
     let opts = RunOptions {
         drive: Some(DriveKind::Acceleration),
+        pretest_gain: PretestGain::Legacy,
         ..RunOptions::default()
     };
     let res = run_test(&model, &spec, &opts, |_| {}).unwrap();

@@ -1,4 +1,12 @@
 //! `slipsim run`: the closed-loop random test, the main job.
+//!
+//! Display (issue #22 item 8). On a terminal (stdout and stderr both) one live status line on
+//! stderr, updated in place: level, test time elapsed and still to hold at full level, control
+//! Grms, error rms, lines out, the tightest limit margin. Events (pre-test, level steps, full
+//! level, alarms raised and cleared, the end) are lines of their own on stdout, stamped with
+//! the test time (simulated s, pre-test included) at which they happen. `--verbose` prints
+//! every loop's line; `loops.csv` always has them, with `elapsed_s`, the test time at the end
+//! of each loop. Where there is no control error yet (the pre-test) the error is blank.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -80,9 +88,13 @@ pub struct RunArgs {
     /// Print the summary as JSON on stdout (instead of the loop lines and the text summary).
     #[arg(long)]
     pub json: bool,
-    /// No per-loop lines and no progress bar.
+    /// No events, no status line and no text summary.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Also print every loop's line (level, error, alarm/abort lines out, Grms, drive, force,
+    /// stroke, every limit's margin), as in `loops.csv`.
+    #[arg(long, short)]
+    pub verbose: bool,
 }
 
 /// `summary.json`.
@@ -191,6 +203,8 @@ pub struct MaxFig {
     pub force_rms_lbf: f64,
     /// Stroke, in pk-pk.
     pub stroke_pp_in: f64,
+    /// Control Grms (C^E), g.
+    pub control_grms_g: f64,
 }
 
 /// Build the test spec from a loaded file and the flags.
@@ -344,6 +358,7 @@ pub fn summarize(
             drive_peak_g: fmax(|l| l.drive_peak_g),
             force_rms_lbf: fmax(|l| l.force_rms_lbf),
             stroke_pp_in: fmax(|l| l.stroke_pp_in),
+            control_grms_g: fmax(|l| l.control_grms_g),
         },
         drive_kind: res.drive,
         shaker_name: shaker_name.to_string(),
@@ -357,6 +372,125 @@ pub fn summarize(
         simulated_s: res.simulated_s,
         wall_s: res.wall_s,
     }
+}
+
+/// A figure for the text output: blank (of `width`) where there is none (NaN: no error yet).
+fn num_or_blank(v: f64, width: usize, prec: usize) -> String {
+    if v.is_finite() {
+        format!("{v:>width$.prec$}")
+    } else {
+        " ".repeat(width)
+    }
+}
+
+/// A figure for loops.csv: empty where there is none.
+fn csv_num(v: f64) -> String {
+    if v.is_finite() {
+        v.to_string()
+    } else {
+        String::new()
+    }
+}
+
+/// How far the run is: loops held at full level out of the loops the test time needs, and the
+/// test time. Fed every loop record; the position never exceeds the total (the loops before
+/// full level, whose number nobody knows in advance, do not count).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunProgress {
+    loop_s: f64,
+    /// Loops at full level the test time needs (as the supervisor counts them).
+    pub total: u64,
+    full_loops: u64,
+    /// Test time at the end of the last loop, s.
+    pub elapsed_s: f64,
+}
+
+impl RunProgress {
+    /// For `spec` (its test time and loop length).
+    pub fn new(spec: &TestSpec) -> RunProgress {
+        RunProgress {
+            loop_s: spec.loop_seconds(),
+            total: (spec.duration_s / spec.loop_seconds()).ceil() as u64,
+            full_loops: 0,
+            elapsed_s: 0.0,
+        }
+    }
+
+    /// Count one loop.
+    pub fn observe(&mut self, l: &LoopRecord) {
+        if !l.pretest && l.level_db >= 0.0 {
+            self.full_loops += 1;
+        }
+        self.elapsed_s = l.elapsed_s;
+    }
+
+    /// Loops held at full level, at most [`RunProgress::total`].
+    pub fn position(&self) -> u64 {
+        self.full_loops.min(self.total)
+    }
+
+    /// Test time still to hold at full level, s (never negative).
+    pub fn remaining_s(&self) -> f64 {
+        (self.total - self.position()) as f64 * self.loop_s
+    }
+}
+
+/// The live status line of a loop.
+fn status_line(l: &LoopRecord, p: &RunProgress) -> String {
+    let tightest = l
+        .limits
+        .iter()
+        .min_by(|a, b| a.margin_pct().total_cmp(&b.margin_pct()))
+        .map_or(String::new(), |r| {
+            format!("  tightest {} {:.0}%", short_limit(r.name), r.margin_pct())
+        });
+    let err = if l.error_rms_db.is_finite() {
+        format!(
+            "err rms {:.2} dB  out {}/{}",
+            l.error_rms_db, l.lines_out_alarm, l.lines_out_abort
+        )
+    } else {
+        "pre-test".to_string()
+    };
+    format!(
+        "{:+.1} dB  t {:.1} s, {:.0} s to go at full level  {:.3} Grms  {err}{tightest}",
+        l.level_db,
+        p.elapsed_s,
+        p.remaining_s(),
+        l.control_grms_g
+    )
+}
+
+/// The events a loop brings, given the loop before it: the pre-test, a level step, full level,
+/// alarms raised or cleared. Each is stamped with the test time it happens at.
+fn loop_events(prev: Option<&LoopRecord>, l: &LoopRecord, spec: &TestSpec) -> Vec<String> {
+    let t0 = prev.map_or(0.0, |p| p.elapsed_s);
+    let stamp = |t: f64, what: String| format!("[{t:>8.1} s] {what}");
+    let mut out = Vec::new();
+    let new_stage = prev.is_none_or(|p| p.level_db != l.level_db || p.pretest != l.pretest);
+    if new_stage {
+        let what = if l.pretest {
+            format!("pre-test at {:+.1} dB", l.level_db)
+        } else if l.level_db >= 0.0 {
+            format!(
+                "full level ({:+.1} dB): holding it for {} s",
+                l.level_db, spec.duration_s
+            )
+        } else {
+            format!("level {:+.1} dB", l.level_db)
+        };
+        out.push(stamp(t0, what));
+    }
+    let had = prev.is_some_and(|p| !p.alarms.is_empty());
+    if !l.alarms.is_empty() && (!had || new_stage) {
+        out.push(stamp(
+            l.elapsed_s,
+            format!("alarm: {}", l.alarms.join("; ")),
+        ));
+    } else if l.alarms.is_empty() && had && !new_stage {
+        out.push(stamp(l.elapsed_s, "alarms cleared".to_string()));
+    }
+    out
 }
 
 fn loop_line(l: &LoopRecord) -> String {
@@ -382,10 +516,11 @@ fn loop_line(l: &LoopRecord) -> String {
         format!("  margin % {}", m.join(" "))
     };
     format!(
-        "{tag} {:>+6.1} dB  err max {:>5.2} rms {:>5.2} dB  out {:>3}/{:>3}  {:>6.3} Grms  {drive}  force {:>7.1} lbf  stroke {:.4} in{closest}{}",
+        "{tag} {:>8.1} s {:>+6.1} dB  err max {} rms {} dB  out {:>3}/{:>3}  {:>6.3} Grms  {drive}  force {:>7.1} lbf  stroke {:.4} in{closest}{}",
+        l.elapsed_s,
         l.level_db,
-        l.error_max_db,
-        l.error_rms_db,
+        num_or_blank(l.error_max_db, 5, 2),
+        num_or_blank(l.error_rms_db, 5, 2),
         l.lines_out_alarm,
         l.lines_out_abort,
         l.control_grms_g,
@@ -477,8 +612,8 @@ pub fn write_outputs(
             l.level_db,
             l.pretest,
             l.elapsed_s,
-            l.error_max_db,
-            l.error_rms_db,
+            csv_num(l.error_max_db),
+            csv_num(l.error_rms_db),
             l.lines_out_alarm,
             l.lines_out_abort,
             l.control_grms_g,
@@ -689,19 +824,29 @@ pub(super) fn execute(
             .map_err(|e| bad_msg(format!("--uff {}: {e}", path.display())))?;
     }
     let show = !args.quiet && !args.json;
-    let est_loops = (spec.duration_s / spec.loop_seconds()).ceil() as u64 + 8;
-    let bar = if show && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = indicatif::ProgressBar::new(est_loops);
+    let verbose = show && args.verbose;
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::io::IsTerminal::is_terminal(&std::io::stdout());
+    let mut progress = RunProgress::new(spec);
+    let bar = if show && terminal {
+        let b = indicatif::ProgressBar::new(progress.total);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} loops {msg}")
-                .expect("template"),
+            indicatif::ProgressStyle::with_template(
+                "{bar:20} {pos}/{len} loops at full level  {msg}",
+            )
+            .expect("template"),
         );
         Some(b)
     } else {
         None
     };
+    // Lines above the live status line.
+    let say = |line: &str| match &bar {
+        Some(b) => b.suspend(|| crate::outln!("{line}")),
+        None => crate::outln!("{line}"),
+    };
     if show {
-        crate::outln!(
+        say(&format!(
             "{} — control {} ({:?}), reference {:.3} Grms, {} lines of {} Hz, {} frames/loop, P = {}",
             title,
             spec.control.join(","),
@@ -711,27 +856,42 @@ pub(super) fn execute(
             spec.df(),
             spec.frames_per_loop,
             spec.discount()
-        );
-        crate::outln!("{MARGIN_LEGEND}");
-        crate::outln!(
-            "loop  level     control error          alarm/abort  control      drive      shaker force  stroke"
-        );
+        ));
+        if verbose {
+            say(MARGIN_LEGEND);
+            say(
+                "loop    time    level     control error          alarm/abort  control      drive      shaker force  stroke",
+            );
+        }
     }
+    let mut prev: Option<LoopRecord> = None;
     let res = runner(&mut |l: &LoopRecord| {
+        progress.observe(l);
         if show {
-            let line = loop_line(l);
-            match &bar {
-                Some(b) => {
-                    b.println(line);
-                    b.inc(1);
+            if verbose {
+                say(&loop_line(l));
+            } else {
+                for e in loop_events(prev.as_ref(), l, spec) {
+                    say(&e);
                 }
-                None => crate::outln!("{line}"),
             }
+            if let Some(b) = &bar {
+                b.set_position(progress.position());
+                b.set_message(status_line(l, &progress));
+            }
+            prev = Some(l.clone());
         }
     })
     .map_err(|e| failed(miette::miette!("{e}")))?;
-    if let Some(b) = bar {
+    if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    if show {
+        let t = res.loops.last().map_or(0.0, |l| l.elapsed_s);
+        match res.status {
+            Status::Complete => crate::outln!("[{t:>8.1} s] {}", res.reason),
+            Status::Aborted => crate::outln!("[{t:>8.1} s] ABORTED: {}", res.reason),
+        }
     }
     let summary = summarize(&res, spec, opts, &spec.rig(model).shaker.name);
     // Built before anything is written, so a record that cannot be built writes nothing.
@@ -759,36 +919,7 @@ pub(super) fn execute(
     if args.json {
         crate::outln!("{}", to_json(&summary)?);
     } else if !args.quiet {
-        crate::outln!(
-            "\n{}: {}\nloops {} (+{} pre-test), full level {}, loops to tolerance {}\ncontrol error max {:.2} dB rms {:.2} dB; control {:.3} Grms (reference {:.3})\ndrive {:.3} g rms, {:.2} g peak; shaker {:.0} lbf rms, {:.0} lbf 3σ; stroke {:.4} in pk-pk\nsimulated {:.1} s in {:.2} s wall; outputs in {}",
-            match summary.status {
-                Status::Complete => "COMPLETE",
-                Status::Aborted => "ABORTED",
-            },
-            summary.reason,
-            summary.loops,
-            summary.pretest_loops,
-            if summary.full_level_reached {
-                "reached"
-            } else {
-                "not reached"
-            },
-            summary
-                .loops_to_tolerance
-                .map_or("-".to_string(), |v| v.to_string()),
-            summary.control_error_db.max,
-            summary.control_error_db.rms,
-            summary.grms.control,
-            summary.grms.reference,
-            summary.drive.rms_g,
-            summary.drive.peak_g,
-            summary.shaker.force_rms_lbf,
-            summary.shaker.force_peak_lbf,
-            summary.shaker.stroke_pp_in,
-            summary.simulated_s,
-            summary.wall_s,
-            args.out.display()
-        );
+        crate::outln!("\n{}", summary_text(&summary, &args.out));
         crate::outln!("{}", limits_table(&summary));
     }
     match summary.status {
@@ -799,6 +930,75 @@ pub(super) fn execute(
             args.out.display()
         ))),
     }
+}
+
+/// The text summary: the verdict, the loops, and the last loop's figures beside their maxima
+/// over the run (pre-test excluded, as in `summary.json`); `-` where there is none.
+pub fn summary_text(summary: &Summary, out: &Path) -> String {
+    let f = |v: f64, prec: usize| {
+        if v.is_finite() {
+            format!("{v:.prec$}")
+        } else {
+            "-".to_string()
+        }
+    };
+    let mut s = format!(
+        "{}: {}\nloops {} (+{} pre-test), full level {}, loops to tolerance {}\n",
+        match summary.status {
+            Status::Complete => "COMPLETE",
+            Status::Aborted => "ABORTED",
+        },
+        summary.reason,
+        summary.loops,
+        summary.pretest_loops,
+        if summary.full_level_reached {
+            "reached"
+        } else {
+            "not reached"
+        },
+        summary
+            .loops_to_tolerance
+            .map_or("-".to_string(), |v| v.to_string()),
+    );
+    let _ = writeln!(
+        s,
+        "control error of the last loop: max {} dB, rms {} dB; reference {:.3} Grms",
+        f(summary.control_error_db.max, 2),
+        f(summary.control_error_db.rms, 2),
+        summary.grms.reference
+    );
+    let _ = writeln!(s, "{:<28} {:>12} {:>14}", "", "last loop", "max over run");
+    let m = &summary.max_over_run;
+    let k = summary.crest_factor;
+    let rows = [
+        ("control (Grms)", summary.grms.control, m.control_grms_g, 3),
+        ("drive rms (g)", summary.drive.rms_g, m.drive_rms_g, 3),
+        ("drive peak (g)", summary.drive.peak_g, m.drive_peak_g, 2),
+        (
+            "shaker force rms (lbf)",
+            summary.shaker.force_rms_lbf,
+            m.force_rms_lbf,
+            0,
+        ),
+        (
+            "stroke (in pk-pk)",
+            summary.shaker.stroke_pp_in,
+            m.stroke_pp_in,
+            4,
+        ),
+    ];
+    for (what, last, max, prec) in rows {
+        let _ = writeln!(s, "{what:<28} {:>12} {:>14}", f(last, prec), f(max, prec));
+    }
+    let _ = write!(
+        s,
+        "shaker force {k}σ of the last loop {} lbf\nsimulated {:.1} s in {:.2} s wall; outputs in {}",
+        f(summary.shaker.force_peak_lbf, 0),
+        summary.simulated_s,
+        summary.wall_s,
+        out.display()
+    );
+    s
 }
 
 /// The limits over the run as a table: maximum, rating, margin (and the sample peak beside k·σ).

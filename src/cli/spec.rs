@@ -160,9 +160,9 @@ fn print_text(
         crate::outln!("  {f:>8.1} Hz  {:.6}", p / g2);
     }
     crate::outln!(
-        "  slopes: {} dB/oct below the first breakpoint, {} dB/oct above the last",
-        spec.initial_slope_db_oct,
-        spec.final_slope_db_oct
+        "  slopes: {} below the first breakpoint, {} above the last",
+        crate::control::spec::slope_words(spec.initial_slope_db_oct),
+        crate::control::spec::slope_words(spec.final_slope_db_oct)
     );
     crate::outln!(
         "band: {} Hz in {} lines of {} Hz; fs {} Hz, frames of {} samples, {} frames/loop ({:.2} s), P = {}",
@@ -186,13 +186,15 @@ fn print_text(
         2.0 * k * m.displacement_rms / INCH
     );
     crate::outln!(
-        "tolerances: alarm ±{} dB on {} lines, abort ±{} dB on {} lines (per breakpoint); Grms alarm {:.2} g, abort {:.2} g",
+        "tolerances: alarm ±{} dB on {} lines, abort ±{} dB on {} lines (per breakpoint); Grms alarm {} ({:.3} g at full level), abort {} ({:.3} g)",
         list(&spec.alarm_db),
         spec.alarm_lines,
         list(&spec.abort_db),
         spec.abort_lines,
-        spec.grms_alarm / G,
-        spec.grms_abort / G
+        spec.grms_alarm.describe(),
+        spec.grms_alarm.at(spec.reference_grms()) / G,
+        spec.grms_abort.describe(),
+        spec.grms_abort.at(spec.reference_grms()) / G
     );
     let l = &spec.limits;
     crate::outln!(

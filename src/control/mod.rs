@@ -20,5 +20,7 @@ pub mod run;
 pub mod spec;
 pub mod supervisor;
 
-pub use run::{RunError, RunOptions, RunResult, Status, Synthesis, run_test, run_test_hybrid};
-pub use spec::{Strategy, TestSpec};
+pub use run::{
+    PretestGain, RunError, RunOptions, RunResult, Status, Synthesis, run_test, run_test_hybrid,
+};
+pub use spec::{GrmsLimit, Strategy, TestSpec};

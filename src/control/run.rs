@@ -7,9 +7,11 @@
 //! fs = 2.56 × bandwidth). The drive is volts into the amplifier on the physical drive path
 //! (V²/Hz spectra) or the thesis's prescribed armature acceleration ((m/s²)²/Hz; g²/Hz in the
 //! records). Fast initial equalization runs a low-level pre-test with the reference's shape
-//! scaled by the rig's nominal gain (the mean of |control per unit drive|² over the lines, from
-//! the model's frequency response: the controller's loop check; 1 on the ideal drive) and sets
-//! the first drive to R/|H|² per line.
+//! scaled by the rig's nominal gain (the reference-weighted mean of |control per unit drive|²
+//! over the lines, Σ R·|H|² / Σ R, from the model's frequency response: the controller's loop
+//! check, so that the pre-test's control Grms is in expectation the reference's at the pre-test
+//! level) and sets the first drive to R/|H|² per line. Each pre-test loop's Grms is checked
+//! against the Grms alarm and abort at the pre-test level ([`Supervisor::pretest_grms`]).
 
 use std::time::Instant;
 
@@ -45,6 +47,20 @@ pub enum Synthesis {
     Thesis,
 }
 
+/// The pre-test's nominal gain |H₀|² (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PretestGain {
+    /// Σ R·|H|² / Σ R over the control lines from the model's frequency response, on either
+    /// drive. The default.
+    #[default]
+    Response,
+    /// 1 on the ideal shaker (the drive is the armature's acceleration), the response's on the
+    /// physical drive path: slipsim's pre-test before issue #22, kept for fidelity comparisons.
+    /// On the default the ideal shaker's pre-test then reaches 0.8–1.3 Grms at −18 dB (expected
+    /// 0.18): the table's resonances amplify the armature's acceleration at the control point.
+    Legacy,
+}
+
 /// Options of a run beyond the test itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
@@ -65,6 +81,8 @@ pub struct RunOptions {
     pub pretest_loops: usize,
     /// Pre-test level below the start level, dB. Default 6.
     pub pretest_below_db: f64,
+    /// The pre-test's nominal gain. Default [`PretestGain::Response`].
+    pub pretest_gain: PretestGain,
     /// The plant runs at `oversample` × fs with the drive synthesized there (band-limited to the
     /// control lines) and its outputs pass an anti-alias filter (8th-order Butterworth low-pass
     /// at 1.2 × bandwidth) before decimation to fs, as the analyzer's DAC and ADC would. At 1
@@ -88,6 +106,7 @@ impl Default for RunOptions {
             equalize_timeout_loops: 64,
             pretest_loops: 4,
             pretest_below_db: 6.0,
+            pretest_gain: PretestGain::Response,
             oversample: 2,
             drive: None,
         }
@@ -262,28 +281,62 @@ pub enum RunError {
     Setup(String),
 }
 
-/// The rig's nominal gain |H|² for the pre-test: the mean over the control lines of |control
-/// per unit drive|² from the structure's frequency response (the physical drive path's loop
-/// check), (m/s²)²/V²; 1 on the ideal drive, whose drive is the armature's acceleration.
+/// The rig's nominal gain |H₀|² for the pre-test: Σ R·|H|² / Σ R over the control lines, |H|²
+/// of control per unit drive (averaged over the control channels and over each line's band)
+/// from the structure's frequency response, (m/s²)²/V² or (m/s²)²/(m/s²)²; with [`PretestGain::Legacy`] the plain
+/// mean over the lines, and 1 on the ideal drive. With D = R·level/|H₀|² the pre-test's control
+/// PSD Σ R·|H|²·level/|H₀|² sums to Σ R·level: its Grms is the reference's at that level.
 fn nominal_gain(
     structure: &Structure,
     spec: &TestSpec,
     kind: DriveKind,
     control: &[usize],
+    how: PretestGain,
 ) -> Result<f64, RunError> {
-    if kind == DriveKind::Acceleration {
+    if kind == DriveKind::Acceleration && how == PretestGain::Legacy {
         return Ok(1.0);
     }
     let freqs = spec.line_freqs();
+    // |H|² over each line's band, not at the line alone: the drive's power is spread over the
+    // band (overlapped random-phase frames) and a sharp resonance between two lines puts power
+    // into both. On the lumped model 5 points per line (f + (j − 2)·Δf/5, their mean); the
+    // hybrid model's frequency response costs a full solve per point, so the line alone.
+    let sub = match (how, structure) {
+        (PretestGain::Response, Structure::Lumped(_)) => 5,
+        _ => 1,
+    };
+    let df = spec.df();
+    let at: Vec<f64> = freqs
+        .iter()
+        .flat_map(|&f| {
+            (0..sub).map(move |j| f + (j as f64 - (sub - 1) as f64 / 2.0) * df / sub as f64)
+        })
+        .collect();
     let h = structure
-        .channel_response(kind, &freqs, control)
+        .channel_response(kind, &at, control)
         .map_err(|e| RunError::Setup(format!("the rig's frequency response: {e}")))?;
-    let mut sum = 0.0;
-    for line in &h {
-        let h2: f64 = line.iter().map(|a| a.norm_sqr()).sum::<f64>() / control.len() as f64;
-        sum += h2;
+    let h2_at: Vec<f64> = h
+        .iter()
+        .map(|line| line.iter().map(|a| a.norm_sqr()).sum::<f64>() / control.len() as f64)
+        .collect();
+    let h2: Vec<f64> = h2_at
+        .chunks(sub)
+        .map(|c| c.iter().sum::<f64>() / sub as f64)
+        .collect();
+    let gain = match how {
+        PretestGain::Legacy => h2.iter().sum::<f64>() / freqs.len() as f64,
+        PretestGain::Response => {
+            let r = spec.reference_lines();
+            let rs: f64 = r.iter().sum();
+            h2.iter().zip(&r).map(|(h, r)| h * r).sum::<f64>() / rs
+        }
+    };
+    if !(gain.is_finite() && gain > 0.0) {
+        return Err(RunError::Setup(format!(
+            "the rig's gain at the control channels over the reference is {gain:e}: the control channels do not respond to the drive"
+        )));
     }
-    Ok(sum / freqs.len() as f64)
+    Ok(gain)
 }
 
 /// Run the test `spec` on `model` (with the test's amplifier, [`TestSpec::rig`]). A progress
@@ -382,7 +435,7 @@ fn run_on(
         start_db,
         opts.equalize_timeout_loops,
     );
-    let gain0 = nominal_gain(structure, spec, kind, &control)?;
+    let gain0 = nominal_gain(structure, spec, kind, &control, opts.pretest_gain)?;
     let mut s = Session {
         spec,
         kind,
@@ -397,11 +450,16 @@ fn run_on(
     };
 
     // Fast initial equalization: a low-level pre-test with D = R/|H₀|² estimates |H|² = C/D per
-    // line; the first drive is R/|H|².
+    // line; the first drive is R/|H|². Without it (and open loop) the first drive is R/|H₀|²
+    // on the physical drive path and R itself on the ideal shaker (the thesis's D^E_0 = R).
+    let start_gain = match kind {
+        DriveKind::Acceleration => 1.0,
+        DriveKind::Voltage => gain0,
+    };
     let mut d0: Vec<f64> = s
         .r_full
         .iter()
-        .map(|r| r * level(s.sup.level_db) / gain0)
+        .map(|r| r * level(s.sup.level_db) / start_gain)
         .collect();
     if spec.fast_initial_eq && !opts.open_loop {
         match s.pretest(gain0, opts, &mut progress)? {
@@ -412,9 +470,7 @@ fn run_on(
                     }
                 }
             }
-            Err(why) => {
-                let reason =
-                    format!("{why}: the rig cannot reach even the pre-test level; ramped down");
+            Err(reason) => {
                 return Ok(s.finish(
                     Status::Aborted,
                     reason,
@@ -539,8 +595,8 @@ impl Session<'_> {
     }
 
     /// The pre-test: `pretest_loops` loops at `pretest_below_db` under the start level with the
-    /// reference's shape over the nominal gain `gain0`. Returns |H|² = C/D per line, or the
-    /// first exceeded limit's message.
+    /// reference's shape over the nominal gain `gain0`. Returns |H|² = C/D per line, or why it
+    /// stopped (the first exceeded limit, or the Grms abort at the pre-test level).
     fn pretest(
         &mut self,
         gain0: f64,
@@ -572,10 +628,16 @@ impl Session<'_> {
                 .sup
                 .limit_exceeded(&readings, &format!("in the pre-test at {pre_db:+.1} dB"));
             let grms = (c.iter().sum::<f64>() * self.spec.df()).sqrt();
-            let rec = self.record(0, pre_db, None, grms, &fig, readings, vec![]);
+            let (alarms, grms_abort) = self.sup.pretest_grms(grms, pre_db);
+            let rec = self.record(0, pre_db, None, grms, &fig, readings, alarms);
             self.push(rec, &c, &c, &dpre, progress);
             if let Some(why) = exceeded {
-                return Ok(Err(why));
+                return Ok(Err(format!(
+                    "{why}: the rig cannot reach even the pre-test level; ramped down"
+                )));
+            }
+            if let Some(why) = grms_abort {
+                return Ok(Err(format!("{why}; ramped down")));
             }
         }
         let k = loops as f64;

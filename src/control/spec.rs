@@ -1,5 +1,12 @@
 //! The random test: the `[test]` part of the file validated into a [`TestSpec`], SI inside.
 //! Defaults are the GenRad 2514 setup of thesis Table 4.4.
+//!
+//! Conventions (issue #22 item 7). The reference is log-log between its breakpoints; outside
+//! them it follows the initial and final slopes where they are given (Table 4.4's meaning: an
+//! initial slope of 0 dB/oct extends the first breakpoint's level flat below it) and is zero
+//! where they are not; lines where the reference is zero are not controlled. Grms alarm and
+//! abort levels are either relative, dB (20·log10 of the Grms ratio) above the reference's Grms
+//! at the loop's level, pre-test included, or absolute, g rms at every level ([`GrmsLimit`]).
 
 use std::ops::Range;
 
@@ -105,15 +112,59 @@ impl Limits {
     }
 }
 
+/// A Grms alarm or abort level. In the file `"+6.5 dB"` (relative) or `"3.0 g"` (absolute;
+/// a bare number is m/s²).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GrmsLimit {
+    /// dB (amplitude, 20·log10) above the reference's Grms at the loop's level.
+    RelativeDb(f64),
+    /// Grms in m/s², at every level (Table 4.4's 3.0 and 4.0 g are absolute).
+    Absolute(f64),
+}
+
+impl GrmsLimit {
+    /// Default alarm: +6.5 dB, Table 4.4's 3.0 g over its 1.417 Grms profile (20·log10(3.0 /
+    /// 1.417) = 6.52 dB), rounded to 0.5 dB.
+    pub const DEFAULT_ALARM: GrmsLimit = GrmsLimit::RelativeDb(6.5);
+    /// Default abort: +9.0 dB, Table 4.4's 4.0 g over 1.417 Grms (9.01 dB).
+    pub const DEFAULT_ABORT: GrmsLimit = GrmsLimit::RelativeDb(9.0);
+
+    /// The level in m/s² rms when the reference at the loop's level has `reference_grms`
+    /// (m/s² rms).
+    pub fn at(&self, reference_grms: f64) -> f64 {
+        match *self {
+            GrmsLimit::RelativeDb(db) => reference_grms * 10f64.powf(db / 20.0),
+            GrmsLimit::Absolute(a) => a,
+        }
+    }
+
+    /// As a user reads it: `+6.5 dB re the reference` or `3.00 g`.
+    pub fn describe(&self) -> String {
+        match *self {
+            GrmsLimit::RelativeDb(db) => format!("{db:+.1} dB re the reference"),
+            GrmsLimit::Absolute(a) => format!("{:.2} g", a / G),
+        }
+    }
+}
+
+/// A slope as a user reads it: `0 dB/oct` or `zero (no slope given)`.
+pub fn slope_words(slope_db_oct: Option<f64>) -> String {
+    slope_db_oct.map_or("zero (no slope given)".to_string(), |s| {
+        format!("{s} dB/oct")
+    })
+}
+
 /// A validated random test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TestSpec {
     /// Reference breakpoints (Hz, (m/s²)²/Hz).
     pub breakpoints: Vec<(f64, f64)>,
-    /// Slope below the first breakpoint, dB/oct.
-    pub initial_slope_db_oct: f64,
-    /// Slope above the last breakpoint, dB/oct.
-    pub final_slope_db_oct: f64,
+    /// Slope below the first breakpoint, dB/oct; `None`: the reference is zero below it. The
+    /// default profile (no `reference` in the file) has Table 4.4's 0 dB/oct.
+    pub initial_slope_db_oct: Option<f64>,
+    /// Slope above the last breakpoint, dB/oct; `None`: zero above it. Default profile: −70.
+    pub final_slope_db_oct: Option<f64>,
     /// Analysis bandwidth, Hz (2000).
     pub bandwidth_hz: f64,
     /// Number of lines (400); line spacing = bandwidth / lines.
@@ -130,10 +181,10 @@ pub struct TestSpec {
     pub alarm_lines: usize,
     /// Lines outside the abort band that abort (20).
     pub abort_lines: usize,
-    /// Grms alarm level, m/s² (3.0 g).
-    pub grms_alarm: f64,
-    /// Grms abort level, m/s² (4.0 g).
-    pub grms_abort: f64,
+    /// Grms alarm level ([`GrmsLimit::DEFAULT_ALARM`], +6.5 dB).
+    pub grms_alarm: GrmsLimit,
+    /// Grms abort level ([`GrmsLimit::DEFAULT_ABORT`], +9.0 dB).
+    pub grms_abort: GrmsLimit,
     /// Start level, dB re full (−12).
     pub start_level_db: f64,
     /// Level increment, dB (3).
@@ -186,17 +237,24 @@ impl TestSpec {
     }
 
     /// The reference PSD at `f` Hz, (m/s²)²/Hz: log-log between breakpoints, the initial and
-    /// final slopes outside them.
+    /// final slopes outside them (zero outside where a slope is not given).
     pub fn reference_at(&self, f: f64) -> f64 {
         let bp = &self.breakpoints;
         let (f0, p0) = bp[0];
         let (fl, pl) = bp[bp.len() - 1];
-        let slope =
-            |fa: f64, pa: f64, s_db: f64, f: f64| pa * 10f64.powf(s_db / 10.0 * (f / fa).log2());
-        if f <= f0 {
+        let slope = |fa: f64, pa: f64, s_db: Option<f64>, f: f64| {
+            s_db.map_or(0.0, |s| pa * 10f64.powf(s / 10.0 * (f / fa).log2()))
+        };
+        if f == f0 {
+            return p0;
+        }
+        if f == fl {
+            return pl;
+        }
+        if f < f0 {
             return slope(f0, p0, self.initial_slope_db_oct, f);
         }
-        if f >= fl {
+        if f > fl {
             return slope(fl, pl, self.final_slope_db_oct, f);
         }
         let i = bp.iter().position(|&(x, _)| x >= f).unwrap_or(bp.len() - 1);
@@ -602,20 +660,45 @@ impl TestSpec {
                 "not positive",
             ));
         }
+        // Table 4.4's slopes belong to its default profile; a profile given without slopes is
+        // zero outside its breakpoints.
+        let (dflt_initial, dflt_final) = if doc.reference.is_none() {
+            (Some(0.0), Some(-70.0))
+        } else {
+            (None, None)
+        };
+        let slope = |v: &Option<SQ>, what: &str, dflt: Option<f64>| match v {
+            None => Ok(dflt),
+            Some(x) => q(x, Dimension::DbPerOctave, what).map(Some),
+        };
+        let grms_alarm = grms_limit(&doc.grms_alarm, "Grms alarm", GrmsLimit::DEFAULT_ALARM)?;
+        let grms_abort = grms_limit(&doc.grms_abort, "Grms abort", GrmsLimit::DEFAULT_ABORT)?;
+        match (grms_alarm, grms_abort) {
+            (GrmsLimit::RelativeDb(a), GrmsLimit::RelativeDb(b))
+            | (GrmsLimit::Absolute(a), GrmsLimit::Absolute(b))
+                if b <= a =>
+            {
+                let span = doc
+                    .grms_abort
+                    .as_ref()
+                    .or(doc.grms_alarm.as_ref())
+                    .map_or(0..0, |x| x.span());
+                return Err(inv(
+                    format!(
+                        "the Grms abort level ({}) must lie above the Grms alarm level ({})",
+                        grms_abort.describe(),
+                        grms_alarm.describe()
+                    ),
+                    span,
+                    "abort at or below the alarm",
+                ));
+            }
+            _ => {}
+        }
         let spec = TestSpec {
             breakpoints,
-            initial_slope_db_oct: num(
-                &doc.initial_slope,
-                Dimension::DbPerOctave,
-                "initial slope",
-                0.0,
-            )?,
-            final_slope_db_oct: num(
-                &doc.final_slope,
-                Dimension::DbPerOctave,
-                "final slope",
-                -70.0,
-            )?,
+            initial_slope_db_oct: slope(&doc.initial_slope, "initial slope", dflt_initial)?,
+            final_slope_db_oct: slope(&doc.final_slope, "final slope", dflt_final)?,
             bandwidth_hz,
             lines,
             frames_per_loop: count(&doc.frames_per_loop, "frames per loop", 4, 1)?,
@@ -624,18 +707,8 @@ impl TestSpec {
             abort_db,
             alarm_lines: count(&doc.alarm_lines, "alarm lines", 10, 1)?,
             abort_lines: count(&doc.abort_lines, "abort lines", 20, 1)?,
-            grms_alarm: num(
-                &doc.grms_alarm,
-                Dimension::Acceleration,
-                "Grms alarm",
-                3.0 * G,
-            )?,
-            grms_abort: num(
-                &doc.grms_abort,
-                Dimension::Acceleration,
-                "Grms abort",
-                4.0 * G,
-            )?,
+            grms_alarm,
+            grms_abort,
             start_level_db,
             level_step_db,
             duration_s,
@@ -648,6 +721,47 @@ impl TestSpec {
             limits,
             amplifier,
         };
+        if spec.reference_grms() <= 0.0 {
+            return Err(inv(
+                format!(
+                    "the reference is zero on every control line ({} to {} Hz): give breakpoints that span a line, or slopes",
+                    spec.df(),
+                    spec.bandwidth_hz
+                ),
+                doc.reference.as_ref().map_or(0..0, |r| r.span()),
+                "no control line inside",
+            ));
+        }
         Ok(spec)
     }
+}
+
+/// A Grms alarm or abort level from the file: a level in dB is relative to the reference
+/// (`"+6 dB"`), anything else an acceleration (`"4.0 g"`, or a bare number in m/s²). Both must
+/// be positive.
+fn grms_limit(v: &Option<SQ>, what: &str, dflt: GrmsLimit) -> Result<GrmsLimit, ModelError> {
+    let Some(x) = v else { return Ok(dflt) };
+    let relative = matches!(x.get_ref(), Quantity::Text(t)
+        if crate::units::parse_quantity(t, Dimension::Decibel).is_ok());
+    let (limit, val) = if relative {
+        let db = q(x, Dimension::Decibel, what)?;
+        (GrmsLimit::RelativeDb(db), db)
+    } else {
+        let a = q(
+            x,
+            Dimension::Acceleration,
+            &format!("{what} (dB re the reference, or g)"),
+        )?;
+        (GrmsLimit::Absolute(a), a)
+    };
+    if val <= 0.0 {
+        return Err(ModelError::Invalid {
+            message: format!(
+                "{what} must be positive (dB above the reference, or g rms), found {val}"
+            ),
+            span: sp(x.span()),
+            label: "not positive".into(),
+        });
+    }
+    Ok(limit)
 }

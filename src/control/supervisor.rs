@@ -10,11 +10,16 @@
 //! power, then the shaker's force (rms, k·σ), stroke (2k·σ) and velocity (k·σ). After them come
 //! the abort band (lines outside it) and the Grms abort. Each check is a [`LimitReading`] in the
 //! display units of a test engineer (V, A, VA, lbf, in, in/s, g).
+//!
+//! The Grms alarm and abort compare the control's Grms with [`GrmsLimit::at`] the reference's
+//! Grms at the loop's level (relative levels follow the level; absolute ones do not). The
+//! pre-test is checked the same way against its own level ([`Supervisor::pretest_grms`]).
+//! Lines where the reference is zero (a profile without slopes) carry no control error.
 
 use serde::Serialize;
 
 use super::analyzer::LoopFigures;
-use super::spec::{Limits, TestSpec};
+use super::spec::{GrmsLimit, Limits, TestSpec};
 use crate::model::DriveKind;
 use crate::units::{G, INCH, LBF, db_power};
 
@@ -87,8 +92,10 @@ pub struct Supervisor {
     abort_lines: usize,
     alarm_db: f64,
     abort_db: f64,
-    grms_alarm: f64,
-    grms_abort: f64,
+    grms_alarm: GrmsLimit,
+    grms_abort: GrmsLimit,
+    /// The reference's Grms at full level, m/s².
+    reference_grms: f64,
     level_step_db: f64,
     max_loops_per_level: usize,
     timeout: usize,
@@ -140,6 +147,7 @@ impl Supervisor {
             abort_db: spec.abort_db[0],
             grms_alarm: spec.grms_alarm,
             grms_abort: spec.grms_abort,
+            reference_grms: spec.reference_grms(),
             level_step_db: spec.level_step_db,
             max_loops_per_level: spec.max_loops_per_level,
             timeout,
@@ -158,29 +166,72 @@ impl Supervisor {
     }
 
     /// The control error of C^E `ce` against the reference at the level `r_level`, per line
-    /// 10·log10(C^E/R), and the lines outside the bands; `df` the line spacing.
+    /// 10·log10(C^E/R), and the lines outside the bands; `df` the line spacing. Lines where the
+    /// reference is zero are left out (no error there).
     pub fn tolerance(&self, ce: &[f64], r_level: &[f64], df: f64) -> Tolerance {
-        let errs: Vec<f64> = ce
+        // (error dB, alarm half-width, abort half-width) of every controlled line.
+        let errs: Vec<(f64, f64, f64)> = ce
             .iter()
             .zip(r_level)
-            .map(|(c, r)| db_power(c / r))
+            .zip(self.alarm.iter().zip(&self.abort))
+            .filter(|((_, r), _)| **r > 0.0)
+            .map(|((c, r), (a, b))| (db_power(c / r), *a, *b))
             .collect();
-        let lines = errs.len();
+        let lines = errs.len().max(1);
         Tolerance {
-            error_max_db: errs.iter().fold(0.0f64, |m, e| m.max(e.abs())),
-            error_rms_db: (errs.iter().map(|e| e * e).sum::<f64>() / lines as f64).sqrt(),
-            lines_out_alarm: errs
-                .iter()
-                .zip(&self.alarm)
-                .filter(|(e, a)| e.abs() > **a)
-                .count(),
-            lines_out_abort: errs
-                .iter()
-                .zip(&self.abort)
-                .filter(|(e, a)| e.abs() > **a)
-                .count(),
+            error_max_db: errs.iter().fold(0.0f64, |m, e| m.max(e.0.abs())),
+            error_rms_db: (errs.iter().map(|e| e.0 * e.0).sum::<f64>() / lines as f64).sqrt(),
+            lines_out_alarm: errs.iter().filter(|e| e.0.abs() > e.1).count(),
+            lines_out_abort: errs.iter().filter(|e| e.0.abs() > e.2).count(),
             control_grms: (ce.iter().sum::<f64>() * df).sqrt(),
         }
+    }
+
+    /// The reference's Grms at `level_db`, m/s².
+    pub fn reference_grms_at(&self, level_db: f64) -> f64 {
+        self.reference_grms * 10f64.powf(level_db / 20.0)
+    }
+
+    /// The Grms alarm and abort levels at `level_db`, m/s².
+    pub fn grms_levels(&self, level_db: f64) -> (f64, f64) {
+        let r = self.reference_grms_at(level_db);
+        (self.grms_alarm.at(r), self.grms_abort.at(r))
+    }
+
+    /// What a Grms level says: `2.99 Grms (+6.5 dB re the reference's 1.414 Grms)`.
+    fn grms_words(&self, limit: &GrmsLimit, value: f64, level_db: f64) -> String {
+        match limit {
+            GrmsLimit::RelativeDb(db) => format!(
+                "{:.3} Grms ({db:+.1} dB re the reference's {:.3} Grms at {level_db:+.1} dB)",
+                value / G,
+                self.reference_grms_at(level_db) / G
+            ),
+            GrmsLimit::Absolute(_) => format!("{:.2} Grms", value / G),
+        }
+    }
+
+    /// The pre-test's Grms check: the control's Grms `grms` (m/s², the loop's raw estimate) of
+    /// a pre-test loop at `level_db` against the alarm and abort levels at that level. Returns
+    /// the alarms and, if the abort level is exceeded, the abort message.
+    pub fn pretest_grms(&self, grms: f64, level_db: f64) -> (Vec<String>, Option<String>) {
+        let (alarm, abort) = self.grms_levels(level_db);
+        let mut alarms = Vec::new();
+        if grms > alarm {
+            alarms.push(format!(
+                "pre-test control {:.3} Grms above the {} alarm",
+                grms / G,
+                self.grms_words(&self.grms_alarm, alarm, level_db)
+            ));
+        }
+        let stop = (grms > abort).then(|| {
+            format!(
+                "pre-test control {:.3} Grms exceeds the {} abort level in the pre-test at {level_db:+.1} dB (expected {:.3} Grms)",
+                grms / G,
+                self.grms_words(&self.grms_abort, abort, level_db),
+                self.reference_grms_at(level_db) / G
+            )
+        });
+        (alarms, stop)
     }
 
     /// The alarms this loop raises.
@@ -192,11 +243,12 @@ impl Supervisor {
                 t.lines_out_alarm, self.alarm_db
             ));
         }
-        if t.control_grms > self.grms_alarm {
+        let (grms_alarm, _) = self.grms_levels(self.level_db);
+        if t.control_grms > grms_alarm {
             alarms.push(format!(
-                "control {:.3} Grms above the {:.2} Grms alarm",
+                "control {:.3} Grms above the {} alarm",
                 t.control_grms / G,
-                self.grms_alarm / G
+                self.grms_words(&self.grms_alarm, grms_alarm, self.level_db)
             ));
         }
         alarms
@@ -374,17 +426,18 @@ impl Supervisor {
     pub fn decide(&mut self, index: usize, t: &Tolerance, readings: &[LimitReading]) -> Decision {
         let at = format!("in loop {index} at {:+.1} dB", self.level_db);
         let checks = self.checks();
+        let (_, grms_abort) = self.grms_levels(self.level_db);
         let abort = self.limit_exceeded(readings, &at).or_else(|| {
             if checks && t.lines_out_abort >= self.abort_lines {
                 Some(format!(
                     "abort band: {} lines outside ±{:.1} dB (limit {} lines) {at}",
                     t.lines_out_abort, self.abort_db, self.abort_lines
                 ))
-            } else if t.control_grms > self.grms_abort && !self.open_loop {
+            } else if t.control_grms > grms_abort && !self.open_loop {
                 Some(format!(
-                    "control {:.3} Grms exceeds the {:.2} Grms abort level {at}",
+                    "control {:.3} Grms exceeds the {} abort level {at}",
                     t.control_grms / G,
-                    self.grms_abort / G
+                    self.grms_words(&self.grms_abort, grms_abort, self.level_db)
                 ))
             } else {
                 None

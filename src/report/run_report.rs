@@ -383,10 +383,10 @@ pub fn run_report_html(
         &mut h,
         "reference",
         format!(
-            "{:.3} Grms; slopes {} dB/oct below the first breakpoint, {} dB/oct above the last",
+            "{:.3} Grms; {} below the first breakpoint, {} above the last",
             spec.reference_grms() / G,
-            spec.initial_slope_db_oct,
-            spec.final_slope_db_oct
+            crate::control::spec::slope_words(spec.initial_slope_db_oct),
+            crate::control::spec::slope_words(spec.final_slope_db_oct)
         ),
     );
     kv(
@@ -407,11 +407,11 @@ pub fn run_report_html(
         &mut h,
         "tolerance",
         format!(
-            "alarm when {} lines are outside the alarm band, abort at {} outside the abort band; Grms alarm {:.2} g, abort {:.2} g",
+            "alarm when {} lines are outside the alarm band, abort at {} outside the abort band; Grms alarm {}, abort {}",
             spec.alarm_lines,
             spec.abort_lines,
-            spec.grms_alarm / G,
-            spec.grms_abort / G
+            spec.grms_alarm.describe(),
+            spec.grms_abort.describe()
         ),
     );
     kv(

@@ -674,7 +674,7 @@ pub fn thesis_protocol_spec(spec: &TestSpec, thesis_protocol_s: f64) -> TestSpec
     let mut s = spec.clone();
     s.start_level_db = 0.0;
     s.abort_lines = usize::MAX;
-    s.grms_abort = f64::INFINITY;
+    s.grms_abort = crate::control::GrmsLimit::Absolute(f64::INFINITY);
     s.duration_s = thesis_protocol_s.min(spec.duration_s);
     s.measure_loops = s.measure_loops.min(12);
     s
