@@ -245,3 +245,54 @@ fn pretest_abort_exits_3() {
         assert_eq!(f[col("error_rms_db")], "", "{row}");
     }
 }
+
+/// Bad Grms levels are bad input (exit 2, nothing written), named with their line in the file:
+/// a level that is not positive, a unit that is neither dB nor an acceleration, an abort at or
+/// below the alarm.
+#[test]
+fn bad_grms_levels_exit_2() {
+    for (name, section, expect) in [
+        (
+            "negative-db",
+            r#"grms_abort = "-3 dB""#,
+            "Grms abort must be positive",
+        ),
+        (
+            "zero-g",
+            r#"grms_alarm = "0 g""#,
+            "Grms alarm must be positive",
+        ),
+        (
+            "volts",
+            r#"grms_alarm = "3 V""#,
+            "Grms alarm (dB re the reference, or g)",
+        ),
+        (
+            "abort-below-alarm",
+            "grms_alarm = \"+9 dB\"\ngrms_abort = \"+6 dB\"",
+            "the Grms abort level (+6.0 dB re the reference) must lie above",
+        ),
+    ] {
+        let dir = temp_dir(&format!("bad-grms-{name}"));
+        let path = dir.join("t.toml");
+        std::fs::write(&path, format!("{DEFAULT_TOML}\n[test]\n{section}\n")).unwrap();
+        let out = dir.join("out");
+        let o = slipsim(&[
+            "run",
+            "-q",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(expect), "{name}: `{expect}` not in\n{err}");
+        // The snippet points at the value's line (the abort's, after the alarm's, in the last case).
+        let line = DEFAULT_TOML.lines().count() + 2 + section.lines().count();
+        assert!(
+            err.contains(&format!("t.toml:{line}:")),
+            "{name}: no line {line} in\n{err}"
+        );
+        assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none());
+    }
+}
