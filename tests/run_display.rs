@@ -22,7 +22,7 @@ fn default_run_shows_events_and_maxima() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(!text.contains("NaN") && !err.contains("NaN"), "{text}{err}");
     // Off a terminal: no status line on stderr.
-    assert!(!err.contains("to go at full level"), "{err}");
+    assert!(!err.contains("left at full level"), "{err}");
     let csv = std::fs::read_to_string(out.join("loops.csv")).unwrap();
     assert!(!csv.contains("NaN"));
     let rows = csv.lines().count() - 1;

@@ -453,7 +453,7 @@ fn status_line(l: &LoopRecord, p: &RunProgress) -> String {
         "pre-test".to_string()
     };
     format!(
-        "{:+.1} dB  t {:.1} s, {:.0} s to go at full level  {:.3} Grms  {err}{tightest}",
+        "{:+.1} dB  t {:.1} s ({:.0} s left at full level)  {:.3} Grms  {err}{tightest}",
         l.level_db,
         p.elapsed_s,
         p.remaining_s(),
@@ -831,10 +831,8 @@ pub(super) fn execute(
     let bar = if show && terminal {
         let b = indicatif::ProgressBar::new(progress.total);
         b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:20} {pos}/{len} loops at full level  {msg}",
-            )
-            .expect("template"),
+            indicatif::ProgressStyle::with_template("{bar:12} {pos}/{len} full-level loops  {msg}")
+                .expect("template"),
         );
         Some(b)
     } else {
