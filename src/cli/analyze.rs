@@ -18,7 +18,7 @@ use super::{CliResult, bad, bad_msg, failed};
 use crate::dsp::{Detrend, TransferEstimate, Welch, WelchParams, Window};
 use crate::io::timecsv::{TimeHistory, parse_time_csv};
 use crate::io::write_atomic;
-use crate::report::{PlotSpec, Series, line_plot};
+use crate::report::{PlotSpec, Series};
 
 /// Data window for `--window`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -166,6 +166,18 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
     let text = std::fs::read_to_string(&args.data)
         .map_err(|e| bad_msg(format!("{}: {e}", args.data.display())))?;
     let data = parse_time_csv(&text, &args.data.display().to_string(), args.fs).map_err(bad)?;
+    // The force and current columns are no accelerations: left out of the analysis, but with
+    // `--plot` their PSDs get panels of their own (lbf²/Hz, A²/Hz), never a g²/Hz axis.
+    let others: Vec<(String, Vec<f64>)> = if args.plot.is_some() {
+        data.names
+            .iter()
+            .zip(&data.channels)
+            .filter(|(n, _)| NON_ACCELERATION_COLUMNS.contains(&n.as_str()))
+            .map(|(n, c)| (n.clone(), c.clone()))
+            .collect()
+    } else {
+        vec![]
+    };
     let (data, skipped) = accelerations_only(data, args.fs.is_some());
     if !skipped.is_empty() {
         crate::errln!(
@@ -230,6 +242,11 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
     // 2. Compute.
     let analysis =
         analyze(&data, reference, &mut welch).map_err(|e| failed(miette::miette!("{e}")))?;
+    let other_psd = others
+        .iter()
+        .map(|(n, x)| Ok((n.clone(), welch.psd(x)?)))
+        .collect::<Result<Vec<_>, crate::dsp::DspError>>()
+        .map_err(|e| failed(miette::miette!("{e}")))?;
     let json = serde_json::to_string(&analysis).map_err(|e| failed(miette::miette!("{e}")))?;
     let csv = args.csv.as_ref().map(|_| spectra_csv(&analysis));
     let uff = match (&args.uff, reference) {
@@ -247,7 +264,7 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
             .map_err(|e| failed(miette::miette!("writing {}: {e}", path.display())))?;
     }
     if let Some(dir) = &args.plot {
-        write_plots(dir, &analysis).map_err(|e| failed(miette::miette!("{e}")))?;
+        write_plots(dir, &analysis, &other_psd).map_err(|e| failed(miette::miette!("{e}")))?;
     }
     let text = if args.json {
         json + "\n"
@@ -416,68 +433,82 @@ fn spectra_csv(a: &Analysis) -> String {
     s
 }
 
-fn write_plots(dir: &Path, a: &Analysis) -> Result<(), crate::report::PlotError> {
+/// The plots: PSDs (acceleration channels as small multiples of at most 8, then the force and
+/// the coil current each in its own unit), and with a reference |H1| and coherence.
+fn write_plots(
+    dir: &Path,
+    a: &Analysis,
+    others: &[(String, Vec<f64>)],
+) -> Result<(), crate::report::PlotError> {
+    use crate::report::plot::{small_multiples, stacked_plot};
     let series = |m: &ByChannel<Vec<f64>>| -> Vec<Series> {
         m.0.iter()
             .map(|(n, y)| Series {
-                label: n.clone(),
+                label: format!("channel {n}"),
                 x: a.frequency_hz.clone(),
                 y: y.clone(),
             })
             .collect()
     };
     let freq = "Frequency (Hz)".to_string();
-    let mut plots = vec![(
-        "psd",
-        PlotSpec {
-            title: "Acceleration PSD".into(),
-            x_label: freq.clone(),
-            y_label: "PSD (g²/Hz)".into(),
-            log_x: true,
-            log_y: true,
-            ..Default::default()
-        },
-        series(&a.psd),
-    )];
+    let log = |title: &str, y_label: &str| PlotSpec {
+        title: title.into(),
+        x_label: freq.clone(),
+        y_label: y_label.into(),
+        log_x: true,
+        log_y: true,
+        size: (1000, 520),
+        ..Default::default()
+    };
+    let mut psd = small_multiples(&log("Acceleration PSD", "PSD (g²/Hz)"), series(&a.psd));
+    for (name, y) in others {
+        let (title, unit, label) = match name.as_str() {
+            "force_lbf" => ("Shaker force PSD", "PSD (lbf²/Hz)", "shaker force (lbf)"),
+            _ => ("Coil current PSD", "PSD (A²/Hz)", "coil current (A)"),
+        };
+        psd.push((
+            log(title, unit),
+            vec![Series {
+                label: label.into(),
+                x: a.frequency_hz.clone(),
+                y: y.clone(),
+            }],
+        ));
+    }
+    let mut plots = vec![("psd", psd)];
     if !a.frf.0.is_empty() {
         let mags = a
             .frf
             .0
             .iter()
             .map(|(n, f)| Series {
-                label: n.clone(),
+                label: format!("channel {n}"),
                 x: a.frequency_hz.clone(),
                 y: f.magnitude.clone(),
             })
             .collect();
         plots.push((
             "frf",
-            PlotSpec {
-                title: "Transfer function |H1| to the reference".into(),
-                x_label: freq.clone(),
-                y_label: "|H1| (g/g)".into(),
-                log_x: true,
-                log_y: true,
-                ..Default::default()
-            },
-            mags,
+            small_multiples(
+                &log("Transfer function |H1| to the reference", "|H1| (g/g)"),
+                mags,
+            ),
         ));
         plots.push((
             "coherence",
-            PlotSpec {
-                title: "Coherence with the reference".into(),
-                x_label: freq,
-                y_label: "Coherence γ² (–)".into(),
-                log_x: true,
-                y_range: Some((0.0, 1.05)),
-                ..Default::default()
-            },
-            series(&a.coherence),
+            small_multiples(
+                &PlotSpec {
+                    y_range: Some((0.0, 1.05)),
+                    log_y: false,
+                    ..log("Coherence with the reference", "Coherence γ² (–)")
+                },
+                series(&a.coherence),
+            ),
         ));
     }
-    for (name, spec, s) in &plots {
+    for (name, panels) in &plots {
         for ext in ["svg", "png"] {
-            line_plot(&dir.join(format!("{name}.{ext}")), spec, s)?;
+            stacked_plot(&dir.join(format!("{name}.{ext}")), panels)?;
         }
     }
     Ok(())

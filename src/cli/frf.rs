@@ -515,10 +515,12 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
             .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(dir) = &args.plot {
-        use crate::report::plot::{PlotSpec, Series, line_plot};
+        use crate::report::plot::{PlotSpec, Series, small_multiples, stacked_plot};
+        // More than 8 channels go into small multiples (one image, panels of at most 8).
         let plot = |stem: &str, spec: &PlotSpec, series: &[Series]| -> CliResult {
+            let panels = small_multiples(spec, series.to_vec());
             for ext in ["svg", "png"] {
-                line_plot(&dir.join(format!("{stem}.{ext}")), spec, series)
+                stacked_plot(&dir.join(format!("{stem}.{ext}")), &panels)
                     .map_err(|e| failed_msg(e.to_string()))?;
             }
             Ok(())
@@ -555,7 +557,7 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
                 ..PlotSpec::default()
             },
             &[Series {
-                label: "|u/i|".into(),
+                label: "electrical impedance |u/i| (Ω)".into(),
                 x: lines.to_vec(),
                 y: imp.iter().map(|h| h.norm()).collect(),
             }],

@@ -1,9 +1,10 @@
 //! Log-log transfer-function plots like the thesis figures (Figs 6-3, 6-12, 6-21, 6-22):
-//! frequency in Hz against |H|, curves overlaid, decade tick labels, a legend. SVG and PNG.
+//! frequency in Hz against |H|, curves overlaid, decade tick labels, a legend. SVG and PNG,
+//! drawn by [`super::plot`] (line styles, hover titles; more than 8 curves as small multiples).
 
 use std::path::Path;
 
-use plotters::prelude::*;
+use super::plot::{Legend, PlotSpec, Series, render_svg, small_multiples, stack_svg, stacked_plot};
 
 use crate::frf::Frf;
 
@@ -98,67 +99,33 @@ impl LogLogPlot {
         ))
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), PlotError>
-    where
-        DB::ErrorType: 'static,
-    {
-        super::ensure_font();
-        let err = |e: &dyn std::fmt::Display| PlotError::Draw {
-            title: self.title.clone(),
-            message: e.to_string(),
-        };
+    /// The plot as panels of [`super::plot`] (small multiples beyond
+    /// [`super::plot::MAX_CURVES`] curves): one renderer for every line plot, with its line
+    /// styles, hover titles and axis mapping.
+    fn panels(&self) -> Result<Vec<(PlotSpec, Vec<Series>)>, PlotError> {
         let ((x0, x1), (y0, y1)) = self.ranges()?;
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&self.title, ("sans-serif", 24))
-            .margin(16)
-            .x_label_area_size(56)
-            .y_label_area_size(84)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_labels(40)
-            .y_labels(40)
-            .x_label_formatter(&decade_label)
-            .y_label_formatter(&decade_label)
-            .x_desc("Frequency (Hz)")
-            .y_desc(&self.y_label)
-            .label_style(("sans-serif", 18))
-            .axis_desc_style(("sans-serif", 20))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT)
-            .draw()
-            .map_err(|e| err(&e))?;
-        for (i, c) in self.curves.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
-            let style = ShapeStyle::from(&color).stroke_width(2);
-            let pts: Vec<(f64, f64)> = c
-                .frequency_hz
-                .iter()
-                .zip(&c.magnitude)
-                .filter(|(f, m)| **f > 0.0 && f.is_finite() && m.is_finite() && **m > 0.0)
-                .map(|(&f, &m)| (f, m.max(y0)))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| err(&e))?
-                .label(&c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .label_font(("sans-serif", 18))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.5))
-            .draw()
-            .map_err(|e| err(&e))?;
-        root.present().map_err(|e| err(&e))?;
-        Ok(())
+        let spec = PlotSpec {
+            title: self.title.clone(),
+            x_label: "Frequency (Hz)".into(),
+            y_label: self.y_label.clone(),
+            log_x: true,
+            log_y: true,
+            x_range: Some((x0, x1)),
+            y_range: Some((y0, y1)),
+            size: SIZE,
+            legend: Legend::LowerLeft,
+            ..PlotSpec::default()
+        };
+        let series = self
+            .curves
+            .iter()
+            .map(|c| Series {
+                label: c.label.clone(),
+                x: c.frequency_hz.clone(),
+                y: c.magnitude.clone(),
+            })
+            .collect();
+        Ok(small_multiples(&spec, series))
     }
 
     /// Render as an SVG document.
@@ -166,12 +133,20 @@ impl LogLogPlot {
     /// # Errors
     /// [`PlotError::Empty`] without positive data; [`PlotError::Draw`] from the backend.
     pub fn to_svg(&self) -> Result<String, PlotError> {
-        let mut s = String::new();
-        {
-            let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
-            self.draw(root)?;
+        let panels = self.panels()?;
+        let r = if panels.len() == 1 {
+            render_svg(&panels[0].0, &panels[0].1)
+        } else {
+            stack_svg(&panels)
+        };
+        r.map_err(|e| self.draw_err(e))
+    }
+
+    fn draw_err(&self, e: super::plot::PlotError) -> PlotError {
+        PlotError::Draw {
+            title: self.title.clone(),
+            message: e.to_string(),
         }
-        Ok(s)
     }
 
     /// Render as PNG into `path` (atomically: a temporary file beside it, then a rename).
@@ -179,23 +154,8 @@ impl LogLogPlot {
     /// # Errors
     /// As [`LogLogPlot::to_svg`], and [`PlotError::Io`].
     pub fn write_png(&self, path: &Path) -> Result<(), PlotError> {
-        let io = |source| PlotError::Io {
-            path: path.display().to_string(),
-            source,
-        };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        // The bitmap encoder picks the format from the extension, so the temporary keeps `.png`.
-        let tmp = path.with_extension("tmp-slipsim.png");
-        {
-            let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-            if let Err(e) = self.draw(root) {
-                let _ = std::fs::remove_file(&tmp);
-                return Err(e);
-            }
-        }
-        std::fs::rename(&tmp, path).map_err(io)
+        let panels = self.panels()?;
+        stacked_plot(path, &panels).map_err(|e| self.draw_err(e))
     }
 
     /// Write `<stem>.svg` and `<stem>.png` into `dir`.
@@ -210,33 +170,6 @@ impl LogLogPlot {
             source,
         })?;
         self.write_png(&dir.join(format!("{stem}.png")))
-    }
-}
-
-/// Distinct colours for overlaid curves (colour-blind-friendly order, Okabe–Ito).
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(0, 0, 0),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 158, 115),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 114, 178),
-    RGBColor(204, 121, 167),
-    RGBColor(160, 160, 40),
-];
-
-/// Label only whole decades ("10", "100", "0.01"); other grid lines stay unlabelled.
-fn decade_label(v: &f64) -> String {
-    let e = v.log10();
-    if (e - e.round()).abs() > 1e-9 {
-        return String::new();
-    }
-    let e = e.round() as i32;
-    if (-4..=5).contains(&e) {
-        let s = format!("{:.*}", (-e).max(0) as usize, 10f64.powi(e));
-        s
-    } else {
-        format!("1e{e}")
     }
 }
 
@@ -276,18 +209,4 @@ pub fn variants_plot(variants: &[(&str, &Frf)], channel: &str, title: &str) -> L
         })
         .collect();
     LogLogPlot::new(title, H_LABEL, curves)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn decade_labels() {
-        assert_eq!(decade_label(&100.0), "100");
-        assert_eq!(decade_label(&0.01), "0.01");
-        assert_eq!(decade_label(&1.0), "1");
-        assert_eq!(decade_label(&200.0), "");
-        assert_eq!(decade_label(&1e-6), "1e-6");
-    }
 }

@@ -5,11 +5,24 @@
 //! PNGs look the same on every machine. Logarithmic axes are drawn in log10 space with ticks at
 //! whole decades (labelled `1`, `10`, `100`, … or `1e-6`) and light lines at 2…9 × each decade.
 //! Points that cannot be drawn (non-finite, or ≤ 0 on a log axis) are skipped.
+//!
+//! Hygiene (issue #23): every curve has its own colour *and* line style (solid, dashed, dotted,
+//! long-dashed, short-dashed, cycled against the 8 colours), so a plot reads in grayscale; an
+//! automatic logarithmic y range spans at most [`LOG_SPAN_DECADES`] decades below the data's
+//! largest value (points below are drawn at the floor), and a fixed x range drops the points
+//! outside it. In SVG every curve is one `<polyline class="curve cK">` with a `<title>` (its
+//! legend text, shown on hover), its legend key is `class="key cK"`, and the root `<svg>`
+//! carries the axes' mapping (`data-x-lo`, `data-x-hi`, `data-x-log`, the same for y, and
+//! `data-area` = left, top, right, bottom of the plotting area in pixels) so that a page can
+//! read values off the cursor. [`stack_svg`]/[`stacked_plot`] draw small multiples: panels one
+//! under the other in one image.
 
+use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, ValueFormatter};
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 /// Font family under which the bundled font is registered.
@@ -127,6 +140,27 @@ pub enum PlotError {
     },
 }
 
+/// Most decades an automatic logarithmic y axis spans below the data's largest value.
+pub const LOG_SPAN_DECADES: f64 = 6.0;
+
+/// Most curves (series and band lines) a panel should carry; callers split beyond that.
+pub const MAX_CURVES: usize = 8;
+
+/// Dash patterns (on, off in pixels; `None` solid), cycled with the colours: five patterns
+/// against eight colours, so the first eight curves differ in both.
+const DASHES: [Option<(u32, u32)>; 5] = [
+    None,
+    Some((10, 5)),
+    Some((2, 4)),
+    Some((18, 6)),
+    Some((6, 3)),
+];
+
+/// Colour and dash pattern of the `i`-th curve.
+fn style_of(i: usize) -> (RGBColor, Option<(u32, u32)>) {
+    (COLOURS[i % COLOURS.len()], DASHES[i % DASHES.len()])
+}
+
 fn register_font() {
     super::ensure_font();
 }
@@ -144,6 +178,7 @@ const COLOURS: [RGBColor; 8] = [
 ];
 
 /// An axis: linear, or log10 (values are plotted as their log10).
+#[derive(Debug, Clone)]
 struct Axis {
     log: bool,
     lo: f64,
@@ -151,6 +186,11 @@ struct Axis {
 }
 
 impl Axis {
+    /// A plotted-space value back in the axis's unit.
+    fn unmap(&self, v: f64) -> f64 {
+        if self.log { 10f64.powf(v) } else { v }
+    }
+
     fn map(&self, v: f64) -> Option<f64> {
         if !v.is_finite() || (self.log && v <= 0.0) {
             None
@@ -162,12 +202,18 @@ impl Axis {
     }
 
     /// Decide the drawn range (in plotted space) from data extents (plotted space).
-    fn new(log: bool, fixed: Option<(f64, f64)>, data: Option<(f64, f64)>) -> Option<Axis> {
+    fn new(
+        log: bool,
+        fixed: Option<(f64, f64)>,
+        data: Option<(f64, f64)>,
+        max_span: Option<f64>,
+    ) -> Option<Axis> {
         let (lo, hi) = match fixed {
             Some((a, b)) if log => (a.log10(), b.log10()),
             Some(r) => r,
             None => {
                 let (a, b) = data?;
+                let a = max_span.map_or(a, |d| a.max(b - d));
                 if log {
                     let (a, b) = (a.floor(), b.ceil());
                     if a == b { (a, a + 1.0) } else { (a, b) }
@@ -333,17 +379,38 @@ fn prepare(spec: &PlotSpec, series: &[Series]) -> Result<(Axis, Axis, Vec<Pts>),
     if all.iter().all(Vec::is_empty) {
         return Err(no_data());
     }
-    let xa = Axis::new(spec.log_x, spec.x_range, extent(&|p| p.0, &[])).ok_or_else(no_data)?;
-    let ya = Axis::new(spec.log_y, spec.y_range, extent(&|p| p.1, &band_y)).ok_or_else(no_data)?;
+    let xa =
+        Axis::new(spec.log_x, spec.x_range, extent(&|p| p.0, &[]), None).ok_or_else(no_data)?;
+    let span = spec.log_y.then_some(LOG_SPAN_DECADES);
+    let ya =
+        Axis::new(spec.log_y, spec.y_range, extent(&|p| p.1, &band_y), span).ok_or_else(no_data)?;
+    // Points outside a fixed x range are dropped; ordinates outside the y range are drawn at
+    // its edge (a deep notch sits on the floor instead of running off the plot).
+    for pts in &mut all {
+        pts.retain(|p| p.0 >= xa.lo && p.0 <= xa.hi);
+        for p in pts.iter_mut() {
+            p.1 = p.1.clamp(ya.lo, ya.hi);
+        }
+    }
     Ok((xa, ya, all))
 }
 
+/// What [`draw`] drew: the curves in order (legend text, dash pattern) and the plotting area in
+/// pixels (left, top, right, bottom).
+struct Drawn {
+    curves: Vec<(String, Option<(u32, u32)>)>,
+    area: (i32, i32, i32, i32),
+}
+
+/// Draw the plot. In SVG (`svg`) every curve is one solid polyline (its dash pattern is added
+/// as `stroke-dasharray` afterwards, see [`mark_svg`]); in PNG dashes are drawn as segments.
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     spec: &PlotSpec,
     series: &[Series],
     prepared: (Axis, Axis, Vec<Pts>),
-) -> Result<(), String> {
+    svg: bool,
+) -> Result<Drawn, String> {
     let (xa, ya, pts) = prepared;
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
@@ -370,27 +437,38 @@ fn draw<DB: DrawingBackend>(
         .light_line_style(BLACK.mix(0.08))
         .draw()
         .map_err(e)?;
-    for (i, (s, p)) in series.iter().zip(pts).enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(p, c.stroke_width(2)))
-            .map_err(e)?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+    let mut items: Vec<(String, Pts)> = series
+        .iter()
+        .zip(pts)
+        .filter(|(_, p)| !p.is_empty())
+        .map(|(s, p)| (s.label.clone(), p))
+        .collect();
+    for b in &spec.bands {
+        if let Some(y) = ya.map(b.y).filter(|y| *y >= ya.lo && *y <= ya.hi) {
+            items.push((b.label.clone(), vec![(xa.lo, y), (xa.hi, y)]));
+        }
     }
-    for (i, b) in spec.bands.iter().enumerate() {
-        let Some(y) = ya.map(b.y) else { continue };
-        let c = COLOURS[(series.len() + i) % COLOURS.len()];
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(xa.lo, y), (xa.hi, y)],
-                8,
-                5,
-                c.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(b.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+    let mut curves = Vec::new();
+    for (i, (label, p)) in items.into_iter().enumerate() {
+        let (c, dash) = style_of(i);
+        let style = c.stroke_width(2);
+        let (on, off) = dash.unwrap_or((10_000, 1));
+        let anno = if svg || dash.is_none() {
+            chart.draw_series(LineSeries::new(p, style)).map_err(e)?
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(p, on, off, style))
+                .map_err(e)?
+        };
+        if svg {
+            anno.label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        } else {
+            anno.label(label.as_str()).legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], on, off, style)
+            });
+        }
+        curves.push((label, dash));
     }
     chart
         .configure_series_labels()
@@ -405,20 +483,173 @@ fn draw<DB: DrawingBackend>(
         })
         .draw()
         .map_err(e)?;
+    let (px, py) = chart.plotting_area().get_pixel_range();
     root.present().map_err(e)?;
-    Ok(())
+    Ok(Drawn {
+        curves,
+        area: (px.start, py.start, px.end, py.end),
+    })
+}
+
+/// Mark the curves and legend keys of plotters' SVG (see the module doc): the `k`-th polyline of
+/// stroke width 2 is curve `k` while `k` < the number of curves, then the legend keys in the
+/// same order (plotters draws the series first and the legend last; axes and grid lines are
+/// drawn with width 1).
+fn mark_svg(svg: &str, spec: &PlotSpec, drawn: &Drawn, xa: &Axis, ya: &Axis) -> String {
+    let n = drawn.curves.len();
+    let mut out = String::with_capacity(svg.len() + 200 * n);
+    let mut k = 0usize;
+    let mut rest = svg;
+    while let Some(at) = rest.find("<polyline ") {
+        out.push_str(&rest[..at]);
+        let tail = &rest[at..];
+        let end = tail.find("/>").map_or(tail.len(), |e| e + 2);
+        let el = &tail[..end];
+        if el.contains("stroke-width=\"2\"") && k < 2 * n {
+            let (label, dash) = &drawn.curves[k % n];
+            let class = if k < n { "curve" } else { "key" };
+            let dash = dash.map_or(String::new(), |(a, b)| {
+                format!(" stroke-dasharray=\"{a} {b}\"")
+            });
+            let body = &el["<polyline ".len()..el.len() - 2];
+            let _ = write!(
+                out,
+                "<polyline class=\"{class} c{}\"{dash} {body}><title>{}</title></polyline>",
+                k % n,
+                xml_escape(label)
+            );
+            k += 1;
+        } else {
+            out.push_str(el);
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    // The axes' mapping on the root element.
+    let (l, t, r, b) = drawn.area;
+    let attrs = format!(
+        "<svg data-x-lo=\"{}\" data-x-hi=\"{}\" data-x-log=\"{}\" data-y-lo=\"{}\" data-y-hi=\"{}\" data-y-log=\"{}\" data-area=\"{l} {t} {r} {b}\" data-x-label=\"{}\" data-y-label=\"{}\"",
+        xa.unmap(xa.lo),
+        xa.unmap(xa.hi),
+        xa.log,
+        ya.unmap(ya.lo),
+        ya.unmap(ya.hi),
+        ya.log,
+        xml_escape(&spec.x_label),
+        xml_escape(&spec.y_label)
+    );
+    out.replacen("<svg", &attrs, 1)
+}
+
+/// Escape text for XML.
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// Render a plot as SVG text.
 pub fn render_svg(spec: &PlotSpec, series: &[Series]) -> Result<String, PlotError> {
     register_font();
-    let prepared = prepare(spec, series)?;
+    let (xa, ya, pts) = prepare(spec, series)?;
+    let axes = (xa.clone(), ya.clone());
     let mut out = String::new();
-    {
+    let drawn = {
         let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
-        draw(root, spec, series, prepared).map_err(PlotError::Draw)?;
+        draw(root, spec, series, (xa, ya, pts), true).map_err(PlotError::Draw)?
+    };
+    Ok(mark_svg(&out, spec, &drawn, &axes.0, &axes.1))
+}
+
+/// Small multiples as one SVG: the panels' SVGs ([`render_svg`]) one under the other, each a
+/// nested `<svg class="panel">` at its offset.
+pub fn stack_svg(panels: &[(PlotSpec, Vec<Series>)]) -> Result<String, PlotError> {
+    let mut body = String::new();
+    let (mut w, mut h) = (0u32, 0u32);
+    for (spec, series) in panels {
+        let svg = render_svg(spec, series)?;
+        let svg = svg.replacen(
+            "<svg",
+            &format!("<svg class=\"panel\" x=\"0\" y=\"{h}\""),
+            1,
+        );
+        body.push_str(&svg);
+        w = w.max(spec.size.0);
+        h += spec.size.1;
     }
-    Ok(out)
+    Ok(format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" xmlns=\"http://www.w3.org/2000/svg\">\n{body}</svg>\n"
+    ))
+}
+
+/// Split `series` into panels of at most [`MAX_CURVES`] curves (fewer, evenly, e.g. 17 → 6, 6,
+/// 5), each with `spec` and the title suffixed `(k of n)` when there is more than one.
+pub fn small_multiples(spec: &PlotSpec, series: Vec<Series>) -> Vec<(PlotSpec, Vec<Series>)> {
+    let room = MAX_CURVES.saturating_sub(spec.bands.len()).max(1);
+    let n = series.len().div_ceil(room).max(1);
+    let per = series.len().div_ceil(n).max(1);
+    let mut out = Vec::new();
+    let mut it = series.into_iter().peekable();
+    let mut k = 0;
+    while it.peek().is_some() || out.is_empty() {
+        k += 1;
+        let chunk: Vec<Series> = it.by_ref().take(per).collect();
+        let mut s = spec.clone();
+        if n > 1 {
+            s.title = format!("{} ({k} of {n})", spec.title);
+        }
+        out.push((s, chunk));
+    }
+    out
+}
+
+/// Draw small multiples into `path` (`.svg` or `.png`), atomically: the panels one under the
+/// other in one image.
+pub fn stacked_plot(path: &Path, panels: &[(PlotSpec, Vec<Series>)]) -> Result<(), PlotError> {
+    if panels.len() == 1 {
+        return line_plot(path, &panels[0].0, &panels[0].1);
+    }
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let io = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    match ext.as_deref() {
+        Some("svg") => {
+            let svg = stack_svg(panels)?;
+            crate::io::write_atomic(path, svg.as_bytes()).map_err(io)
+        }
+        Some("png") => {
+            register_font();
+            let prepared = panels
+                .iter()
+                .map(|(spec, series)| prepare(spec, series))
+                .collect::<Result<Vec<_>, _>>()?;
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(io)?;
+            }
+            let w = panels.iter().map(|p| p.0.size.0).max().unwrap_or(1000);
+            let h: u32 = panels.iter().map(|p| p.0.size.1).sum();
+            let tmp = path.with_extension("tmp-slipsim.png");
+            {
+                let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+                let mut top = 0i32;
+                for ((spec, series), prep) in panels.iter().zip(prepared) {
+                    let hh = spec.size.1 as i32;
+                    let area = root.clone().shrink((0, top), (w, spec.size.1));
+                    draw(area, spec, series, prep, false).map_err(PlotError::Draw)?;
+                    top += hh;
+                }
+                root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
+            }
+            std::fs::rename(&tmp, path).map_err(io)
+        }
+        _ => Err(PlotError::Format(path.to_path_buf())),
+    }
 }
 
 /// Draw `series` per `spec` into `path` (`.svg` or `.png`). The file appears whole or not at
@@ -447,7 +678,7 @@ pub fn line_plot(path: &Path, spec: &PlotSpec, series: &[Series]) -> Result<(), 
             let tmp = path.with_extension("tmp-slipsim.png");
             {
                 let root = BitMapBackend::new(&tmp, spec.size).into_drawing_area();
-                draw(root, spec, series, prepared).map_err(PlotError::Draw)?;
+                draw(root, spec, series, prepared, false).map_err(PlotError::Draw)?;
             }
             std::fs::rename(&tmp, path).map_err(io)
         }
