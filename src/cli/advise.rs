@@ -1,6 +1,7 @@
 //! `slipsim advise`: the placement advisor (issue 8) — where to bolt the specimen and where the
 //! control accelerometer goes. Validates every flag first, then evaluates
-//! ([`crate::study::advise`]), then prints (nothing is written to files).
+//! ([`crate::study::advise`]), then prints; with `--out DIR` or `--report FILE` it also
+//! writes its page ([`crate::report::advise_report`]).
 
 use serde::Serialize;
 
@@ -65,6 +66,16 @@ pub struct AdviseArgs {
     /// Test time at full level of the verification runs, e.g. `10s`.
     #[arg(long, default_value = "10s")]
     pub verify_duration: String,
+    /// Write the advisor's page, `DIR/report.html` (one self-contained HTML file: the
+    /// recommendation and its reasons, the ranking, the infeasible candidates, the verification).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Write the page to this file instead (implies a page even without `--out`).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<std::path::PathBuf>,
+    /// Overwrite an existing page or output directory.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Serialize)]
@@ -193,6 +204,18 @@ fn row(i: usize, c: &Candidate) -> String {
 
 /// Run `slipsim advise`.
 pub fn run(args: &AdviseArgs) -> CliResult {
+    // Outputs are checked before any work starts (issue #22, item 2).
+    let page = match (&args.report, &args.out) {
+        (Some(p), _) => {
+            super::common::check_output_file(p, "--report", args.force)?;
+            Some(p.clone())
+        }
+        (None, Some(d)) => {
+            super::common::check_output_dir(d, "--out", args.force)?;
+            Some(d.join("report.html"))
+        }
+        (None, None) => None,
+    };
     let loaded = args.model.load()?;
     let mass = parse_quantity(&args.specimen, Dimension::Mass)
         .map_err(|e| bad_msg(format!("--specimen {}: {e}", args.specimen)))?;
@@ -233,6 +256,26 @@ pub fn run(args: &AdviseArgs) -> CliResult {
             Some(verify(&loaded.model, &doc, mass, &top, duration, &params).map_err(advise_err)?)
         }
     };
+    if let Some(path) = &page {
+        let drive = match params.drive {
+            crate::model::DriveKind::Voltage => "volts into the amplifier (physical drive path)",
+            crate::model::DriveKind::Acceleration => {
+                "prescribed armature acceleration (ideal shaker)"
+            }
+        };
+        let meta = super::page::page_meta(args.model.file.as_deref(), None, drive);
+        let html = crate::report::advise_report::advise_html(
+            &meta,
+            &loaded.model.title,
+            &advice,
+            &explain(&advice),
+            args.top,
+            verification.as_deref(),
+        )
+        .map_err(|e| failed_msg(format!("the report: {e}")))?;
+        crate::io::write_atomic(path, html.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
+    }
     if args.json {
         crate::outln!(
             "{}",

@@ -74,6 +74,7 @@ pub mod modalfit;
 pub mod model;
 pub mod modes;
 pub mod out;
+pub mod page;
 pub mod run;
 pub mod simulate;
 pub mod spec;

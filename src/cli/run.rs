@@ -553,35 +553,7 @@ pub fn write_outputs(
 /// The report's header facts: the time (`SOURCE_DATE_EPOCH` if set, for reproducible pages),
 /// the version, the input file and its SHA-256, the command line.
 fn report_meta(args: &RunArgs, shaker: &str) -> crate::report::run_report::ReportMeta {
-    use sha2::Digest as _;
-    let secs = std::env::var("SOURCE_DATE_EPOCH")
-        .ok()
-        .and_then(|v| v.parse::<u64>().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs())
-        });
-    let (input, input_sha256) = match &args.model.file {
-        None => ("embedded default (Los Alamos T-1000)".to_string(), None),
-        Some(p) => (
-            p.display().to_string(),
-            std::fs::read(p).ok().map(|b| {
-                sha2::Sha256::digest(&b)
-                    .iter()
-                    .map(|x| format!("{x:02x}"))
-                    .collect::<String>()
-            }),
-        ),
-    };
-    crate::report::run_report::ReportMeta {
-        generated_utc: crate::report::run_report::utc_string(secs),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        input,
-        input_sha256,
-        command_line: std::env::args().collect::<Vec<_>>().join(" "),
-        shaker: shaker.to_string(),
-    }
+    super::page::page_meta(args.model.file.as_deref(), Some(args.seed), shaker)
 }
 
 /// The measured H1 of every channel relative to the (first) control channel as UFF58 records

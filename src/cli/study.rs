@@ -1,5 +1,6 @@
 //! `slipsim study`: investigations made of many analyses. `slipsim study thesis` reruns the
-//! thesis's chapter-6 configurations and writes `report.md`, its figures and `study.json`.
+//! thesis's chapter-6 configurations and writes `report.html`, `report.md`, its figures and
+//! `study.json`.
 
 use std::path::PathBuf;
 
@@ -71,6 +72,7 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     // 1. Validate everything.
     let loaded = load_file(args.file.as_deref())?;
     let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
+    let file_duration_s = spec_for(&loaded, &[], None, None)?.duration_s;
     let model = &loaded.model;
     for sc in thesis_scenarios() {
         sc.model(model).map_err(bad_msg)?;
@@ -102,7 +104,25 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     let study = run_study(model, &spec, &params, &progress).map_err(failed_msg)?;
     bar.finish_and_clear();
     // 3. Write.
-    crate::report::study_report::write_report(&args.out, &study).map_err(failed_msg)?;
+    let meta = super::page::page_meta(
+        args.file.as_deref(),
+        Some(args.seed),
+        match args.shaker.drive(model) {
+            crate::model::DriveKind::Voltage => "volts into the amplifier (physical drive path)",
+            crate::model::DriveKind::Acceleration => {
+                "prescribed armature acceleration (ideal shaker)"
+            }
+        },
+    );
+    let mut notes = vec![];
+    if let Some(d) = &args.duration {
+        notes.push(format!(
+            "Quick study: every run holds full level for {d} (--duration) instead of the file's {:.0} s; verdicts that rest on the run length (tolerance, limits, loops) may differ from the full study's.",
+            file_duration_s
+        ));
+    }
+    crate::report::study_report::write_report(&args.out, &study, &meta, &notes)
+        .map_err(failed_msg)?;
     let json = to_json(&study_json(&study, true))? + "\n";
     let path = args.out.join("study.json");
     crate::io::write_atomic(&path, json.as_bytes())
@@ -125,7 +145,11 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
             };
             crate::outln!("  {:<34} {mark}", f.id);
         }
-        crate::outln!("report: {}", args.out.join("report.md").display());
+        crate::outln!(
+            "report: {} ({})",
+            args.out.join("report.html").display(),
+            args.out.join("report.md").display()
+        );
     }
     Ok(())
 }

@@ -1,10 +1,13 @@
 //! Reports: plots (SVG and PNG) of spectra, frequency responses and controller histories.
-//! Reads results, never computes them; numerics never import this module.
+//! Reads results, never computes them; numerics never import this module. The HTML pages
+//! (`run`, `study thesis`, `advise`) share [`html`].
 //!
 //! Plots use the bundled DejaVu Sans (registered once as "sans-serif" by [`ensure_font`]) so that
 //! PNGs render the same on every machine.
 
+pub mod advise_report;
 pub mod frf_plot;
+pub mod html;
 pub mod mesh_plot;
 pub mod plot;
 pub mod run_report;

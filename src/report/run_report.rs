@@ -1,7 +1,8 @@
 //! A run's plots and its self-contained HTML report (`report.html`, issue #23).
 //!
-//! The page needs no network: its CSS is inline and its plots are inline SVG (the plot module's
-//! own renderer, text in the generic `sans-serif` family); it holds no script, no external
+//! The page needs no network: its CSS and script are inline and its plots are inline SVG (the
+//! plot module's own renderer, text in the generic `sans-serif` family; the shared pieces are
+//! [`super::html`]'s); it holds no external
 //! reference (`http(s):`, `//host`, `url(…)`, `@import`). It reads on screen and printed (A4 or
 //! Letter: each section avoids breaking inside, plots scale to the page width). Order: header
 //! (title, date, slipsim version, input and its SHA-256, seed, command line), the verdict with
@@ -15,7 +16,8 @@
 
 use std::fmt::Write as _;
 
-use super::plot::{HLine, PlotError, PlotSpec, Series, render_svg};
+use super::html::{esc, figure, page_end, page_start};
+use super::plot::{HLine, PlotError, PlotSpec, Series};
 use crate::control::TestSpec;
 use crate::control::run::{LoopRecord, RunResult, Status};
 use crate::model::{DriveKind, Model};
@@ -32,22 +34,7 @@ pub struct NamedPlot {
     pub series: Vec<Series>,
 }
 
-/// What the report says about where the run came from (the CLI fills it).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ReportMeta {
-    /// When the report was written, UTC, `YYYY-MM-DD hh:mm:ss UTC`.
-    pub generated_utc: String,
-    /// slipsim's version.
-    pub version: String,
-    /// The input file's name, or `embedded default`.
-    pub input: String,
-    /// SHA-256 of the input file's bytes (hex), `None` for the embedded default.
-    pub input_sha256: Option<String>,
-    /// The command line.
-    pub command_line: String,
-    /// The shaker and amplifier.
-    pub shaker: String,
-}
+pub use super::html::ReportMeta;
 
 /// The channel subset the transfer-function plot shows on the default (at most 7 curves).
 const FRF_CHANNELS: [&str; 7] = ["A", "G", "C", "E", "2", "5", "8"];
@@ -69,9 +56,14 @@ pub fn run_plots(res: &RunResult, spec: &TestSpec, model: &Model) -> Vec<NamedPl
     let mut control = vec![
         line(
             format!(
-                "control PSD, {:?} of {} (C^E)",
-                spec.strategy,
-                spec.control.join(",")
+                "control PSD {}, averaged (C^E)",
+                match spec.strategy {
+                    crate::control::Strategy::Single => format!("at {}", spec.control[0]),
+                    crate::control::Strategy::Average =>
+                        format!("average of {}", spec.control.join(", ")),
+                    crate::control::Strategy::Maximum =>
+                        format!("largest of {} per line", spec.control.join(", ")),
+                }
             ),
             res.control_g2hz.clone(),
         ),
@@ -249,34 +241,6 @@ pub fn history_plots(res: &RunResult) -> Vec<NamedPlot> {
     out
 }
 
-/// Escape text for HTML.
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// An inline SVG of a plot, without the XML namespace attribute (HTML5 needs none, and it would
-/// be the page's only `http:` string).
-fn inline_svg(p: &NamedPlot) -> Result<String, PlotError> {
-    let svg = render_svg(&p.spec, &p.series)?;
-    let svg = svg.replace(" xmlns=\"http://www.w3.org/2000/svg\"", "");
-    Ok(svg.split_once("<svg").map_or(svg.clone(), |(_, rest)| {
-        format!("<svg class=\"plot\"{rest}")
-    }))
-}
-
-/// The page's style: screen and print.
-const CSS: &str = "body{font-family:sans-serif;max-width:1040px;margin:1.5em auto;padding:0 1em;color:#111}\
-h1{font-size:1.5em;margin-bottom:.2em}h2{font-size:1.15em;border-bottom:1px solid #999;margin-top:1.6em}\
-table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;padding:2px 8px;text-align:left;font-size:.9em}\
-th{background:#eee}td.n{text-align:right;font-variant-numeric:tabular-nums}\
-.verdict{font-size:1.1em;padding:.6em 1em;border:2px solid #111;margin:1em 0}.aborted{border-style:dashed}\
-svg.plot{width:100%;height:auto;display:block;margin:.5em 0}section{break-inside:avoid;page-break-inside:avoid}\
-.meta td{border:none;padding:1px 8px 1px 0}.none{font-style:italic}\
-@media print{body{max-width:none;margin:0}@page{size:auto;margin:12mm}h2{break-after:avoid}}";
-
 /// The whole page for a run.
 ///
 /// # Errors
@@ -287,32 +251,11 @@ pub fn run_report_html(
     spec: &TestSpec,
     model: &Model,
 ) -> Result<String, PlotError> {
-    let mut h = String::new();
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>slipsim run — {}</title><style>{CSS}</style></head><body>\n",
-        esc(&model.title)
+    let mut h = page_start(
+        &format!("Random vibration test — {}", model.title),
+        meta,
+        &[],
     );
-    let _ = write!(
-        h,
-        "<h1>Random vibration test — {}</h1>\n<table class=\"meta\">",
-        esc(&model.title)
-    );
-    let row = |h: &mut String, k: &str, v: &str| {
-        let _ = write!(h, "<tr><td>{k}</td><td>{}</td></tr>", esc(v));
-    };
-    row(&mut h, "written", &meta.generated_utc);
-    row(&mut h, "slipsim", &meta.version);
-    row(&mut h, "input", &meta.input);
-    row(
-        &mut h,
-        "input SHA-256",
-        meta.input_sha256
-            .as_deref()
-            .unwrap_or("(embedded default, no file)"),
-    );
-    row(&mut h, "command", &meta.command_line);
-    h.push_str("</table>\n");
 
     // The verdict first.
     let last = res.loops.iter().rev().find(|l| !l.pretest);
@@ -497,11 +440,11 @@ pub fn run_report_html(
         h.push_str("<p class=\"none\">No transfer functions: the run did not hold full level long enough to measure them.</p>");
     }
     for p in &plots {
-        h.push_str(&inline_svg(p)?);
+        h.push_str(&figure(&p.spec, &p.series, "")?);
     }
     h.push_str("</section>\n<section><h2>History</h2>");
     for p in &history_plots(res) {
-        h.push_str(&inline_svg(p)?);
+        h.push_str(&figure(&p.spec, &p.series, "")?);
     }
     h.push_str("</section>\n");
 
@@ -564,7 +507,8 @@ pub fn run_report_html(
         }
         h.push_str("</table>");
     }
-    h.push_str("</section>\n</body></html>\n");
+    h.push_str("</section>\n");
+    h.push_str(&page_end());
     Ok(h)
 }
 

@@ -1,8 +1,10 @@
 //! The thesis study's report: `report.md` with a verdict summary, the scenarios, the first-notch
 //! table, the experimental comparison, every finding with its evidence (and, where the model
 //! disagrees, why), and the figures it links (SVG and PNG, in the spirit of Figs 6-3/6-12,
-//! 6-10/6-11, 6-21/6-22, 6-28 and 6-29/6-30). Reads a [`Study`]; computes nothing of its own
-//! beyond arranging numbers.
+//! 6-10/6-11, 6-21/6-22, 6-28 and 6-29/6-30), and the same as one self-contained page,
+//! `report.html` ([`study_html`]). report.md quotes the thesis's sentences it compares with
+//! ([`THESIS_QUOTES`]) and cites nothing else that does not ship. Reads a [`Study`]; computes
+//! nothing of its own beyond arranging numbers.
 //!
 //! Frequency axes span the test band, 10–2000 Hz: linear for transfer functions (the notches
 //! sit between 400 and 1600 Hz), logarithmic for spectra (g²/Hz).
@@ -10,7 +12,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::html::{ReportMeta, esc, figure, num, page_end, page_start, table};
 use super::plot::{HLine, Legend, PlotError, PlotSpec, Series, line_plot};
+use super::run_report::NamedPlot;
 use crate::control::Status;
 use crate::model::load_path_order;
 use crate::study::thesis::{EXPERIMENT, LOAD_PATH};
@@ -76,6 +80,19 @@ pub const FIGURES: [(&str, &str); 14] = [
     ),
 ];
 
+/// The thesis's sentences the measured first notches come from (section, quotation), quoted so
+/// that the report cites only what it carries.
+pub const THESIS_QUOTES: [(&str, &str); 2] = [
+    (
+        "§6.2.3",
+        "At ~ 370 Hz, the shaker (channel A) and fixture (channels G and C) remain stationary while everything outboard (the shaker and driver bar) oscillates. As the frequency increases, other modes are encountered. Near 720 Hz, the driver bar sits still while everything on either side vibrates (the shaker, fixture, and slip table); while around 820 Hz, the inboard point on the slip table (2) remains stationary while the rest of the table and the interface vibrates. Finally, near 1350 Hz, the center of the slip table is still, and all other masses vibrate.",
+    ),
+    (
+        "§5.2.2",
+        "The notch frequency (~ 380 Hz or 2405 rad/sec) is that at which the masses at C and D are still, while the masses outboard of them vibrate.",
+    ),
+];
+
 /// The test band of every frequency axis, Hz.
 const BAND: (f64, f64) = (10.0, 2000.0);
 
@@ -90,24 +107,24 @@ fn in_band(s: Series) -> Series {
     Series { x, y, ..s }
 }
 
-fn plot_both(
-    dir: &Path,
+/// Add a figure unless it has nothing to draw.
+fn push_fig(
     stem: &'static str,
     spec: &PlotSpec,
     series: Vec<Series>,
-    written: &mut Vec<&'static str>,
+    out: &mut Vec<NamedPlot>,
 ) -> Result<(), PlotError> {
     let series: Vec<Series> = series
         .into_iter()
         .filter(|s| s.y.iter().any(|v| v.is_finite()))
         .collect();
-    if series.is_empty() {
-        return Ok(());
+    if !series.is_empty() {
+        out.push(NamedPlot {
+            stem,
+            spec: spec.clone(),
+            series,
+        });
     }
-    for ext in ["svg", "png"] {
-        line_plot(&dir.join(format!("{stem}.{ext}")), spec, &series)?;
-    }
-    written.push(stem);
     Ok(())
 }
 
@@ -158,12 +175,27 @@ fn lb_label(s: &ScenarioResult) -> String {
     })
 }
 
-/// Write the figures of [`FIGURES`] into `dir` (those whose scenarios exist); returns the stems
-/// written.
+/// Write the figures of [`FIGURES`] into `dir` (those whose scenarios exist, SVG and PNG);
+/// returns the stems written.
 ///
 /// # Errors
 /// [`PlotError`] from drawing or writing.
 pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, PlotError> {
+    let mut stems = Vec::new();
+    for p in figure_plots(study)? {
+        for ext in ["svg", "png"] {
+            line_plot(&dir.join(format!("{}.{ext}", p.stem)), &p.spec, &p.series)?;
+        }
+        stems.push(p.stem);
+    }
+    Ok(stems)
+}
+
+/// The figures of [`FIGURES`] whose scenarios exist, in that order.
+///
+/// # Errors
+/// [`PlotError`] (kept for checks of the figures' data).
+pub fn figure_plots(study: &Study) -> Result<Vec<NamedPlot>, PlotError> {
     let mut w = Vec::new();
     let get = |n: &str| study.get(n);
     let b = get("baseline");
@@ -172,10 +204,9 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
     if let Some(b) = b {
         let v = LOAD_PATH
             .iter()
-            .filter_map(|ch| h_series(ch, b, ch))
+            .filter_map(|ch| h_series(&format!("channel {ch}"), b, ch))
             .collect();
-        plot_both(
-            dir,
+        push_fig(
             "load_path_frf",
             &frf_spec(
                 "Load path, control at 8, no mass: |H| re 8",
@@ -227,9 +258,8 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             v.push(path_series(label.into(), s));
         }
     }
-    plot_both(
-        dir,
-        "first_notch_load_path",
+    push_fig(
+            "first_notch_load_path",
         &PlotSpec {
             title: "First notch along the load path (re control 8)".into(),
             x_label: "Position: 1 = A (armature), 2 = G, 3 = C (fixture), 4 = E (driver bar), 5 = table 2, 6 = table 5".into(),
@@ -287,8 +317,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
                     r.history[i1].drive.clone(),
                 ));
             }
-            plot_both(
-                dir,
+            push_fig(
                 "drive_update",
                 &psd_spec(
                     if r.drive == crate::model::DriveKind::Acceleration {
@@ -306,14 +335,13 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
                 v.push(s("control under a flat drive", f.clone()));
             }
             v.push(s(
-                &format!("final control C^E (loop {})", l1.index),
+                &format!("final control PSD, averaged (C^E, loop {})", l1.index),
                 r.control_g2hz.clone(),
             ));
             v.push(s("reference", scaled(0.0)));
             v.push(s("alarm +3 dB", scaled(3.0)));
             v.push(s("alarm −3 dB", scaled(-3.0)));
-            plot_both(
-                dir,
+            push_fig(
                 "control_update",
                 &psd_spec(
                     "Control spectrum at 8, before and after update",
@@ -345,8 +373,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         .iter()
         .filter_map(|n| get(n))
         .collect();
-    plot_both(
-        dir,
+    push_fig(
         "control_locations",
         &PlotSpec {
             title: "Control error per loop by control location".into(),
@@ -357,8 +384,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         locs.iter().map(|s| loops(s, &|l| l.error_rms_db)).collect(),
         &mut w,
     )?;
-    plot_both(
-        dir,
+    push_fig(
         "control_locations_drive",
         &PlotSpec {
             title: "Drive per loop by control location".into(),
@@ -397,8 +423,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             }));
         }
     }
-    plot_both(
-        dir,
+    push_fig(
         "mass_drive_demand",
         &PlotSpec {
             y_label: "Drive demand |a_A / a_8| (g/g)".into(),
@@ -435,8 +460,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             .filter_map(&get)
             .filter_map(|s| h_series(&lb_label(s), s, ch))
             .collect();
-        plot_both(
-            dir,
+        push_fig(
             stem,
             &frf_spec(&format!("Channel {ch} re 8: test masses"), legend),
             v,
@@ -454,8 +478,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         .iter()
         .filter_map(|(n, label)| h_series(label, get(n)?, ch))
         .collect();
-        plot_both(
-            dir,
+        push_fig(
             stem,
             &frf_spec(
                 &format!("Channel {ch} re 8: pin-joint stiffness ±20 %"),
@@ -473,8 +496,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
             x: x.time_s.iter().map(|v| v * 1000.0).collect(),
             y: x.accel_g.clone(),
         };
-        plot_both(
-            dir,
+        push_fig(
             "time_response",
             &PlotSpec {
                 title: format!(
@@ -507,8 +529,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         })
     })
     .collect();
-    plot_both(
-        dir,
+    push_fig(
         "slide_bang_tolerance",
         &PlotSpec {
             title: "Thesis protocol: lines outside the ±3 dB alarm band".into(),
@@ -519,6 +540,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
         v,
         &mut w,
     )?;
+    w.sort_by_key(|p| FIGURES.iter().position(|f| f.0 == p.stem));
     Ok(w)
 }
 
@@ -668,7 +690,14 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     );
     let _ = writeln!(
         s,
-        "The thesis states these in words (its plots are lost); the error is against the middle of a stated range.\n\n| channel | thesis (Hz) | model (Hz) | error |\n|---|---|---|---|"
+        "The thesis states these in words (its plots are lost); the error is against the middle of a stated range. Its words:\n"
+    );
+    for (sec, q) in THESIS_QUOTES {
+        let _ = writeln!(s, "> \"{q}\" (thesis {sec})\n");
+    }
+    let _ = writeln!(
+        s,
+        "| channel | thesis (Hz) | model (Hz) | error |\n|---|---|---|---|"
     );
     let mut words = vec![];
     for e in &study.experiment {
@@ -747,13 +776,216 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     s
 }
 
-/// Write `report.md` and every figure into `dir`.
+/// The study's self-contained page (`report.html`, issue #23; see [`super::html`]): the header,
+/// what was run (with `notes`, e.g. that the test time was shortened), the verdict table, the
+/// findings with their evidence, the scenarios, the first notches against the thesis's words,
+/// and the figures, inline.
+///
+/// # Errors
+/// A figure that cannot be rendered ([`PlotError`]).
+pub fn study_html(meta: &ReportMeta, study: &Study, notes: &[String]) -> Result<String, PlotError> {
+    let mut h = page_start(
+        &format!("Thesis study — {}", study.model_title),
+        meta,
+        &[
+            (
+                "runs",
+                format!(
+                    "{} scenarios, {:.0} s at full level each ({:.0} s under the thesis protocol), seeds {}; {:.1} s wall",
+                    study.scenarios.len(),
+                    study.duration_s,
+                    study.thesis_protocol_s,
+                    study
+                        .seeds
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    study.wall_s
+                ),
+            ),
+            ("drive", meta.shaker.clone()),
+        ],
+    );
+    for n in notes {
+        let _ = write!(h, "<p class=\"verdict aborted\">{}</p>", esc(n));
+    }
+    let count = |v: Verdict| study.findings.iter().filter(|f| f.verdict == v).count();
+    let _ = write!(
+        h,
+        "<section><h2>Verdicts</h2><p>The findings of the thesis's §6 and §7.1, checked against the model's numbers with the thresholds each states; a verdict that changes with the seed is inconclusive. {} hold, {} do not hold, {} not checkable in an x-only model, {} inconclusive.</p>",
+        count(Verdict::Holds),
+        count(Verdict::DoesNotHold),
+        count(Verdict::NotCheckable),
+        count(Verdict::Inconclusive)
+    );
+    let rows: Vec<Vec<String>> = study
+        .findings
+        .iter()
+        .map(|f| {
+            let v = match f.verdict {
+                Verdict::DoesNotHold => "<b>does not hold</b>".to_string(),
+                v => esc(v.as_str()),
+            };
+            let seeds = f
+                .seed_verdicts
+                .iter()
+                .map(|v| v.as_str())
+                .collect::<Vec<_>>()
+                .join(" / ");
+            vec![
+                format!("<a href=\"#{}\">{}</a>", esc(&f.id), esc(&f.id)),
+                esc(&f.section),
+                v,
+                esc(&seeds),
+            ]
+        })
+        .collect();
+    h.push_str(&table(
+        &["finding", "thesis", "verdict", "verdict per seed"],
+        &rows,
+    ));
+    h.push_str("</section>\n<section><h2>Findings</h2>");
+    for f in &study.findings {
+        let _ = write!(
+            h,
+            "<h3 id=\"{}\">{}</h3><p>{} — {}</p><p><b>Verdict: {}.</b> {}.</p>",
+            esc(&f.id),
+            esc(&f.id),
+            esc(&f.section),
+            esc(&f.statement),
+            esc(f.verdict.as_str()),
+            esc(&f.evidence)
+        );
+        if let Some(e) = &f.explanation {
+            let _ = write!(h, "<p><i>Why:</i> {}.</p>", esc(e));
+        }
+        if let Some(n) = &f.thesis_note {
+            let _ = write!(
+                h,
+                "<p><i>The thesis's context (not computed here, not a reason for the verdict):</i> {}.</p>",
+                esc(n)
+            );
+        }
+    }
+    h.push_str("</section>\n<section><h2>Scenarios</h2>");
+    let mut rows = vec![];
+    for r in &study.scenarios {
+        let mut one = |name: String, desc: &str, run: &crate::control::RunResult| {
+            let last = run.loops.iter().rev().find(|l| !l.pretest);
+            rows.push(vec![
+                esc(&name),
+                esc(desc),
+                match run.status {
+                    Status::Complete => "complete".to_string(),
+                    Status::Aborted => format!("<b>aborted</b>: {}", esc(&run.reason)),
+                },
+                num(run.loops.iter().filter(|l| !l.pretest).count()),
+                num(run
+                    .loops_to_tolerance
+                    .map_or("never".into(), |v| v.to_string())),
+                num(opt(last.map(|l| l.level_db), 0)),
+                num(opt(last.map(|l| l.drive_rms_g), 3)),
+                num(opt(last.map(|l| l.error_rms_db), 2)),
+                run.limits
+                    .iter()
+                    .min_by(|a, b| a.1.margin_pct.total_cmp(&b.1.margin_pct))
+                    .map_or("–".to_string(), |(k, m)| {
+                        format!("{} ({:.0} %)", esc(k), m.margin_pct)
+                    }),
+            ]);
+        };
+        one(r.scenario.name.clone(), &r.scenario.description, &r.run);
+        if let Some(t) = &r.thesis_run {
+            one(
+                format!("{} (thesis protocol)", r.scenario.name),
+                "the same, full level from the first loop, no tolerance aborts",
+                t,
+            );
+        }
+    }
+    h.push_str(&table(
+        &[
+            "scenario",
+            "description",
+            "run",
+            "loops",
+            "loops to tolerance",
+            "final level (dB)",
+            "final drive (g rms)",
+            "final control error rms (dB)",
+            "closest limit (margin)",
+        ],
+        &rows,
+    ));
+    h.push_str("</section>\n<section><h2>Against the measured first notches (control at 8, no mass)</h2><p>The thesis states these in words (its plots are lost); the error is against the middle of a stated range. Its words:</p>");
+    for (sec, q) in THESIS_QUOTES {
+        let _ = write!(h, "<blockquote>“{}” (thesis {sec})</blockquote>", esc(q));
+    }
+    let rows: Vec<Vec<String>> = study
+        .experiment
+        .iter()
+        .map(|e| {
+            let thesis = if e.experiment_hz.0 == e.experiment_hz.1 {
+                format!("≈ {:.0}", e.experiment_hz.0)
+            } else {
+                format!("≈ {:.0}–{:.0}", e.experiment_hz.0, e.experiment_hz.1)
+            };
+            vec![
+                esc(&e.channel),
+                num(thesis),
+                num(opt(e.model_hz, 1)),
+                num(e.error_pct.map_or("–".into(), |v| format!("{v:+.1} %"))),
+            ]
+        })
+        .collect();
+    if rows.is_empty() {
+        h.push_str("<p class=\"none\">No baseline scenario: nothing to compare.</p>");
+    } else {
+        h.push_str(&table(
+            &["channel", "thesis (Hz)", "model (Hz)", "error"],
+            &rows,
+        ));
+    }
+    if let Some(nc) = &study.notch_cause {
+        let _ = write!(
+            h,
+            "<p><b>Why {}'s notch is at {:.0} Hz, not ≈ {:.0}:</b> {}.</p>",
+            esc(&nc.channel),
+            nc.model_hz,
+            nc.target_hz,
+            esc(&crate::study::thesis::notch_cause_words(nc))
+        );
+    }
+    h.push_str("</section>\n<section><h2>Figures</h2>");
+    let figs = figure_plots(study)?;
+    if figs.is_empty() {
+        h.push_str("<p class=\"none\">No figure: none of their scenarios ran.</p>");
+    }
+    for p in &figs {
+        let caption = FIGURES.iter().find(|f| f.0 == p.stem).map_or("", |f| f.1);
+        h.push_str(&figure(&p.spec, &p.series, caption)?);
+    }
+    h.push_str("</section>\n");
+    h.push_str(&page_end());
+    Ok(h)
+}
+
+/// Write `report.md`, `report.html` and every figure into `dir`.
 ///
 /// # Errors
 /// [`PlotError`] from drawing or writing.
-pub fn write_report(dir: &Path, study: &Study) -> Result<(), PlotError> {
+pub fn write_report(
+    dir: &Path,
+    study: &Study,
+    meta: &ReportMeta,
+    notes: &[String],
+) -> Result<(), PlotError> {
+    let html = study_html(meta, study, notes)?;
     let figures = write_figures(dir, study)?;
     let path = dir.join("report.md");
     crate::io::write_atomic(&path, markdown(study, &figures).as_bytes())
-        .map_err(|source| PlotError::Io { path, source })
+        .map_err(|source| PlotError::Io { path, source })?;
+    let path = dir.join("report.html");
+    crate::io::write_atomic(&path, html.as_bytes()).map_err(|source| PlotError::Io { path, source })
 }
