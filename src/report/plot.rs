@@ -685,3 +685,114 @@ pub fn line_plot(path: &Path, spec: &PlotSpec, series: &[Series]) -> Result<(), 
         _ => Err(PlotError::Format(path.to_path_buf())),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(label: &str, y: Vec<f64>) -> Series {
+        Series {
+            label: label.into(),
+            x: (1..=y.len()).map(|i| i as f64).collect(),
+            y,
+        }
+    }
+
+    fn attr(svg: &str, k: &str) -> f64 {
+        svg.split(&format!(" {k}=\""))
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .unwrap()
+            .parse()
+            .unwrap()
+    }
+
+    #[test]
+    fn small_multiples_split_evenly_within_eight() {
+        let spec = PlotSpec {
+            title: "PSD".into(),
+            ..PlotSpec::default()
+        };
+        let many = |n: usize| {
+            (0..n)
+                .map(|i| line(&format!("channel {i}"), vec![1.0]))
+                .collect()
+        };
+        let sizes = |p: &[(PlotSpec, Vec<Series>)]| p.iter().map(|x| x.1.len()).collect::<Vec<_>>();
+        let p = small_multiples(&spec, many(17));
+        assert_eq!(sizes(&p), [6, 6, 5]);
+        assert_eq!(p[2].0.title, "PSD (3 of 3)");
+        let p = small_multiples(&spec, many(8));
+        assert_eq!(sizes(&p), [8]);
+        assert_eq!(p[0].0.title, "PSD");
+        // Band lines take room: 8 series and 2 bands make two panels of 4 (+2 bands each).
+        let banded = PlotSpec {
+            bands: vec![
+                HLine {
+                    y: 1.0,
+                    label: "alarm".into(),
+                },
+                HLine {
+                    y: 2.0,
+                    label: "abort".into(),
+                },
+            ],
+            ..spec
+        };
+        assert_eq!(sizes(&small_multiples(&banded, many(8))), [4, 4]);
+    }
+
+    #[test]
+    fn log_axis_spans_at_most_six_decades_below_the_data() {
+        let spec = PlotSpec {
+            log_y: true,
+            ..PlotSpec::default()
+        };
+        // Data from 1e-29 to 3: the top is the next decade (10), the floor 6 decades below 3
+        // rounded down to a decade (1e-6), not 1e-29.
+        let svg = render_svg(&spec, &[line("channel 1", vec![1e-29, 1e-3, 3.0])]).unwrap();
+        assert_eq!(attr(&svg, "data-y-hi"), 10.0);
+        assert_eq!(attr(&svg, "data-y-lo"), 1e-6);
+        // A fixed range is kept as given.
+        let fixed = PlotSpec {
+            y_range: Some((1e-30, 1.0)),
+            ..spec
+        };
+        let svg = render_svg(&fixed, &[line("channel 1", vec![1e-29, 1.0])]).unwrap();
+        assert!((attr(&svg, "data-y-lo") / 1e-30 - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn every_curve_is_marked_with_its_style_and_title() {
+        let spec = PlotSpec {
+            bands: vec![HLine {
+                y: 0.5,
+                label: "alarm band".into(),
+            }],
+            ..PlotSpec::default()
+        };
+        let series = [
+            line("first <one>", vec![1.0, 2.0]),
+            line("second", vec![2.0, 1.0]),
+        ];
+        let svg = render_svg(&spec, &series).unwrap();
+        // Two series and one band: three curves and three legend keys.
+        assert_eq!(svg.matches("<polyline class=\"curve ").count(), 3);
+        assert_eq!(svg.matches("<polyline class=\"key ").count(), 3);
+        assert!(svg.contains("<title>first &lt;one&gt;</title>"));
+        assert!(svg.contains("<title>alarm band</title>"));
+        // Curve 0 solid, curve 1 dashed, curve 2 dotted: styles differ as well as colours.
+        let el = |k: usize| {
+            svg.split(&format!("class=\"curve c{k}\""))
+                .nth(1)
+                .unwrap()
+                .split('>')
+                .next()
+                .unwrap()
+                .to_string()
+        };
+        assert!(!el(0).contains("stroke-dasharray"));
+        assert!(el(1).contains("stroke-dasharray=\"10 5\""));
+        assert!(el(2).contains("stroke-dasharray=\"2 4\""));
+    }
+}
