@@ -6,9 +6,37 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use slipsim::cli;
 
+/// The exit codes of every command (the README's "Exit codes").
+const EXIT_CODES: &str = "\
+Exit codes (every command):
+  0    done; for `run`: the test completed (full level held for the test time)
+  1    another failure (I/O: a write that failed, ...)
+  2    bad input (file, flag or value, with where it is), an output that exists (give --force)
+       or work beyond the bounds (give --allow-large); nothing written
+  3    `run` only: the test aborted or stopped on a limit, at any stage including the
+       pre-test; its outputs are written and summary.json says why
+  4    numerical failure (step-size underflow, a singular system, divergence, non-finite
+       results)
+  130  interrupted (Ctrl-C): `run` first writes what it measured (summary.json status
+       \"interrupted\"); `simulate`, `study` and `advise` write nothing
+`study` and `advise` exit 0 when they finish, whatever their scenarios or candidates did.";
+
+/// `run`'s own exit codes.
+const RUN_EXIT_CODES: &str = "\
+Exit codes: 0 the test completed; 3 it aborted or stopped on a limit (pre-test included;
+outputs written, summary.json says why); 130 interrupted by Ctrl-C (what was measured is
+written, summary.json status \"interrupted\"); 2 bad input, an existing output or a run beyond
+the bounds (nothing written); 4 numerical failure; 1 another failure.";
+
+/// The exit codes of `study` and `advise`.
+const FINDINGS_EXIT_CODES: &str = "\
+Exit codes: 0 when it finishes, whatever the runs did (an abort is a finding, in the output);
+130 interrupted by Ctrl-C (nothing written); 2 bad input; 4 numerical failure; 1 another
+failure.";
+
 /// Virtual random-vibration testing of shaker–slip-table assemblies (after Smith, MIT 1994).
 #[derive(Parser)]
-#[command(name = "slipsim", version, about, long_about = None)]
+#[command(name = "slipsim", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -28,17 +56,23 @@ enum Command {
     /// Transfer functions relative to the control channel, their notches, CSV and plots.
     Frf(cli::frf::FrfArgs),
     /// Time-domain simulation under a drive (exact, dp54 or the thesis's rk4; slide-and-bang joint).
+    #[command(
+        after_help = "Exit codes: 0 done; 2 bad input, an existing output or a simulation beyond the bounds (nothing written); 4 numerical failure; 130 interrupted by Ctrl-C (nothing written); 1 another failure."
+    )]
     Simulate(cli::simulate::SimulateArgs),
     /// The closed-loop random vibration test (the main job).
+    #[command(after_help = RUN_EXIT_CODES)]
     Run(cli::run::RunArgs),
     /// PSD (g²/Hz), Grms (g), H1 and coherence of accelerometer time histories.
     Analyze(cli::analyze::AnalyzeArgs),
     /// Studies made of many runs: `study thesis` reruns the thesis's chapter-6 investigation.
+    #[command(after_help = FINDINGS_EXIT_CODES)]
     Study(cli::study::StudyArgs),
     /// The effective test of a file: reference, band, Grms, the reference's velocity and
     /// displacement, tolerances, limits and level schedule (what `run` would do).
     Spec(cli::spec::SpecArgs),
     /// Placement advisor: where to put the specimen and the control accelerometer(s).
+    #[command(after_help = FINDINGS_EXIT_CODES)]
     Advise(cli::advise::AdviseArgs),
     /// Measured vs model transfer functions: overlays, notch table, FRAC per channel.
     Correlate(cli::correlate::CorrelateArgs),
@@ -50,6 +84,22 @@ enum Command {
 
 fn main() -> ExitCode {
     let args = Cli::parse();
+    // The commands whose long loops read the stop flag take Ctrl-C as "stop and keep what was
+    // measured" (exit 130); a second Ctrl-C, or any other command, ends the process at once.
+    if matches!(
+        args.command,
+        Command::Run(_) | Command::Simulate(_) | Command::Study(_) | Command::Advise(_)
+    ) {
+        let installed = ctrlc::set_handler(|| {
+            if slipsim::control::stop::requested() {
+                std::process::exit(130);
+            }
+            slipsim::control::stop::request();
+        });
+        if let Err(e) = installed {
+            slipsim::errln!("warning: Ctrl-C will not stop cleanly: {e}");
+        }
+    }
     let result = match &args.command {
         Command::Init(a) => cli::init::run(a),
         Command::Model(a) => cli::model::run(a),

@@ -81,7 +81,10 @@ fn advise_err(e: AdviseError) -> CliError {
             crate::frf::FrfError::BadBand { .. } | crate::frf::FrfError::UnknownChannel { .. } => {
                 bad_msg(f)
             }
-            other => failed_msg(other),
+            other => {
+                let numerical = other.is_numerical();
+                super::computed(other, numerical)
+            }
         },
         AdviseError::Verify(_) => failed_msg(e),
         AdviseError::Spec(s) => CliError::BadInput(miette::Report::new(s)),
@@ -233,6 +236,11 @@ pub fn run(args: &AdviseArgs) -> CliResult {
             Some(verify(&loaded.model, &doc, mass, &top, duration, &params).map_err(advise_err)?)
         }
     };
+    if crate::control::stop::requested() {
+        return Err(super::CliError::Interrupted(miette::miette!(
+            "interrupted (exit code 130): the verification runs are incomplete"
+        )));
+    }
     if args.json {
         crate::outln!(
             "{}",

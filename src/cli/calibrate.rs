@@ -418,7 +418,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         },
     )
     .map_err(|e| match e {
-        crate::modal::ident::IdentError::Numerical(_) => failed_msg(e),
+        crate::modal::ident::IdentError::Numerical(_) => super::computed(e, true),
         other => bad_msg(other),
     })?;
     if id.modes.is_empty() {

@@ -76,7 +76,18 @@ pub fn load_file(path: Option<&Path>) -> Result<Loaded, CliError> {
         ),
     };
     let (_, loaded) = load_str(&text, &name).map_err(CliError::BadInput)?;
+    show_unusual(&loaded.source);
     Ok(loaded)
+}
+
+/// Print the unusual values of the file just read (warnings with the file's line) on stderr.
+pub fn show_unusual(source: &miette::NamedSource<String>) {
+    for w in crate::model::build::take_unusual() {
+        crate::errln!(
+            "{:?}",
+            miette::Report::new(w).with_source_code(source.clone())
+        );
+    }
 }
 
 /// Parse `56lb@5-8` into (mass kg, node a, node b).

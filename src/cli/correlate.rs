@@ -198,7 +198,10 @@ pub fn load_measured(path: &Path, control: &str, model: &Model) -> Result<Measur
 /// Classify a calibration error: problems of the input are bad input, the rest failures.
 pub fn study_err(e: CalibrateError) -> CliError {
     match e {
-        CalibrateError::Frf(f) => failed_msg(f),
+        CalibrateError::Frf(f) => {
+            let numerical = f.is_numerical();
+            super::computed(f, numerical)
+        }
         CalibrateError::NotConverged { .. } => failed_msg(e),
         other => bad_msg(other),
     }

@@ -11,7 +11,7 @@ use serde::Serialize;
 use super::common::to_json;
 use super::mesh::mesh_of;
 use super::modes::ModesArgs;
-use super::{CliResult, bad_msg, failed};
+use super::{CliResult, bad_msg};
 use crate::fe::COMPONENTS;
 use crate::fe::assemble::assemble;
 use crate::fe::eigen::{EigenOptions, lowest_modes};
@@ -91,7 +91,10 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
             ..EigenOptions::default()
         },
     )
-    .map_err(|e| failed(miette::miette!("{e}")))?;
+    .map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    })?;
     let n = asm.dofs.len();
     let mut mphi = vec![0.0; n];
     let mut out = Vec::with_capacity(count);

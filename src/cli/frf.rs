@@ -46,6 +46,10 @@ pub struct FrfArgs {
     /// is refused (exit 2) before any work starts.
     #[arg(long)]
     pub force: bool,
+    /// Compute even a band beyond the ceilings (above 100 kHz, or more than 10⁶ lines; see the
+    /// README's "Bounds"). Without it such a band is refused (exit 2) before any work starts.
+    #[arg(long)]
+    pub allow_large: bool,
     /// Channels overlaid in `frf_channels` (comma separated; Figs 6-3, 6-12).
     #[arg(long, default_value = "A,G,C,E,2,5,8", value_delimiter = ',')]
     pub plot_channels: Vec<String>,
@@ -102,7 +106,10 @@ pub fn parse_band(text: &str, df: f64) -> Result<Band, CliError> {
 fn frf_err(e: FrfError) -> CliError {
     match e {
         FrfError::UnknownChannel { .. } | FrfError::BadBand { .. } => bad_msg(e),
-        other => failed_msg(other),
+        other => {
+            let numerical = other.is_numerical();
+            super::computed(other, numerical)
+        }
     }
 }
 
@@ -203,6 +210,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
     let band = parse_band(&args.band, args.df)?;
     let loaded = args.model.load()?;
     let model = &loaded.model;
+    super::bounds::check_frf(&band, &args.band, model.channels.len(), args.allow_large)?;
     if model.channel_index(&args.control).is_none() {
         return Err(bad_msg(format!(
             "--control `{}`: unknown channel (known: {})",

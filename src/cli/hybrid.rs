@@ -22,7 +22,9 @@ use crate::model::hybrid::{ChannelAt, Hybrid, HybridSystem, load_hybrid_str};
 fn load(path: &Path) -> Result<Hybrid, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
-    load_hybrid_str(&text, &path.display().to_string()).map_err(CliError::BadInput)
+    let h = load_hybrid_str(&text, &path.display().to_string()).map_err(CliError::BadInput)?;
+    super::common::show_unusual(&h.source);
+    Ok(h)
 }
 
 /// The reduced system for the thesis's prescribed armature acceleration.
@@ -32,9 +34,10 @@ fn reduced(h: &Hybrid) -> Result<HybridSystem, CliError> {
 
 /// The reduced system for the drive `kind`.
 fn reduced_for(h: &Hybrid, kind: DriveKind) -> Result<HybridSystem, CliError> {
-    let red = h
-        .reduce(&ReduceOptions::default())
-        .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
+    let red = h.reduce(&ReduceOptions::default()).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(format!("reducing the table: {e}"), numerical)
+    })?;
     Ok(h.system(kind, red))
 }
 
@@ -92,7 +95,7 @@ pub fn simulate(args: &super::simulate::SimulateArgs, path: &Path) -> CliResult 
     if !(args.rtol > 0.0 && args.rtol < 1.0) {
         return Err(bad_msg(format!("--rtol {}: must be in (0, 1)", args.rtol)));
     }
-    let (fs, drive_si, drive_json) = drive_of(args, kind, HYBRID_SIMULATE_FS)?;
+    let (fs, drive_si, drive_json) = drive_of(args, kind, HYBRID_SIMULATE_FS, h.channels.len())?;
     let hs = reduced_for(&h, kind)?;
     let observables: Vec<_> = hs.channels.iter().map(|(_, o)| o.clone()).collect();
     let opts = SimOptions {
@@ -183,6 +186,7 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
         ));
     }
     let h = load(path)?;
+    super::bounds::check_frf(&band, &args.band, h.channels.len(), args.allow_large)?;
     let lines = band.lines().map_err(|e| bad_msg(format!("--band: {e}")))?;
     let hs = reduced(&h)?;
     let plan = HybridFrf::new(&hs);
@@ -190,7 +194,10 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
         .channel_index(&args.control)
         .map_err(|e| bad_msg(format!("--control: {e}")))?;
     let names: Vec<String> = plan.channels.iter().map(|(n, _)| n.clone()).collect();
-    let fail = |e: crate::frf::FrfError| failed_msg(e.to_string());
+    let fail = |e: crate::frf::FrfError| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    };
     let t = transfer(&names, control, &lines, |f| plan.channel_accels(f)).map_err(fail)?;
     let nt = notches(&t, &NotchParams::default(), |f| plan.channel_accels(f)).map_err(fail)?;
     if let Some(p) = &args.csv {
@@ -337,7 +344,7 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
     });
     let evd = a
         .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| failed_msg(format!("eigen: {e:?}")))?;
+        .map_err(|e| super::computed(format!("eigen: {e:?}"), true))?;
     let o = hs.table_offset;
     let r = hs.reduced.len();
     let w = h.table.geometry.width;
@@ -484,10 +491,12 @@ pub fn run(args: &super::run::RunArgs, path: &Path) -> CliResult {
             duration: args.duration.as_deref(),
         },
     )?;
+    super::bounds::check_run(&spec, h.channels.len(), 1, args.allow_large)?;
     let opts = options_for(args, &h.lumped)?;
-    let red = h
-        .reduce(&ReduceOptions::default())
-        .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
+    let red = h.reduce(&ReduceOptions::default()).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(format!("reducing the table: {e}"), numerical)
+    })?;
     execute(
         args,
         &h.title,

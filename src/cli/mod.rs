@@ -1,8 +1,10 @@
 //! Command-line runners: one file per subcommand. Each runner takes its clap `Args` struct,
 //! validates all input first, computes, and only then writes files (atomically, via
 //! [`crate::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
-//! miette and the file snippet where there is one), failures (exit code 1), and for `run` a
-//! test that aborted (exit code 3, after its outputs are written).
+//! miette and the file snippet where there is one), failures (exit code 1), for `run` a test
+//! that aborted (exit code 3, after its outputs are written), numerical failures of the
+//! library (exit code 4: classified by the library's error kinds, `is_numerical`, never by the
+//! message) and an interrupt (Ctrl-C: exit code 130, after `run` wrote what it measured).
 
 pub mod advise;
 pub mod analyze;
@@ -21,22 +23,33 @@ pub enum CliError {
     /// `run` only: the test ran and stopped short (aborted on a tolerance or a rig limit, the
     /// pre-test included); its outputs are written: exit code 3.
     Stopped(miette::Report),
+    /// The computation failed numerically (step-size underflow, a singular system, divergence,
+    /// non-finite results): exit code 4.
+    Numerical(miette::Report),
+    /// Interrupted (SIGINT, Ctrl-C); `run` has written what it measured so far: exit code 130.
+    Interrupted(miette::Report),
 }
 
 impl CliError {
-    /// Exit code for this error: 2 for bad input, 3 for a test that stopped short, 1
-    /// otherwise.
+    /// Exit code for this error: 2 for bad input, 3 for a test that stopped short, 4 for a
+    /// numerical failure, 130 for an interrupt, 1 otherwise.
     pub fn exit_code(&self) -> ExitCode {
         match self {
             CliError::BadInput(_) => ExitCode::from(2),
             CliError::Failed(_) => ExitCode::from(1),
             CliError::Stopped(_) => ExitCode::from(3),
+            CliError::Numerical(_) => ExitCode::from(4),
+            CliError::Interrupted(_) => ExitCode::from(130),
         }
     }
     /// The report to print.
     pub fn report(&self) -> &miette::Report {
         match self {
-            CliError::BadInput(r) | CliError::Failed(r) | CliError::Stopped(r) => r,
+            CliError::BadInput(r)
+            | CliError::Failed(r)
+            | CliError::Stopped(r)
+            | CliError::Numerical(r)
+            | CliError::Interrupted(r) => r,
         }
     }
 }
@@ -61,9 +74,21 @@ pub fn failed_msg(msg: impl std::fmt::Display) -> CliError {
     CliError::Failed(miette::miette!("{msg}"))
 }
 
+/// A failure of the computation: numerical (exit 4) when the library's error says so
+/// (`is_numerical`), else a failure (exit 1).
+pub fn computed(msg: impl std::fmt::Display, numerical: bool) -> CliError {
+    let r = miette::miette!("{msg}");
+    if numerical {
+        CliError::Numerical(r.wrap_err("numerical failure (exit code 4)"))
+    } else {
+        CliError::Failed(r)
+    }
+}
+
 /// Result of a subcommand runner.
 pub type CliResult = Result<(), CliError>;
 
+pub mod bounds;
 pub mod common;
 pub mod fe_modes;
 pub mod frf;

@@ -190,7 +190,7 @@ pub fn parse_band(text: &str) -> Result<(f64, f64), CliError> {
 
 fn ident_err(e: IdentError) -> CliError {
     match e {
-        IdentError::Numerical(_) => failed_msg(e),
+        IdentError::Numerical(_) => super::computed(e, true),
         other => bad_msg(other),
     }
 }

@@ -3,8 +3,8 @@
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+use super::CliResult;
 use super::common::{ModelArgs, to_json};
-use super::{CliResult, failed};
 use crate::modal::{Boundary, modes};
 
 /// Arguments of `slipsim modes`.
@@ -60,7 +60,10 @@ pub fn run(args: &ModesArgs) -> CliResult {
     }
     let loaded = args.model.load()?;
     let m = &loaded.model;
-    let res = modes(m, args.boundary).map_err(|e| failed(miette::miette!("{e}")))?;
+    let res = modes(m, args.boundary).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    })?;
     // Rigid-body modes get index 0; elastic modes are numbered from 1.
     let mut next = 1;
     let indexed: Vec<(usize, &crate::modal::Mode)> = res

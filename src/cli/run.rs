@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::common::{ModelArgs, ShakerArgs, to_json};
-use super::{CliError, CliResult, bad_msg, failed, failed_msg};
+use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::control::run::{LoopRecord, RunResult};
 use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test};
 use crate::model::Model;
@@ -59,6 +59,11 @@ pub struct RunArgs {
     /// Test time at full level (overrides the file), e.g. `30s` or `5min`.
     #[arg(long)]
     pub duration: Option<String>,
+    /// Run even when the estimated test time or memory is beyond the ceilings (24 h at full
+    /// level, 4 GiB; see the README's "Bounds"). Without it such a run is refused (exit 2)
+    /// before it starts.
+    #[arg(long)]
+    pub allow_large: bool,
     /// Output directory.
     #[arg(long, default_value = "slipsim-run")]
     pub out: PathBuf,
@@ -88,7 +93,7 @@ pub struct RunArgs {
 /// `summary.json`.
 #[derive(Debug, Serialize)]
 pub struct Summary {
-    /// "complete" or "aborted".
+    /// "complete", "aborted" or "interrupted" (Ctrl-C: what was measured until then).
     pub status: Status,
     /// Why it stopped.
     pub reason: String,
@@ -621,6 +626,7 @@ fn write_uff(
         None => {
             let why = match res.status {
                 Status::Aborted => format!("the run aborted ({})", res.reason),
+                Status::Interrupted => format!("the run was interrupted ({})", res.reason),
                 Status::Complete => {
                     "full level was not held long enough to measure them (give a longer --duration)"
                         .to_string()
@@ -658,6 +664,7 @@ pub fn run(args: &RunArgs) -> CliResult {
         args.duration.as_deref(),
     )?;
     let model = &loaded.model;
+    super::bounds::check_run(&spec, model.channels.len(), 1, args.allow_large)?;
     let opts = options_for(args, model)?;
     let names: Vec<&str> = model.channels.iter().map(|c| c.name.as_str()).collect();
     execute(
@@ -729,7 +736,10 @@ pub(super) fn execute(
             }
         }
     })
-    .map_err(|e| failed(miette::miette!("{e}")))?;
+    .map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -764,6 +774,7 @@ pub(super) fn execute(
             match summary.status {
                 Status::Complete => "COMPLETE",
                 Status::Aborted => "ABORTED",
+                Status::Interrupted => "INTERRUPTED",
             },
             summary.reason,
             summary.loops,
@@ -795,6 +806,11 @@ pub(super) fn execute(
         Status::Complete => Ok(()),
         Status::Aborted => Err(super::CliError::Stopped(miette::miette!(
             "the test aborted (exit code 3): {}; outputs in {}",
+            summary.reason,
+            args.out.display()
+        ))),
+        Status::Interrupted => Err(super::CliError::Interrupted(miette::miette!(
+            "interrupted (exit code 130): {}; what was measured is in {}",
             summary.reason,
             args.out.display()
         ))),

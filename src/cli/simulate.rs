@@ -89,6 +89,10 @@ pub struct SimulateArgs {
     /// is refused (exit 2) before any work starts.
     #[arg(long)]
     pub force: bool,
+    /// Run even when the estimated memory is beyond the ceiling (4 GiB; see the README's
+    /// "Bounds"). Without it such a simulation is refused (exit 2) before it starts.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 #[derive(Clone, Serialize)]
@@ -290,7 +294,7 @@ pub(super) fn drive_frf_of(
         fs: fs * r as f64,
         ..opts.clone()
     };
-    let (mut pl, mut out) = make(&o).map_err(failed_msg)?;
+    let (mut pl, mut out) = make(&o).map_err(sim_err)?;
     // The hold through the knots at r·fs: knot k at index r·k.
     let mut d = Vec::with_capacity(r * drive.len());
     d.push(drive[0]);
@@ -300,7 +304,8 @@ pub(super) fn drive_frf_of(
         }
     }
     for block in d.chunks(4096) {
-        pl.advance(block, &mut out).map_err(failed_msg)?;
+        check_stop(pl.time(), d.len() as f64 / o.fs)?;
+        pl.advance(block, &mut out).map_err(sim_err)?;
     }
     let corner = band.map_or(0.4 * fs, |[_, hi]| (1.2 * hi).min(0.45 * fs));
     let aa =
@@ -369,12 +374,31 @@ pub(super) fn drive_frf_of(
     Ok(Some((csv, uff)))
 }
 
+/// Ctrl-C ([`crate::control::stop`]) at `t` s of `total`: exit 130, nothing written.
+fn check_stop(t: f64, total: f64) -> Result<(), super::CliError> {
+    if crate::control::stop::requested() {
+        return Err(super::CliError::Interrupted(miette::miette!(
+            "interrupted (exit code 130) at t = {t:.3} s of {total:.3} s; nothing written"
+        )));
+    }
+    Ok(())
+}
+
+/// A failure of the plant: numerical (exit 4) or not (exit 1), by its kind.
+fn sim_err(e: crate::sim::SimError) -> super::CliError {
+    let numerical = e.is_numerical();
+    super::computed(e, numerical)
+}
+
 /// The drive of `simulate` in SI (volts, or m/s² on the ideal shaker) with its sample rate and
 /// its description: the drive file, or the seeded white noise at `--fs` (default `default_fs`).
+/// The simulation of `channels` channels is held to the bounds ([`super::bounds`]) before the
+/// drive is made.
 pub(super) fn drive_of(
     args: &SimulateArgs,
     kind: crate::model::DriveKind,
     default_fs: f64,
+    channels: usize,
 ) -> Result<(f64, Vec<f64>, DriveJson), super::CliError> {
     let fs_flag = args
         .fs
@@ -430,6 +454,7 @@ pub(super) fn drive_of(
             }
             a.truncate(n.max(1));
         }
+        super::bounds::check_simulate(a.len() as f64, fs_file, channels, args.allow_large)?;
         let (rms_g, rms_v) = in_unit(rms(&a));
         let j = DriveJson {
             source: path.display().to_string(),
@@ -466,7 +491,9 @@ pub(super) fn drive_of(
                 "--fs {fs} Hz is below twice the drive band's upper edge ({hi} Hz)"
             )));
         }
-        let n = (duration.unwrap_or(5.0) * fs).round() as usize;
+        let samples = (duration.unwrap_or(5.0) * fs).round();
+        super::bounds::check_simulate(samples, fs, channels, args.allow_large)?;
+        let n = samples as usize;
         if n < 2 {
             return Err(bad_msg("--duration: shorter than two samples"));
         }
@@ -534,7 +561,7 @@ pub fn run(args: &SimulateArgs) -> CliResult {
     }
     let kind = args.shaker.drive(model);
     let volts = kind == crate::model::DriveKind::Voltage;
-    let (fs, drive_si, drive_json) = drive_of(args, kind, 8192.0)?;
+    let (fs, drive_si, drive_json) = drive_of(args, kind, 8192.0, model.channels.len())?;
     if args.joint == JointArg::SlideBang && model.pin_joint.is_empty() {
         return Err(bad_msg(
             "--joint slide-bang: the file defines no [pin_joint] group",
@@ -615,7 +642,7 @@ pub(super) fn execute(
 ) -> CliResult {
     let fs = opts.fs;
     let volts = opts.drive == crate::model::DriveKind::Voltage;
-    let (mut p, mut out): (Box<dyn Plant>, SimOutput) = (job.make)(opts).map_err(failed_msg)?;
+    let (mut p, mut out): (Box<dyn Plant>, SimOutput) = (job.make)(opts).map_err(sim_err)?;
     let n = drive_si.len();
     let pb = if std::io::stderr().is_terminal() && n > 8 * 8192 {
         let pb = indicatif::ProgressBar::new(n as u64);
@@ -631,7 +658,11 @@ pub(super) fn execute(
     };
     let t0 = Instant::now();
     for block in drive_si.chunks(4096) {
-        p.advance(block, &mut out).map_err(failed_msg)?;
+        if crate::control::stop::requested() {
+            pb.finish_and_clear();
+        }
+        check_stop(p.time(), n as f64 / fs)?;
+        p.advance(block, &mut out).map_err(sim_err)?;
         pb.inc(block.len() as u64);
     }
     let wall = t0.elapsed().as_secs_f64();

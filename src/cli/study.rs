@@ -47,6 +47,11 @@ pub struct StudyThesisArgs {
     /// file's (Table 4.4: 5 min).
     #[arg(long)]
     pub duration: Option<String>,
+    /// Run even when the runs' estimated memory or test time is beyond the ceilings (4 GiB over
+    /// all runs, 24 h per run; see the README's "Bounds"). Without it the study is refused
+    /// (exit 2) before it starts.
+    #[arg(long)]
+    pub allow_large: bool,
     /// Run the scenarios one after another instead of in parallel (same results).
     #[arg(long)]
     pub serial: bool,
@@ -75,6 +80,8 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     for sc in thesis_scenarios() {
         sc.model(model).map_err(bad_msg)?;
     }
+    let runs = thesis_scenarios().len() * crate::study::thesis::STUDY_SEEDS;
+    super::bounds::check_run(&spec, model.channels.len(), runs, args.allow_large)?;
     // 2. Compute.
     let n = thesis_scenarios().len() as u64;
     let bar = if !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -99,7 +106,15 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
         bar.inc(1);
         bar.set_message(name.to_string());
     };
-    let study = run_study(model, &spec, &params, &progress).map_err(failed_msg)?;
+    let study = run_study(model, &spec, &params, &progress).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    })?;
+    if crate::control::stop::requested() {
+        return Err(super::CliError::Interrupted(miette::miette!(
+            "interrupted (exit code 130): the study is incomplete; nothing written"
+        )));
+    }
     bar.finish_and_clear();
     // 3. Write.
     crate::report::study_report::write_report(&args.out, &study).map_err(failed_msg)?;

@@ -11,13 +11,15 @@
 //!
 //! The files follow Figure 4-1: [`rig`] (drive synthesis, structure + shaker + amplifier,
 //! sensors), [`analyzer`] (loop spectra and figures), [`equalize`] (the law, Eqs 4.1–4.3),
-//! [`supervisor`] (tolerances, limits, level schedule), and [`run`] (the loop).
+//! [`supervisor`] (tolerances, limits, level schedule), and [`run`] (the loop); [`stop`] is the
+//! operator's stop button (Ctrl-C).
 
 pub mod analyzer;
 pub mod equalize;
 pub mod rig;
 pub mod run;
 pub mod spec;
+pub mod stop;
 pub mod supervisor;
 
 pub use run::{RunError, RunOptions, RunResult, Status, Synthesis, run_test, run_test_hybrid};

@@ -102,6 +102,8 @@ pub enum Status {
     Complete,
     /// Stopped by a limit or a tolerance abort.
     Aborted,
+    /// Stopped by the operator ([`super::stop`], Ctrl-C) between two loops.
+    Interrupted,
 }
 
 /// What one loop showed (the controller's one-line display).
@@ -262,6 +264,17 @@ pub enum RunError {
     Setup(String),
 }
 
+impl RunError {
+    /// Whether this is a numerical failure of the plant ([`crate::sim::SimError::is_numerical`])
+    /// rather than a problem of the setup.
+    pub fn is_numerical(&self) -> bool {
+        match self {
+            RunError::Sim { source, .. } => source.is_numerical(),
+            RunError::Dsp(_) | RunError::Setup(_) => false,
+        }
+    }
+}
+
 /// The rig's nominal gain |H|² for the pre-test: the mean over the control lines of |control
 /// per unit drive|² from the structure's frequency response (the physical drive path's loop
 /// check), (m/s²)²/V²; 1 on the ideal drive, whose drive is the armature's acceleration.
@@ -412,6 +425,15 @@ fn run_on(
                     }
                 }
             }
+            Err(why) if super::stop::requested() => {
+                return Ok(s.finish(
+                    Status::Interrupted,
+                    why,
+                    (Vec::new(), Vec::new(), Vec::new()),
+                    joint_gap_m,
+                    t0,
+                ));
+            }
             Err(why) => {
                 let reason =
                     format!("{why}: the rig cannot reach even the pre-test level; ramped down");
@@ -435,6 +457,11 @@ fn run_on(
     let measure = spec.measure_loops.min(s.sup.full_needed);
     let warmup = 2usize;
     loop {
+        if super::stop::requested() {
+            status = Status::Interrupted;
+            reason = format!("interrupted by the operator after {index} loops");
+            break;
+        }
         index += 1;
         let level_db = s.sup.level_db;
         let sim_err = |e| RunError::Sim {
@@ -555,7 +582,12 @@ impl Session<'_> {
             .collect();
         let mut acc = vec![0.0; dpre.len()];
         let loops = opts.pretest_loops.max(1);
-        for _ in 0..loops {
+        for done in 0..loops {
+            if super::stop::requested() {
+                return Ok(Err(format!(
+                    "interrupted by the operator in the pre-test after {done} loops"
+                )));
+            }
             self.rig.run_loop(&dpre).map_err(|e| RunError::Sim {
                 loop_index: 0,
                 level_db: pre_db,

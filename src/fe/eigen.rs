@@ -109,6 +109,15 @@ pub enum EigenError {
     },
 }
 
+impl EigenError {
+    /// Whether this is a numerical failure (a factorization that is not positive definite, a
+    /// dense solve that failed, pairs that did not converge) rather than a request that asks
+    /// too much.
+    pub fn is_numerical(&self) -> bool {
+        !matches!(self, EigenError::TooMany { .. })
+    }
+}
+
 /// The default shift of the module doc for K and M.
 pub fn default_shift(k: &Csc, m: &Csc) -> f64 {
     let mut r: f64 = 0.0;

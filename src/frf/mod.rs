@@ -98,6 +98,15 @@ pub enum FrfError {
 }
 
 impl FrfError {
+    /// Whether this is a numerical failure (a singular dynamic stiffness at a line, a control
+    /// channel whose response vanished) rather than a problem of the model or the request.
+    pub fn is_numerical(&self) -> bool {
+        matches!(
+            self,
+            FrfError::Singular { .. } | FrfError::ControlAtRest { .. }
+        )
+    }
+
     /// [`FrfError::UnknownChannel`] for `name` among the `(label, _)` pairs of `channels`.
     pub(crate) fn unknown_channel<T>(name: &str, channels: &[(String, T)]) -> FrfError {
         FrfError::UnknownChannel {

@@ -72,6 +72,13 @@ pub enum DrivenError {
     Eigen(String),
 }
 
+impl DrivenError {
+    /// Whether this is a numerical failure (the complex eigenproblem failed).
+    pub fn is_numerical(&self) -> bool {
+        matches!(self, DrivenError::Eigen(_))
+    }
+}
+
 impl DrivenModes {
     /// H of every node at `f_hz` from the pole–residue form (model order).
     pub fn response(&self, f_hz: f64) -> Vec<c64> {

@@ -50,6 +50,13 @@ pub enum ModalError {
     Empty(Boundary),
 }
 
+impl ModalError {
+    /// Whether this is a numerical failure (the eigensolver did not converge).
+    pub fn is_numerical(&self) -> bool {
+        matches!(self, ModalError::NoConvergence(_))
+    }
+}
+
 /// Kept DOFs and the reduced M (diagonal) and K for a boundary.
 pub fn reduced(model: &Model, boundary: Boundary) -> (Vec<usize>, Vec<f64>, Vec<Vec<f64>>) {
     let keep: Vec<usize> = match boundary {

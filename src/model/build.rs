@@ -2,7 +2,14 @@
 //!
 //! Every error names the item and carries the byte span of the value in the file; rendered by
 //! miette with the file's text it shows the line and column.
+//!
+//! Physical sense (issue #22 item 4): every mass, stiffness and damping the file gives is held
+//! to bounds no shaker, table or fixture can leave (see [`SENSE`]): beyond them the value is an
+//! error naming the item; merely unusual values are [`Unusual`] warnings, collected while
+//! reading and handed out by [`take_unusual`]. Stiffness bounds are on |k|: the thesis's shear
+//! springs are negative.
 
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ops::Range;
 
@@ -115,6 +122,136 @@ pub enum ModelError {
     },
 }
 
+/// A value that is possible but unusual: reported as a warning, the model is built.
+#[derive(Debug, Clone, thiserror::Error, Diagnostic)]
+#[error("{what} = {value:e} {unit} is unusual ({why}); check it")]
+#[diagnostic(code(slipsim::model::unusual), severity(Warning))]
+pub struct Unusual {
+    /// Which field.
+    pub what: String,
+    /// The value (SI).
+    pub value: f64,
+    /// Its SI unit.
+    pub unit: &'static str,
+    /// Which bound it passed.
+    pub why: String,
+    /// Where.
+    #[label("this value")]
+    pub span: SourceSpan,
+}
+
+/// Bounds of physical sense for one dimension, SI: beyond `error_*` a value is an error, beyond
+/// `warn_*` (inside the error bounds) a warning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SenseBounds {
+    /// The dimension.
+    pub dim: Dimension,
+    /// Its SI unit, for messages.
+    pub unit: &'static str,
+    /// A non-zero |value| below this is an error.
+    pub error_below: f64,
+    /// A |value| above this is an error.
+    pub error_above: f64,
+    /// A non-zero |value| below this is unusual.
+    pub warn_below: f64,
+    /// A |value| above this is unusual.
+    pub warn_above: f64,
+}
+
+/// The bounds of physical sense. Masses: below 1 g no lumped node of a shaker or table means
+/// anything (an accelerometer weighs a few grams), above 10⁶ kg (1000 t) no shaker moves it;
+/// unusual below 10 g and above 100 t. Stiffness |k|: above 10¹⁴ N/m (a steel bar 1 m² in
+/// section and 2 mm long) no joint or plate of a slip table is that stiff, and the dynamic
+/// stiffness at control frequencies is lost to round-off against the table's springs (≈ 10⁹);
+/// unusual above 10¹² N/m. Damping: above 10¹¹ kg/s, five times the critical damping 2√(km) of
+/// the largest mass on the stiffest spring (2·10¹⁰); unusual above 10⁸ kg/s (the thesis's
+/// dampers are ≈ 10³–10⁴). Zero is left to each field's own rule (a connection may have k = 0,
+/// a node mass 0 with plate shares).
+pub const SENSE: [SenseBounds; 3] = [
+    SenseBounds {
+        dim: Dimension::Mass,
+        unit: "kg",
+        error_below: 1e-3,
+        error_above: 1e6,
+        warn_below: 1e-2,
+        warn_above: 1e5,
+    },
+    SenseBounds {
+        dim: Dimension::Stiffness,
+        unit: "N/m",
+        error_below: 0.0,
+        error_above: 1e14,
+        warn_below: 0.0,
+        warn_above: 1e12,
+    },
+    SenseBounds {
+        dim: Dimension::Damping,
+        unit: "kg/s",
+        error_below: 0.0,
+        error_above: 1e11,
+        warn_below: 0.0,
+        warn_above: 1e8,
+    },
+];
+
+thread_local! {
+    /// Warnings of the file being read on this thread (see [`take_unusual`]).
+    static UNUSUAL: RefCell<Vec<Unusual>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The unusual values met since the last call on this thread (by [`load_str`] and the hybrid
+/// loader, in file order), for the caller to show with the file's text.
+pub fn take_unusual() -> Vec<Unusual> {
+    UNUSUAL.with(|u| std::mem::take(&mut *u.borrow_mut()))
+}
+
+/// Hold `v` (SI, of `dim`) to [`SENSE`]: an error beyond the error bounds, a warning recorded
+/// beyond the warning bounds.
+pub(crate) fn sense(
+    v: f64,
+    dim: Dimension,
+    what: &str,
+    span: SourceSpan,
+) -> Result<f64, ModelError> {
+    let Some(b) = SENSE.iter().find(|b| b.dim == dim) else {
+        return Ok(v);
+    };
+    let a = v.abs();
+    let fmt = |x: f64| format!("{x:e} {}", b.unit);
+    if a > b.error_above || (a > 0.0 && a < b.error_below) {
+        let bound = if a > b.error_above {
+            format!("above {}", fmt(b.error_above))
+        } else {
+            format!("below {}", fmt(b.error_below))
+        };
+        return Err(ModelError::Invalid {
+            message: format!(
+                "{what} = {} is {bound} in size: outside physical sense for a shaker and slip table",
+                fmt(v)
+            ),
+            span,
+            label: "this value".into(),
+        });
+    }
+    if a > b.warn_above || (a > 0.0 && a < b.warn_below) {
+        let why = if a > b.warn_above {
+            format!("above {}", fmt(b.warn_above))
+        } else {
+            format!("below {}", fmt(b.warn_below))
+        };
+        UNUSUAL.with(|u| {
+            u.borrow_mut().push(Unusual {
+                what: what.to_string(),
+                value: v,
+                unit: b.unit,
+                why,
+                span,
+            })
+        });
+    }
+    Ok(v)
+}
+
 pub(crate) fn sp(r: Range<usize>) -> SourceSpan {
     (r.start, r.end - r.start).into()
 }
@@ -149,6 +286,7 @@ pub(crate) fn parse_doc(
 
 /// Read a model from TOML text. Errors come back as miette reports with the source attached.
 pub fn load_str(text: &str, name: &str) -> Result<(Model, Loaded), miette::Report> {
+    let _ = take_unusual();
     let (doc, source) = parse_doc(text, name)?;
     let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
     let test = doc.test.clone();
@@ -171,11 +309,12 @@ pub(crate) fn q(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
         }),
         Quantity::Text(t) => parse_quantity(t, dim),
     };
-    r.map_err(|error| ModelError::Quantity {
+    let x = r.map_err(|error| ModelError::Quantity {
         what: what.to_string(),
         error,
         span: sp(v.span()),
-    })
+    })?;
+    sense(x, dim, what, sp(v.span()))
 }
 
 fn positive(v: f64, s: &SQ, what: &str) -> Result<f64, ModelError> {
@@ -355,6 +494,14 @@ pub(crate) fn build(doc: FileDoc) -> Result<Model, ModelError> {
                 value: n.mass,
                 span: sp(node_spans[i].1.clone()),
             });
+        }
+        if n.mass < SENSE[0].error_below || n.mass > SENSE[0].error_above {
+            sense(
+                n.mass,
+                Dimension::Mass,
+                &format!("mass of node `{}` (with plate shares)", n.name),
+                sp(node_spans[i].1.clone()),
+            )?;
         }
     }
 

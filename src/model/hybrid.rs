@@ -200,6 +200,7 @@ fn invalid(message: String, span: std::ops::Range<usize>, label: &str) -> ModelE
 /// outside the table or with no mesh node, a channel on an unknown point or axis, a test mass
 /// (place added masses in `[table]` instead).
 pub fn load_hybrid_str(text: &str, name: &str) -> Result<Hybrid, miette::Report> {
+    let _ = super::build::take_unusual();
     let (mut doc, source) = super::build::parse_doc(text, name)?;
     let attach = |e: ModelError| miette::Report::new(e).with_source_code(source.clone());
     let tdoc = doc.table.take().ok_or_else(|| {

@@ -323,6 +323,7 @@ pub fn run_report_html(
     let (class, word) = match res.status {
         Status::Complete => ("verdict", "COMPLETE"),
         Status::Aborted => ("verdict aborted", "ABORTED"),
+        Status::Interrupted => ("verdict aborted", "INTERRUPTED"),
     };
     let _ = write!(
         h,

@@ -335,6 +335,7 @@ pub fn write_figures(dir: &Path, study: &Study) -> Result<Vec<&'static str>, Plo
                 match s.run.status {
                     Status::Complete => "complete",
                     Status::Aborted => "aborted",
+                    Status::Interrupted => "interrupted",
                 }
             ),
             x: main.iter().map(|l| l.index as f64).collect(),
@@ -587,6 +588,7 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
             match r.status {
                 Status::Complete => "complete",
                 Status::Aborted => "**aborted**",
+                Status::Interrupted => "**interrupted**",
             },
             r.loops.iter().filter(|l| !l.pretest).count(),
             r.loops_to_tolerance

@@ -313,6 +313,24 @@ pub enum SimError {
     },
 }
 
+impl SimError {
+    /// Whether this is a numerical failure of the integration (the step fell below its floor,
+    /// the joint chattered, the state became non-finite, the modal decomposition failed) rather
+    /// than a problem of the options, the model or the drive as given.
+    pub fn is_numerical(&self) -> bool {
+        match self {
+            SimError::Decomposition(_)
+            | SimError::StepTooSmall { .. }
+            | SimError::TooManyEvents { .. }
+            | SimError::NonFinite { .. } => true,
+            SimError::BadOption(_)
+            | SimError::BadModel(_)
+            | SimError::NonFiniteDrive { .. }
+            | SimError::GapRequired => false,
+        }
+    }
+}
+
 /// A simulated assembly that advances in time one block of drive at a time.
 pub trait Plant {
     /// Feed `drive` (driven-node acceleration, m/s², one sample per 1/fs, continuing the stream)

@@ -325,6 +325,19 @@ pub enum StudyError {
     },
 }
 
+impl StudyError {
+    /// Whether this is a numerical failure of a scenario's frequency response, run or
+    /// simulation.
+    pub fn is_numerical(&self) -> bool {
+        match self {
+            StudyError::Frf { source, .. } => source.is_numerical(),
+            StudyError::Run { source, .. } => source.is_numerical(),
+            StudyError::Sim { source, .. } => source.is_numerical(),
+            StudyError::UnknownNode { .. } | StudyError::NoPinJoint { .. } => false,
+        }
+    }
+}
+
 /// Largest value of a curve over the band.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Peak {
