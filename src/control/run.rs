@@ -121,6 +121,8 @@ pub enum Status {
     Complete,
     /// Stopped by a limit or a tolerance abort.
     Aborted,
+    /// Stopped by the operator ([`super::stop`], Ctrl-C) between two loops.
+    Interrupted,
 }
 
 /// What one loop showed (the controller's one-line display).
@@ -279,6 +281,17 @@ pub enum RunError {
     /// Something about the setup is inconsistent.
     #[error("{0}")]
     Setup(String),
+}
+
+impl RunError {
+    /// Whether this is a numerical failure of the plant ([`crate::sim::SimError::is_numerical`])
+    /// rather than a problem of the setup.
+    pub fn is_numerical(&self) -> bool {
+        match self {
+            RunError::Sim { source, .. } => source.is_numerical(),
+            RunError::Dsp(_) | RunError::Setup(_) => false,
+        }
+    }
 }
 
 /// The rig's nominal gain |H₀|² for the pre-test: Σ R·|H|² / Σ R over the control lines, |H|²
@@ -470,6 +483,15 @@ fn run_on(
                     }
                 }
             }
+            Err(reason) if super::stop::requested() => {
+                return Ok(s.finish(
+                    Status::Interrupted,
+                    reason,
+                    (Vec::new(), Vec::new(), Vec::new()),
+                    joint_gap_m,
+                    t0,
+                ));
+            }
             Err(reason) => {
                 return Ok(s.finish(
                     Status::Aborted,
@@ -491,6 +513,11 @@ fn run_on(
     let measure = spec.measure_loops.min(s.sup.full_needed);
     let warmup = 2usize;
     loop {
+        if super::stop::requested() {
+            status = Status::Interrupted;
+            reason = format!("interrupted by the operator after {index} loops");
+            break;
+        }
         index += 1;
         let level_db = s.sup.level_db;
         let sim_err = |e| RunError::Sim {
@@ -611,7 +638,12 @@ impl Session<'_> {
             .collect();
         let mut acc = vec![0.0; dpre.len()];
         let loops = opts.pretest_loops.max(1);
-        for _ in 0..loops {
+        for done in 0..loops {
+            if super::stop::requested() {
+                return Ok(Err(format!(
+                    "interrupted by the operator in the pre-test after {done} loops"
+                )));
+            }
             self.rig.run_loop(&dpre).map_err(|e| RunError::Sim {
                 loop_index: 0,
                 level_db: pre_db,

@@ -243,6 +243,7 @@ pub fn advise_html(
                         match r.status {
                             Status::Complete => "complete".to_string(),
                             Status::Aborted => "<b>aborted</b>".to_string(),
+                            Status::Interrupted => "<b>interrupted</b>".to_string(),
                         },
                         esc(&r.reason),
                         num(r

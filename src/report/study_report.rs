@@ -363,6 +363,7 @@ pub fn figure_plots(study: &Study) -> Result<Vec<NamedPlot>, PlotError> {
                 match s.run.status {
                     Status::Complete => "complete",
                     Status::Aborted => "aborted",
+                    Status::Interrupted => "interrupted",
                 }
             ),
             x: main.iter().map(|l| l.index as f64).collect(),
@@ -609,6 +610,7 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
             match r.status {
                 Status::Complete => "complete",
                 Status::Aborted => "**aborted**",
+                Status::Interrupted => "**interrupted**",
             },
             r.loops.iter().filter(|l| !l.pretest).count(),
             r.loops_to_tolerance
@@ -879,6 +881,7 @@ pub fn study_html(meta: &ReportMeta, study: &Study, notes: &[String]) -> Result<
                 match run.status {
                     Status::Complete => "complete".to_string(),
                     Status::Aborted => format!("<b>aborted</b>: {}", esc(&run.reason)),
+                    Status::Interrupted => format!("<b>interrupted</b>: {}", esc(&run.reason)),
                 },
                 num(run.loops.iter().filter(|l| !l.pretest).count()),
                 num(run
