@@ -123,6 +123,20 @@ fn fields(line: &str, line_offset: usize) -> Vec<Field<'_>> {
     out
 }
 
+/// A field trimmed as `str::trim` does, with its byte offset in the file; the common case (no
+/// white space at either end) costs two byte tests.
+fn trimmed(part: &str, offset: usize) -> (&str, usize) {
+    let b = part.as_bytes();
+    let plain = |c: u8| c > b' ' && c < 0x80;
+    match (b.first(), b.last()) {
+        (Some(&f), Some(&l)) if plain(f) && plain(l) => (part, offset),
+        _ => {
+            let lead = part.len() - part.trim_start().len();
+            (part.trim(), offset + lead)
+        }
+    }
+}
+
 /// Parse time-history CSV text. `file` names the source in messages; `fs`: the sample rate
 /// (Hz) when the file has no time column (then every column is a channel). Blank lines are
 /// skipped.
@@ -180,37 +194,47 @@ pub fn parse_time_csv(
     let mut channels = vec![Vec::with_capacity(lines.len()); names.len()];
     let mut times: Vec<(f64, usize, usize, usize)> = Vec::new(); // (t, line, offset, len)
     for &(lno, loff, line) in &lines[1..] {
-        let row = fields(line, loff);
-        if row.len() != ncol {
+        // Hot loop (issue 22 item 11): one pass over the row's bytes, no allocation per row.
+        // Commas are counted first so that a ragged row is reported as such, as before.
+        let bytes = line.as_bytes();
+        let found = 1 + bytes.iter().filter(|&&b| b == b',').count();
+        if found != ncol {
             return Err(err(
                 lno,
-                row.len().min(ncol) + 1,
+                found.min(ncol) + 1,
                 loff,
                 line.len(),
                 TimeCsvProblem::Ragged {
                     expected: ncol,
-                    found: row.len(),
+                    found,
                 },
             ));
         }
-        for (c, f) in row.iter().enumerate() {
-            let v: f64 = match f.text.parse::<f64>() {
+        let mut start = 0;
+        for c in 0..ncol {
+            let end = bytes[start..]
+                .iter()
+                .position(|&b| b == b',')
+                .map_or(bytes.len(), |p| start + p);
+            let (text, offset) = trimmed(&line[start..end], loff + start);
+            let v: f64 = match text.parse::<f64>() {
                 Ok(v) if v.is_finite() => v,
                 _ => {
                     return Err(err(
                         lno,
                         c + 1,
-                        f.offset,
-                        f.text.len(),
-                        TimeCsvProblem::NotNumeric(f.text.to_string()),
+                        offset,
+                        text.len(),
+                        TimeCsvProblem::NotNumeric(text.to_string()),
                     ));
                 }
             };
             if c < first_channel {
-                times.push((v, lno, f.offset, f.text.len()));
+                times.push((v, lno, offset, text.len()));
             } else {
                 channels[c - first_channel].push(v);
             }
+            start = end + 1;
         }
     }
     let nrows = lines.len() - 1;

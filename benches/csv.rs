@@ -1,0 +1,57 @@
+//! Parsing a time-history CSV in `simulate`'s format (issue 22 item 11's goal: at least as fast
+//! as pandas' C parser, `pd.read_csv`, on the same file). The file is `SLIPSIM_CSV` when that
+//! names one (e.g. a `simulate --duration 20s` output's `time.csv`); otherwise the same format
+//! is made in memory: 20 s at 8192 Hz, a time column and 21 value columns as `simulate` writes
+//! them (times in shortest round-trip form, values `{:.6e}`). Throughput is in bytes.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use slipsim::dsp::{DEFAULT_SEED, PsdSynth};
+use slipsim::io::timecsv::parse_time_csv;
+
+const FS: f64 = 8192.0;
+const SECS: f64 = 20.0;
+const COLUMNS: usize = 21;
+
+fn text() -> String {
+    if let Ok(path) = std::env::var("SLIPSIM_CSV") {
+        return std::fs::read_to_string(&path).expect("SLIPSIM_CSV names a readable file");
+    }
+    let n = (SECS * FS) as usize;
+    let x = PsdSynth::new(FS, &vec![1e-3; 2049], DEFAULT_SEED)
+        .unwrap()
+        .next_samples(n);
+    let mut s = String::from("t_s");
+    for c in 0..COLUMNS {
+        s.push_str(&format!(",c{c}_g"));
+    }
+    s.push('\n');
+    for k in 0..n {
+        s.push_str(&format!("{}", k as f64 / FS));
+        for c in 0..COLUMNS {
+            s.push_str(&format!(",{:.6e}", x[k] * (c + 1) as f64));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn bench_csv(c: &mut Criterion) {
+    let t = text();
+    let mut group = c.benchmark_group("csv");
+    group.sample_size(10);
+    group.throughput(Throughput::Bytes(t.len() as u64));
+    group.bench_function("parse_time_csv", |b| {
+        b.iter(|| parse_time_csv(black_box(&t), "bench.csv", None).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // No HTML plots: criterion's plotters backend finds no system font on this machine.
+    config = Criterion::default().without_plots();
+    targets = bench_csv
+}
+criterion_main!(benches);
