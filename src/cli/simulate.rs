@@ -4,10 +4,14 @@
 //! default, `[shaker] drive = "voltage"`), or the driven-node (armature) acceleration in g on the
 //! ideal one (`--shaker ideal`): either a CSV file (`--drive`, two columns: time in s and the
 //! drive in V or g; an optional header line), uniformly sampled, or band-limited white noise
-//! (`--white LO:HI --level RMS`, seeded: the dsp module's continuous random synthesis, flat in the
-//! band, scaled to the exact rms; `--level` in V, default 0.1 V, or in g on the ideal shaker,
-//! default 1 g). Writes `DIR/time.csv` (time in s, then one column per channel in g, then the
-//! shaker force in lbf, and on the physical shaker the coil current in A) and
+//! (`--white LO:HI --level RMS`, seeded: equal lines at k / T over the record T, phases from the
+//! seed, so the same continuous drive at every `--fs`, scaled to the exact rms; `--level` in V,
+//! default 0.1 V, or in g on the ideal shaker, default 1 g). The plant runs at
+//! [`SIMULATE_OVERSAMPLE`] × fs (the white drive evaluated exactly there, its lines raised by
+//! the inverse of the first-order hold's droop; a drive file held through its samples) and its
+//! outputs pass an 8th-order Butterworth anti-alias low-pass (causal, as an analyzer's) before
+//! every second sample is kept. Writes `DIR/time.csv` (time in s, then one column per channel in
+//! g, then the shaker force in lbf, and on the physical shaker the coil current in A) and
 //! `DIR/summary.json`. All input is validated before anything is computed or written.
 
 use std::io::IsTerminal;
@@ -112,6 +116,9 @@ pub(super) struct DriveJson {
     rms_g: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     rms_v: Option<f64>,
+    /// The white drive's rms in SI (V or m/s²), to evaluate it again at the plant's rate.
+    #[serde(skip)]
+    level_si: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -121,6 +128,8 @@ struct SummaryJson {
     joint: JointJson,
     drive: DriveJson,
     fs_hz: f64,
+    /// The plant's rate, Hz ([`SIMULATE_OVERSAMPLE`] × fs).
+    plant_fs_hz: f64,
     samples: usize,
     simulated_s: f64,
     wall_s: f64,
@@ -246,6 +255,47 @@ fn drive_frf_segment(fs: f64) -> usize {
     ((fs / 2.0).round() as usize).next_power_of_two().max(256)
 }
 
+/// The first-order hold through the knots `drive` (at fs), sampled at r·fs: knot k at index
+/// r·k, `(len − 1)·r + 1` samples (the same continuous drive the plant sees at fs).
+fn hold_knots(drive: &[f64], r: usize) -> Vec<f64> {
+    let mut d = Vec::with_capacity(r * drive.len());
+    d.extend(drive.first());
+    for w in drive.windows(2) {
+        for j in 1..=r {
+            d.push(w[0] + (w[1] - w[0]) * j as f64 / r as f64);
+        }
+    }
+    d
+}
+
+/// Oversampling of `simulate`'s plant: as `run` (`RunOptions::oversample`), the plant runs at
+/// 2 × fs and its outputs pass an anti-alias filter before decimation to fs.
+pub const SIMULATE_OVERSAMPLE: usize = 2;
+
+/// The drive of `simulate`'s plant at r·fs: a white drive evaluated exactly there, each line
+/// raised by the inverse of the hold's droop sinc²(f / r·fs) so that the held drive's in-band
+/// part is the drive itself (its images near r·fs are left to the anti-alias filter); a drive
+/// file held linearly through its samples (the continuous drive the file describes).
+fn plant_drive(drive: &[f64], j: &DriveJson, fs: f64, r: usize) -> Vec<f64> {
+    if let (Some([lo, hi]), Some(seed), Some(level)) = (j.band_hz, j.seed, j.level_si) {
+        let fs_p = fs * r as f64;
+        let held = crate::sim::drive::white_lines(drive.len(), fs, lo, hi, level, seed, r, |f| {
+            1.0 / crate::sim::foh_gain(f, fs_p)
+        });
+        if let Some(d) = held {
+            return d;
+        }
+    }
+    hold_knots(drive, r)
+}
+
+/// Corner of `simulate`'s anti-alias filter (8th-order Butterworth at the plant rate): flat over
+/// the drive's band (at least 1.2 × its top), else 0.4 fs; below the plant's Nyquist frequency.
+fn simulate_aa_corner(band: Option<[f64; 2]>, fs: f64) -> f64 {
+    let corner = band.map_or(0.4 * fs, |[_, hi]| (0.4 * fs).max(1.2 * hi));
+    corner.min(0.45 * fs * SIMULATE_OVERSAMPLE as f64)
+}
+
 /// Oversampling of the measurement run of [`drive_frf_of`].
 const FRF_OVERSAMPLE: usize = 4;
 
@@ -257,9 +307,9 @@ pub(super) type MakePlant<'a> =
 /// Every channel's H1 per unit drive (`drive_frf.csv` and `.uff` texts, the format `slipsim
 /// modalfit` reads), measured as an analyzer with anti-alias filters would.
 ///
-/// The outputs in `time.csv` are the plant's samples at `fs`, unfiltered: the response to the
-/// first-order hold's images near fs − f folds onto f (at the default 8,192 Hz, −10.6 dB on
-/// C/D at 1,978 Hz from their 6,263 Hz mode). So the FRFs come from a second run of the plant
+/// A plant at `fs` alone would fold the response to the first-order hold's images near fs − f
+/// onto f (at the default 8,192 Hz, −10.6 dB on C/D at 1,978 Hz from their 6,263 Hz mode).
+/// The FRFs come from a second run of the plant
 /// (`opts` at 4 × fs) on the same continuous drive (the hold through `drive`, its knots kept),
 /// whose outputs and drive pass the same 8th-order Butterworth low-pass (1.2 × the band's top,
 /// at most 0.45 fs) before decimation to fs. H1 over Welch segments of [`drive_frf_segment`]
@@ -291,14 +341,7 @@ pub(super) fn drive_frf_of(
         ..opts.clone()
     };
     let (mut pl, mut out) = make(&o).map_err(failed_msg)?;
-    // The hold through the knots at r·fs: knot k at index r·k.
-    let mut d = Vec::with_capacity(r * drive.len());
-    d.push(drive[0]);
-    for w in drive.windows(2) {
-        for j in 1..=r {
-            d.push(w[0] + (w[1] - w[0]) * j as f64 / r as f64);
-        }
-    }
+    let mut d = hold_knots(drive, r);
     for block in d.chunks(4096) {
         pl.advance(block, &mut out).map_err(failed_msg)?;
     }
@@ -438,6 +481,7 @@ pub(super) fn drive_of(
             seed: None,
             rms_g,
             rms_v,
+            level_si: None,
         };
         (fs_file, a, j)
     } else {
@@ -470,26 +514,15 @@ pub(super) fn drive_of(
         if n < 2 {
             return Err(bad_msg("--duration: shorter than two samples"));
         }
-        // The dsp module's continuous random synthesis (overlap-added random-phase frames,
-        // 1 Hz lines at fs 8192), flat in the band and zero outside, scaled to the exact rms.
-        let frame = (fs.round() as usize).next_power_of_two().max(1024);
-        let dfl = fs / frame as f64;
-        let psd: Vec<f64> = (0..=frame / 2)
-            .map(|k| {
-                let f = k as f64 * dfl;
-                if (lo..=hi).contains(&f) { 1.0 } else { 0.0 }
-            })
-            .collect();
-        let mut a = crate::dsp::PsdSynth::new(fs, &psd, args.seed)
-            .map_err(|e| bad_msg(format!("--white {lo}:{hi}: {e}")))?
-            .next_samples(n);
-        let r = rms(&a);
-        if r.is_nan() || r <= 0.0 {
-            return Err(bad_msg(format!(
-                "--white {lo}:{hi}: no frequency line of the synthesis falls in the band"
-            )));
-        }
-        a.iter_mut().for_each(|v| *v *= level / r);
+        // Lines at k / T (T = n / fs, the record), phases from the seed: the same continuous
+        // drive at every fs ([`crate::sim::drive::white_lines`]), sampled here at fs.
+        let a = crate::sim::drive::white_lines(n, fs, lo, hi, level, args.seed, 1, |_| 1.0)
+            .ok_or_else(|| {
+                bad_msg(format!(
+                    "--white {lo}:{hi}: no frequency line of the drive (spacing 1/duration, \
+                     below fs/2) falls in the band"
+                ))
+            })?;
         let (rms_g, rms_v) = in_unit(level);
         let j = DriveJson {
             source: "white".into(),
@@ -498,6 +531,7 @@ pub(super) fn drive_of(
             seed: Some(args.seed),
             rms_g,
             rms_v,
+            level_si: Some(level),
         };
         (fs, a, j)
     };
@@ -615,10 +649,18 @@ pub(super) fn execute(
 ) -> CliResult {
     let fs = opts.fs;
     let volts = opts.drive == crate::model::DriveKind::Voltage;
-    let (mut p, mut out): (Box<dyn Plant>, SimOutput) = (job.make)(opts).map_err(failed_msg)?;
+    // The plant at r·fs on the drive there; its outputs anti-alias filtered, then every r-th
+    // sample kept (issue 22 item 10: at fs alone the hold's images fold onto the band).
+    let r = SIMULATE_OVERSAMPLE;
+    let o = SimOptions {
+        fs: fs * r as f64,
+        ..opts.clone()
+    };
+    let (mut p, mut out): (Box<dyn Plant>, SimOutput) = (job.make)(&o).map_err(failed_msg)?;
     let n = drive_si.len();
+    let held = plant_drive(&drive_si, &drive_json, fs, r);
     let pb = if std::io::stderr().is_terminal() && n > 8 * 8192 {
-        let pb = indicatif::ProgressBar::new(n as u64);
+        let pb = indicatif::ProgressBar::new(held.len() as u64);
         pb.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} simulating {bar:40} {percent:>3}% {elapsed_precise} eta {eta}",
@@ -630,9 +672,29 @@ pub(super) fn execute(
         indicatif::ProgressBar::hidden()
     };
     let t0 = Instant::now();
-    for block in drive_si.chunks(4096) {
+    for block in held.chunks(4096 * r) {
         p.advance(block, &mut out).map_err(failed_msg)?;
         pb.inc(block.len() as u64);
+    }
+    drop(held);
+    let corner = simulate_aa_corner(drive_json.band_hz, fs);
+    let aa =
+        crate::dsp::butter(8, crate::dsp::BandType::Lowpass(corner), o.fs).map_err(failed_msg)?;
+    {
+        let mut views: Vec<&mut [f64]> = out.accel.iter_mut().map(|x| &mut x[..]).collect();
+        views.push(&mut out.force[..]);
+        crate::dsp::SosBank::new(&aa, views.len()).process_in_place(&mut views);
+    }
+    let decimate = |x: &mut Vec<f64>| {
+        *x = x.iter().step_by(r).copied().take(n).collect();
+    };
+    out.accel.iter_mut().for_each(decimate);
+    decimate(&mut out.force);
+    // A prescribed node's acceleration is the drive itself (ideal shaker).
+    for (a, (_, responds)) in out.accel.iter_mut().zip(&job.channels) {
+        if !responds {
+            a.clone_from(&drive_si);
+        }
     }
     let wall = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
@@ -668,6 +730,7 @@ pub(super) fn execute(
         joint: job.joint.clone(),
         drive: drive_json,
         fs_hz: fs,
+        plant_fs_hz: o.fs,
         samples: n,
         simulated_s: simulated,
         wall_s: wall,

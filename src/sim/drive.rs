@@ -1,5 +1,6 @@
-//! The drive: driven-node kinematics under first-order hold, and a minimal band-limited white
-//! noise generator (seeded) for `slipsim simulate --white` until the dsp module's synthesis lands.
+//! The drive: driven-node kinematics under first-order hold, and band-limited white
+//! noise generators (seeded): [`white_noise`] for tests and benches, [`white_lines`] for
+//! `slipsim simulate --white` (defined independently of the sample rate).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
@@ -113,4 +114,61 @@ pub fn white_noise(n: usize, fs: f64, f_lo: f64, f_hi: f64, rms: f64, seed: u64)
     let x: Vec<f64> = spec.iter().map(|c| c.re).collect();
     let r = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
     x.iter().map(|v| v * rms / r).collect()
+}
+
+/// Band-limited white noise defined independently of the sample rate, as `simulate --white`
+/// uses it (issue 22 item 10): the record of `n` samples at `fs` has period T = n / fs, its
+/// lines sit at b / T for every b ≥ 1 in `f_lo..=f_hi` below fs / 2, each of equal amplitude
+/// with a phase that is the b-th draw of ChaCha20 seeded with `seed` (so lines and phases depend
+/// on the band, the period and the seed only), and the lines are scaled so that the signal's
+/// rms is `rms`. The signal is evaluated exactly at `r` × `fs` (`n · r` samples, one inverse
+/// real FFT), each line's amplitude multiplied by `gain(f)` (e.g. the inverse of the
+/// first-order hold's droop, [`super::foh_gain`]); the rms stays that of the unshaped lines.
+/// With `r = 1` and `gain = 1` the samples are the drive at `fs`; at another `fs` with the same
+/// T, the samples are the same continuous signal's.
+///
+/// Errors: `None` when no line falls in the band (or `n`, `r` is 0).
+#[allow(clippy::too_many_arguments)] // the drive's definition: record, band, level, seed, then how to evaluate it
+pub fn white_lines(
+    n: usize,
+    fs: f64,
+    f_lo: f64,
+    f_hi: f64,
+    rms: f64,
+    seed: u64,
+    r: usize,
+    gain: impl Fn(f64) -> f64,
+) -> Option<Vec<f64>> {
+    if n == 0 || r == 0 {
+        return None;
+    }
+    let period = n as f64 / fs;
+    let m = n * r;
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let mut spec = vec![Complex::new(0.0, 0.0); m / 2 + 1];
+    let mut lines = 0usize;
+    // Lines strictly below the record's own Nyquist frequency (the line at n/2 has no phase).
+    for b in 1..n.div_ceil(2) {
+        let f = b as f64 / period;
+        if f > f_hi {
+            break;
+        }
+        let ph: f64 = rng.random::<f64>() * std::f64::consts::TAU;
+        if f >= f_lo {
+            spec[b] = Complex::from_polar(gain(f), ph);
+            lines += 1;
+        }
+    }
+    if lines == 0 {
+        return None;
+    }
+    let mut x = vec![0.0; m];
+    realfft::RealFftPlanner::<f64>::new()
+        .plan_fft_inverse(m)
+        .process(&mut spec, &mut x)
+        .expect("spectrum of length m/2+1, real ends");
+    // x_j = Σ 2·g·cos(2π b j / m + φ): the unshaped lines' rms is √(2 · lines).
+    let scale = rms / (2.0 * lines as f64).sqrt();
+    x.iter_mut().for_each(|v| *v *= scale);
+    Some(x)
 }
