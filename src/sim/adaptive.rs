@@ -42,13 +42,15 @@ pub struct Interval {
 }
 
 /// Error tolerances: `atol_y` (m) on every relative displacement, `atol_v` (m/s) on every
-/// relative velocity, and `rtol`.
+/// relative velocity, `atol_a` (m/s²) on the output nodes' accelerations (dp54), and `rtol`.
 #[derive(Debug, Clone, Copy)]
 pub struct Tol {
     /// Absolute tolerance of the displacement components, m.
     pub atol_y: f64,
     /// Absolute tolerance of the velocity components, m/s.
     pub atol_v: f64,
+    /// Absolute tolerance of the output nodes' accelerations, m/s² (dp54's error norm).
+    pub atol_a: f64,
     /// Relative tolerance.
     pub rtol: f64,
 }
@@ -72,10 +74,11 @@ pub struct Ctx<'a, T> {
     /// Joint regions (frozen for the step).
     pub regions: &'a [i8],
     /// The error norm's scales, if taken at the samples (see [`AdaptivePlant::sample_scale`]):
-    /// the largest |relative displacement| (m) and |relative velocity| (m/s) of any node at
-    /// the interval's start and at the sample before. `None`: the stepper takes them at the
-    /// ends of each step.
-    pub scale: Option<[f64; 2]>,
+    /// the largest |relative displacement| (m) and |relative velocity| (m/s) of any node, and
+    /// the largest |acceleration| (m/s², [`super::eom::Eom::output_accel_max`]) of any output
+    /// node, at the interval's start and at the sample before. `None`: the stepper takes them
+    /// at the ends of each step.
+    pub scale: Option<[f64; 3]>,
     /// The drive across the current sample interval.
     pub iv: Interval,
     /// Tolerances.
@@ -178,8 +181,8 @@ pub struct AdaptivePlant<S: Stepper> {
     f: Vec<f64>,
     /// In modal coordinates, the physical state of `z` at the last sample (else empty).
     zp: Vec<f64>,
-    /// Largest |y|, |ẏ| at the sample before the last.
-    g_prev: [f64; 2],
+    /// Largest |y|, |ẏ|, |output acceleration| at the sample before the last.
+    g_prev: [f64; 3],
     /// Take the error norm's scales at the samples, not at the ends of each step: the default
     /// in modal coordinates, where the state at a step's end is not physical (and computing
     /// it would cost as much as the rest of the step); settable for tests.
@@ -210,6 +213,7 @@ impl<S: Stepper> AdaptivePlant<S> {
         let tol = Tol {
             atol_y: opts.atol,
             atol_v: opts.atol * std::f64::consts::PI * opts.fs,
+            atol_a: opts.atol * (std::f64::consts::PI * opts.fs).powi(2),
             rtol: opts.rtol,
         };
         let regions = vec![0; eom.springs.len()];
@@ -225,7 +229,7 @@ impl<S: Stepper> AdaptivePlant<S> {
                     0
                 }
             ],
-            g_prev: [0.0; 2],
+            g_prev: [0.0; 3],
             sample_scale: eom.is_modal(),
             regions,
             deflections,
@@ -279,9 +283,9 @@ impl<S: Stepper> AdaptivePlant<S> {
         let scale = self.sample_scale.then(|| {
             let (p, n) = (self.physical(), self.eom.n);
             let mx = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let g = [mx(&p[..n]), mx(&p[n..2 * n])];
+            let g = [mx(&p[..n]), mx(&p[n..2 * n]), self.eom.output_accel_max(p)];
             let prev = std::mem::replace(&mut self.g_prev, g);
-            [g[0].max(prev[0]), g[1].max(prev[1])]
+            [g[0].max(prev[0]), g[1].max(prev[1]), g[2].max(prev[2])]
         });
         let mut tau = 0.0;
         let mut steps = 0u64;
@@ -670,6 +674,7 @@ mod tests {
                 tol: Tol {
                     atol_y: 1e-15,
                     atol_v: 1e-11,
+                    atol_a: 1e-7,
                     rtol: 1e-6,
                 },
             };

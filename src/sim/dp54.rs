@@ -5,7 +5,11 @@
 //! displacement component) or |relative velocity| (for a velocity) of any node at either end of
 //! the step: nodes bolted stiffly to the armature barely move relative to it, and scaling their
 //! error by their own size would let the 20 kHz mode set the step at four times the stability
-//! limit for no gain in the outputs.
+//! limit for no gain in the outputs. The norm is the larger of that RMS and the outputs'
+//! acceleration error: the largest |row of −M⁻¹(K e_y + C e_v)| over the output nodes, over
+//! atol_a + rtol · (the largest |output acceleration| at either end of the step), since the
+//! reported accelerations are algebraic in the state and stiff nodes amplify its error (issue
+//! 22 item 10).
 //!
 //! In modal coordinates ([`super::eom::Eom::use_modal`], the default for a linear joint) the
 //! error estimate is taken back to the physical one by one matrix-vector product per try, so
@@ -360,10 +364,13 @@ impl Stepper for Dp54 {
         // at either end of the step, so that rtol is relative to the response amplitude.
         // The n DOFs' displacements, then their velocities (then zero padding).
         let (dofs, half) = (2 * ctx.eom.n, ctx.eom.n);
-        let [gy, gv] = ctx.scale.unwrap_or_else(|| {
+        let [gy, gv, ga] = ctx.scale.unwrap_or_else(|| {
             [
                 max_abs2(&z[..half], &y1[..half]),
                 max_abs2(&z[half..dofs], &y1[half..dofs]),
+                ctx.eom
+                    .output_accel_max(z)
+                    .max(ctx.eom.output_accel_max(y1)),
             ]
         });
         let sy = 1.0 / (ctx.tol.atol_y + ctx.tol.rtol * gy);
@@ -380,7 +387,12 @@ impl Stepper for Dp54 {
         }
         let [ey, ev] = split_sum_sq(simd, tmp, &self.masks);
         let acc = sy * sy * ey + sv * sv * ev;
-        (acc / dofs as f64).sqrt()
+        // The outputs' accelerations are algebraic in the state: their error is the same rows
+        // applied to the error estimate. Stiff nodes amplify a state error that the norm above
+        // accepts (2.6 % rms on G/H at rtol 1e-6 without this part), so the largest of them,
+        // relative to the largest output acceleration, is held to rtol as well.
+        let ea = ctx.eom.output_accel_max(tmp) / (ctx.tol.atol_a + ctx.tol.rtol * ga);
+        (acc / dofs as f64).sqrt().max(ea)
     }
 
     #[inline(always)]

@@ -494,6 +494,22 @@ impl Eom {
 
     /// Append the outputs at one sample: state `z`, drive `u`, driven velocity and displacement.
     /// Uses the joint's true law (continuous, so equal to the frozen one at a region boundary).
+    /// Largest |−M⁻¹(K y + C ẏ)| over the free output nodes for the physical state
+    /// `z` = [y; ẏ; …]: their accelerations less the drive's exact part (the drive and the
+    /// joint's correction are left out). Linear in `z`, so on an error estimate it bounds the
+    /// outputs' acceleration error (dp54's error norm, issue 22 item 10).
+    pub(crate) fn output_accel_max(&self, z: &[f64]) -> f64 {
+        let (y, v) = z.split_at(self.n);
+        self.outputs
+            .iter()
+            .filter_map(|o| match *o {
+                OutNode::Free(i) => Some(self.row(i, y, v).abs()),
+                OutNode::Driven => None,
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The sample's outputs into `out`.
     pub fn write_outputs(&self, z: &[f64], u: f64, vd: f64, xd: f64, out: &mut super::SimOutput) {
         let n = self.n;
         let (y, v) = z.split_at(n);
