@@ -347,45 +347,6 @@ fn half_power_damping_of_known_zeta() {
 }
 
 #[test]
-fn calibrate_damping_writes_c_equal_2_zeta_k_over_omega() {
-    let dir = temp_dir("cal-damp");
-    let f = lines();
-    let zeta = 0.01;
-    let data = frfcsv::FrfCsv {
-        frequency_hz: f.clone(),
-        channels: vec![frfcsv::CsvChannel::from_complex(
-            "C",
-            &zero_pole(&f, 1500.0, 0.001, 600.0, zeta),
-        )],
-    };
-    let csv = dir.join("m.csv");
-    frfcsv::write(&csv, &data).unwrap();
-    let out = dir.join("cal.toml");
-    let v = json(&slipsim(&[
-        "calibrate",
-        csv.to_str().unwrap(),
-        "--damping",
-        "half-power",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]));
-    let z = v["damping"]["zeta"].as_f64().unwrap();
-    let fbar = v["damping"]["frequency_hz"].as_f64().unwrap();
-    assert_close("zeta", z, zeta, 0.0, 0.02);
-    let (m, _) = load_str(&std::fs::read_to_string(&out).unwrap(), "cal").unwrap();
-    let omega = 2.0 * std::f64::consts::PI * fbar;
-    for c in &m.connections {
-        assert_close("c = 2ζ|k|/ω", c.c, 2.0 * z * c.k.abs() / omega, 0.0, 1e-12);
-    }
-    assert_eq!(
-        v["changes"].as_array().unwrap().len(),
-        m.connections.len(),
-        "every connection of the default has k ≠ 0 and is listed"
-    );
-}
-
-#[test]
 fn correlate_cli_table_json_and_plots() {
     let dir = temp_dir("corr-cli");
     let frf = transfer_functions(&scaled(0.8), "8", &lines()).unwrap();

@@ -27,8 +27,8 @@ use crate::modal::ident::{IdentParams, identify};
 use crate::model::file::FileDoc;
 use crate::model::{Model, load_str};
 use crate::study::calibrate::{
-    DampingEstimate, JointCalibration, JointParams, apply_damping, calibrate_joint,
-    estimate_damping,
+    DampingCalibration, DampingParams, JointCalibration, JointParams, calibrate_damping,
+    calibrate_joint,
 };
 use crate::study::update::{
     Pair, ParamKind, TargetMode, Targets, UpdateSettings, Weights, parse_param, update,
@@ -37,7 +37,8 @@ use crate::study::update::{
 /// How to calibrate the damping.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum DampingMethod {
-    /// ζ from the half-power bandwidths of the measured peaks (Eq. 5.14), c = 2ζmω (Eq. 5.13).
+    /// ζ from the half-power bandwidths of the measured peaks (Eq. 5.14), matched by scaling
+    /// every listed damper by one factor until the model's peaks, read the same way, show it.
     HalfPower,
 }
 
@@ -115,7 +116,7 @@ pub struct Change {
 struct CalibrateJson<'a> {
     out: String,
     joint: Option<&'a JointCalibration>,
-    damping: Option<&'a DampingEstimate>,
+    damping: Option<&'a DampingCalibration>,
     #[serde(skip_serializing_if = "Option::is_none")]
     modes: Option<&'a ModesJson>,
     changes: &'a [Change],
@@ -275,8 +276,10 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     };
     let damping = match args.damping {
         Some(DampingMethod::HalfPower) => {
-            let d = estimate_damping(&measured, 3.0).map_err(study_err)?;
-            apply_damping(&mut new, d.zeta, d.frequency_hz);
+            // After the joint: the damping stage sees the model with its calibrated joint.
+            let (m, d) =
+                calibrate_damping(&new, &measured, &DampingParams::default()).map_err(study_err)?;
+            new = m;
             Some(d)
         }
         None => None,
@@ -292,8 +295,8 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
     }
     if let Some(d) = &damping {
         what.push(format!(
-            "dampers from zeta = {:.5} at {:.1} Hz (half-power)",
-            d.zeta, d.frequency_hz
+            "dampers x{:.6} to the measured half-power zeta {:.5}",
+            d.scale, d.measured_zeta
         ));
     }
     stamp_and_check(&mut out_text, "calibrate", args, &what, &new)?;
@@ -335,20 +338,30 @@ pub fn run(args: &CalibrateArgs) -> CliResult {
         );
     }
     if let Some(d) = &damping {
-        crate::outln!("damping (half-power bandwidth, Eq. 5.14):");
-        for (ch, p) in &d.peaks {
+        crate::outln!(
+            "damping (half-power bandwidth, Eq. 5.14, on the data and on the model alike):"
+        );
+        for (ch, p) in &d.measured.peaks {
             crate::outln!(
-                "  channel {ch}: peak {:.2} Hz, half-power {:.2}–{:.2} Hz, zeta {:.5}",
+                "  channel {ch}: peak {:.2} Hz, half-power {:.2}–{:.2} Hz, zeta {:.5}{}",
                 p.frequency_hz,
                 p.lower_hz,
                 p.upper_hz,
-                p.zeta
+                p.zeta,
+                if d.matched.contains(ch) {
+                    ""
+                } else {
+                    " (no model peak near it: not used)"
+                }
             );
         }
         crate::outln!(
-            "  mean zeta {:.5} at {:.1} Hz; c = 2 zeta m omega with m = |k|/omega^2 (listed connections)",
-            d.zeta,
-            d.frequency_hz
+            "  measured mean zeta {:.5}; model {:.5} before, {:.5} after: every listed damper x{:.6} ({} iterations)",
+            d.measured_zeta,
+            d.model_zeta_before,
+            d.model_zeta_after,
+            d.scale,
+            d.iterations
         );
     }
     print_changes(&changed, &args.out);

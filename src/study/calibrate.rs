@@ -28,13 +28,15 @@
 //!   band where |H| ≥ |H|_peak/√2, its ends interpolated linearly in 1/|H|² between lines). One
 //!   peak per channel (its first prominent peak whose half-power band lies inside the data), the
 //!   control channel excluded; ζ is the mean over channels, as the thesis averages its channels
-//!   and uses one ζ for all connections (§5.2.3). Each listed connection with k ≠ 0 then gets
-//!   c = 2ζ m ω with ω = 2π f̄ (f̄ the mean frequency of the peaks used) and m = |k|/ω², the mass
-//!   that resonates on that spring at ω (the thesis's k = ω²m of §5.2.2 read backwards): so
-//!   c = 2ζ|k|/ω. For a model of positive springs this is stiffness-proportional damping that
-//!   gives every mode at f̄ exactly the damping ratio ζ (modes at f get ζ·f/f̄). This is simpler
-//!   than the thesis's per-connection choice (outboard mass, frequency of the notch between the
-//!   two points), which it does not define for every connection; it does not reproduce Table 5.11.
+//!   and uses one ζ for all connections (§5.2.3). [`calibrate_damping`] reads the model's
+//!   transfer functions the same way (same lines, the model's peak nearest each measured one)
+//!   and scales every listed damper by one factor until the two mean ζ agree: the model's
+//!   distribution of damping over the connections is kept, and the estimator's bias (a few lines
+//!   per bandwidth, neighbouring modes, transmissibility peaks that are not poles) falls on both
+//!   sides alike. (Setting every damper to c = 2ζ|k|/ω from the one ζ, [`apply_damping`], put
+//!   damping on stiff connections that no measured mode moves: on the model's own data with only
+//!   the pin joint changed it raised K–A from 325 to 842,270 kg/s and FRAC fell from 1.000 to
+//!   0.67, issue 22 item 9; it is kept as the start for a model without dampers.)
 
 use std::cmp::Ordering;
 
@@ -133,6 +135,20 @@ pub enum CalibrateError {
         measured_hz: f64,
         /// Model notch at the last iterate, Hz.
         model_hz: f64,
+        /// Last scale.
+        scale: f64,
+    },
+    /// The damping scale did not bring the model's ζ within tolerance.
+    #[error(
+        "damping: after {iterations} iterations the model's half-power zeta is {model_zeta:.5}, measured {measured_zeta:.5} (scale {scale:.5})"
+    )]
+    DampingNotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Measured mean ζ.
+        measured_zeta: f64,
+        /// Model mean ζ at the last iterate.
+        model_zeta: f64,
         /// Last scale.
         scale: f64,
     },
@@ -639,8 +655,21 @@ pub fn half_power_damping(
     magnitude: &[f64],
     min_depth_db: f64,
 ) -> Option<PeakDamping> {
+    half_power_peaks(frequency_hz, magnitude, min_depth_db)
+        .into_iter()
+        .next()
+}
+
+/// Half-power damping of every prominent peak of |H| whose half-power band lies inside the
+/// lines, in frequency order.
+pub fn half_power_peaks(
+    frequency_hz: &[f64],
+    magnitude: &[f64],
+    min_depth_db: f64,
+) -> Vec<PeakDamping> {
     let f = frequency_hz;
     let m = magnitude;
+    let mut out = vec![];
     for (k, peak) in grid_extrema(f, m, false, min_depth_db) {
         // Half-power level in 1/|H|² (quadratic near the pole): 2/|H|²_peak.
         let level = 2.0 / (peak.magnitude * peak.magnitude);
@@ -668,7 +697,7 @@ pub fn half_power_damping(
             j += 1;
         }
         if let (Some(lo), Some(hi)) = (lo, hi) {
-            return Some(PeakDamping {
+            out.push(PeakDamping {
                 frequency_hz: peak.frequency_hz,
                 lower_hz: lo,
                 upper_hz: hi,
@@ -676,7 +705,7 @@ pub fn half_power_damping(
             });
         }
     }
-    None
+    out
 }
 
 /// The damping estimate from every measured channel but the control.
@@ -732,6 +761,174 @@ pub fn apply_damping(model: &mut Model, zeta: f64, frequency_hz: f64) -> Vec<usi
         }
     }
     changed
+}
+
+/// Options of the damping calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DampingParams {
+    /// Prominence of a peak, dB. Default 3.
+    pub min_depth_db: f64,
+    /// Stop when the model's mean half-power ζ is within this of the measured one, relative.
+    /// Default 1e-3.
+    pub rel_tol: f64,
+    /// Most iterations. Default 30.
+    pub max_iterations: usize,
+    /// A model peak stands for a measured one when their frequencies differ by at most this,
+    /// relative. Default 0.05.
+    pub match_rel: f64,
+}
+
+impl Default for DampingParams {
+    fn default() -> Self {
+        DampingParams {
+            min_depth_db: 3.0,
+            rel_tol: 1e-3,
+            max_iterations: 30,
+            match_rel: 0.05,
+        }
+    }
+}
+
+/// The result of [`calibrate_damping`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DampingCalibration {
+    /// The measured peaks (per channel, the control left out), their mean ζ and frequency.
+    pub measured: DampingEstimate,
+    /// The factor applied to every listed connection's damper.
+    pub scale: f64,
+    /// The model's mean half-power ζ over the matched peaks before the stage.
+    pub model_zeta_before: f64,
+    /// The same after.
+    pub model_zeta_after: f64,
+    /// The measured mean ζ over the matched peaks.
+    pub measured_zeta: f64,
+    /// Channels whose peak was matched in the model.
+    pub matched: Vec<String>,
+    /// Iterations done.
+    pub iterations: usize,
+}
+
+/// Mean half-power ζ of the model's peaks matched to the measured ones, and the matched
+/// channels with their measured ζ: for each measured peak, the model's peak (same channel, same
+/// lines, same estimator) nearest in frequency within `match_rel`.
+fn model_zeta(
+    model: &Model,
+    measured: &Measured,
+    peaks: &[(String, PeakDamping)],
+    params: &DampingParams,
+) -> Result<(f64, Vec<(String, f64)>), CalibrateError> {
+    let solver = FrfSolver::new(model)?;
+    let (mut sum, mut matched) = (0.0, vec![]);
+    for (name, p) in peaks {
+        let Some(ch) = measured.channel(name) else {
+            continue;
+        };
+        let frf = solver.transfer_functions(&measured.control, &ch.frequency_hz)?;
+        let Some(mc) = frf.channel(name) else {
+            continue;
+        };
+        let mag: Vec<f64> = mc.h.iter().map(|z| z.norm()).collect();
+        let best = half_power_peaks(&ch.frequency_hz, &mag, params.min_depth_db)
+            .into_iter()
+            .min_by(|a, b| {
+                let d = |q: &PeakDamping| (q.frequency_hz - p.frequency_hz).abs();
+                d(a).total_cmp(&d(b))
+            });
+        if let Some(q) = best
+            && (q.frequency_hz - p.frequency_hz).abs() <= params.match_rel * p.frequency_hz
+        {
+            sum += q.zeta;
+            matched.push((name.clone(), p.zeta));
+        }
+    }
+    if matched.is_empty() {
+        return Err(CalibrateError::NoPeaks);
+    }
+    Ok((sum / matched.len() as f64, matched))
+}
+
+/// Scale the dampers of every listed connection by one factor so that the model's half-power
+/// damping equals the measured one (Eqs 5.13–5.14 applied to both sides alike): the measured
+/// peaks as [`estimate_damping`] finds them, the model's peaks nearest to them on the same lines
+/// by the same estimator, their mean ζ compared. The dampers keep their ratios (the model's
+/// distribution of damping, e.g. Table 5.11's), so a model that already matches the data is left
+/// as it is, and the estimator's bias on a coarse grid cancels. The factor is found by the
+/// secant method on ln ζ against ln s (first step ζ ∝ c, the light-damping law), to
+/// [`DampingParams::rel_tol`]. A model with no listed damper starts from [`apply_damping`].
+///
+/// # Errors
+/// [`CalibrateError::NoPeaks`] (also when no model peak matches a measured one);
+/// [`CalibrateError::DampingNotConverged`]; the frequency response's.
+pub fn calibrate_damping(
+    model: &Model,
+    measured: &Measured,
+    params: &DampingParams,
+) -> Result<(Model, DampingCalibration), CalibrateError> {
+    validate(model, measured)?;
+    let est = estimate_damping(measured, params.min_depth_db)?;
+    let mut base = model.clone();
+    let listed = |m: &Model| {
+        m.connections
+            .iter()
+            .any(|c| c.kind == ConnectionKind::Listed && c.k != 0.0 && c.c > 0.0)
+    };
+    if !listed(&base) {
+        apply_damping(&mut base, est.zeta, est.frequency_hz);
+    }
+    let scaled = |s: f64| {
+        let mut m = base.clone();
+        for c in &mut m.connections {
+            if c.kind == ConnectionKind::Listed {
+                c.c *= s;
+            }
+        }
+        m
+    };
+    let (z0, matched) = model_zeta(&base, measured, &est.peaks, params)?;
+    let target = matched.iter().map(|(_, z)| z).sum::<f64>() / matched.len() as f64;
+    let names: Vec<String> = matched.into_iter().map(|(n, _)| n).collect();
+    let peaks: Vec<(String, PeakDamping)> = est
+        .peaks
+        .iter()
+        .filter(|(n, _)| names.contains(n))
+        .cloned()
+        .collect();
+    let (mut s, mut z) = (1.0_f64, z0);
+    let mut prev: Option<(f64, f64)> = None;
+    let mut it = 0;
+    while (z / target - 1.0).abs() > params.rel_tol {
+        if it == params.max_iterations {
+            return Err(CalibrateError::DampingNotConverged {
+                iterations: it,
+                measured_zeta: target,
+                model_zeta: z,
+                scale: s,
+            });
+        }
+        it += 1;
+        let p = match prev {
+            Some((sp, zp)) if (s / sp).ln().abs() > 1e-12 => {
+                ((z / zp).ln() / (s / sp).ln()).clamp(0.2, 2.0)
+            }
+            _ => 1.0,
+        };
+        prev = Some((s, z));
+        s *= (target / z).powf(1.0 / p);
+        let (zn, _) = model_zeta(&scaled(s), measured, &peaks, params)?;
+        z = zn;
+    }
+    Ok((
+        scaled(s),
+        DampingCalibration {
+            measured: est,
+            scale: s,
+            model_zeta_before: z0,
+            model_zeta_after: z,
+            measured_zeta: target,
+            matched: names,
+            iterations: it,
+        },
+    ))
 }
 
 #[cfg(test)]
