@@ -131,3 +131,32 @@ fn bad_fields_keep_line_and_column() {
     assert_eq!((e.line, e.column), (3, 3), "{e}");
     assert!(e.to_string().contains("\"1x\""), "{e}");
 }
+
+#[test]
+fn long_files_parse_to_the_bit_and_report_the_first_error() {
+    // A file of simulate's size class: the same values, and of several bad fields the first in
+    // the file is reported.
+    let fs = 8192.0;
+    let mut s = SEED ^ 2;
+    let mut rows = vec![String::from("t_s,A_g,B_g")];
+    for k in 0..40_000 {
+        rows.push(format!(
+            "{},{:.6e},{:.6e}",
+            k as f64 / fs,
+            next(&mut s),
+            next(&mut s)
+        ));
+    }
+    let text = rows.join("\n") + "\n";
+    check_bits("40,000 rows", &text, None);
+    // Bad fields at data rows 30,000 (column 2) and 12,000 (column 3): line = row + 2.
+    let mut bad = rows.clone();
+    bad[30_001] = format!("{},oops,1", 30_000.0 / fs);
+    bad[12_001] = format!("{},1,2,3", 12_000.0 / fs);
+    let e = parse_time_csv(&(bad.join("\n") + "\n"), "x.csv", None).unwrap_err();
+    assert_eq!((e.line, e.column), (12_002, 4), "{e}");
+    bad[12_001] = rows[12_001].clone();
+    let e = parse_time_csv(&(bad.join("\n") + "\n"), "x.csv", None).unwrap_err();
+    assert_eq!((e.line, e.column), (30_002, 2), "{e}");
+    assert_eq!(e.problem, TimeCsvProblem::NotNumeric("oops".into()));
+}
