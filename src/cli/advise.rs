@@ -7,12 +7,13 @@ use serde::Serialize;
 use super::common::{ModelArgs, load_file, to_json};
 use super::frf::parse_band;
 use super::{CliError, CliResult, bad_msg, failed_msg};
-use crate::control::{Strategy, TestSpec};
+use crate::control::Strategy;
 use crate::model::file::TestDoc;
 use crate::study::advise::{
-    Advice, AdviseError, AdviseParams, Candidate, ControlSet, NEAR_TIE_DB, Verification, advise,
-    explain, verify,
+    Advice, AdviseError, AdviseParams, Candidate, ControlSet, NEAR_TIE_DB, Verification, advise_on,
+    explain, verify_on,
 };
+use crate::study::subject::Subject;
 use crate::units::{Dimension, parse_quantity};
 
 /// Arguments of `slipsim advise`.
@@ -129,7 +130,11 @@ pub fn parse_locations(items: &[String]) -> Result<Vec<[String; 2]>, CliError> {
 }
 
 /// The `[test]` part: the model file's (or Table 4.4), with `--profile`'s reference.
-fn test_doc(args: &AdviseArgs, loaded: &crate::model::build::Loaded) -> Result<TestDoc, CliError> {
+fn test_doc(
+    args: &AdviseArgs,
+    loaded: &crate::model::build::Loaded,
+    subject: &Subject<'_>,
+) -> Result<TestDoc, CliError> {
     let mut doc = loaded.test.clone().unwrap_or_default();
     if let Some(p) = &args.profile {
         let prof = load_file(Some(p))?;
@@ -139,7 +144,7 @@ fn test_doc(args: &AdviseArgs, loaded: &crate::model::build::Loaded) -> Result<T
                 p.display()
             )));
         };
-        TestSpec::from_doc(&t, &loaded.model).map_err(|e| {
+        subject.spec(&t).map_err(|e| {
             CliError::BadInput(miette::Report::new(e).with_source_code(prof.source.clone()))
         })?;
         doc.reference = t.reference;
@@ -148,7 +153,7 @@ fn test_doc(args: &AdviseArgs, loaded: &crate::model::build::Loaded) -> Result<T
         doc.bandwidth = t.bandwidth;
         doc.lines = t.lines;
     }
-    TestSpec::from_doc(&doc, &loaded.model).map_err(|e| {
+    subject.spec(&doc).map_err(|e| {
         CliError::BadInput(miette::Report::new(e).with_source_code(loaded.source.clone()))
     })?;
     Ok(doc)
@@ -193,7 +198,25 @@ fn row(i: usize, c: &Candidate) -> String {
 
 /// Run `slipsim advise`.
 pub fn run(args: &AdviseArgs) -> CliResult {
-    let loaded = args.model.load()?;
+    // A hybrid file (issue #21): the FE table's points and channels, its reduction shared.
+    let hybrid = match &args.model.file {
+        Some(p) if super::frf::is_hybrid_file(p) => {
+            Some(super::hybrid::load_reduced(&args.model, p)?)
+        }
+        _ => None,
+    };
+    let loaded = match &hybrid {
+        Some((h, _)) => crate::model::build::Loaded {
+            model: h.lumped.clone(),
+            test: h.test.clone(),
+            source: h.source.clone(),
+        },
+        None => args.model.load()?,
+    };
+    let subject = match &hybrid {
+        Some((hybrid, reduced)) => Subject::Hybrid { hybrid, reduced },
+        None => Subject::Lumped(&loaded.model),
+    };
     let mass = parse_quantity(&args.specimen, Dimension::Mass)
         .map_err(|e| bad_msg(format!("--specimen {}: {e}", args.specimen)))?;
     if !(mass.is_finite() && mass > 0.0) {
@@ -214,7 +237,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
     if duration.is_nan() || duration <= 0.0 {
         return Err(bad_msg("--verify-duration: must be positive"));
     }
-    let doc = test_doc(args, &loaded)?;
+    let doc = test_doc(args, &loaded, &subject)?;
     let params = AdviseParams {
         specimen_mass: mass,
         locations: parse_locations(&args.at)?,
@@ -225,12 +248,12 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         acceleration_limit: args.acceleration_limit,
         ..AdviseParams::default()
     };
-    let advice = advise(&loaded.model, &doc, &params).map_err(advise_err)?;
+    let advice = advise_on(&subject, &doc, &params).map_err(advise_err)?;
     let verification = match args.verify {
         None | Some(0) => None,
         Some(n) => {
             let top: Vec<&Candidate> = advice.candidates.iter().take(n).collect();
-            Some(verify(&loaded.model, &doc, mass, &top, duration, &params).map_err(advise_err)?)
+            Some(verify_on(&subject, &doc, mass, &top, duration, &params).map_err(advise_err)?)
         }
     };
     if args.json {

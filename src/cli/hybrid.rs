@@ -25,6 +25,41 @@ fn load(path: &Path) -> Result<Hybrid, CliError> {
     load_hybrid_str(&text, &path.display().to_string()).map_err(CliError::BadInput)
 }
 
+/// Read a hybrid file with the variants `--mass M@P1-P2` (a test mass hung between two table
+/// points, [`Hybrid::add_test_mass`]), `--pin-scale` and `--pin-scale-dampers` (the lumped
+/// pin-joint group, as on a lumped file).
+pub fn load_with(model: &super::common::ModelArgs, path: &Path) -> Result<Hybrid, CliError> {
+    let mut h = load(path)?;
+    super::common::apply_variants(&mut h.lumped, &[], model.pin_scale, model.pin_scale_dampers)?;
+    for spec in &model.masses {
+        let (mass, a, b) = super::common::parse_mass_spec(spec)?;
+        if h.lumped.test_mass_default.0 <= 0.0 {
+            return Err(bad_msg(format!(
+                "--mass `{spec}`: the file gives no default test-mass spring (defaults.test_mass_k)"
+            )));
+        }
+        let name = h.lumped.test_mass_name(&a, &b);
+        h.add_test_mass(&name, mass, [&a, &b], None, None)
+            .map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
+    }
+    Ok(h)
+}
+
+/// The hybrid of `advise` (with its variants) and its table's reduction.
+///
+/// # Errors
+/// Bad input as [`load_with`]; the reduction's failure.
+pub fn load_reduced(
+    model: &super::common::ModelArgs,
+    path: &Path,
+) -> Result<(Hybrid, crate::fe::reduce::Reduced), CliError> {
+    let h = load_with(model, path)?;
+    let red = h
+        .reduce(&ReduceOptions::default())
+        .map_err(|e| failed_msg(format!("reducing the table: {e}")))?;
+    Ok((h, red))
+}
+
 /// The reduced system for the thesis's prescribed armature acceleration.
 fn reduced(h: &Hybrid) -> Result<HybridSystem, CliError> {
     reduced_for(h, DriveKind::Acceleration)

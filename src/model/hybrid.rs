@@ -709,6 +709,78 @@ impl Hybrid {
         )
     }
 
+    /// The interpolation weights on the table's free DOFs of the named point along `axis`
+    /// (0 = x, 1 = y, 2 = z): what a channel `"P:x"` reads. `None` for an unknown point.
+    pub fn point_dofs(&self, point: &str, axis: usize) -> Option<Vec<(usize, f64)>> {
+        let mp = self.mesh.points.iter().find(|p| p.name == point)?;
+        Some(
+            mp.weights
+                .iter()
+                .filter(|(_, w)| *w != 0.0)
+                .filter_map(|&(n, w)| {
+                    let d = self.asm.dofs.free[n][axis];
+                    (d != FIXED).then_some((d, w))
+                })
+                .collect(),
+        )
+    }
+
+    /// Hang a test mass (Fig. 5-8) between two table points: a new lumped node `name` of mass
+    /// `mass`, joined to each point by a spring and damper in x, by default the file's k_85 and
+    /// c_85 ([`Model::test_mass_default`]), as `--mass` hangs one between two lumped table
+    /// nodes. Each spring acts on the point's x as a channel `"P:x"` reads it (the bilinear
+    /// interpolation of u in the element holding the point, no lever). The springs add no
+    /// residual vectors to the reduction ([`Hybrid::attachment_loads`]), so one reduction of the
+    /// table serves every placement; they act through the table's modes to 6 kHz. Returns the
+    /// new node's index in [`Hybrid::lumped`].
+    ///
+    /// # Errors
+    /// An unknown point, the same point twice, a mass that is not positive.
+    pub fn add_test_mass(
+        &mut self,
+        name: &str,
+        mass: f64,
+        points: [&str; 2],
+        k: Option<f64>,
+        c: Option<f64>,
+    ) -> Result<usize, String> {
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(format!(
+                "test mass `{name}`: the mass must be positive, found {mass} kg"
+            ));
+        }
+        if points[0] == points[1] {
+            return Err(format!("test mass `{name}`: the two points must differ"));
+        }
+        let mut dofs = Vec::new();
+        for p in points {
+            dofs.push(self.point_dofs(p, 0).ok_or_else(|| {
+                let known: Vec<&str> = self.mesh.points.iter().map(|q| q.name.as_str()).collect();
+                format!(
+                    "test mass `{name}`: `{p}` is not a table point (points: {})",
+                    known.join(", ")
+                )
+            })?);
+        }
+        let (kd, cd) = self.lumped.test_mass_default;
+        let node = self.lumped.nodes.len();
+        self.lumped.nodes.push(super::Node {
+            name: name.to_string(),
+            mass,
+        });
+        for d in dofs {
+            self.links.push(Link {
+                name: name.to_string(),
+                node,
+                k: k.unwrap_or(kd),
+                c: c.unwrap_or(cd),
+                dofs: d,
+                nodes: Vec::new(),
+            });
+        }
+        Ok(node)
+    }
+
     /// The unit x translation of the table over its free DOFs.
     pub fn x_translation(&self) -> Vec<f64> {
         self.asm

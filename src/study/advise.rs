@@ -72,11 +72,12 @@ use std::cmp::Ordering;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::subject::{Placed, Responder, Subject};
 use crate::control::analyzer::LoopFigures;
 use crate::control::supervisor::{LimitReading, Supervisor};
 use crate::control::{Strategy, TestSpec};
 use crate::frf::SystemFrf;
-use crate::frf::{Band, FrfError, FrfSolver, c64};
+use crate::frf::{Band, FrfError, c64};
 use crate::model::DriveKind;
 use crate::model::Model;
 use crate::model::build::ModelError;
@@ -357,8 +358,14 @@ pub fn location_label(loc: &[String; 2]) -> String {
 /// the model has — rows first (1-2, 2-3, 4-5, 5-6, 7-8, 8-9), then columns (1-4, 2-5, 3-6,
 /// 4-7, 5-8, 6-9).
 pub fn default_locations(model: &Model) -> Vec<[String; 2]> {
+    default_locations_on(&Subject::Lumped(model))
+}
+
+/// [`default_locations`] on any structure: the pairs of its sites (lumped nodes, or the hybrid
+/// table's named points) on the table grid.
+pub fn default_locations_on(subject: &Subject<'_>) -> Vec<[String; 2]> {
     let mut out = vec![];
-    let has = |n: &str| model.node_index(n).is_some();
+    let has = |n: &str| subject.has_site(n);
     for r in 0..3 {
         for c in 0..2 {
             let (a, b) = (TABLE_GRID[r][c], TABLE_GRID[r][c + 1]);
@@ -384,11 +391,16 @@ pub fn default_locations(model: &Model) -> Vec<[String; 2]> {
 /// computed once per location, and pairs straddling the specimen or symmetric about the centre
 /// line (7,9; 4,6) are the ones test engineers use.
 pub fn default_controls(model: &Model) -> Vec<ControlSet> {
+    default_controls_on(&Subject::Lumped(model))
+}
+
+/// [`default_controls`] on any structure: its channels labelled 1–9.
+pub fn default_controls_on(subject: &Subject<'_>) -> Vec<ControlSet> {
     let chans: Vec<&str> = TABLE_GRID
         .iter()
         .flatten()
         .copied()
-        .filter(|c| model.channel_index(c).is_some())
+        .filter(|c| subject.channel_signal(c).is_some())
         .collect();
     let mut out: Vec<ControlSet> = chans.iter().map(|c| ControlSet::single(c)).collect();
     for strategy in [Strategy::Average, Strategy::Maximum] {
@@ -407,9 +419,10 @@ pub fn default_controls(model: &Model) -> Vec<ControlSet> {
 /// Per-location data: the model with the specimen, its test limits, and the responses.
 struct Plan {
     label: String,
-    solver: FrfSolver,
+    /// The responses of the structure with the specimen (its signals: [`super::subject`]).
+    resp: Responder,
     mass_node: usize,
-    /// The attachment nodes and their grid positions.
+    /// The attachment signals and their grid positions.
     attach: [usize; 2],
     attach_pos: [Option<(i32, i32)>; 2],
     spec: TestSpec,
@@ -430,17 +443,21 @@ struct Plan {
 }
 
 /// Per control line, per drive volt: [armature acceleration, coil current, relative velocity,
-/// relative displacement, amplifier voltage] of `m` on its physical drive path.
-fn electrical_lines(m: &Model, freqs: &[f64]) -> Result<Vec<[c64; 5]>, FrfError> {
-    let frf = SystemFrf::new(m.system(DriveKind::Voltage));
-    let sh = &m.shaker;
-    let nd = m.driven.len() as f64;
+/// relative displacement, amplifier voltage] of the system `sys` on its physical drive path
+/// (`sys` for [`DriveKind::Voltage`], with the shaker `sh` whose armature nodes are `armature`).
+pub(crate) fn electrical_lines(
+    sys: crate::model::system::LinearSystem,
+    sh: &crate::model::Shaker,
+    armature: &[usize],
+    freqs: &[f64],
+) -> Result<Vec<[c64; 5]>, FrfError> {
+    let frf = SystemFrf::new(sys);
+    let nd = armature.len() as f64;
     freqs
         .iter()
         .map(|&f| {
             let x = frf.response(f)?;
-            let arm = m
-                .driven
+            let arm = armature
                 .iter()
                 .fold(c64::new(0.0, 0.0), |a, &d| a + frf.accel(&x, d, f))
                 * (1.0 / nd);
@@ -605,28 +622,25 @@ pub(crate) fn first_notch(
     None
 }
 
-fn check_location(model: &Model, loc: &[String; 2]) -> Result<[usize; 2], AdviseError> {
+fn check_location(subject: &Subject<'_>, loc: &[String; 2]) -> Result<(), AdviseError> {
     let label = location_label(loc);
-    let idx = |n: &str| {
-        model.node_index(n).ok_or_else(|| AdviseError::UnknownNode {
-            location: label.clone(),
-            name: n.to_string(),
-            known: model
-                .nodes
-                .iter()
-                .map(|x| x.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })
-    };
-    let (a, b) = (idx(&loc[0])?, idx(&loc[1])?);
-    if a == b {
+    for n in loc {
+        if !subject.has_site(n) {
+            return Err(AdviseError::UnknownNode {
+                location: label.clone(),
+                name: n.to_string(),
+                known: subject.sites().join(", "),
+            });
+        }
+    }
+    if loc[0] == loc[1] {
         return Err(AdviseError::SameNode { location: label });
     }
-    Ok([a, b])
+    Ok(())
 }
 
-fn check_control(model: &Model, set: &ControlSet) -> Result<Vec<usize>, AdviseError> {
+/// The control set's signal indices ([`super::subject`]).
+fn check_control(subject: &Subject<'_>, set: &ControlSet) -> Result<Vec<usize>, AdviseError> {
     let name = set.channels.join(",");
     if set.channels.is_empty() {
         return Err(AdviseError::BadControl {
@@ -637,19 +651,13 @@ fn check_control(model: &Model, set: &ControlSet) -> Result<Vec<usize>, AdviseEr
     set.channels
         .iter()
         .map(|c| {
-            model
-                .channel_index(c)
-                .map(|i| model.channels[i].node)
+            subject
+                .channel_signal(c)
                 .ok_or_else(|| AdviseError::BadControl {
                     set: name.clone(),
                     reason: format!(
                         "unknown channel `{c}` (known: {})",
-                        model
-                            .channels
-                            .iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        subject.channel_names().join(", ")
                     ),
                 })
         })
@@ -658,47 +666,45 @@ fn check_control(model: &Model, set: &ControlSet) -> Result<Vec<usize>, AdviseEr
 
 impl Plan {
     fn new(
-        model: &Model,
+        subject: &Subject<'_>,
         test: &TestDoc,
         loc: &[String; 2],
         params: &AdviseParams,
     ) -> Result<Plan, AdviseError> {
-        let attach = check_location(model, loc)?;
-        let (m, mass_node) = with_specimen(model, loc, params.specimen_mass)?;
-        let mut spec = TestSpec::from_doc(test, &m)?;
+        check_location(subject, loc)?;
+        let mut placed = place_specimen(subject, loc, params.specimen_mass)?;
+        let mut spec = placed.subject().spec(test)?;
         if params.acceleration_limit {
-            spec.limits = spec.limits.with_acceleration_proxy(&m);
+            spec.limits = acceleration_proxy(spec.limits, &placed.subject());
         }
         // The test's amplifier, if it names one, on the specimen's model.
-        let m = spec.rig(&m);
-        let solver = FrfSolver::new(&m)?;
-        let n = solver.n_nodes();
-        let resp = |f: f64| -> Result<Vec<c64>, FrfError> {
-            let mut x = vec![c64::new(0.0, 0.0); n];
-            solver.try_node_response_into(f, &mut x)?;
-            Ok(x)
+        placed.rig(&spec);
+        let solver = placed.responder()?;
+        let n = solver.len();
+        let lines = |freqs: &[f64]| -> Result<(Vec<Vec<c64>>, Vec<c64>), FrfError> {
+            let mut xs = Vec::with_capacity(freqs.len());
+            let mut fs = Vec::with_capacity(freqs.len());
+            for &f in freqs {
+                let mut x = vec![c64::new(0.0, 0.0); n];
+                fs.push(solver.response_into(f, &mut x)?);
+                xs.push(x);
+            }
+            Ok((xs, fs))
         };
         let line_f = spec.line_freqs();
         let line_r = spec.reference_lines();
-        let line_x = line_f
-            .iter()
-            .map(|&f| resp(f))
-            .collect::<Result<Vec<_>, _>>()?;
-        let line_force = line_x.iter().map(|x| solver.force_of(x)).collect();
+        let (line_x, line_force) = lines(&line_f)?;
         let line_elec = match params.drive {
             DriveKind::Acceleration => None,
-            DriveKind::Voltage => Some(electrical_lines(&m, &line_f)?),
+            DriveKind::Voltage => Some(placed.electrical_lines(&line_f)?),
         };
         let fine_f = params.band.lines()?;
-        let fine_x = fine_f
-            .iter()
-            .map(|&f| resp(f))
-            .collect::<Result<Vec<_>, _>>()?;
+        let (fine_x, _) = lines(&fine_f)?;
         Ok(Plan {
             label: location_label(loc),
-            solver,
-            mass_node,
-            attach,
+            mass_node: solver.mass,
+            attach: solver.attach,
+            resp: solver,
             attach_pos: [grid_pos(&loc[0]), grid_pos(&loc[1])],
             spec,
             line_f,
@@ -706,7 +712,7 @@ impl Plan {
             line_x,
             line_force,
             line_elec,
-            shaker: m.shaker.clone(),
+            shaker: placed.shaker().clone(),
             fine_f,
             fine_x,
         })
@@ -775,14 +781,14 @@ impl Plan {
             })
             .collect::<Option<Vec<u32>>>()
             .and_then(|v| v.into_iter().max());
-        let mut buf = vec![c64::new(0.0, 0.0); self.solver.n_nodes()];
+        let mut buf = vec![c64::new(0.0, 0.0); self.resp.len()];
         let notch = first_notch(
             &self.fine_f,
             &gm,
             params.min_notch_depth_db,
             0.01 * params.band.df_hz,
-            |f| match self.solver.try_node_response_into(f, &mut buf) {
-                Ok(()) => combine(&buf, nodes, st).sqrt(),
+            |f| match self.resp.response_into(f, &mut buf) {
+                Ok(_) => combine(&buf, nodes, st).sqrt(),
                 Err(_) => f64::NAN,
             },
         );
@@ -855,6 +861,21 @@ impl Plan {
 /// Bad mass, unknown nodes or channels, a bad band, a test part that does not validate, a
 /// singular model.
 pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Advice, AdviseError> {
+    advise_on(&Subject::Lumped(model), test, params)
+}
+
+/// [`advise`] on any structure: the lumped model, or the hybrid FE model (the specimen hung
+/// between two table points, [`crate::model::hybrid::Hybrid::add_test_mass`]; the candidates
+/// its points on the table grid and its channels 1–9).
+///
+/// # Errors
+/// As [`advise`].
+pub fn advise_on(
+    subject: &Subject<'_>,
+    test: &TestDoc,
+    params: &AdviseParams,
+) -> Result<Advice, AdviseError> {
+    let model = subject.lumped();
     if !(params.specimen_mass.is_finite() && params.specimen_mass > 0.0) {
         return Err(AdviseError::BadMass {
             mass: params.specimen_mass,
@@ -865,12 +886,12 @@ pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Ad
         return Err(AdviseError::NoTestMassSpring);
     }
     let locations = if params.locations.is_empty() {
-        default_locations(model)
+        default_locations_on(subject)
     } else {
         params.locations.clone()
     };
     let controls = if params.controls.is_empty() {
-        default_controls(model)
+        default_controls_on(subject)
     } else {
         params.controls.clone()
     };
@@ -880,25 +901,30 @@ pub fn advise(model: &Model, test: &TestDoc, params: &AdviseParams) -> Result<Ad
         ));
     }
     for l in &locations {
-        check_location(model, l)?;
+        check_location(subject, l)?;
     }
     let control_nodes: Vec<Vec<usize>> = controls
         .iter()
-        .map(|s| check_control(model, s))
+        .map(|s| check_control(subject, s))
         .collect::<Result<_, _>>()?;
     // The reference is the same for every location (it does not depend on the mass).
-    let spec0 = TestSpec::from_doc(test, model)?;
+    let spec0 = subject.spec(test)?;
     let ref_rms = spec0.reference_grms();
     let mount_hz = (2.0 * model.test_mass_default.0 / params.specimen_mass).sqrt()
         / (2.0 * std::f64::consts::PI);
-    let control_pos: Vec<Vec<Option<(i32, i32)>>> = control_nodes
+    let control_pos: Vec<Vec<Option<(i32, i32)>>> = controls
         .iter()
-        .map(|ns| ns.iter().map(|&n| grid_pos(&model.nodes[n].name)).collect())
+        .map(|set| {
+            set.channels
+                .iter()
+                .map(|c| subject.channel_site(c).and_then(|s| grid_pos(&s)))
+                .collect()
+        })
         .collect();
     let per_location: Vec<Vec<Candidate>> = locations
         .par_iter()
         .map(|loc| {
-            let plan = Plan::new(model, test, loc, params)?;
+            let plan = Plan::new(subject, test, loc, params)?;
             Ok(controls
                 .iter()
                 .zip(&control_nodes)
@@ -1193,11 +1219,48 @@ pub fn with_specimen(
     if model.test_mass_default.0 <= 0.0 {
         return Err(AdviseError::NoTestMassSpring);
     }
-    let ab = check_location(model, loc)?;
-    let mut m = model.clone();
-    let name = m.test_mass_name(&loc[0], &loc[1]);
-    let node = m.add_test_mass(&name, mass, ab, None, None);
-    Ok((m, node))
+    check_location(&Subject::Lumped(model), loc)?;
+    match place_specimen(&Subject::Lumped(model), loc, mass)? {
+        Placed::Lumped {
+            model, mass_node, ..
+        } => Ok((model, mass_node)),
+        Placed::Hybrid { .. } => unreachable!("a lumped subject places a lumped specimen"),
+    }
+}
+
+/// The structure with the specimen hung at `loc` (its name `m@a-b` as `--mass` names it).
+fn place_specimen<'a>(
+    subject: &Subject<'a>,
+    loc: &[String; 2],
+    mass: f64,
+) -> Result<Placed<'a>, AdviseError> {
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(AdviseError::BadMass { mass });
+    }
+    if subject.lumped().test_mass_default.0 <= 0.0 {
+        return Err(AdviseError::NoTestMassSpring);
+    }
+    check_location(subject, loc)?;
+    let name = subject.lumped().test_mass_name(&loc[0], &loc[1]);
+    subject
+        .with_test_mass(&name, mass, [&loc[0], &loc[1]])
+        .map_err(|reason| AdviseError::NoCandidates(reason))
+}
+
+/// The armature-acceleration limit of the versions before the physical drive path: rated
+/// random force over the total moving mass `subject` (with the specimen), peak 5× the rms — as
+/// [`crate::control::spec::Limits::with_acceleration_proxy`], on any structure.
+fn acceleration_proxy(
+    mut limits: crate::control::spec::Limits,
+    subject: &Subject<'_>,
+) -> crate::control::spec::Limits {
+    if let Subject::Lumped(m) = subject {
+        return limits.with_acceleration_proxy(m);
+    }
+    let a = limits.force_rms / subject.total_mass();
+    limits.drive_rms = Some(a);
+    limits.drive_peak = Some(5.0 * a);
+    limits
 }
 
 /// Outcome of the closed-loop check of one candidate ([`verify`]).
@@ -1238,6 +1301,28 @@ pub fn verify(
     duration_s: f64,
     params: &AdviseParams,
 ) -> Result<Vec<Verification>, AdviseError> {
+    verify_on(
+        &Subject::Lumped(model),
+        test,
+        mass,
+        candidates,
+        duration_s,
+        params,
+    )
+}
+
+/// [`verify`] on any structure (the hybrid through [`crate::control::run_test_hybrid`]).
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_on(
+    subject: &Subject<'_>,
+    test: &TestDoc,
+    mass: f64,
+    candidates: &[&Candidate],
+    duration_s: f64,
+    params: &AdviseParams,
+) -> Result<Vec<Verification>, AdviseError> {
     candidates
         .par_iter()
         .map(|c| {
@@ -1245,10 +1330,10 @@ pub fn verify(
                 .specimen
                 .split_once('-')
                 .ok_or_else(|| AdviseError::Verify(format!("bad location {}", c.specimen)))?;
-            let (m, _) = with_specimen(model, &[a.to_string(), b.to_string()], mass)?;
-            let mut spec = TestSpec::from_doc(test, &m)?;
+            let placed = place_specimen(subject, &[a.to_string(), b.to_string()], mass)?;
+            let mut spec = placed.subject().spec(test)?;
             if params.acceleration_limit {
-                spec.limits = spec.limits.with_acceleration_proxy(&m);
+                spec.limits = acceleration_proxy(spec.limits, &placed.subject());
             }
             spec.control = c.control.clone();
             spec.strategy = c.strategy;
@@ -1257,8 +1342,15 @@ pub fn verify(
                 drive: Some(params.drive),
                 ..crate::control::RunOptions::default()
             };
-            let res = crate::control::run_test(&m, &spec, &opts, |_| {})
-                .map_err(|e| AdviseError::Verify(e.to_string()))?;
+            let res = match &placed {
+                Placed::Lumped { model, .. } => {
+                    crate::control::run_test(model, &spec, &opts, |_| {})
+                }
+                Placed::Hybrid {
+                    hybrid, reduced, ..
+                } => crate::control::run_test_hybrid(hybrid, reduced, &spec, &opts, |_| {}),
+            }
+            .map_err(|e| AdviseError::Verify(e.to_string()))?;
             let last = res.loops.iter().rev().find(|l| !l.pretest);
             Ok(Verification {
                 specimen: c.specimen.clone(),
