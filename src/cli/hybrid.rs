@@ -42,7 +42,39 @@ pub fn load_with(model: &super::common::ModelArgs, path: &Path) -> Result<Hybrid
         h.add_test_mass(&name, mass, [&a, &b], None, None)
             .map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
     }
+    if let Some(s) = model.pin_scale {
+        check_stable(&h, &format!("--pin-scale {s}"))?;
+    }
     Ok(h)
+}
+
+/// Refuse a hybrid whose stiffness is not positive with the driven nodes held (a mode with
+/// λ < 0 would grow without bound in `simulate` and `run`): softened pin springs no longer
+/// hold the driver bar's negative springs. `what` names the cause. Held, the mass matrix of
+/// the reduced system is diagonal and positive, so λ are those of M^-½ K M^-½; a negative one
+/// there makes the free system's K indefinite too (interlacing).
+fn check_stable(h: &Hybrid, what: &str) -> Result<(), CliError> {
+    let hs = reduced(h)?;
+    let s = &hs.sys;
+    let dofs = s.free();
+    let nf = dofs.len();
+    let sq: Vec<f64> = dofs.iter().map(|&i| s.masses[i].sqrt()).collect();
+    let a = faer::Mat::<f64>::from_fn(nf, nf, |i, j| {
+        0.5 * (s.k[dofs[i]][dofs[j]] + s.k[dofs[j]][dofs[i]]) / (sq[i] * sq[j])
+    });
+    let evd = a
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| failed_msg(format!("eigen: {e:?}")))?;
+    let ev: Vec<f64> = (0..nf).map(|m| evd.S().column_vector()[m]).collect();
+    let top = ev.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if let Some(&low) = ev.first()
+        && low < -1e-9 * top
+    {
+        return Err(bad_msg(format!(
+            "{what}: the hybrid model is unstable (its stiffness is not positive with the driven nodes held: lowest eigenvalue {low:.4e} rad²/s²); the pin-joint springs no longer hold the driver bar's negative springs"
+        )));
+    }
+    Ok(())
 }
 
 /// The hybrid of `advise` (with its variants) and its table's reduction.
@@ -81,19 +113,14 @@ fn reduced_for(h: &Hybrid, kind: DriveKind) -> Result<HybridSystem, CliError> {
 pub const HYBRID_SIMULATE_FS: f64 = 65536.0;
 
 /// Refuse what the hybrid does not take yet: the ideal shaker (a prescribed base acceleration
-/// needs every coordinate a translation in x, which the table's modal coordinates are not),
-/// the slide-and-bang joint, and the lumped model's variants.
+/// needs every coordinate a translation in x, which the table's modal coordinates are not)
+/// and the slide-and-bang joint. The variants (`--mass`, `--pin-scale`) come with
+/// [`load_with`].
 fn physical_only(
     shaker: &super::common::ShakerArgs,
-    model: &super::common::ModelArgs,
     slide_bang: bool,
     h: &Hybrid,
 ) -> Result<DriveKind, CliError> {
-    if model.has_variant() {
-        return Err(bad_msg(
-            "--mass, --pin-scale and --pin-scale-dampers: not for the hybrid FE model (give masses in [table])",
-        ));
-    }
     if slide_bang {
         return Err(bad_msg(
             "--joint slide-bang: not yet for the hybrid FE model (the linear joint only)",
@@ -114,13 +141,8 @@ fn physical_only(
 pub fn simulate(args: &super::simulate::SimulateArgs, path: &Path) -> CliResult {
     use super::simulate::{Job, JointArg, JointJson, drive_of, execute};
     use crate::sim::{SimOptions, SimOutput, channel_plant};
-    let h = load(path)?;
-    let kind = physical_only(
-        &args.shaker,
-        &args.model,
-        args.joint == JointArg::SlideBang,
-        &h,
-    )?;
+    let h = load_with(&args.model, path)?;
+    let kind = physical_only(&args.shaker, args.joint == JointArg::SlideBang, &h)?;
     if args.gap.is_some() {
         return Err(bad_msg("--gap needs --joint slide-bang"));
     }
@@ -202,23 +224,27 @@ struct MagPhase {
 /// `slipsim frf` on a hybrid file.
 pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
     let band = parse_band(&args.band, args.df)?;
-    if args.input != InputArg::Acceleration {
-        return Err(bad_msg(
-            "--input voltage|current: not yet for the hybrid FE model (acceleration only)",
-        ));
-    }
-    if args.uff.is_some() || args.plot.is_some() {
-        return Err(bad_msg(
-            "--uff and --plot: not yet for the hybrid FE model (use --csv or --json)",
-        ));
-    }
-    if !args.model.masses.is_empty() || args.model.pin_scale.is_some() {
-        return Err(bad_msg(
-            "--mass and --pin-scale: not for the hybrid FE model (give masses in [table])",
-        ));
-    }
-    let h = load(path)?;
+    let h = load_with(&args.model, path)?;
     let lines = band.lines().map_err(|e| bad_msg(format!("--band: {e}")))?;
+    let known: Vec<&str> = h.channels.iter().map(|c| c.name.as_str()).collect();
+    for ch in &args.plot_channels {
+        if !known.contains(&ch.as_str()) {
+            return Err(bad_msg(format!(
+                "--plot-channels: unknown channel `{ch}` (known: {})",
+                known.join(", ")
+            )));
+        }
+    }
+    if args.input != InputArg::Acceleration {
+        return frf_driven(args, &h, &lines);
+    }
+    if !known.contains(&args.control.as_str()) {
+        return Err(bad_msg(format!(
+            "--control: unknown channel `{}` (known: {})",
+            args.control,
+            known.join(", ")
+        )));
+    }
     let hs = reduced(&h)?;
     let plan = HybridFrf::new(&hs);
     let control = plan
@@ -247,6 +273,43 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
         }
         crate::io::write_atomic(p, s.as_bytes())
             .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
+    }
+    if let Some(p) = &args.uff {
+        // Per unit armature acceleration (the drive), the records `slipsim modalfit` reads.
+        let per_drive = t
+            .channels
+            .iter()
+            .map(|(n, v)| {
+                let n = n.clone();
+                let v = v
+                    .iter()
+                    .zip(&t.control_response)
+                    .map(|(h, c)| h * c)
+                    .collect();
+                (n, v)
+            })
+            .collect();
+        write_drive_uff(
+            p,
+            &h,
+            crate::io::modalfrf::ReferenceKind::DriveAcceleration,
+            &lines,
+            per_drive,
+        )?;
+    }
+    if let Some(dir) = &args.plot {
+        plot_channels(
+            dir,
+            &args.plot_channels,
+            &names,
+            &lines,
+            &t.channels
+                .iter()
+                .map(|(_, v)| v.clone())
+                .collect::<Vec<_>>(),
+            &format!("Transfer functions re control {}", args.control),
+            "|H| (g/g)",
+        )?;
     }
     if args.json {
         let out = FrfJson {
@@ -325,6 +388,205 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
     Ok(())
 }
 
+/// Write the drive-referenced records of every channel (`frfs`: SI per unit of `reference`)
+/// as UFF58 ([`super::common::drive_frf_files`], the lumped part naming the armature).
+fn write_drive_uff(
+    path: &Path,
+    h: &Hybrid,
+    reference: crate::io::modalfrf::ReferenceKind,
+    lines: &[f64],
+    frfs: Vec<(String, Vec<crate::frf::c64>)>,
+) -> CliResult {
+    let (_, uff) = super::common::drive_frf_files(&h.lumped, reference, lines, frfs)?;
+    crate::io::write_atomic(path, &uff)
+        .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))
+}
+
+/// `frf_channels.svg` and `.png` in `dir`: |H| of the channels `show` (of `names`, whose
+/// responses are `h[channel][line]`) over `lines`.
+fn plot_channels(
+    dir: &Path,
+    show: &[String],
+    names: &[String],
+    lines: &[f64],
+    h: &[Vec<crate::frf::c64>],
+    title: &str,
+    y_label: &str,
+) -> CliResult {
+    use crate::report::plot::{PlotSpec, Series, line_plot};
+    std::fs::create_dir_all(dir)
+        .map_err(|e| failed_msg(format!("creating {}: {e}", dir.display())))?;
+    let series: Vec<Series> = show
+        .iter()
+        .filter_map(|c| names.iter().position(|n| n == c).map(|i| (c, i)))
+        .map(|(c, i)| Series {
+            label: format!("channel {c}"),
+            x: lines.to_vec(),
+            y: h[i].iter().map(|v| v.norm()).collect(),
+        })
+        .collect();
+    let spec = PlotSpec {
+        title: title.to_string(),
+        x_label: "Frequency (Hz)".into(),
+        y_label: y_label.to_string(),
+        log_x: true,
+        log_y: true,
+        ..PlotSpec::default()
+    };
+    for ext in ["svg", "png"] {
+        line_plot(&dir.join(format!("frf_channels.{ext}")), &spec, &series)
+            .map_err(|e| failed_msg(e.to_string()))?;
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct DrivenJson<'a> {
+    model: &'a str,
+    /// `V` or `A`: what one unit of input is.
+    per: &'static str,
+    frequency_hz: &'a [f64],
+    /// Every channel's acceleration per unit input, g/V or g/A.
+    channels: BTreeMap<&'a str, MagPhase>,
+    /// Coil current per unit input, A/V (1 for current input).
+    current: MagPhase,
+}
+
+fn mag_phase(v: &[crate::frf::c64]) -> MagPhase {
+    MagPhase {
+        magnitude: v.iter().map(|x| x.norm()).collect(),
+        phase_deg: v
+            .iter()
+            .map(|x| crate::frf::transfer::phase_deg(*x))
+            .collect(),
+    }
+}
+
+/// `slipsim frf --input voltage|current` on a hybrid file: every channel's acceleration per
+/// volt of controller drive (the file's amplifier in voltage mode) or per amp of coil current
+/// (a current-mode amplifier of 1 A/V), and the coil current; the reduced hybrid on its
+/// physical drive path, solved directly per line. `--csv`, `--uff` (per volt or per amp, SI),
+/// `--plot` and `--json` as on a lumped file.
+fn frf_driven(args: &FrfArgs, h: &Hybrid, lines: &[f64]) -> CliResult {
+    use crate::model::shaker::AmplifierMode;
+    let mut h = h.clone();
+    let per = match args.input {
+        InputArg::Current => {
+            h.lumped.shaker.amplifier.mode = AmplifierMode::Current;
+            h.lumped.shaker.amplifier.gain = 1.0;
+            "A"
+        }
+        _ => {
+            h.lumped.shaker.amplifier.mode = AmplifierMode::Voltage;
+            "V"
+        }
+    };
+    let hs = reduced_for(&h, DriveKind::Voltage)?;
+    let plan = HybridFrf::new(&hs);
+    let names: Vec<String> = plan.channels.iter().map(|(n, _)| n.clone()).collect();
+    let bl = h.lumped.shaker.force_constant;
+    let mut chans: Vec<Vec<crate::frf::c64>> = vec![Vec::with_capacity(lines.len()); names.len()];
+    let mut cur = Vec::with_capacity(lines.len());
+    for &f in lines {
+        let x = plan
+            .plan
+            .response(f)
+            .map_err(|e| failed_msg(e.to_string()))?;
+        for (c, (_, o)) in chans.iter_mut().zip(&plan.channels) {
+            c.push(crate::frf::system::observable_at(o, &x, f));
+        }
+        cur.push(plan.plan.force(&x, f) * (1.0 / bl));
+    }
+    let g = crate::units::G;
+    let unit = format!("g/{per}");
+    if let Some(p) = &args.csv {
+        let ph = crate::frf::transfer::phase_deg;
+        let mut s = String::from("frequency_hz");
+        for n in &names {
+            s.push_str(&format!(",{n}_{unit},{n}_phase_deg"));
+        }
+        s.push_str(&format!(",current_a_per_{per},current_phase_deg\n"));
+        for (k, f) in lines.iter().enumerate() {
+            s.push_str(&format!("{f}"));
+            for c in &chans {
+                let v = c[k] * (1.0 / g);
+                s.push_str(&format!(",{:e},{:.6}", v.norm(), ph(v)));
+            }
+            s.push_str(&format!(",{:e},{:.6}\n", cur[k].norm(), ph(cur[k])));
+        }
+        crate::io::write_atomic(p, s.as_bytes())
+            .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
+    }
+    if let Some(p) = &args.uff {
+        let reference = match per {
+            "A" => crate::io::modalfrf::ReferenceKind::Current,
+            _ => crate::io::modalfrf::ReferenceKind::Voltage,
+        };
+        let frfs = names.iter().cloned().zip(chans.iter().cloned()).collect();
+        write_drive_uff(p, &h, reference, lines, frfs)?;
+    }
+    if let Some(dir) = &args.plot {
+        let in_g: Vec<Vec<crate::frf::c64>> = chans
+            .iter()
+            .map(|c| c.iter().map(|v| v * (1.0 / g)).collect())
+            .collect();
+        plot_channels(
+            dir,
+            &args.plot_channels,
+            &names,
+            lines,
+            &in_g,
+            &format!("Acceleration per {per} of drive (hybrid FE model)"),
+            &format!("|H| ({unit})"),
+        )?;
+    }
+    if args.json {
+        let out = DrivenJson {
+            model: &h.title,
+            per,
+            frequency_hz: lines,
+            channels: names
+                .iter()
+                .zip(&chans)
+                .map(|(n, c)| {
+                    let v: Vec<crate::frf::c64> = c.iter().map(|v| v * (1.0 / g)).collect();
+                    (n.as_str(), mag_phase(&v))
+                })
+                .collect(),
+            current: mag_phase(&cur),
+        };
+        crate::outln!("{}", to_json(&out)?);
+        return Ok(());
+    }
+    crate::outln!(
+        "{} — hybrid FE model: every channel's acceleration per {per} of drive over {}:{} Hz ({} lines){}",
+        h.title,
+        lines.first().copied().unwrap_or(0.0),
+        lines.last().copied().unwrap_or(0.0),
+        lines.len(),
+        if args.csv.is_some() || args.uff.is_some() || args.plot.is_some() {
+            ""
+        } else {
+            "; --csv, --uff, --plot or --json for the data"
+        }
+    );
+    crate::outln!(
+        "{:>8}  {:>12}  {:>10}",
+        "channel",
+        format!("max {unit}"),
+        "at Hz"
+    );
+    for (n, c) in names.iter().zip(&chans) {
+        let (k, m) = c
+            .iter()
+            .enumerate()
+            .map(|(k, v)| (k, v.norm() / g))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        crate::outln!("{n:>8}  {m:>12.4e}  {:>10.1}", lines[k]);
+    }
+    Ok(())
+}
+
 #[derive(Serialize)]
 struct ModeJson {
     index: usize,
@@ -350,15 +612,10 @@ struct ModesJson {
 /// `slipsim modes` on a hybrid file: the undamped modes of the reduced hybrid (shaker free, or
 /// the driven nodes held with `--boundary fixed`).
 pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
-    if !args.model.masses.is_empty() || args.model.pin_scale.is_some() {
-        return Err(bad_msg(
-            "--mass and --pin-scale: not for the hybrid FE model (give masses in [table])",
-        ));
-    }
     if args.count == Some(0) {
         return Err(bad_msg("--count must be at least 1"));
     }
-    let h = load(path)?;
+    let h = load_with(&args.model, path)?;
     let hs = reduced(&h)?;
     let s = &hs.sys;
     let dofs: Vec<usize> = match args.boundary {
@@ -500,13 +757,8 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
 /// codes as on a lumped file.
 pub fn run(args: &super::run::RunArgs, path: &Path) -> CliResult {
     use super::run::{JointArg, SpecFlags, execute, options_for, spec_from};
-    let h = load(path)?;
-    physical_only(
-        &args.shaker,
-        &args.model,
-        args.joint == JointArg::SlideBang,
-        &h,
-    )?;
+    let h = load_with(&args.model, path)?;
+    physical_only(&args.shaker, args.joint == JointArg::SlideBang, &h)?;
     let names: Vec<&str> = h.channels.iter().map(|c| c.name.as_str()).collect();
     let spec = spec_from(
         h.test.as_ref(),

@@ -69,6 +69,14 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
     // Outputs are checked before any work starts (issue #22, item 2).
     super::common::check_output_dir(&args.out, "--out", args.force)?;
     // 1. Validate everything.
+    if let Some(p) = &args.file
+        && super::frf::is_hybrid_file(p)
+    {
+        return Err(bad_msg(format!(
+            "study thesis {}: not for the hybrid FE model: its scenarios hang masses between the lumped table nodes 1-9 and need the slide-and-bang joint, which the hybrid does not have; on a hybrid file use `advise` (control location and specimen placement), `run`/`frf`/`modes` with --mass M@P1-P2 (table points) and --pin-scale",
+            p.display()
+        )));
+    }
     let loaded = load_file(args.file.as_deref())?;
     let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
     let model = &loaded.model;

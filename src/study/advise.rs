@@ -1223,7 +1223,7 @@ pub fn with_specimen(
     match place_specimen(&Subject::Lumped(model), loc, mass)? {
         Placed::Lumped {
             model, mass_node, ..
-        } => Ok((model, mass_node)),
+        } => Ok((*model, mass_node)),
         Placed::Hybrid { .. } => unreachable!("a lumped subject places a lumped specimen"),
     }
 }
@@ -1244,7 +1244,7 @@ fn place_specimen<'a>(
     let name = subject.lumped().test_mass_name(&loc[0], &loc[1]);
     subject
         .with_test_mass(&name, mass, [&loc[0], &loc[1]])
-        .map_err(|reason| AdviseError::NoCandidates(reason))
+        .map_err(AdviseError::NoCandidates)
 }
 
 /// The armature-acceleration limit of the versions before the physical drive path: rated

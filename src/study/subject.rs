@@ -138,7 +138,7 @@ impl<'a> Subject<'a> {
                 let mut m = (*m).clone();
                 let node = m.add_test_mass(name, mass, ab, None, None);
                 Ok(Placed::Lumped {
-                    model: m,
+                    model: Box::new(m),
                     mass_node: node,
                     attach: ab,
                 })
@@ -165,7 +165,7 @@ pub enum Placed<'a> {
     /// The lumped model with the specimen's node and springs.
     Lumped {
         /// The model.
-        model: Model,
+        model: Box<Model>,
         /// The specimen's node.
         mass_node: usize,
         /// The two attachment nodes.
@@ -196,7 +196,7 @@ impl Placed<'_> {
     /// Apply the test's amplifier ([`TestSpec::rig`]).
     pub fn rig(&mut self, spec: &TestSpec) {
         match self {
-            Placed::Lumped { model, .. } => *model = spec.rig(model),
+            Placed::Lumped { model, .. } => **model = spec.rig(model),
             Placed::Hybrid { hybrid, .. } => hybrid.lumped = spec.rig(&hybrid.lumped),
         }
     }
@@ -239,7 +239,7 @@ impl Placed<'_> {
             } => Ok(Responder {
                 mass: *mass_node,
                 attach: *attach,
-                how: How::Lumped(FrfSolver::new(model)?),
+                how: How::Lumped(Box::new(FrfSolver::new(model)?)),
             }),
             Placed::Hybrid {
                 hybrid,
@@ -298,7 +298,7 @@ impl Placed<'_> {
 
 #[derive(Debug, Clone)]
 enum How {
-    Lumped(FrfSolver),
+    Lumped(Box<FrfSolver>),
     System {
         frf: Box<SystemFrf>,
         signals: Vec<Observable>,
