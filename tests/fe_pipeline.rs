@@ -323,19 +323,15 @@ fn run_controls_the_hybrid_and_measures_its_transfer_functions() {
     assert!(checked > 1000, "only {checked} lines checked");
 }
 
-/// `study` and `advise` still refuse a hybrid file with exit 2, saying which commands take it.
+/// `study thesis` still refuses a hybrid file with exit 2, saying why and which commands take
+/// it (`advise` does since #21 item 6: `tests/fe_advise.rs`).
 #[test]
-fn study_and_advise_refuse_the_hybrid_saying_what_takes_it() {
-    for args in [
-        vec!["study", "thesis", EXAMPLE, "--duration", "1s"],
-        vec!["advise", EXAMPLE, "--specimen", "56lb"],
-    ] {
-        let o = slipsim(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains("simulate") && err.contains("run"),
-            "{args:?}: {err}"
-        );
-    }
+fn study_refuses_the_hybrid_saying_what_takes_it() {
+    let o = slipsim(&["study", "thesis", EXAMPLE, "--duration", "1s"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("simulate") && err.contains("run") && err.contains("slide-and-bang"),
+        "{err}"
+    );
 }

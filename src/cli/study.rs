@@ -73,7 +73,7 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
         && super::frf::is_hybrid_file(p)
     {
         return Err(bad_msg(format!(
-            "study thesis {}: not for the hybrid FE model: its scenarios hang masses between the lumped table nodes 1-9 and need the slide-and-bang joint, which the hybrid does not have; on a hybrid file use `advise` (control location and specimen placement), `run`/`frf`/`modes` with --mass M@P1-P2 (table points) and --pin-scale",
+            "study thesis {}: not for the hybrid FE model: its scenarios hang masses between the lumped table nodes 1-9 and need the slide-and-bang joint, which the hybrid does not have; on a hybrid file use `advise` (control location and specimen placement), `run`/`simulate`/`frf`/`modes` with --mass M@P1-P2 (table points) and --pin-scale",
             p.display()
         )));
     }
