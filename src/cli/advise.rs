@@ -30,9 +30,11 @@ pub struct AdviseArgs {
     /// path (rated random force / total moving mass with the specimen).
     #[arg(long)]
     pub acceleration_limit: bool,
-    /// Specimen mass, e.g. `56lb` or `25.4kg`.
-    #[arg(long, default_value = "56lb")]
-    pub specimen: String,
+    /// Specimen mass, e.g. `56lb` or `25.4kg` (default: the file's one `[[test_mass]]`, which the
+    /// advisor then moves, else 56 lb). With `--specimen`, the file's test masses stay where
+    /// they are.
+    #[arg(long)]
+    pub specimen: Option<String>,
     /// Candidate specimen locations, e.g. `5-8,2-5` (default: every pair of adjacent table
     /// nodes).
     #[arg(long, value_delimiter = ',', value_name = "N1-N2")]
@@ -210,6 +212,143 @@ fn row(i: usize, c: &Candidate) -> String {
     )
 }
 
+/// The specimen the advisor moves: its mass, kg, where it comes from (for the output) and,
+/// when it is the file's `[[test_mass]]`, where the file put it.
+struct Specimen {
+    mass: f64,
+    source: String,
+    file_location: Option<String>,
+}
+
+/// The specimen: `--specimen`, else the file's one `[[test_mass]]` (taken off the model the
+/// advisor starts from, so that it is not counted twice), else 56 lb. Several test masses in
+/// the file without `--specimen` are refused: the advisor moves one specimen.
+fn specimen_of(
+    args: &AdviseArgs,
+    loaded: crate::model::build::Loaded,
+    hybrid: bool,
+) -> Result<(crate::model::build::Loaded, Specimen), CliError> {
+    let parse = |text: &str, what: &str| -> Result<f64, CliError> {
+        let mass = parse_quantity(text, Dimension::Mass)
+            .map_err(|e| bad_msg(format!("{what} {text}: {e}")))?;
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(bad_msg(format!("{what} {text}: the mass must be positive")));
+        }
+        Ok(mass)
+    };
+    if let Some(text) = &args.specimen {
+        let mass = parse(text, "--specimen")?;
+        let source = if loaded.model.test_masses.is_empty() {
+            text.clone()
+        } else {
+            format!(
+                "{text}; the file's {} test mass(es) stay in place",
+                loaded.model.test_masses.len()
+            )
+        };
+        return Ok((
+            loaded,
+            Specimen {
+                mass,
+                source,
+                file_location: None,
+            },
+        ));
+    }
+    let m = &loaded.model;
+    match m.test_masses.as_slice() {
+        [] => Ok((
+            loaded,
+            Specimen {
+                mass: parse("56lb", "the default specimen")?,
+                source: "56lb, the default".into(),
+                file_location: None,
+            },
+        )),
+        [t] if !hybrid => {
+            let mass = m.nodes[t.node].mass;
+            let at = format!(
+                "{}-{}",
+                m.nodes[t.between[0]].name, m.nodes[t.between[1]].name
+            );
+            // The model without the file's test mass, the variants applied again.
+            let (text, name) = match &args.model.file {
+                None => (
+                    crate::model::DEFAULT_TOML.to_string(),
+                    "<embedded default>".to_string(),
+                ),
+                Some(p) => (
+                    std::fs::read_to_string(p)
+                        .map_err(|e| bad_msg(format!("cannot read {}: {e}", p.display())))?,
+                    p.display().to_string(),
+                ),
+            };
+            let (mut doc, source) =
+                crate::model::build::parse_doc(&text, &name).map_err(CliError::BadInput)?;
+            doc.test_masses.clear();
+            let mut model = crate::model::build::build(doc).map_err(|e| {
+                CliError::BadInput(miette::Report::new(e).with_source_code(source.clone()))
+            })?;
+            let _ = crate::model::build::take_unusual(); // shown once, by the first load
+            super::common::apply_variants(
+                &mut model,
+                &args.model.masses,
+                args.model.pin_scale,
+                args.model.pin_scale_dampers,
+            )?;
+            Ok((
+                crate::model::build::Loaded {
+                    model,
+                    test: loaded.test,
+                    source,
+                },
+                Specimen {
+                    mass,
+                    source: format!("the file's [[test_mass]] at {at}, moved by the advisor"),
+                    file_location: Some(at),
+                },
+            ))
+        }
+        many => Err(bad_msg(format!(
+            "the file has {} test masses: advise moves one specimen; give --specimen MASS (the \
+             file's test masses then stay where they are){}",
+            many.len(),
+            if hybrid {
+                " (on a hybrid file the specimen is always --specimen)"
+            } else {
+                ""
+            }
+        ))),
+    }
+}
+
+/// Where the file's own setup (its test mass's place and its `[test]` control) ranks among
+/// the candidates, with its figures; `None` when it is not among them.
+fn file_setup_rank(
+    advice: &Advice,
+    specimen: &Specimen,
+    doc: &TestDoc,
+    model: &crate::model::Model,
+) -> Option<String> {
+    let spec = crate::control::TestSpec::from_doc(doc, model).ok()?;
+    let at = specimen.file_location.as_deref()?;
+    let (i, c) = advice.candidates.iter().enumerate().find(|(_, c)| {
+        c.specimen == at
+            && c.control == spec.control
+            && (c.control.len() == 1 || c.strategy == spec.strategy)
+    })?;
+    Some(format!(
+        "the file's setup (specimen at {at}, control {}) ranks {} of {}: input rms {:.2} dB, {:.1} % of lines outside ±{:.0} dB{}",
+        crate::control::reference::label(&spec.control, spec.strategy),
+        i + 1,
+        advice.candidates.len(),
+        c.input.rms_db,
+        c.input.outside_pct,
+        crate::study::advise::OUT_DB,
+        if c.feasible { "" } else { "; infeasible" }
+    ))
+}
+
 /// Run `slipsim advise`.
 pub fn run(args: &AdviseArgs) -> CliResult {
     // Outputs are checked before any work starts (issue #22, item 2).
@@ -239,18 +378,12 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         },
         None => args.model.load()?,
     };
+    let (loaded, specimen) = specimen_of(args, loaded, hybrid.is_some())?;
     let subject = match &hybrid {
         Some((hybrid, reduced)) => Subject::Hybrid { hybrid, reduced },
         None => Subject::Lumped(&loaded.model),
     };
-    let mass = parse_quantity(&args.specimen, Dimension::Mass)
-        .map_err(|e| bad_msg(format!("--specimen {}: {e}", args.specimen)))?;
-    if !(mass.is_finite() && mass > 0.0) {
-        return Err(bad_msg(format!(
-            "--specimen {}: the mass must be positive",
-            args.specimen
-        )));
-    }
+    let mass = specimen.mass;
     let band = parse_band(&args.band, args.df)?;
     if !(args.max_notch_depth.is_finite() && args.max_notch_depth > 0.0) {
         return Err(bad_msg(format!(
@@ -321,7 +454,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         "{} — specimen {:.1} kg ({}), reference {:.3} Grms; {} candidates, {} feasible",
         loaded.model.title,
         mass,
-        args.specimen,
+        specimen.source,
         advice.reference_grms,
         advice.candidates.len(),
         advice.candidates.iter().filter(|c| c.feasible).count()
@@ -352,6 +485,9 @@ pub fn run(args: &AdviseArgs) -> CliResult {
                 infeasible.len() - args.top.max(10)
             );
         }
+    }
+    if let Some(line) = file_setup_rank(&advice, &specimen, &doc, &loaded.model) {
+        crate::outln!("\n{line}");
     }
     crate::outln!("\n{}", explain(&advice));
     if let Some(v) = &verification {

@@ -18,9 +18,14 @@ pub struct FrfArgs {
     #[command(flatten)]
     /// File and variants.
     pub model: ModelArgs,
-    /// Control channel.
-    #[arg(long, default_value = "8")]
-    pub control: String,
+    /// Control channel(s), e.g. `8` or `7,9` (default: the file's `[test]` control, else 8).
+    /// With several, the transfer functions are relative to the signal the controller
+    /// equalizes: the channels' PSDs averaged (or their maximum, `--strategy maximum`).
+    #[arg(long, value_delimiter = ',')]
+    pub control: Vec<String>,
+    /// How several control channels combine (default: the file's, else average for several).
+    #[arg(long, value_enum)]
+    pub strategy: Option<crate::control::Strategy>,
     /// Frequency band, Hz, as START:STOP.
     #[arg(long, default_value = "10:2000", allow_hyphen_values = true)]
     pub band: String,
@@ -152,10 +157,65 @@ struct Computed {
     method: &'static str,
 }
 
-fn compute(model: &Model, control: &str, lines: &[f64]) -> Result<Computed, CliError> {
+/// The control set of `frf` and `advise`: the flags, else the file's `[test]` (channels and
+/// strategy), else channel 8 alone.
+pub fn control_set(
+    loaded: &crate::model::build::Loaded,
+    control: &[String],
+    strategy: Option<crate::control::Strategy>,
+) -> Result<ControlSet, CliError> {
+    let names: Vec<&str> = loaded
+        .model
+        .channels
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let flags = super::run::SpecFlags {
+        control,
+        strategy,
+        duration: None,
+    };
+    let spec = super::run::spec_from(
+        loaded.test.as_ref(),
+        &loaded.source,
+        &loaded.model.shaker,
+        &names,
+        &flags,
+    )?;
+    Ok(ControlSet {
+        label: crate::control::reference::label(&spec.control, spec.strategy),
+        channels: spec.control,
+        strategy: spec.strategy,
+    })
+}
+
+/// The control channels and how they combine, with their label (`8`, `7+9 averaged`).
+#[derive(Debug, Clone)]
+pub struct ControlSet {
+    /// Channel labels.
+    pub channels: Vec<String>,
+    /// How they combine.
+    pub strategy: crate::control::Strategy,
+    /// `8`, `7+9 averaged`, `7+9 maximum`.
+    pub label: String,
+}
+
+fn compute(model: &Model, control: &ControlSet, lines: &[f64]) -> Result<Computed, CliError> {
+    use crate::control::reference;
     let solver = FrfSolver::new(model).map_err(frf_err)?;
-    let frf = solver.transfer_functions(control, lines).map_err(frf_err)?;
-    let notches = notches(&solver, &frf, &NotchParams::default()).map_err(frf_err)?;
+    let (frf, notches) = if control.channels.len() == 1 {
+        let frf = solver
+            .transfer_functions(&control.channels[0], lines)
+            .map_err(frf_err)?;
+        let n = notches(&solver, &frf, &NotchParams::default()).map_err(frf_err)?;
+        (frf, n)
+    } else {
+        let (ch, st) = (&control.channels, control.strategy);
+        let frf = reference::transfer_functions(&solver, ch, st, lines).map_err(frf_err)?;
+        let n =
+            reference::notches(&solver, &frf, ch, st, &NotchParams::default()).map_err(frf_err)?;
+        (frf, n)
+    };
     let method = match solver.method() {
         crate::frf::Method::Modal => "modal",
         crate::frf::Method::Direct => "direct",
@@ -211,18 +271,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
     let loaded = args.model.load()?;
     let model = &loaded.model;
     super::bounds::check_frf(&band, &args.band, model.channels.len(), args.allow_large)?;
-    if model.channel_index(&args.control).is_none() {
-        return Err(bad_msg(format!(
-            "--control `{}`: unknown channel (known: {})",
-            args.control,
-            model
-                .channels
-                .iter()
-                .map(|c| c.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
-    }
+    let control = control_set(&loaded, &args.control, args.strategy)?;
     for ch in &args.plot_channels {
         if model.channel_index(ch).is_none() {
             return Err(bad_msg(format!("--plot-channels: unknown channel `{ch}`")));
@@ -239,10 +288,10 @@ pub fn run(args: &FrfArgs) -> CliResult {
     let has_variant = args.model.has_variant();
 
     // 2. Compute.
-    let c = compute(model, &args.control, &lines)?;
+    let c = compute(model, &control, &lines)?;
     let baseline = if has_variant && args.plot.is_some() {
         let base_model = load_file(args.model.file.as_deref())?.model;
-        Some(compute(&base_model, &args.control, &lines)?)
+        Some(compute(&base_model, &control, &lines)?)
     } else {
         None
     };
@@ -261,7 +310,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
         let chans: Vec<&str> = args.plot_channels.iter().map(String::as_str).collect();
         let title = format!(
             "Transfer functions re control {}{}",
-            args.control,
+            control.label,
             if has_variant {
                 format!(" ({variant_label})")
             } else {
@@ -282,7 +331,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
                     ch,
                     &format!(
                         "Channel {ch} re control {}: baseline vs variant",
-                        args.control
+                        control.label
                     ),
                 )
                 .write_both(dir, &format!("frf_variant_{ch}"))
@@ -292,7 +341,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
     }
     if args.json {
         let out = FrfJson {
-            control: &args.control,
+            control: &control.label,
             model: &model.title,
             method: c.method,
             frequency_hz: &c.frf.frequency_hz,
@@ -323,7 +372,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
         crate::outln!("{}", to_json(&out)?);
         return Ok(());
     }
-    print_table(model, &args.control, &band, &c, &variant_label, has_variant);
+    print_table(model, &control, &band, &c, &variant_label, has_variant);
     Ok(())
 }
 
@@ -344,7 +393,7 @@ fn variant_label(m: &ModelArgs) -> String {
 
 fn print_table(
     model: &Model,
-    control: &str,
+    control: &ControlSet,
     band: &Band,
     c: &Computed,
     variant: &str,
@@ -352,7 +401,8 @@ fn print_table(
 ) {
     crate::outln!("{}", model.title);
     crate::outln!(
-        "transfer functions re control {control}, {}–{} Hz at {} Hz ({} lines, {} method){}",
+        "transfer functions re control {}, {}–{} Hz at {} Hz ({} lines, {} method){}",
+        control.label,
         band.start_hz,
         band.stop_hz,
         band.df_hz,
@@ -381,7 +431,7 @@ fn print_table(
             .find(|n| n.channel == name)
             .expect("one entry per channel");
         let hmax = ch.h.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
-        if ch.node == c.frf.control_node {
+        if control.channels.len() == 1 && ch.node == c.frf.control_node {
             crate::outln!(
                 "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
                 name,

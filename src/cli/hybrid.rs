@@ -242,17 +242,28 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
     if args.input != InputArg::Acceleration {
         return frf_driven(args, &h, &lines);
     }
-    if !known.contains(&args.control.as_str()) {
+    // The control: the flags, else the file's [test], else 8 (as on a lumped file).
+    let spec = super::run::spec_from(
+        h.test.as_ref(),
+        &h.source,
+        &h.lumped.shaker,
+        &known,
+        &super::run::SpecFlags {
+            control: &args.control,
+            strategy: args.strategy,
+            duration: None,
+        },
+    )?;
+    let [control_name] = spec.control.as_slice() else {
         return Err(bad_msg(format!(
-            "--control: unknown channel `{}` (known: {})",
-            args.control,
-            known.join(", ")
+            "control {}: frf on a hybrid file takes one control channel (give --control CH)",
+            spec.control.join(",")
         )));
-    }
+    };
     let hs = reduced(&h)?;
     let plan = HybridFrf::new(&hs);
     let control = plan
-        .channel_index(&args.control)
+        .channel_index(control_name)
         .map_err(|e| bad_msg(format!("--control: {e}")))?;
     let names: Vec<String> = plan.channels.iter().map(|(n, _)| n.clone()).collect();
     let fail = |e: crate::frf::FrfError| {
@@ -314,13 +325,13 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
                 .iter()
                 .map(|(_, v)| v.clone())
                 .collect::<Vec<_>>(),
-            &format!("Transfer functions re control {}", args.control),
+            &format!("Transfer functions re control {control_name}"),
             "|H| (g/g)",
         )?;
     }
     if args.json {
         let out = FrfJson {
-            control: &args.control,
+            control: control_name,
             model: &h.title,
             method: "hybrid, reduced table (direct solve per line)",
             reduction: reduction(&h, &hs),
@@ -364,7 +375,7 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
     );
     crate::outln!(
         "transfer functions re control {} over {}:{} Hz (df {} Hz); notches ≥ {} dB deep",
-        args.control,
+        control_name,
         band.start_hz,
         band.stop_hz,
         band.df_hz,

@@ -1,0 +1,159 @@
+//! Transfer functions relative to a control *set*: the signal the controller equalizes when it
+//! controls on several channels (issue 22 item 9), so that `frf` and `advise` on a file that
+//! controls on 7 and 9 averaged show what that test would do.
+//!
+//! Conventions: `h_c` are the control channels' complex responses relative to one common pivot
+//! (the first control channel) at a line. The analyzer combines their PSDs line by line
+//! ([`Strategy`]): `Single` and `Average` → the mean of |h_c|², `Maximum` → the largest |h_c|².
+//! The reference r has exactly that PSD, |r|² = the combined PSD, so |H_i| = |h_i / r| is
+//! channel i's PSD relative to the controlled one, √(G_i / G_control), the quantity a test
+//! engineer reads off a transfer function. A PSD has no phase: r takes the phase of the complex
+//! mean of the control channels (`Average`) or of the largest one (`Maximum`), so one channel,
+//! or channels moving together, give the usual phase.
+
+use faer::c64;
+
+use super::Strategy;
+use crate::frf::{ChannelNotches, Frf, FrfError, FrfSolver, NotchParams, notch::notches_of};
+
+/// The reference r of control responses `h` (relative to a common pivot) under `strategy`:
+/// |r|² = mean |h_c|² (single, average) or max |h_c|² (maximum); see the module doc for the
+/// phase.
+pub fn combine(h: &[c64], strategy: Strategy) -> c64 {
+    match h {
+        [] => c64::new(f64::NAN, f64::NAN),
+        [one] => *one,
+        _ => match strategy {
+            Strategy::Maximum => *h
+                .iter()
+                .max_by(|a, b| a.norm_sqr().total_cmp(&b.norm_sqr()))
+                .expect("not empty"),
+            Strategy::Single | Strategy::Average => {
+                let n = h.len() as f64;
+                let mag = (h.iter().map(|v| v.norm_sqr()).sum::<f64>() / n).sqrt();
+                let mean = h.iter().fold(c64::new(0.0, 0.0), |a, v| a + v) / n;
+                let unit = if mean.norm() > 0.0 {
+                    mean / mean.norm()
+                } else {
+                    c64::new(1.0, 0.0)
+                };
+                unit * mag
+            }
+        },
+    }
+}
+
+/// The label of a control set: `8`, `7+9 averaged`, `7+9 maximum`.
+pub fn label(controls: &[String], strategy: Strategy) -> String {
+    let joined = controls.join("+");
+    match (controls.len(), strategy) {
+        (0 | 1, _) => joined,
+        (_, Strategy::Maximum) => format!("{joined} maximum"),
+        (_, _) => format!("{joined} averaged"),
+    }
+}
+
+/// The transfer functions of every node relative to the control set `controls` under
+/// `strategy`: computed relative to the first control channel, then divided by the combined
+/// reference line by line (drive demand and shaker force per unit of the reference likewise;
+/// the control response is the reference's per unit base acceleration). `Frf::control` is the
+/// set's [`label`]; `Frf::control_node` the first channel's node.
+///
+/// # Errors
+/// Unknown channels and the solver's errors.
+pub fn transfer_functions(
+    solver: &FrfSolver,
+    controls: &[String],
+    strategy: Strategy,
+    freqs_hz: &[f64],
+) -> Result<Frf, FrfError> {
+    let first = controls.first().ok_or_else(|| FrfError::UnknownChannel {
+        name: String::new(),
+        known: String::new(),
+    })?;
+    let mut frf = solver.transfer_functions(first, freqs_hz)?;
+    if controls.len() == 1 {
+        return Ok(frf);
+    }
+    let nodes: Vec<usize> = controls
+        .iter()
+        .map(|c| solver.channel_node(c))
+        .collect::<Result<_, _>>()?;
+    let mut h = vec![c64::new(0.0, 0.0); nodes.len()];
+    for i in 0..freqs_hz.len() {
+        for (hc, &n) in h.iter_mut().zip(&nodes) {
+            *hc = frf.nodes[n].h[i];
+        }
+        let r = combine(&h, strategy);
+        for nd in &mut frf.nodes {
+            nd.h[i] /= r;
+        }
+        frf.drive_demand[i] /= r;
+        frf.shaker_force[i] /= r;
+        frf.control_response[i] *= r;
+    }
+    frf.control = label(controls, strategy);
+    Ok(frf)
+}
+
+/// The notches of every channel of `frf` (made by [`transfer_functions`] for the same set),
+/// refined on the exact |h_p / r| as [`crate::frf::notches`] does on h_p / h_c; a channel that
+/// is the only control channel has none.
+///
+/// # Errors
+/// The solver's errors.
+pub fn notches(
+    solver: &FrfSolver,
+    frf: &Frf,
+    controls: &[String],
+    strategy: Strategy,
+    params: &NotchParams,
+) -> Result<Vec<ChannelNotches>, FrfError> {
+    let nodes: Vec<usize> = controls
+        .iter()
+        .map(|c| solver.channel_node(c))
+        .collect::<Result<_, _>>()?;
+    let mut buf = vec![c64::new(0.0, 0.0); solver.n_nodes()];
+    let mut h = vec![c64::new(0.0, 0.0); nodes.len()];
+    frf.channels()
+        .map(|(name, ch)| {
+            let p = ch.node;
+            let notches = if nodes == [p] {
+                vec![]
+            } else {
+                let m: Vec<f64> = ch.h.iter().map(|v| v.norm()).collect();
+                let mag = |x: f64| {
+                    let c = nodes[0];
+                    for (hc, &n) in h.iter_mut().zip(&nodes) {
+                        *hc = solver.ratio_at(x, n, c, &mut buf)?;
+                    }
+                    let r = combine(&h, strategy);
+                    Ok((buf[p] / buf[c] / r).norm())
+                };
+                notches_of(&frf.frequency_hz, &m, mag, params)?
+            };
+            Ok(ChannelNotches {
+                channel: name.to_string(),
+                notches,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combine_has_the_analyzers_psd() {
+        let h = [c64::new(1.0, 0.0), c64::new(0.0, 2.0), c64::new(-0.5, 0.5)];
+        let avg = combine(&h, Strategy::Average);
+        let mean_psd = h.iter().map(|v| v.norm_sqr()).sum::<f64>() / 3.0;
+        assert!((avg.norm_sqr() - mean_psd).abs() < 1e-15);
+        let mean = (h[0] + h[1] + h[2]) / 3.0;
+        assert!((avg.arg() - mean.arg()).abs() < 1e-15);
+        let max = combine(&h, Strategy::Maximum);
+        assert_eq!(max, h[1]);
+        assert_eq!(combine(&h[..1], Strategy::Average), h[0]);
+    }
+}
