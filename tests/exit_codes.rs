@@ -18,21 +18,33 @@ fn chattering_joint_exits_4() {
     let out = dir.join("sim");
     let out = out.to_str().unwrap();
     let joint = ["--joint", "slide-bang", "--gap", "1e-30"];
-    for (cmd, extra) in [
-        ("simulate", ["--duration", "0.05s"]),
-        ("run", ["--duration", "1s"]),
+    // simulate: the thesis's RK4 at a tolerance its step cannot meet above the step floor (the
+    // plant at 2 × fs no longer chatters on this gap within 0.05 s, it only slows down); run:
+    // the joint chatters in the pre-test.
+    let sim: &[&str] = &[
+        "--duration",
+        "0.05s",
+        "--integrator",
+        "rk4",
+        "--rtol",
+        "1e-14",
+    ];
+    let run: &[&str] = &["--duration", "1s"];
+    for (cmd, extra, why) in [
+        ("simulate", sim, "fell below the floor"),
+        ("run", run, "chattered"),
     ] {
         let args: Vec<&str> = [cmd]
             .into_iter()
             .chain(joint)
-            .chain(extra)
+            .chain(extra.iter().copied())
             .chain(["--out", out])
             .collect();
         let o = slipsim(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(4), "{cmd}: {err}");
         assert!(
-            err.contains("numerical failure") && err.contains("chattered"),
+            err.contains("numerical failure") && err.contains(why),
             "{cmd}: {err}"
         );
         assert_eq!(file_count(&dir), 0, "{cmd}: nothing written");
