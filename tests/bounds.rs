@@ -221,3 +221,29 @@ fn unusual_values_are_warnings() {
     let o = slipsim(&["modes"]);
     assert!(!stderr(&o).contains("unusual"), "{}", stderr(&o));
 }
+
+/// A white drive level outside physical sense is refused before any work, naming the flag.
+#[test]
+fn absurd_white_levels_are_bad_input() {
+    let dir = temp_dir("absurd-level");
+    let out = dir.join("sim");
+    for (level, shaker) in [("1e300V", "physical"), ("1e5g", "ideal")] {
+        let args = [
+            "simulate",
+            "--level",
+            level,
+            "--shaker",
+            shaker,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        let o = slipsim(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--level") && err.contains("physical sense"),
+            "{err}"
+        );
+        assert_eq!(file_count(&dir), 0, "nothing written");
+    }
+}

@@ -529,6 +529,17 @@ pub(super) fn drive_of(
         if level <= 0.0 {
             return Err(bad_msg(format!("--level {level}: must be positive")));
         }
+        // Outside physical sense (issue #22 item 4): a controller's output is ±10 V, shakers
+        // reach some hundred g; 1,000 V rms or 10,000 g rms is a slip of the unit.
+        let (ceiling, unit) = if volts { (1e3, "V") } else { (1e4 * G, "g") };
+        if level > ceiling {
+            let shown = if volts { level } else { level / G };
+            return Err(bad_msg(format!(
+                "--level {}: {shown:.4e} {unit} rms is outside physical sense (at most {:.0} {unit} rms)",
+                args.level.as_deref().unwrap_or_default(),
+                if volts { ceiling } else { ceiling / G }
+            )));
+        }
         let fs = fs_flag.unwrap_or(default_fs);
         if fs < 2.0 * hi {
             return Err(bad_msg(format!(
