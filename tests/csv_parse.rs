@@ -159,4 +159,14 @@ fn long_files_parse_to_the_bit_and_report_the_first_error() {
     let e = parse_time_csv(&(bad.join("\n") + "\n"), "x.csv", None).unwrap_err();
     assert_eq!((e.line, e.column), (30_002, 2), "{e}");
     assert_eq!(e.problem, TimeCsvProblem::NotNumeric("oops".into()));
+    // Blank lines on either side of the middle (the parser cuts a file above 1 MiB into chunks
+    // at line ends and numbers lines per chunk): the same values, and the line numbers count
+    // the blank lines.
+    let mut blank = rows.clone();
+    blank.insert(25_001, "  \r".into());
+    blank.insert(5_001, String::new());
+    check_bits("40,000 rows with blank lines", &blank.join("\n"), None);
+    blank[30_003] = format!("{},oops,1", 30_000.0 / fs);
+    let e = parse_time_csv(&blank.join("\n"), "x.csv", None).unwrap_err();
+    assert_eq!((e.line, e.column), (30_004, 2), "{e}");
 }

@@ -154,16 +154,18 @@ pub fn parse_time_csv(
         src: NamedSource::new(file, text.to_string()),
         span: SourceSpan::new(offset.into(), len),
     };
-    let mut lines = Vec::new();
+    // The header: the first line that is not blank.
     let mut offset = 0;
+    let mut header_at = None;
     for (i, raw) in text.split('\n').enumerate() {
         let line = raw.strip_suffix('\r').unwrap_or(raw);
         if !line.trim().is_empty() {
-            lines.push((i + 1, offset, line));
+            header_at = Some((i + 1, offset, line, offset + raw.len() + 1));
+            break;
         }
         offset += raw.len() + 1;
     }
-    let Some(&(hline, hoff, header)) = lines.first() else {
+    let Some((hline, hoff, header, body_start)) = header_at else {
         return Err(err(1, 1, 0, 0, TimeCsvProblem::Empty));
     };
     let head = fields(header, hoff);
@@ -191,55 +193,64 @@ pub fn parse_time_csv(
         ));
     }
     let ncol = head.len();
-    let mut channels = vec![Vec::with_capacity(lines.len()); names.len()];
+    // The body in byte chunks cut at line ends, one per rayon thread, parsed in parallel and
+    // joined in file order: the same values and the same first error as one pass (issue 22
+    // item 11's speed). Line numbers inside a chunk are relative until joined.
+    let body = text.get(body_start.min(text.len())..).unwrap_or("");
+    let chunks = if body.len() < 1 << 20 {
+        1
+    } else {
+        rayon::current_num_threads().clamp(1, 8)
+    };
+    let mut cuts = vec![0];
+    for k in 1..chunks {
+        let at = (body.len() * k / chunks).max(*cuts.last().expect("one"));
+        let end = body.as_bytes()[at..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(body.len(), |p| at + p + 1);
+        cuts.push(end);
+    }
+    cuts.push(body.len());
+    let parts: Vec<Result<Rows, RowError>> = {
+        use rayon::prelude::*;
+        cuts.par_windows(2)
+            .map(|w| {
+                parse_rows(
+                    &body[w[0]..w[1]],
+                    body_start + w[0],
+                    ncol,
+                    first_channel,
+                    names.len(),
+                )
+            })
+            .collect()
+    };
+    let mut channels: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut times: Vec<(f64, usize, usize, usize)> = Vec::new(); // (t, line, offset, len)
-    for &(lno, loff, line) in &lines[1..] {
-        // Hot loop (issue 22 item 11): one pass over the row's bytes, no allocation per row.
-        // Commas are counted first so that a ragged row is reported as such, as before.
-        let bytes = line.as_bytes();
-        let found = 1 + bytes.iter().filter(|&&b| b == b',').count();
-        if found != ncol {
-            return Err(err(
-                lno,
-                found.min(ncol) + 1,
-                loff,
-                line.len(),
-                TimeCsvProblem::Ragged {
-                    expected: ncol,
-                    found,
-                },
-            ));
-        }
-        let mut start = 0;
-        for c in 0..ncol {
-            let end = bytes[start..]
-                .iter()
-                .position(|&b| b == b',')
-                .map_or(bytes.len(), |p| start + p);
-            let (text, offset) = trimmed(&line[start..end], loff + start);
-            let v: f64 = match text.parse::<f64>() {
-                Ok(v) if v.is_finite() => v,
-                _ => {
-                    return Err(err(
-                        lno,
-                        c + 1,
-                        offset,
-                        text.len(),
-                        TimeCsvProblem::NotNumeric(text.to_string()),
-                    ));
+    let mut base = hline; // line number of the last line before the chunk
+    let mut last = (hline, hoff, header.len());
+    let mut nrows = 0;
+    for part in parts {
+        match part {
+            Ok(r) => {
+                for (all, mut c) in channels.iter_mut().zip(r.channels) {
+                    all.append(&mut c);
                 }
-            };
-            if c < first_channel {
-                times.push((v, lno, offset, text.len()));
-            } else {
-                channels[c - first_channel].push(v);
+                times.extend(r.times.into_iter().map(|(t, l, o, n)| (t, base + l, o, n)));
+                if let Some((l, o, n)) = r.last {
+                    last = (base + l, o, n);
+                }
+                nrows += r.rows;
+                base += r.lines;
             }
-            start = end + 1;
+            Err((lno, col, off, len, problem)) => {
+                return Err(err(base + lno, col, off, len, problem));
+            }
         }
     }
-    let nrows = lines.len() - 1;
     if nrows < 2 {
-        let (l, o, len) = lines.last().map_or((1, 0, 0), |&(l, o, s)| (l, o, s.len()));
+        let (l, o, len) = last;
         return Err(err(l, 1, o, len, TimeCsvProblem::TooFewRows));
     }
     let fs = match fs {
@@ -284,5 +295,98 @@ pub fn parse_time_csv(
         fs,
         names,
         channels,
+    })
+}
+
+/// Parsed rows of a chunk: the channels' values, the times with their places (line numbers
+/// relative to the chunk), the lines and data rows it had, and its last data row's place.
+struct Rows {
+    channels: Vec<Vec<f64>>,
+    times: Vec<(f64, usize, usize, usize)>,
+    lines: usize,
+    rows: usize,
+    last: Option<(usize, usize, usize)>,
+}
+
+/// A bad field: (line, column, offset, length, problem).
+type RowError = (usize, usize, usize, usize, TimeCsvProblem);
+
+/// Parse a chunk of data rows (`chunk`, whole lines, at byte `chunk_offset` of the file) of
+/// `ncol` fields each, the first `first_channel` of them times, into `nchan` channels; line
+/// numbers are relative to the chunk (1 = its first line); blank lines are skipped.
+fn parse_rows(
+    chunk: &str,
+    chunk_offset: usize,
+    ncol: usize,
+    first_channel: usize,
+    nchan: usize,
+) -> Result<Rows, RowError> {
+    let guess = chunk.len() / (ncol * 14).max(1) + 1;
+    let mut channels = vec![Vec::with_capacity(guess); nchan];
+    let mut times: Vec<(f64, usize, usize, usize)> = Vec::new();
+    let (mut lines, mut rows, mut last) = (0, 0, None);
+    let mut loff = chunk_offset;
+    let body = chunk.strip_suffix('\n').unwrap_or(chunk);
+    for raw in body.split('\n') {
+        lines += 1;
+        let lno = lines;
+        let line = raw.strip_suffix('\r').unwrap_or(raw);
+        let here = loff;
+        loff += raw.len() + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        rows += 1;
+        last = Some((lno, here, line.len()));
+        let loff = here;
+        // Hot loop (issue 22 item 11): one pass over the row's bytes, no allocation per row.
+        // Commas are counted first so that a ragged row is reported as such, as before.
+        let bytes = line.as_bytes();
+        let found = 1 + bytes.iter().filter(|&&b| b == b',').count();
+        if found != ncol {
+            return Err((
+                lno,
+                found.min(ncol) + 1,
+                loff,
+                line.len(),
+                TimeCsvProblem::Ragged {
+                    expected: ncol,
+                    found,
+                },
+            ));
+        }
+        let mut start = 0;
+        for c in 0..ncol {
+            let end = bytes[start..]
+                .iter()
+                .position(|&b| b == b',')
+                .map_or(bytes.len(), |p| start + p);
+            let (text, offset) = trimmed(&line[start..end], loff + start);
+            let v: f64 = match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                _ => {
+                    return Err((
+                        lno,
+                        c + 1,
+                        offset,
+                        text.len(),
+                        TimeCsvProblem::NotNumeric(text.to_string()),
+                    ));
+                }
+            };
+            if c < first_channel {
+                times.push((v, lno, offset, text.len()));
+            } else {
+                channels[c - first_channel].push(v);
+            }
+            start = end + 1;
+        }
+    }
+    Ok(Rows {
+        channels,
+        times,
+        lines: if chunk.is_empty() { 0 } else { lines },
+        rows,
+        last,
     })
 }
