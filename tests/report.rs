@@ -12,7 +12,7 @@
 mod common;
 
 use common::{slipsim, temp_dir};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Run `slipsim run` with `extra` arguments into a fresh directory; its report's text.
@@ -151,44 +151,10 @@ fn chromium() -> Option<PathBuf> {
         })
 }
 
-/// `study thesis` in its quick mode into a fresh directory; its report.html path and text.
-fn study_page(case: &str) -> (PathBuf, String) {
-    let dir = temp_dir(case);
-    let out = dir.join("study");
-    let o = slipsim(&[
-        "study",
-        "thesis",
-        "-q",
-        "--duration",
-        "2s",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{case}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let path = out.join("report.html");
-    let text = std::fs::read_to_string(&path).unwrap();
-    (path, text)
-}
-
-/// `advise` on two locations and three control sets, its page into `DIR/report.html`.
-fn advise_page(case: &str) -> (PathBuf, String, String) {
-    let dir = temp_dir(case);
-    let out = dir.join("advice");
-    let o = slipsim(&[
-        "advise",
-        "--at",
-        "5-8,2-5",
-        "--control-candidates",
-        "8,5,2",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+/// Run slipsim with `args` (its page goes into `out`), expect exit 0; the page's path and text
+/// and the command's stdout.
+fn page_of(case: &str, args: &[&str], out: &Path) -> (PathBuf, String, String) {
+    let o = slipsim(args);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -198,6 +164,38 @@ fn advise_page(case: &str) -> (PathBuf, String, String) {
     let path = out.join("report.html");
     let text = std::fs::read_to_string(&path).unwrap();
     (path, text, String::from_utf8_lossy(&o.stdout).into_owned())
+}
+
+/// `study thesis` in its quick mode into a fresh directory; its report.html path and text.
+fn study_page(case: &str) -> (PathBuf, String) {
+    let out = temp_dir(case).join("study");
+    let args = [
+        "study",
+        "thesis",
+        "-q",
+        "--duration",
+        "2s",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (path, text, _) = page_of(case, &args, &out);
+    (path, text)
+}
+
+/// `advise` on two locations and three control sets, its page into `DIR/report.html`.
+fn advise_page(case: &str) -> (PathBuf, String, String) {
+    let out = temp_dir(case).join("advice");
+    let args = [
+        "advise",
+        "--at",
+        "5-8,2-5",
+        "--control-candidates",
+        "8,5,2",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    page_of(case, &args, &out)
 }
 
 #[test]

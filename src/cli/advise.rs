@@ -272,17 +272,7 @@ fn specimen_of(
                 m.nodes[t.between[0]].name, m.nodes[t.between[1]].name
             );
             // The model without the file's test mass, the variants applied again.
-            let (text, name) = match &args.model.file {
-                None => (
-                    crate::model::DEFAULT_TOML.to_string(),
-                    "<embedded default>".to_string(),
-                ),
-                Some(p) => (
-                    std::fs::read_to_string(p)
-                        .map_err(|e| bad_msg(format!("cannot read {}: {e}", p.display())))?,
-                    p.display().to_string(),
-                ),
-            };
+            let (text, name) = super::common::file_text(args.model.file.as_deref())?;
             let (mut doc, source) =
                 crate::model::build::parse_doc(&text, &name).map_err(CliError::BadInput)?;
             doc.test_masses.clear();

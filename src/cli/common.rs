@@ -64,7 +64,16 @@ impl ShakerArgs {
 
 /// Read a file, or the embedded default when `path` is `None`.
 pub fn load_file(path: Option<&Path>) -> Result<Loaded, CliError> {
-    let (text, name) = match path {
+    let (text, name) = file_text(path)?;
+    let (_, loaded) = load_str(&text, &name).map_err(CliError::BadInput)?;
+    show_unusual(&loaded.source);
+    Ok(loaded)
+}
+
+/// The text of a test description file and its name for messages; the embedded default when
+/// `path` is `None`.
+pub fn file_text(path: Option<&Path>) -> Result<(String, String), CliError> {
+    Ok(match path {
         None => (
             crate::model::DEFAULT_TOML.to_string(),
             "<embedded default: los-alamos-t1000.toml>".to_string(),
@@ -74,10 +83,7 @@ pub fn load_file(path: Option<&Path>) -> Result<Loaded, CliError> {
                 .map_err(|e| bad_msg(format!("cannot read {}: {e}", p.display())))?,
             p.display().to_string(),
         ),
-    };
-    let (_, loaded) = load_str(&text, &name).map_err(CliError::BadInput)?;
-    show_unusual(&loaded.source);
-    Ok(loaded)
+    })
 }
 
 /// Print the unusual values of the file just read (warnings with the file's line) on stderr.

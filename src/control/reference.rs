@@ -123,12 +123,13 @@ pub fn notches(
             } else {
                 let m: Vec<f64> = ch.h.iter().map(|v| v.norm()).collect();
                 let mag = |x: f64| {
+                    // One solve at x: buf holds every node's response, h_c = buf[n] / buf[c].
                     let c = nodes[0];
+                    let hp = solver.ratio_at(x, p, c, &mut buf)?;
                     for (hc, &n) in h.iter_mut().zip(&nodes) {
-                        *hc = solver.ratio_at(x, n, c, &mut buf)?;
+                        *hc = buf[n] / buf[c];
                     }
-                    let r = combine(&h, strategy);
-                    Ok((buf[p] / buf[c] / r).norm())
+                    Ok((hp / combine(&h, strategy)).norm())
                 };
                 notches_of(&frf.frequency_hz, &m, mag, params)?
             };
