@@ -322,16 +322,3 @@ fn run_controls_the_hybrid_and_measures_its_transfer_functions() {
     );
     assert!(checked > 1000, "only {checked} lines checked");
 }
-
-/// `study thesis` still refuses a hybrid file with exit 2, saying why and which commands take
-/// it (`advise` does since #21 item 6: `tests/fe_advise.rs`).
-#[test]
-fn study_refuses_the_hybrid_saying_what_takes_it() {
-    let o = slipsim(&["study", "thesis", EXAMPLE, "--duration", "1s"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("simulate") && err.contains("run") && err.contains("slide-and-bang"),
-        "{err}"
-    );
-}

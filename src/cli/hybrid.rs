@@ -774,15 +774,12 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
 /// path and linear joint only ([`crate::control::run_test_hybrid`]); the same outputs and exit
 /// codes as on a lumped file.
 pub fn run(args: &super::run::RunArgs, path: &Path) -> CliResult {
-    use super::run::{JointArg, SpecFlags, execute, options_for, spec_from};
+    use super::run::{JointArg, SpecFlags, execute, options_for};
     let h = load_with(&args.model, path)?;
     physical_only(&args.shaker, args.joint == JointArg::SlideBang, &h)?;
     let names: Vec<&str> = h.channels.iter().map(|c| c.name.as_str()).collect();
-    let spec = spec_from(
-        h.test.as_ref(),
-        &h.source,
-        &h.lumped.shaker,
-        &names,
+    let spec = spec_of(
+        &h,
         &SpecFlags {
             control: &args.control,
             strategy: args.strategy,
@@ -804,4 +801,205 @@ pub fn run(args: &super::run::RunArgs, path: &Path) -> CliResult {
         &opts,
         |progress| crate::control::run_test_hybrid(&h, &red, &spec, &opts, progress),
     )
+}
+
+/// `slipsim study thesis` on a hybrid file: the thesis's scenarios that the hybrid takes
+/// ([`crate::study::thesis::scenarios_for`]: all but the slide-and-bang joint), the masses
+/// between the table's named points, on the physical drive path; the table reduced once for
+/// every scenario. Returns the study, the file's test duration (s) and the drive.
+pub fn study(
+    args: &super::study::StudyThesisArgs,
+    path: &Path,
+) -> Result<(crate::study::Study, f64, DriveKind), CliError> {
+    use super::run::SpecFlags;
+    use crate::study::subject::Subject;
+    use crate::study::thesis::{run_study_on, scenarios_for};
+    // 1. Validate everything.
+    let h = load(path)?;
+    let kind = physical_only(&args.shaker, false, &h)?;
+    let spec_with = |duration: Option<&str>| {
+        spec_of(
+            &h,
+            &SpecFlags {
+                control: &[],
+                strategy: None,
+                duration,
+            },
+        )
+    };
+    let spec = spec_with(args.duration.as_deref())?;
+    let file_duration_s = spec_with(None)?.duration_s;
+    let red = h.reduce(&ReduceOptions::default()).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(format!("reducing the table: {e}"), numerical)
+    })?;
+    let base = Subject::Hybrid {
+        hybrid: &h,
+        reduced: &red,
+    };
+    let (list, _) = scenarios_for(&base);
+    for sc in &list {
+        sc.structure(base)
+            .map_err(|e| bad_msg(format!("{}: {e}", path.display())))?;
+    }
+    super::bounds::check_run(
+        &spec,
+        h.channels.len(),
+        list.len() * args.seeds,
+        args.allow_large,
+    )?;
+    // 2. Compute.
+    let bar = super::study::progress_bar(args.quiet, list.len());
+    let params = crate::study::StudyParams {
+        seed: args.seed,
+        parallel: !args.serial,
+        drive: Some(kind),
+        seeds: args.seeds,
+        ..crate::study::StudyParams::default()
+    };
+    let progress = |name: &str| {
+        bar.inc(1);
+        bar.set_message(name.to_string());
+    };
+    let study = run_study_on(base, &spec, &params, &progress).map_err(|e| {
+        let numerical = e.is_numerical();
+        super::computed(e, numerical)
+    })?;
+    bar.finish_and_clear();
+    Ok((study, file_duration_s, kind))
+}
+
+/// The hybrid file's test (its `[test]`, on its lumped shaker and its channels) with the flags.
+///
+/// # Errors
+/// As [`super::run::spec_from`].
+pub fn spec_of(
+    h: &Hybrid,
+    flags: &super::run::SpecFlags,
+) -> Result<crate::control::TestSpec, CliError> {
+    let names: Vec<&str> = h.channels.iter().map(|c| c.name.as_str()).collect();
+    super::run::spec_from(h.test.as_ref(), &h.source, &h.lumped.shaker, &names, flags)
+}
+
+#[derive(Serialize)]
+struct TableJson {
+    nodes: usize,
+    elements: usize,
+    dof: usize,
+    mass_kg: f64,
+    points: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct LinkJson<'a> {
+    node: &'a str,
+    k_n_per_m: f64,
+    c_kg_per_s: f64,
+    table_nodes: usize,
+}
+
+#[derive(Serialize)]
+struct HybridModelJson<'a> {
+    /// The lumped part (shaker, fixture, driver bar, test masses).
+    lumped: serde_json::Value,
+    table: TableJson,
+    links: Vec<LinkJson<'a>>,
+    channels: Vec<[String; 2]>,
+    total_x_mass_kg: f64,
+}
+
+/// Where a hybrid channel reads: a lumped node's name or `point:axis`.
+fn channel_where(h: &Hybrid, at: &ChannelAt) -> String {
+    match at {
+        ChannelAt::Node(i) => h.lumped.nodes[*i].name.clone(),
+        ChannelAt::Table { point, axis, .. } => format!("{point}:{}", ["x", "y", "z"][*axis]),
+    }
+}
+
+/// `slipsim model` on a hybrid file: the lumped part as on a lumped file, then the FE table
+/// (nodes, elements, DOF, mass; `slipsim mesh` gives the rest), the links from lumped nodes to
+/// the table and where each channel reads.
+pub fn model(args: &super::model::ModelCmdArgs, path: &Path) -> CliResult {
+    let h = load_with(&args.model, path)?;
+    let table = TableJson {
+        nodes: h.mesh.nodes.len(),
+        elements: h.mesh.elements.len(),
+        dof: h.asm.k.n,
+        mass_kg: h.table_mass(),
+        points: h.mesh.points.iter().map(|p| p.name.clone()).collect(),
+    };
+    let links: Vec<LinkJson> = h
+        .links
+        .iter()
+        .map(|l| LinkJson {
+            node: &l.name,
+            k_n_per_m: l.k,
+            c_kg_per_s: l.c,
+            table_nodes: l.nodes.len(),
+        })
+        .collect();
+    let channels: Vec<[String; 2]> = h
+        .channels
+        .iter()
+        .map(|c| [c.name.clone(), channel_where(&h, &c.at)])
+        .collect();
+    let total = h.lumped.total_mass() + h.table_mass();
+    if args.json {
+        let j = HybridModelJson {
+            lumped: {
+                // The lumped part's drive-path modes without the table are not the assembly's.
+                let mut v = super::model::view_json(&h.lumped)?;
+                if let Some(o) = v.as_object_mut() {
+                    o.remove("drive_path_modes");
+                }
+                v
+            },
+            table,
+            links,
+            channels,
+            total_x_mass_kg: total,
+        };
+        crate::outln!("{}", to_json(&j)?);
+        return Ok(());
+    }
+    crate::outln!("lumped part (shaker, fixture, driver bar; the table below):");
+    super::model::print_model(&h.lumped, true);
+    crate::outln!(
+        "\nFE table: {} nodes, {} elements, {} DOF, {:.1} kg ({:.1} lb); total in x {:.1} kg (`slipsim mesh` for the mesh, `slipsim modes` for its modes)",
+        table.nodes,
+        table.elements,
+        table.dof,
+        table.mass_kg,
+        table.mass_kg / crate::units::LB,
+        total
+    );
+    crate::outln!(
+        "{:<10} {:>14} {:>10}  table nodes",
+        "link",
+        "k N/m",
+        "c kg/s"
+    );
+    for l in &links {
+        crate::outln!(
+            "{:<10} {:>14.5e} {:>10.1}  {}",
+            l.node,
+            l.k_n_per_m,
+            l.c_kg_per_s,
+            l.table_nodes
+        );
+    }
+    crate::outln!(
+        "channels: {}",
+        channels
+            .iter()
+            .map(|[n, w]| if n == w {
+                n.clone()
+            } else {
+                format!("{n}@{w}")
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    crate::outln!("table points: {}", table.points.join(", "));
+    Ok(())
 }

@@ -93,14 +93,34 @@ fn to_view(m: &Model) -> ModelJson<'_> {
     }
 }
 
+/// The model's JSON view (what `model --json` prints for a lumped file).
+///
+/// # Errors
+/// Serialization.
+pub fn view_json(m: &Model) -> Result<serde_json::Value, super::CliError> {
+    serde_json::to_value(to_view(m)).map_err(super::failed_msg)
+}
+
 /// Run `slipsim model`.
 pub fn run(args: &ModelCmdArgs) -> CliResult {
+    if let Some(p) = &args.model.file
+        && super::frf::is_hybrid_file(p)
+    {
+        return super::hybrid::model(args, p);
+    }
     let loaded = args.model.load()?;
     let m = &loaded.model;
     if args.json {
         crate::outln!("{}", to_json(&to_view(m))?);
         return Ok(());
     }
+    print_model(m, false);
+    Ok(())
+}
+
+/// The model as text. `lumped_only`: `m` is a hybrid's lumped part, which prints its own
+/// channels and whose drive-path modes without the table would not be the assembly's.
+pub fn print_model(m: &Model, lumped_only: bool) {
     let nm = |i: usize| m.nodes[i].name.as_str();
     crate::outln!("{}", m.title);
     crate::outln!(
@@ -143,24 +163,25 @@ pub fn run(args: &ModelCmdArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    crate::outln!(
-        "channels: {}",
-        m.channels
-            .iter()
-            .map(|c| if c.name == nm(c.node) {
-                c.name.clone()
-            } else {
-                format!("{}@{}", c.name, nm(c.node))
-            })
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    print_shaker(m);
-    Ok(())
+    if !lumped_only {
+        crate::outln!(
+            "channels: {}",
+            m.channels
+                .iter()
+                .map(|c| if c.name == nm(c.node) {
+                    c.name.clone()
+                } else {
+                    format!("{}@{}", c.name, nm(c.node))
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    print_shaker(m, !lumped_only);
 }
 
 /// The shaker, its amplifier, what was derived, and the drive path's modes.
-fn print_shaker(m: &Model) {
+fn print_shaker(m: &Model, assembly_modes: bool) {
     use crate::units::{INCH, LB, LBF};
     let s = &m.shaker;
     let a = &s.amplifier;
@@ -225,6 +246,9 @@ fn print_shaker(m: &Model) {
             ""
         }
     );
+    if !assembly_modes {
+        return;
+    }
     if let Ok(modes) = crate::modal::drive_path::drive_path_modes(m) {
         crate::outln!(
             "  drive-path modes of the assembly (voltage mode), with the armature's and coil's energy shares:"

@@ -6,9 +6,10 @@ use std::path::PathBuf;
 
 use super::common::{load_file, to_json};
 use super::run::spec_for;
-use super::{CliResult, bad_msg, failed_msg};
+use super::{CliError, CliResult, bad_msg, failed_msg};
+use crate::model::DriveKind;
 use crate::study::{
-    StudyParams, Verdict, run_study, thesis::to_json as study_json, thesis_scenarios,
+    Study, StudyParams, Verdict, run_study, thesis::to_json as study_json, thesis_scenarios,
 };
 
 /// Arguments of `slipsim study`.
@@ -31,7 +32,9 @@ pub enum StudyCommand {
 #[derive(Debug, Clone, clap::Args)]
 pub struct StudyThesisArgs {
     /// Test description (TOML). Without it, the embedded Los Alamos default. The scenarios use
-    /// the thesis's labels (table 1–9, control 8, 5, 2, pin joint).
+    /// the thesis's labels (table 1–9, control 8, 5, 2, pin joint). A hybrid file (an FE
+    /// `[table]`) runs every scenario but the slide-and-bang joint, its masses between the
+    /// table's named points 2, 5, 8, on the physical drive path.
     pub file: Option<PathBuf>,
     /// Output directory (report.md, figures, study.json).
     #[arg(long, default_value = "slipsim-study")]
@@ -44,6 +47,11 @@ pub struct StudyThesisArgs {
     /// their configuration).
     #[arg(long, default_value_t = crate::control::run::DEFAULT_RUN_SEED)]
     pub seed: u64,
+    /// Drive seeds of every closed-loop run: the primary (`--seed`) and the next ones
+    /// (`seed + 1`, …), whose runs give the seed-to-seed scatter; a finding whose verdict
+    /// changes with the seed is inconclusive. At least 1.
+    #[arg(long, default_value_t = crate::study::thesis::STUDY_SEEDS)]
+    pub seeds: usize,
     /// Test time at full level of every run (overrides the file's), e.g. `20s`; default the
     /// file's (Table 4.4: 5 min).
     #[arg(long)]
@@ -74,28 +82,20 @@ pub fn run(args: &StudyArgs) -> CliResult {
 fn thesis(args: &StudyThesisArgs) -> CliResult {
     // Outputs are checked before any work starts (issue #22, item 2).
     super::common::check_output_dir(&args.out, "--out", args.force)?;
-    // 1. Validate everything.
-    if let Some(p) = &args.file
-        && super::frf::is_hybrid_file(p)
-    {
-        return Err(bad_msg(format!(
-            "study thesis {}: not for the hybrid FE model: its scenarios hang masses between the lumped table nodes 1-9 and need the slide-and-bang joint, which the hybrid does not have; on a hybrid file use `advise` (control location and specimen placement), `run`/`simulate`/`frf`/`modes` with --mass M@P1-P2 (table points) and --pin-scale",
-            p.display()
-        )));
+    if args.seeds == 0 {
+        return Err(bad_msg("--seeds 0: at least one seed"));
     }
-    let loaded = load_file(args.file.as_deref())?;
-    let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
-    let file_duration_s = spec_for(&loaded, &[], None, None)?.duration_s;
-    let model = &loaded.model;
-    for sc in thesis_scenarios() {
-        sc.model(model).map_err(bad_msg)?;
-    }
-    let runs = thesis_scenarios().len() * crate::study::thesis::STUDY_SEEDS;
-    super::bounds::check_run(&spec, model.channels.len(), runs, args.allow_large)?;
-    // 2. Compute.
-    let n = thesis_scenarios().len() as u64;
-    let bar = if !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = indicatif::ProgressBar::new(n);
+    let (study, file_duration_s, drive) = match &args.file {
+        Some(p) if super::frf::is_hybrid_file(p) => super::hybrid::study(args, p)?,
+        _ => lumped(args)?,
+    };
+    write(args, &study, file_duration_s, drive)
+}
+
+/// The progress bar of a study of `n` scenarios (hidden with `-q` or off a terminal).
+pub(super) fn progress_bar(quiet: bool, n: usize) -> indicatif::ProgressBar {
+    if !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(n as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} scenarios {elapsed} {msg}",
@@ -105,11 +105,29 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
         b
     } else {
         indicatif::ProgressBar::hidden()
-    };
+    }
+}
+
+/// The study on a lumped file: (study, the file's test duration s, the drive).
+fn lumped(args: &StudyThesisArgs) -> Result<(Study, f64, DriveKind), CliError> {
+    // 1. Validate everything.
+    let loaded = load_file(args.file.as_deref())?;
+    let spec = spec_for(&loaded, &[], None, args.duration.as_deref())?;
+    let file_duration_s = spec_for(&loaded, &[], None, None)?.duration_s;
+    let model = &loaded.model;
+    for sc in thesis_scenarios() {
+        sc.model(model).map_err(bad_msg)?;
+    }
+    let runs = thesis_scenarios().len() * args.seeds;
+    super::bounds::check_run(&spec, model.channels.len(), runs, args.allow_large)?;
+    // 2. Compute.
+    let bar = progress_bar(args.quiet, thesis_scenarios().len());
+    let drive = args.shaker.drive(model);
     let params = StudyParams {
         seed: args.seed,
         parallel: !args.serial,
-        drive: Some(args.shaker.drive(model)),
+        drive: Some(drive),
+        seeds: args.seeds,
         ..StudyParams::default()
     };
     let progress = |name: &str| {
@@ -120,17 +138,27 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
         let numerical = e.is_numerical();
         super::computed(e, numerical)
     })?;
+    bar.finish_and_clear();
+    Ok((study, file_duration_s, drive))
+}
+
+/// Write the study's report and `study.json`, and print its summary.
+fn write(
+    args: &StudyThesisArgs,
+    study: &Study,
+    file_duration_s: f64,
+    drive: DriveKind,
+) -> CliResult {
     if crate::control::stop::requested() {
         return Err(super::CliError::Interrupted(miette::miette!(
             "interrupted (exit code 130): the study is incomplete; nothing written"
         )));
     }
-    bar.finish_and_clear();
     // 3. Write.
     let meta = super::page::page_meta(
         args.file.as_deref(),
         Some(args.seed),
-        match args.shaker.drive(model) {
+        match drive {
             crate::model::DriveKind::Voltage => "volts into the amplifier (physical drive path)",
             crate::model::DriveKind::Acceleration => {
                 "prescribed armature acceleration (ideal shaker)"
@@ -138,15 +166,21 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
         },
     );
     let mut notes = vec![];
+    if let Some(h) = &study.hybrid {
+        notes.push(format!("The study ran on {}.", h.describe()));
+    }
+    for o in &study.omitted {
+        notes.push(format!("Scenario `{}` not run: {}.", o.scenario, o.reason));
+    }
     if let Some(d) = &args.duration {
         notes.push(format!(
             "Quick study: every run holds full level for {d} (--duration) instead of the file's {:.0} s; verdicts that rest on the run length (tolerance, limits, loops) may differ from the full study's.",
             file_duration_s
         ));
     }
-    crate::report::study_report::write_report(&args.out, &study, &meta, &notes)
+    crate::report::study_report::write_report(&args.out, study, &meta, &notes)
         .map_err(failed_msg)?;
-    let json = to_json(&study_json(&study, true))? + "\n";
+    let json = to_json(&study_json(study, true))? + "\n";
     let path = args.out.join("study.json");
     crate::io::write_atomic(&path, json.as_bytes())
         .map_err(|e| failed_msg(format!("writing {}: {e}", path.display())))?;
@@ -159,6 +193,12 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
             study.wall_s,
             if args.serial { "serial" } else { "parallel" }
         );
+        if let Some(h) = &study.hybrid {
+            crate::outln!("  on {}", h.describe());
+        }
+        for o in &study.omitted {
+            crate::outln!("  scenario {} not run: {}", o.scenario, o.reason);
+        }
         for f in &study.findings {
             let mark = match f.verdict {
                 Verdict::Holds => "holds",

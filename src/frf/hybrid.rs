@@ -152,9 +152,11 @@ pub fn transfer(
     })
 }
 
-/// Below this |H| everywhere a channel is not excited (round-off: e.g. y on the centre line of
-/// a symmetric model driven symmetrically, ~10⁻¹⁴), and it has no notches.
-pub const NOT_EXCITED: f64 = 1e-9;
+/// Below this |H| everywhere a channel is not excited, and it has no notches: round-off, e.g.
+/// y on the centre line of a symmetric model driven symmetrically (~10⁻¹⁴; up to ~10⁻⁹ with a
+/// test mass hung on the centre line, whose "notches" there are noise). 10⁻⁶ g/g is far below
+/// any cross-axis response an accelerometer would read.
+pub const NOT_EXCITED: f64 = 1e-6;
 
 /// The notches of every channel of `t` (refined with `eval`), channel order; the control
 /// channel and channels not excited ([`NOT_EXCITED`]) have none.

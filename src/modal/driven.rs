@@ -60,6 +60,29 @@ pub struct DrivenModes {
     pub feedthrough: Vec<f64>,
 }
 
+/// One signal's pole–residue form ([`DrivenModes::signal`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalModes {
+    /// Poles λ_r (Im λ > 0), rad/s.
+    pub poles: Vec<c64>,
+    /// The signal's residue at each pole, 1/s.
+    pub residues: Vec<c64>,
+    /// Its feedthrough.
+    pub feedthrough: f64,
+}
+
+impl SignalModes {
+    /// The signal at `f_hz`: D + Σ_r [R_r/(s − λ_r) + R̄_r/(s − λ̄_r)].
+    pub fn at(&self, f_hz: f64) -> c64 {
+        let s = c64::new(0.0, 2.0 * PI * f_hz);
+        let mut out = c64::new(self.feedthrough, 0.0);
+        for (l, r) in self.poles.iter().zip(&self.residues) {
+            out += r * (s - l).inv() + r.conj() * (s - l.conj()).inv();
+        }
+        out
+    }
+}
+
 /// Errors of the driven complex-mode solve.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -94,6 +117,21 @@ impl DrivenModes {
         out
     }
 
+    /// The pole–residue form of a linear combination Σ w_p H_p of the DOFs' responses (a
+    /// channel that reads several DOFs, e.g. a hybrid table point): one residue per mode, so
+    /// that each evaluation costs O(modes) instead of O(modes × DOFs).
+    pub fn signal(&self, weights: &[(usize, f64)]) -> SignalModes {
+        SignalModes {
+            poles: self.modes.iter().map(|m| m.lambda).collect(),
+            residues: self
+                .modes
+                .iter()
+                .map(|m| weights.iter().map(|&(p, w)| m.residues[p] * w).sum())
+                .collect(),
+            feedthrough: weights.iter().map(|&(p, w)| self.feedthrough[p] * w).sum(),
+        }
+    }
+
     /// Index of a node label.
     pub fn node(&self, name: &str) -> Option<usize> {
         self.nodes.iter().position(|n| n == name)
@@ -106,24 +144,47 @@ impl DrivenModes {
 /// [`DrivenError::NoDrive`] without driven or free nodes; [`DrivenError::Eigen`] when the
 /// eigensolver fails or a mode cannot be normalized.
 pub fn driven_modes(model: &Model) -> Result<DrivenModes, DrivenError> {
-    let free = model.free_nodes();
+    let names: Vec<String> = model.nodes.iter().map(|n| n.name.clone()).collect();
+    driven_modes_of(
+        &names,
+        &model.masses(),
+        &model.stiffness(),
+        &model.damping(),
+        &model.driven,
+    )
+}
+
+/// The complex modes of a base-driven system given by its matrices: DOF labels `names`, the
+/// diagonal of M (`m`), full K and C, and the driven DOFs (all following one prescribed
+/// acceleration). [`driven_modes`] for a lumped model; a reduced hybrid system
+/// ([`crate::model::hybrid::Hybrid::system`] with the ideal drive: unit modal masses, so M
+/// stays diagonal) passes its own. The residues are per DOF (a hybrid's modal coordinates
+/// included).
+///
+/// # Errors
+/// As [`driven_modes`].
+pub fn driven_modes_of(
+    names: &[String],
+    m: &[f64],
+    k: &crate::model::Dense,
+    c: &crate::model::Dense,
+    driven: &[usize],
+) -> Result<DrivenModes, DrivenError> {
+    let free: Vec<usize> = (0..m.len()).filter(|i| !driven.contains(i)).collect();
     let nf = free.len();
-    if model.driven.is_empty() || nf == 0 {
+    if driven.is_empty() || nf == 0 {
         return Err(DrivenError::NoDrive);
     }
-    let k = model.stiffness();
-    let c = model.damping();
-    let m = model.masses();
     let sq: Vec<f64> = free.iter().map(|&i| m[i].sqrt()).collect();
     let kt = |a: usize, b: usize| k[free[a]][free[b]] / (sq[a] * sq[b]);
     let ct = |a: usize, b: usize| c[free[a]][free[b]] / (sq[a] * sq[b]);
     let k1: Vec<f64> = free
         .iter()
-        .map(|&i| model.driven.iter().map(|&d| k[i][d]).sum())
+        .map(|&i| driven.iter().map(|&d| k[i][d]).sum())
         .collect();
     let c1: Vec<f64> = free
         .iter()
-        .map(|&i| model.driven.iter().map(|&d| c[i][d]).sum())
+        .map(|&i| driven.iter().map(|&d| c[i][d]).sum())
         .collect();
     let omega = (0..nf).map(|i| kt(i, i)).fold(0.0_f64, f64::max).sqrt();
     if !(omega.is_finite() && omega > 0.0) {
@@ -135,9 +196,9 @@ pub fn driven_modes(model: &Model) -> Result<DrivenModes, DrivenError> {
         .map_err(|e| DrivenError::Eigen(format!("{e:?}")))?;
     let lam = evd.S().column_vector();
     let vecs = evd.U();
-    let n_nodes = model.n();
+    let n_nodes = m.len();
     let mut feed = vec![0.0; n_nodes];
-    for &d in &model.driven {
+    for &d in driven {
         feed[d] = 1.0;
     }
     let mut feed_c = vec![c64::new(0.0, 0.0); nf];
@@ -198,7 +259,7 @@ pub fn driven_modes(model: &Model) -> Result<DrivenModes, DrivenError> {
     }
     modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
     Ok(DrivenModes {
-        nodes: model.nodes.iter().map(|n| n.name.clone()).collect(),
+        nodes: names.to_vec(),
         modes,
         feedthrough: feed,
     })

@@ -559,18 +559,31 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
     let _ = writeln!(s, "# Thesis study: {}\n", study.model_title);
     let _ = writeln!(
         s,
-        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). The runs shown use seed {} (the same drive phases in every scenario); every run is repeated with the seeds {} for the seed-to-seed scatter, and a verdict that changes with the seed is inconclusive. Each scenario's limits are its own model's (with the TA360 for the masses). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why, from the study's numbers; what the thesis's rig had and the model does not is marked as the thesis's context.\n",
+        "`slipsim study thesis`: the configurations of chapter 6 of the thesis, each with its closed-form transfer functions (10–2000 Hz at 1 Hz, relative to its control channel) and its closed-loop run ({:.0} s at full level, Table 4.4 controller: −12 dB start, 3 dB steps, tolerance aborts). The baseline and the slide-and-bang joint are also run under the thesis simulation's own protocol (§5.4.3: full level from the first loop, no tolerance aborts, {:.0} s). The runs shown use seed {} (the same drive phases in every scenario); {}. Each scenario's limits are its own model's (with the TA360 for the masses). Findings are checked against the model's numbers with the thresholds each one states; \"does not hold\" means the model disagrees with the thesis, and a sentence says why, from the study's numbers; what the thesis's rig had and the model does not is marked as the thesis's context.\n",
         study.duration_s,
         study.thesis_protocol_s,
         study.seed,
-        study
-            .seeds
-            .iter()
-            .skip(1)
-            .map(|s| s.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        if study.seeds.len() > 1 {
+            format!(
+                "every run is repeated with the seeds {} for the seed-to-seed scatter, and a verdict that changes with the seed is inconclusive",
+                study
+                    .seeds
+                    .iter()
+                    .skip(1)
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        } else {
+            "no other seed is run (`--seeds 1`): the verdicts carry no seed-to-seed scatter".into()
+        }
     );
+    if let Some(h) = &study.hybrid {
+        let _ = writeln!(s, "The study ran on {}.\n", h.describe());
+    }
+    for o in &study.omitted {
+        let _ = writeln!(s, "Scenario `{}` not run: {}.\n", o.scenario, o.reason);
+    }
     let _ = writeln!(
         s,
         "{WALL_LINE_PREFIX} {:.1} s for {} scenarios.\n",
@@ -766,15 +779,25 @@ pub fn markdown(study: &Study, figures: &[&str]) -> String {
             );
         }
     }
-    let _ = writeln!(
-        s,
-        "## Notes\n\n- The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.\n- The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs use the DP5(4) integrator.\n- The pin-joint scenarios pin-80 and pin-120 scale the joint's springs only, as §6.6 varies its \"spring values\"; pin-80-kc and pin-120-kc scale the springs and the dampers together, as a sensitivity (finding pin-joint-softer-deeper-notch reports both).\n- The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.\n- Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).",
-        study.test_mass_spring_n_per_m,
-        study
-            .time_response
-            .as_ref()
-            .map_or("not run".into(), |t| t.drive.clone())
-    );
+    let mut bullets = vec![format!(
+        "The 112 lb case is the two stacked 56 lb plates as one 112 lb node on the same two attachment springs (k_85 = {:.4e} N/m each); their damping is not given, c_85 is used.",
+        study.test_mass_spring_n_per_m
+    )];
+    if study.get("slide-bang").is_some() {
+        bullets.push("The slide-and-bang gap follows the thesis's rule (half the peak joint deflection the linear model predicts at the test level), not its number; its runs integrate the piecewise-linear joint exactly between contact events.".into());
+    }
+    bullets.push("The pin-joint scenarios pin-80 and pin-120 scale the joint's springs only, as §6.6 varies its \"spring values\"; pin-80-kc and pin-120-kc scale the springs and the dampers together, as a sensitivity (finding pin-joint-softer-deeper-notch reports both).".into());
+    if let Some(t) = &study.time_response {
+        bullets.push(format!(
+            "The time responses drive the linear and the slide-and-bang model with one random-phase realisation of {}, without the drive filter; statistics after the first 0.1 s.",
+            t.drive
+        ));
+    }
+    bullets.push("Not assessed: §6.5.2's remark that the second notch drops more than the first and varies among channels (the thesis calls that behaviour unclear), and the magnitude correlations of §6.4.3 (the measured curves are lost).".into());
+    let _ = writeln!(s, "## Notes\n");
+    for b in bullets {
+        let _ = writeln!(s, "- {b}");
+    }
     s
 }
 

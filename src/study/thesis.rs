@@ -33,9 +33,14 @@ use serde::Serialize;
 use crate::control::run::{LoopRecord, RunError, RunResult, Status};
 use crate::control::{RunOptions, Strategy, TestSpec, run_test};
 use crate::dsp::PsdSynth;
+use crate::fe::reduce::Reduced;
+use crate::frf::c64;
 use crate::frf::{Band, ChannelFrf, Frf, FrfError, FrfSolver, Notch, NotchParams, channel_notches};
+use crate::model::hybrid::{ChannelAt, Hybrid, HybridChannel};
 use crate::model::{DriveKind, Model};
 use crate::sim::{IntegratorKind, JointKind, SimError, SimOptions, simulate};
+
+use super::subject::Subject;
 use crate::units::{G, LB};
 
 /// The load path of Figs 6-3/6-12, shaker to table centre.
@@ -129,6 +134,12 @@ impl Scenario {
             let name = m.test_mass_name(&p.between[0], &p.between[1]);
             m.add_test_mass(&name, p.mass_kg, [a, b], None, None);
         }
+        self.apply_pin(&mut m)?;
+        Ok(m)
+    }
+
+    /// The scenario's pin-joint scales on `m` (the lumped model, or a hybrid's lumped part).
+    fn apply_pin(&self, m: &mut Model) -> Result<(), StudyError> {
         let pin_changed = self.pin_scale != 1.0 || self.pin_damper_scale != 1.0;
         if (pin_changed || self.slide_bang) && m.pin_joint.is_empty() {
             return Err(StudyError::NoPinJoint {
@@ -141,7 +152,88 @@ impl Scenario {
         if self.pin_damper_scale != 1.0 {
             m.scale_pin_joint_dampers(self.pin_damper_scale);
         }
-        Ok(m)
+        Ok(())
+    }
+
+    /// The scenario's structure on `base`: [`Scenario::model`] on the lumped model; on the
+    /// hybrid FE model its masses hang between the table's named points
+    /// ([`Hybrid::add_test_mass`], the file's test-mass springs) and the pin joint (in the
+    /// lumped part) is scaled; the table's reduction is the base's, since neither changes the
+    /// table.
+    ///
+    /// # Errors
+    /// As [`Scenario::model`]; [`StudyError::NotOnHybrid`] for the slide-and-bang joint on the
+    /// hybrid; [`StudyError::Placement`] when a mass cannot hang there.
+    pub fn structure<'a>(&self, base: Subject<'a>) -> Result<ScenarioStructure<'a>, StudyError> {
+        let (hybrid, reduced) = match base {
+            Subject::Lumped(m) => return Ok(ScenarioStructure::Lumped(self.model(m)?)),
+            Subject::Hybrid { hybrid, reduced } => (hybrid, reduced),
+        };
+        let unknown = |node: &str| StudyError::UnknownNode {
+            scenario: self.name.clone(),
+            node: node.to_string(),
+        };
+        if !hybrid.channels.iter().any(|c| c.name == self.control) {
+            return Err(unknown(&self.control));
+        }
+        if self.slide_bang {
+            return Err(StudyError::NotOnHybrid {
+                scenario: self.name.clone(),
+                what: HYBRID_NO_SLIDE_BANG.into(),
+            });
+        }
+        let mut h = hybrid.clone();
+        let mut mass_node = None;
+        for p in &self.masses {
+            for q in &p.between {
+                if !h.mesh.points.iter().any(|x| x.name == *q) {
+                    return Err(unknown(q));
+                }
+            }
+            let name = h.lumped.test_mass_name(&p.between[0], &p.between[1]);
+            let node = h
+                .add_test_mass(&name, p.mass_kg, [&p.between[0], &p.between[1]], None, None)
+                .map_err(|message| StudyError::Placement {
+                    scenario: self.name.clone(),
+                    message,
+                })?;
+            mass_node.get_or_insert(node);
+        }
+        self.apply_pin(&mut h.lumped)?;
+        Ok(ScenarioStructure::Hybrid {
+            hybrid: Box::new(h),
+            reduced,
+            mass_node,
+        })
+    }
+}
+
+/// Why the hybrid FE model has no slide-and-bang scenario.
+pub const HYBRID_NO_SLIDE_BANG: &str = "the slide-and-bang pin joint is not modelled on the hybrid FE model (its runs take the linear pin joint only)";
+
+/// A scenario's structure ([`Scenario::structure`]).
+#[derive(Debug, Clone)]
+pub enum ScenarioStructure<'a> {
+    /// The lumped model with the scenario's masses and pin-joint scales.
+    Lumped(Model),
+    /// The hybrid FE model with them.
+    Hybrid {
+        /// The model.
+        hybrid: Box<Hybrid>,
+        /// Its table's reduction (the base's).
+        reduced: &'a Reduced,
+        /// The first test mass's node in the lumped part, if any.
+        mass_node: Option<usize>,
+    },
+}
+
+impl ScenarioStructure<'_> {
+    /// The lumped part: the whole model, or the hybrid's shaker, fixture, driver bar and masses.
+    pub fn lumped(&self) -> &Model {
+        match self {
+            ScenarioStructure::Lumped(m) => m,
+            ScenarioStructure::Hybrid { hybrid, .. } => &hybrid.lumped,
+        }
     }
 }
 
@@ -299,6 +391,22 @@ pub enum StudyError {
         /// Scenario.
         scenario: String,
     },
+    /// The scenario needs what the hybrid FE model does not have.
+    #[error("scenario `{scenario}`: not on the hybrid FE model: {what}")]
+    NotOnHybrid {
+        /// Scenario.
+        scenario: String,
+        /// What it lacks.
+        what: String,
+    },
+    /// A test mass cannot hang where the scenario puts it.
+    #[error("scenario `{scenario}`: {message}")]
+    Placement {
+        /// Scenario.
+        scenario: String,
+        /// Why.
+        message: String,
+    },
     /// The frequency response failed.
     #[error("scenario `{scenario}`: frequency response: {source}")]
     Frf {
@@ -333,7 +441,10 @@ impl StudyError {
             StudyError::Frf { source, .. } => source.is_numerical(),
             StudyError::Run { source, .. } => source.is_numerical(),
             StudyError::Sim { source, .. } => source.is_numerical(),
-            StudyError::UnknownNode { .. } | StudyError::NoPinJoint { .. } => false,
+            StudyError::UnknownNode { .. }
+            | StudyError::NoPinJoint { .. }
+            | StudyError::NotOnHybrid { .. }
+            | StudyError::Placement { .. } => false,
         }
     }
 }
@@ -438,6 +549,10 @@ pub struct ScenarioResult {
     /// The excited modes of the base-driven model inside the band: (frequency Hz, damping
     /// ratio), ascending.
     pub modes: Vec<(f64, f64)>,
+    /// The modes inside the band that the drive does not excite (residues below 1e-9 of the
+    /// largest: under the symmetric drive at A and B, the left–right antisymmetric ones), Hz,
+    /// ascending.
+    pub unexcited_hz: Vec<f64>,
     /// The test spec of its runs, derived from the scenario's own model ([`scenario_spec`]).
     pub spec: TestSpec,
     /// The closed-loop run (the given test spec), primary seed.
@@ -604,11 +719,47 @@ pub struct ExperimentRow {
     pub error_pct: Option<f64>,
 }
 
+/// The FE table of a study on the hybrid model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HybridInfo {
+    /// The table's free DOFs.
+    pub table_dof: usize,
+    /// Its reduced coordinates ([`crate::fe::reduce`]).
+    pub coordinates: usize,
+    /// Kept modes of the table.
+    pub kept_modes: usize,
+    /// The highest kept mode, Hz.
+    pub highest_kept_hz: f64,
+    /// Residual vectors at the attachment line.
+    pub residual_vectors: usize,
+    /// The table's mass, kg.
+    pub table_mass_kg: f64,
+}
+
+impl HybridInfo {
+    /// One line for summaries and reports.
+    pub fn describe(&self) -> String {
+        format!(
+            "the hybrid FE model: the table as {} DOF of plate elements ({:.1} kg), reduced to {} coordinates ({} modes up to {:.0} Hz + {} residual vectors at the driver-bar attachment)",
+            self.table_dof,
+            self.table_mass_kg,
+            self.coordinates,
+            self.kept_modes,
+            self.highest_kept_hz,
+            self.residual_vectors
+        )
+    }
+}
+
 /// The whole study.
 #[derive(Debug, Clone)]
 pub struct Study {
     /// Model title.
     pub model_title: String,
+    /// The hybrid FE model's table and its reduction, when the study ran on one.
+    pub hybrid: Option<HybridInfo>,
+    /// Scenarios of [`thesis_scenarios`] not run on this model, with the reason.
+    pub omitted: Vec<Omitted>,
     /// Seed of every primary run.
     pub seed: u64,
     /// Every seed of the runs, the primary first ([`StudyParams::seed_list`]).
@@ -697,57 +848,81 @@ pub fn thesis_protocol_spec(spec: &TestSpec, thesis_protocol_s: f64) -> TestSpec
 /// instead of the smaller one" (§4.5).
 pub const MASS_TEST_AMPLIFIER: crate::model::shaker::Preset = crate::model::shaker::TA360;
 
-/// Compute one scenario.
+/// Compute one scenario on the lumped model `base` ([`run_scenario_on`]).
 ///
 /// # Errors
-/// As [`Scenario::model`]; [`StudyError::Frf`], [`StudyError::Run`].
+/// As [`run_scenario_on`].
 pub fn run_scenario(
     base: &Model,
     spec: &TestSpec,
     sc: &Scenario,
     params: &StudyParams,
 ) -> Result<ScenarioResult, StudyError> {
-    let model = sc.model(base)?;
-    let seed = params.seed;
-    let frf_err = |source| StudyError::Frf {
-        scenario: sc.name.clone(),
-        source,
-    };
-    // Closed form.
-    let solver = FrfSolver::new(&model).map_err(frf_err)?;
-    let lines = params.band.lines().map_err(frf_err)?;
-    let frf = solver
-        .transfer_functions(&sc.control, &lines)
-        .map_err(frf_err)?;
+    run_scenario_on(Subject::Lumped(base), spec, sc, params)
+}
+
+/// The closed-form part of a scenario's result.
+struct ClosedForm {
+    frf: Frf,
+    notches: BTreeMap<String, Vec<Notch>>,
+    first: BTreeMap<String, Option<f64>>,
+    peak: BTreeMap<String, Peak>,
+    drive_demand: Vec<f64>,
+    mass: Option<MassResponse>,
+    modes: Vec<(f64, f64)>,
+    unexcited_hz: Vec<f64>,
+}
+
+/// The excited and the not excited modes of a driven-modes solve inside the band.
+fn band_modes(
+    d: Result<crate::modal::driven::DrivenModes, crate::modal::driven::DrivenError>,
+    band: &Band,
+) -> (Vec<(f64, f64)>, Vec<f64>) {
+    let in_band = |f: f64| (band.start_hz..=band.stop_hz).contains(&f);
+    d.map(|d| {
+        let excited = d
+            .modes
+            .iter()
+            .filter(|m| m.excited && in_band(m.frequency_hz))
+            .map(|m| (m.frequency_hz, m.damping_ratio))
+            .collect();
+        let others = d
+            .modes
+            .iter()
+            .filter(|m| !m.excited && in_band(m.frequency_hz))
+            .map(|m| m.frequency_hz)
+            .collect();
+        (excited, others)
+    })
+    .unwrap_or_default()
+}
+
+/// The closed form on the lumped model.
+fn closed_form_lumped(
+    model: &Model,
+    sc: &Scenario,
+    params: &StudyParams,
+) -> Result<ClosedForm, FrfError> {
+    let solver = FrfSolver::new(model)?;
+    let lines = params.band.lines()?;
+    let frf = solver.transfer_functions(&sc.control, &lines)?;
     let np = NotchParams::default();
     let mut notches = BTreeMap::new();
     let mut first = BTreeMap::new();
     let mut peak = BTreeMap::new();
     for (name, ch) in frf.channels() {
-        let n = channel_notches(&solver, &frf, ch, &np).map_err(frf_err)?;
+        let n = channel_notches(&solver, &frf, ch, &np)?;
         first.insert(name.to_string(), n.first().map(|x| x.frequency_hz));
         notches.insert(name.to_string(), n);
         peak.insert(name.to_string(), Peak::of(&lines, &ch.magnitude()));
     }
     let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| v.norm()).collect();
-    let drive_demand_peak = Peak::of(&lines, &drive_demand);
-    let modes = crate::modal::driven::driven_modes(&model)
-        .map(|d| {
-            d.modes
-                .iter()
-                .filter(|m| {
-                    m.excited
-                        && (params.band.start_hz..=params.band.stop_hz).contains(&m.frequency_hz)
-                })
-                .map(|m| (m.frequency_hz, m.damping_ratio))
-                .collect()
-        })
-        .unwrap_or_default();
+    let (modes, unexcited_hz) = band_modes(crate::modal::driven::driven_modes(model), &params.band);
     let mass = match model.test_masses.first() {
         None => None,
         Some(tm) => {
             let node: &ChannelFrf = &frf.nodes[tm.node];
-            let n = channel_notches(&solver, &frf, node, &np).map_err(frf_err)?;
+            let n = channel_notches(&solver, &frf, node, &np)?;
             let mag = node.magnitude();
             Some(MassResponse {
                 name: model.nodes[tm.node].name.clone(),
@@ -757,12 +932,184 @@ pub fn run_scenario(
             })
         }
     };
+    Ok(ClosedForm {
+        frf,
+        notches,
+        first,
+        peak,
+        drive_demand,
+        mass,
+        modes,
+        unexcited_hz,
+    })
+}
+
+/// The closed form on the hybrid FE model: its reduced system under the prescribed armature
+/// acceleration (the frequency response is per unit armature acceleration on either drive
+/// path, as on the lumped model), every channel and the test mass's node relative to the
+/// control channel, notches refined on the same system ([`crate::frf::hybrid::notches`]), the
+/// driven modes of the reduced system ([`crate::modal::driven::driven_modes_of`]). In the
+/// returned [`Frf`] the "nodes" are the channels in file order, then the test mass's node.
+fn closed_form_hybrid(
+    hybrid: &Hybrid,
+    reduced: &Reduced,
+    mass_node: Option<usize>,
+    sc: &Scenario,
+    params: &StudyParams,
+) -> Result<ClosedForm, FrfError> {
+    let lines = params.band.lines()?;
+    let nch = hybrid.channels.len();
+    let mut h = hybrid.clone();
+    if let Some(n) = mass_node {
+        h.channels.push(HybridChannel {
+            name: h.lumped.nodes[n].name.clone(),
+            at: ChannelAt::Node(n),
+        });
+    }
+    let hs = h.system(DriveKind::Acceleration, reduced.clone());
+    let hf = crate::frf::hybrid::HybridFrf::new(&hs);
+    let names: Vec<String> = hs.channels.iter().map(|(n, _)| n.clone()).collect();
+    let ci = hf.channel_index(&sc.control)?;
+    // The grid through the driven modes' pole–residue form (one complex eigen-solve per
+    // scenario, then O(modes × DOF) per line instead of a dense solve per line). Without the
+    // modes (a defective system), the direct solve on every line.
+    let s = &hs.sys;
+    let dm = crate::modal::driven::driven_modes_of(&s.names, &s.masses, &s.k, &s.c, &s.driven);
+    let mut h_all: Vec<Vec<c64>> = vec![Vec::with_capacity(lines.len()); names.len()];
+    let (mut cr, mut force) = (Vec::new(), Vec::new());
+    for &f in &lines {
+        let x = match &dm {
+            Ok(d) => {
+                let w2 = -(2.0 * std::f64::consts::PI * f).powi(2);
+                d.response(f).into_iter().map(|a| a / w2).collect()
+            }
+            Err(_) => hf.plan.response(f)?,
+        };
+        let a: Vec<c64> = hf
+            .channels
+            .iter()
+            .map(|(_, o)| crate::frf::system::observable_at(o, &x, f))
+            .collect();
+        let c = a[ci];
+        cr.push(c);
+        force.push(hf.plan.force(&x, f) / c);
+        for (dst, v) in h_all.iter_mut().zip(&a) {
+            dst.push(v / c);
+        }
+    }
+    let t = crate::frf::hybrid::HybridTransfer {
+        control: sc.control.clone(),
+        frequency_hz: lines.clone(),
+        channels: names.iter().cloned().zip(h_all).collect(),
+        control_response: cr.clone(),
+    };
+    let np = NotchParams::default();
+    // The notches' refinement (a golden-section search per local minimum and its two maxima,
+    // ~50 evaluations each) through each channel's own pole–residue form when every channel
+    // reads accelerations only; else by the direct solve.
+    let per_channel: Option<Vec<crate::modal::driven::SignalModes>> = match &dm {
+        Ok(d) => hf
+            .channels
+            .iter()
+            .map(|(_, o)| {
+                (o.vel.is_empty() && o.disp.is_empty() && o.input == 0.0)
+                    .then(|| d.signal(&o.accel))
+            })
+            .collect(),
+        Err(_) => None,
+    };
+    let all_notches = match &per_channel {
+        Some(sig) => {
+            crate::frf::hybrid::notches(&t, &np, |f| Ok(sig.iter().map(|g| g.at(f)).collect()))?
+        }
+        None => crate::frf::hybrid::notches(&t, &np, |f| hf.channel_accels(f))?,
+    };
+    let nodes: Vec<ChannelFrf> = t
+        .channels
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, h))| ChannelFrf { name, node: i, h })
+        .collect();
+    let mut notches = BTreeMap::new();
+    let mut first = BTreeMap::new();
+    let mut peak = BTreeMap::new();
+    for (i, (name, n)) in all_notches.iter().enumerate().take(nch) {
+        first.insert(name.clone(), n.first().map(|x| x.frequency_hz));
+        notches.insert(name.clone(), n.clone());
+        peak.insert(name.clone(), Peak::of(&lines, &nodes[i].magnitude()));
+    }
+    let mass = all_notches.get(nch).map(|(name, n)| {
+        let mag = nodes[nch].magnitude();
+        MassResponse {
+            name: name.clone(),
+            first_notch_hz: n.first().map(|x| x.frequency_hz),
+            peak: Peak::of(&lines, &mag),
+            magnitude: mag,
+        }
+    });
+    let (modes, unexcited_hz) = band_modes(dm, &params.band);
+    let frf = Frf {
+        control: sc.control.clone(),
+        control_node: ci,
+        frequency_hz: lines,
+        channel_nodes: (0..nch).map(|i| (names[i].clone(), i)).collect(),
+        nodes,
+        drive_demand: cr.iter().map(|c| c.inv()).collect(),
+        control_response: cr,
+        shaker_force: force,
+    };
+    let drive_demand = frf.drive_demand.iter().map(|v| v.norm()).collect();
+    Ok(ClosedForm {
+        frf,
+        notches,
+        first,
+        peak,
+        drive_demand,
+        mass,
+        modes,
+        unexcited_hz,
+    })
+}
+
+/// Compute one scenario on `base` (the lumped or the hybrid FE model).
+///
+/// # Errors
+/// As [`Scenario::structure`]; [`StudyError::Frf`], [`StudyError::Run`].
+pub fn run_scenario_on(
+    base: Subject<'_>,
+    spec: &TestSpec,
+    sc: &Scenario,
+    params: &StudyParams,
+) -> Result<ScenarioResult, StudyError> {
+    let st = sc.structure(base)?;
+    let seed = params.seed;
+    let frf_err = |source| StudyError::Frf {
+        scenario: sc.name.clone(),
+        source,
+    };
+    // Closed form.
+    let cf = match &st {
+        ScenarioStructure::Lumped(model) => closed_form_lumped(model, sc, params),
+        ScenarioStructure::Hybrid {
+            hybrid,
+            reduced,
+            mass_node,
+        } => closed_form_hybrid(hybrid, reduced, *mass_node, sc, params),
+    }
+    .map_err(frf_err)?;
+    let drive_demand_peak = Peak::of(&cf.frf.frequency_hz, &cf.drive_demand);
     // Closed loop, on the scenario's own model's limits; the mass tests on the large amplifier
     // (§4.5). Every seed, in parallel.
-    let s = scenario_spec(spec, &model, sc);
+    let s = scenario_spec(spec, st.lumped(), sc);
     let run_err = |source| StudyError::Run {
         scenario: sc.name.clone(),
         source,
+    };
+    let run_on = |ts: &TestSpec, opts: &RunOptions| match &st {
+        ScenarioStructure::Lumped(model) => run_test(model, ts, opts, |_| {}),
+        ScenarioStructure::Hybrid {
+            hybrid, reduced, ..
+        } => crate::control::run_test_hybrid(hybrid, reduced, ts, opts, |_| {}),
     };
     let one = |&seed: &u64| -> Result<(RunResult, Option<RunResult>), StudyError> {
         let mut opts = RunOptions {
@@ -776,14 +1123,14 @@ pub fn run_scenario(
             drive: params.drive,
             ..RunOptions::default()
         };
-        let run = run_test(&model, &s, &opts, |_| {}).map_err(run_err)?;
+        let run = run_on(&s, &opts).map_err(run_err)?;
         let thesis_run = if sc.thesis_protocol {
             if let Some(g) = run.joint_gap_m {
                 // The same joint as the Table 4.4 run.
                 opts.joint = JointKind::SlideBang { gap_m: Some(g) };
             }
             let ts = thesis_protocol_spec(&s, params.thesis_protocol_s);
-            Some(run_test(&model, &ts, &opts, |_| {}).map_err(run_err)?)
+            Some(run_on(&ts, &opts).map_err(run_err)?)
         } else {
             None
         };
@@ -802,14 +1149,15 @@ pub fn run_scenario(
     Ok(ScenarioResult {
         scenario: sc.clone(),
         seed,
-        frf,
-        notches,
-        first_notch_hz: first,
-        peak,
-        drive_demand,
+        frf: cf.frf,
+        notches: cf.notches,
+        first_notch_hz: cf.first,
+        peak: cf.peak,
+        drive_demand: cf.drive_demand,
         drive_demand_peak,
-        mass,
-        modes,
+        mass: cf.mass,
+        modes: cf.modes,
+        unexcited_hz: cf.unexcited_hz,
         spec: s,
         run,
         thesis_run,
@@ -981,14 +1329,53 @@ pub fn run_study(
     params: &StudyParams,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Study, StudyError> {
+    run_study_on(Subject::Lumped(base), spec, params, progress)
+}
+
+/// The scenarios of [`thesis_scenarios`] that `base` can run, and those it cannot with the
+/// reason (on the hybrid FE model: the slide-and-bang joint).
+pub fn scenarios_for(base: &Subject<'_>) -> (Vec<Scenario>, Vec<Omitted>) {
+    let (mut run, mut omitted) = (vec![], vec![]);
+    for sc in thesis_scenarios() {
+        match base {
+            Subject::Hybrid { .. } if sc.slide_bang => omitted.push(Omitted {
+                scenario: sc.name.clone(),
+                reason: HYBRID_NO_SLIDE_BANG.into(),
+            }),
+            _ => run.push(sc),
+        }
+    }
+    (run, omitted)
+}
+
+/// A scenario of [`thesis_scenarios`] the study did not run on its model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Omitted {
+    /// Scenario name.
+    pub scenario: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// Run the thesis's scenarios on `base`, the lumped or the hybrid FE model (with its table
+/// reduced once; [`scenarios_for`] says which scenarios it runs), as [`run_study`].
+///
+/// # Errors
+/// The first scenario (in scenario order) that failed.
+pub fn run_study_on(
+    base: Subject<'_>,
+    spec: &TestSpec,
+    params: &StudyParams,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Study, StudyError> {
     let t0 = Instant::now();
-    let list = thesis_scenarios();
-    // Validate every scenario's model before computing anything.
+    let (list, omitted) = scenarios_for(&base);
+    // Validate every scenario's structure before computing anything.
     for sc in &list {
-        sc.model(base)?;
+        sc.structure(base)?;
     }
     let one = |&i: &usize| {
-        let r = run_scenario(base, spec, &list[i], params);
+        let r = run_scenario_on(base, spec, &list[i], params);
         progress(&list[i].name);
         (i, r)
     };
@@ -1005,24 +1392,48 @@ pub fn run_study(
         .into_iter()
         .map(|(_, r)| r)
         .collect::<Result<Vec<_>, _>>()?;
-    let time_response = time_responses(base, spec, params, &scenarios, None)?;
-    let others: Vec<usize> = (0..params.seed_list().len() - 1).collect();
-    let other_tr = |&k: &usize| time_responses(base, spec, params, &scenarios, Some(k));
-    let time_responses: Vec<Option<TimeResponses>> = if params.parallel {
-        others.par_iter().map(other_tr).collect::<Result<_, _>>()?
-    } else {
-        others.iter().map(other_tr).collect::<Result<_, _>>()?
+    // The time responses need the slide-and-bang scenario: the lumped model only.
+    let (time_response, time_responses) = match base {
+        Subject::Lumped(base) => {
+            let time_response = time_responses(base, spec, params, &scenarios, None)?;
+            let others: Vec<usize> = (0..params.seed_list().len() - 1).collect();
+            let other_tr = |&k: &usize| time_responses(base, spec, params, &scenarios, Some(k));
+            let trs: Vec<Option<TimeResponses>> = if params.parallel {
+                others.par_iter().map(other_tr).collect::<Result<_, _>>()?
+            } else {
+                others.iter().map(other_tr).collect::<Result<_, _>>()?
+            };
+            (time_response, trs)
+        }
+        Subject::Hybrid { .. } => (None, vec![]),
+    };
+    let lumped = base.lumped();
+    let (model_title, hybrid) = match base {
+        Subject::Lumped(m) => (m.title.clone(), None),
+        Subject::Hybrid { hybrid, reduced } => (
+            hybrid.title.clone(),
+            Some(HybridInfo {
+                table_dof: hybrid.asm.k.n,
+                coordinates: reduced.len(),
+                kept_modes: reduced.kept_modes,
+                highest_kept_hz: reduced.highest_kept_hz,
+                residual_vectors: reduced.residual_vectors,
+                table_mass_kg: hybrid.table_mass(),
+            }),
+        ),
     };
     let mut study = Study {
-        model_title: base.title.clone(),
+        model_title,
+        hybrid,
+        omitted,
         seed: params.seed,
         seeds: params.seed_list(),
         duration_s: spec.duration_s,
         thesis_protocol_s: params.thesis_protocol_s.min(spec.duration_s),
-        test_mass_spring_n_per_m: base.test_mass_default.0,
+        test_mass_spring_n_per_m: lumped.test_mass_default.0,
         drive_limit_rms_g: spec.limits.drive_rms.map(|v| v / G),
         amplifiers: (
-            spec.rig(base).shaker.amplifier.name,
+            spec.rig(lumped).shaker.amplifier.name,
             MASS_TEST_AMPLIFIER.name.to_string(),
         ),
         scenarios,
@@ -1035,8 +1446,13 @@ pub fn run_study(
     };
     study.experiment = experiment(&study);
     let others: Vec<&str> = EXPERIMENT.iter().map(|e| e.0).collect();
+    // The notch-cause analysis works on the lumped model's nodes.
+    let lumped_base = match base {
+        Subject::Lumped(m) => Some(m),
+        Subject::Hybrid { .. } => None,
+    };
     study.notch_cause = study.get("baseline").and_then(|b| {
-        let m = b.scenario.model(base).ok()?;
+        let m = b.scenario.model(lumped_base?).ok()?;
         super::notch_cause::notch_cause(&m, &b.scenario.control, "C", THESIS_PIN_NOTCH_HZ, &others)
             .ok()
     });
@@ -1255,6 +1671,28 @@ fn sig(v: f64) -> String {
 
 /// Check every finding of §6 and §7.1 against the study's numbers (the primary seed's runs).
 pub fn findings(study: &Study) -> Vec<Finding> {
+    let mut list = findings_all(study);
+    // A finding whose scenario was not run on this model says why.
+    for f in &mut list {
+        if f.verdict != Verdict::Inconclusive || !f.evidence.starts_with("not computed") {
+            continue;
+        }
+        let needs_slide_bang = f.id.starts_with("nonlinear-joint");
+        if let Some(o) = study
+            .omitted
+            .iter()
+            .find(|o| needs_slide_bang && o.scenario == "slide-bang")
+        {
+            f.evidence = format!(
+                "not computed: the `{}` scenario was not run: {}",
+                o.scenario, o.reason
+            );
+        }
+    }
+    list
+}
+
+fn findings_all(study: &Study) -> Vec<Finding> {
     vec![
         f_rises_outboard(study),
         f_largest_steps(study),
@@ -1279,19 +1717,158 @@ pub fn findings(study: &Study) -> Vec<Finding> {
         f_nl_jumps(study),
         f_nl_frf(study),
         f_nl_shutdown(study),
-        Check::new(
-            "rocking-and-out-of-axis",
-            "§6.2.3, §6.2.4, §6.5.4, §7.1",
-            "Rocking modes near 140 and 275 Hz (left–right reversed notches on A/B and 7/9); y and z motion insignificant below 80 Hz and approaching the x motion above it.",
-        )
-        .done(
+        f_rocking(study),
+    ]
+}
+
+/// The measured rocking modes (§6.2.3), Hz.
+pub const ROCKING_HZ: [f64; 2] = [140.0, 275.0];
+/// Where the thesis's cross-axis motion changes (§7.1: "approaches the x-axis responses above
+/// 80 Hz"), Hz.
+pub const CROSS_AXIS_HZ: f64 = 80.0;
+/// Cross-axis motion is "insignificant" below [`CROSS_AXIS_HZ`] when its largest |H| ratio to
+/// the same point's x there is at most this (−20 dB).
+pub const CROSS_INSIGNIFICANT: f64 = 0.1;
+/// It "approaches" the x motion above when its largest ratio there is at least this (−6 dB).
+pub const CROSS_APPROACHES: f64 = 0.5;
+
+fn f_rocking(study: &Study) -> Finding {
+    let c = Check::new(
+        "rocking-and-out-of-axis",
+        "§6.2.3, §6.2.4, §6.5.4, §7.1",
+        "Rocking modes near 140 and 275 Hz (left–right reversed notches on A/B and 7/9); y and z motion insignificant below 80 Hz and approaching the x motion above it.",
+    );
+    if study.hybrid.is_none() {
+        return c.done(
             Verdict::NotCheckable,
             "the model has one (x) degree of freedom per node: no rocking, pitch or yaw modes and no y or z response".into(),
             None,
             BTreeMap::new(),
+        );
+    }
+    let Some(b) = study.get("baseline") else {
+        return c.missing("no baseline");
+    };
+    let mut n = BTreeMap::new();
+    let mut ev = vec![];
+    // Rocking: the modes the symmetric drive leaves unexcited are the left–right
+    // antisymmetric ones; each measured frequency needs one within NEAR_FRACTION.
+    let mut rocking_ok = true;
+    for target in ROCKING_HZ {
+        let near = b
+            .unexcited_hz
+            .iter()
+            .copied()
+            .min_by(|x, y| (x - target).abs().total_cmp(&(y - target).abs()));
+        match near {
+            Some(f) => {
+                let pct = 100.0 * (f - target) / target;
+                rocking_ok &= pct.abs() <= 100.0 * NEAR_FRACTION;
+                n.insert(format!("antisymmetric_mode_hz.near_{target:.0}"), f);
+                ev.push(format!(
+                    "the antisymmetric mode nearest {target:.0} Hz is at {f:.1} Hz ({pct:+.1} %)"
+                ));
+            }
+            None => {
+                rocking_ok = false;
+                ev.push(format!(
+                    "no antisymmetric mode in the band near {target:.0} Hz"
+                ));
+            }
+        }
+    }
+    ev.push(format!(
+        "{} modes in the band are left unexcited by the symmetric drive at A and B (so the model's response shows none of them)",
+        b.unexcited_hz.len()
+    ));
+    // Cross-axis: channels `P:y` / `P:z` against `P` (x) of the same point, relative to control.
+    let f = &b.frf.frequency_hz;
+    let mut cross = vec![];
+    for (name, _) in &b.frf.channel_nodes {
+        let Some((point, axis)) = name.rsplit_once(':') else {
+            continue;
+        };
+        if axis != "y" && axis != "z" {
+            continue;
+        }
+        let (Some(cz), Some(cx)) = (b.frf.channel(name), b.frf.channel(point)) else {
+            continue;
+        };
+        let ratio = |lo: f64, hi: f64| {
+            f.iter()
+                .zip(cz.h.iter().zip(&cx.h))
+                .filter(|(fr, _)| (lo..hi).contains(*fr))
+                .map(|(_, (a, x))| a.norm() / x.norm().max(1e-300))
+                .fold(0.0f64, f64::max)
+        };
+        let below = ratio(f[0], CROSS_AXIS_HZ);
+        let above = ratio(CROSS_AXIS_HZ, f64::INFINITY);
+        n.insert(format!("cross_ratio_below.{name}"), below);
+        n.insert(format!("cross_ratio_above.{name}"), above);
+        cross.push((name.clone(), below, above));
+    }
+    if cross.is_empty() {
+        ev.push("no y or z channel (`P:y`, `P:z`) to compare with x".into());
+        return c.done(Verdict::Inconclusive, ev.join("; "), None, n);
+    }
+    let excited: Vec<_> = cross
+        .iter()
+        .filter(|(_, _, a)| *a > NOT_EXCITED_RATIO)
+        .collect();
+    let r = |v: f64| {
+        if v < 1e-3 {
+            format!("{v:.1e}")
+        } else {
+            format!("{v:.3}")
+        }
+    };
+    for (name, below, above) in &cross {
+        ev.push(format!(
+            "largest |{name}|/|{}| {} below {CROSS_AXIS_HZ:.0} Hz, {} above",
+            name.rsplit_once(':').map_or("x", |p| p.0),
+            r(*below),
+            r(*above)
+        ));
+    }
+    let cross_ok = !excited.is_empty()
+        && excited
+            .iter()
+            .all(|(_, b, a)| *b <= CROSS_INSIGNIFICANT && *a >= CROSS_APPROACHES);
+    let ok = rocking_ok && cross_ok;
+    let nearest: Vec<String> = ROCKING_HZ
+        .iter()
+        .map(
+            |t| match n.get(&format!("antisymmetric_mode_hz.near_{t:.0}")) {
+                Some(f) => format!("{f:.1} Hz for {t:.0} Hz"),
+                None => format!("none for {t:.0} Hz"),
+            },
+        )
+        .collect();
+    let failing: Vec<String> = excited
+        .iter()
+        .filter(|(_, b, a)| !(*b <= CROSS_INSIGNIFICANT && *a >= CROSS_APPROACHES))
+        .map(|(name, b, a)| format!("{name} {} below / {} above", r(*b), r(*a)))
+        .collect();
+    let why = match (rocking_ok, cross_ok) {
+        (false, _) => format!(
+            "the model's nearest antisymmetric modes ({}) are not within {:.0} % of the measured rocking",
+            nearest.join(", "),
+            100.0 * NEAR_FRACTION
         ),
-    ]
+        (true, false) if excited.is_empty() => format!(
+            "no cross-axis channel responds to the symmetric drive (largest ratio to x at most {NOT_EXCITED_RATIO:e})"
+        ),
+        _ => format!(
+            "cross-axis |H| ratio to x not at most {CROSS_INSIGNIFICANT} below {CROSS_AXIS_HZ:.0} Hz and at least {CROSS_APPROACHES} above: {}",
+            failing.join(", ")
+        ),
+    };
+    c.done(Verdict::of(ok), ev.join("; "), (!ok).then_some(why), n)
 }
+
+/// A cross-axis channel whose largest |H| ratio to x stays below this is not excited (y on the
+/// centre line of the symmetric model, round-off).
+pub const NOT_EXCITED_RATIO: f64 = 1e-6;
 
 fn f_rises_outboard(study: &Study) -> Finding {
     let c = Check::new(
@@ -2668,6 +3245,8 @@ pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
             "notches_hz": s.notches.iter().map(|(k, v)| (k.clone(), v.iter().map(|n| n.frequency_hz).collect::<Vec<_>>())).collect::<BTreeMap<_, _>>(),
             "peak": s.peak,
             "drive_demand_peak": s.drive_demand_peak,
+            "modes_hz": s.modes.iter().map(|m| m.0).collect::<Vec<_>>(),
+            "unexcited_modes_hz": s.unexcited_hz,
             "mass": s.mass.as_ref().map(|m| json!({
                 "name": m.name, "first_notch_hz": m.first_notch_hz, "peak": m.peak
             })),
@@ -2703,6 +3282,8 @@ pub fn to_json(study: &Study, with_wall_times: bool) -> serde_json::Value {
         .collect();
     let mut v = json!({
         "model": study.model_title,
+        "hybrid": study.hybrid,
+        "omitted": study.omitted,
         "seed": study.seed,
         "seeds": study.seeds,
         "duration_s": study.duration_s,
