@@ -166,7 +166,7 @@ impl Scenario {
     /// hybrid; [`StudyError::Placement`] when a mass cannot hang there.
     pub fn structure<'a>(&self, base: Subject<'a>) -> Result<ScenarioStructure<'a>, StudyError> {
         let (hybrid, reduced) = match base {
-            Subject::Lumped(m) => return Ok(ScenarioStructure::Lumped(self.model(m)?)),
+            Subject::Lumped(m) => return Ok(ScenarioStructure::Lumped(Box::new(self.model(m)?))),
             Subject::Hybrid { hybrid, reduced } => (hybrid, reduced),
         };
         let unknown = |node: &str| StudyError::UnknownNode {
@@ -215,7 +215,7 @@ pub const HYBRID_NO_SLIDE_BANG: &str = "the slide-and-bang pin joint is not mode
 #[derive(Debug, Clone)]
 pub enum ScenarioStructure<'a> {
     /// The lumped model with the scenario's masses and pin-joint scales.
-    Lumped(Model),
+    Lumped(Box<Model>),
     /// The hybrid FE model with them.
     Hybrid {
         /// The model.
