@@ -1,8 +1,13 @@
 //! Parsing a time-history CSV in `simulate`'s format (issue 22 item 11's goal: at least as fast
 //! as pandas' C parser, `pd.read_csv`, on the same file). The file is `SLIPSIM_CSV` when that
 //! names one (e.g. a `simulate --duration 20s` output's `time.csv`); otherwise the same format
-//! is made in memory: 20 s at 8192 Hz, a time column and 21 value columns as `simulate` writes
-//! them (times in shortest round-trip form, values `{:.6e}`). Throughput is in bytes.
+//! is made in memory (and written to a temporary file for the bench that reads it): 20 s at
+//! 8192 Hz, a time column and 21 value columns as `simulate` writes them (times in shortest
+//! round-trip form, values `{:.6e}`). Throughput is in bytes.
+//!
+//! `parse_time_csv` times text already in memory; `read_and_parse` times `read_to_string` and
+//! the parse, like `pd.read_csv(path)` (benches/csv_pandas.py times pandas on the same file).
+//! Ours uses rayon's threads (all cores), pandas one; `RAYON_NUM_THREADS=1` gives ours on one.
 
 use std::hint::black_box;
 
@@ -18,6 +23,21 @@ fn text() -> String {
     if let Ok(path) = std::env::var("SLIPSIM_CSV") {
         return std::fs::read_to_string(&path).expect("SLIPSIM_CSV names a readable file");
     }
+    made()
+}
+
+/// The file `SLIPSIM_CSV`, or the made text written once to a temporary file.
+fn path() -> std::path::PathBuf {
+    if let Ok(path) = std::env::var("SLIPSIM_CSV") {
+        return path.into();
+    }
+    let p = std::env::temp_dir().join(format!("slipsim-bench-csv-{}.csv", std::process::id()));
+    std::fs::write(&p, made()).expect("a temporary file");
+    p
+}
+
+/// `simulate`'s format, made in memory.
+fn made() -> String {
     let n = (SECS * FS) as usize;
     let x = PsdSynth::new(FS, &vec![1e-3; 2049], DEFAULT_SEED)
         .unwrap()
@@ -45,7 +65,19 @@ fn bench_csv(c: &mut Criterion) {
     group.bench_function("parse_time_csv", |b| {
         b.iter(|| parse_time_csv(black_box(&t), "bench.csv", None).unwrap())
     });
+    // Like for like with pandas reading the path: the file read (from the page cache) and
+    // parsed, as `analyze` does.
+    let p = path();
+    group.bench_function("read_and_parse", |b| {
+        b.iter(|| {
+            let text = std::fs::read_to_string(black_box(&p)).unwrap();
+            parse_time_csv(&text, "bench.csv", None).unwrap()
+        })
+    });
     group.finish();
+    if std::env::var("SLIPSIM_CSV").is_err() {
+        let _ = std::fs::remove_file(&p);
+    }
 }
 
 criterion_group! {
