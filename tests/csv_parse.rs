@@ -241,7 +241,7 @@ fn every_float_syntax_is_read_as_std_reads_it() {
         for col in 0..3 {
             for end in ["\n", "\r\n", ""] {
                 for pad in ["", " ", "\t "] {
-                    let mut fields = vec!["7", "8", "9"];
+                    let mut fields = ["7", "8", "9"];
                     let padded = format!("{pad}{s}{pad}");
                     fields[col] = &padded;
                     let row = fields.join(",");
@@ -286,6 +286,7 @@ fn every_float_syntax_is_read_as_std_reads_it() {
     let ok = |s: &str| {
         parse_time_csv(&format!("A,B\n1,2\n{s},0\n"), "x", Some(1.0))
             .map(|h| h.channels[0][1].to_bits())
+            .map_err(|e| (e.problem, e.line, e.column))
     };
     for (s, v) in [
         ("1", 1.0f64),
@@ -307,11 +308,10 @@ fn every_float_syntax_is_read_as_std_reads_it() {
     ] {
         let e = ok(s).unwrap_err();
         assert_eq!(
-            e.problem,
-            TimeCsvProblem::NotNumeric(s.trim().into()),
+            e,
+            (TimeCsvProblem::NotNumeric(s.trim().into()), 3, 1),
             "{s}"
         );
-        assert_eq!((e.line, e.column), (3, 1), "{s}");
     }
 }
 
