@@ -8,6 +8,17 @@
 //! `parse_time_csv` times text already in memory; `read_and_parse` times `read_to_string` and
 //! the parse, like `pd.read_csv(path)` (benches/csv_pandas.py times pandas on the same file).
 //! Ours uses rayon's threads (all cores), pandas one; `RAYON_NUM_THREADS=1` gives ours on one.
+//!
+//! Measured 2026-12-21 on the 2-core machine, `simulate --duration 20s` time.csv (39.9 MB,
+//! 163,840 rows, time + 19 channels), in page cache, ours and pandas 3.1.2 alternated over 10
+//! rounds; other sessions' builds and tests were running in most of them (load 1.5-3.5). Best /
+//! median ms, the median over the rounds (the quietest round, load 1.7, in brackets):
+//! ours parse 46.8 / 57.0 (19.9 / 27.7); ours read+parse 70.1 / 88.7 (61.8 / 64.7); ours on
+//! one thread parse 53.0 / 67.2 (44.1 / 48.4), read+parse 84.6 / 91.5 (71.5 / 74.7); pandas
+//! `read_csv(path)` default 126.9 / 152.5 (113.5 / 117.2), round_trip 145.2 / 168.4 (108.3 /
+//! 122.4). Pandas over ours read+parse (best): 0.90 to 3.6 by round, median ratio 1.85; over
+//! ours read+parse on one thread: 0.96 to 1.95, median 1.59. Reading the file is
+//! mostly first-touch page faults of its 40 MB buffer on this VM (about 30 ms per 40 MB).
 
 use std::hint::black_box;
 
