@@ -271,9 +271,13 @@ fn cli_frf_and_modes_run_on_the_hybrid_example() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["modes"].as_array().unwrap().len() >= 10);
-    // A lumped-only command refuses it with exit 2.
+    // `model` takes it since #21 item 6 (tests/fe_study.rs checks what it prints).
     let out = slipsim(&["model", "examples/kimball-fe.toml"]);
-    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Least-squares phasor (cos − i sin convention of e^{+iωt}) of `y` at `f` over samples

@@ -281,17 +281,4 @@ fn cli_variants_on_a_hybrid_file() {
         err.contains("unstable") && err.contains("--pin-scale"),
         "{err}"
     );
-    // The thesis study is refused with the reason.
-    let dir = common::temp_dir("fe-study");
-    let st = slipsim(&[
-        "study",
-        "thesis",
-        EXAMPLE,
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
-    assert_eq!(st.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&st.stderr);
-    assert!(err.contains("slide-and-bang"), "{err}");
-    assert!(!dir.join("out").exists(), "nothing written");
 }
