@@ -19,6 +19,14 @@
 //! 122.4). Pandas over ours read+parse (best): 0.90 to 3.6 by round, median ratio 1.85; over
 //! ours read+parse on one thread: 0.96 to 1.95, median 1.59. Reading the file is
 //! mostly first-touch page faults of its 40 MB buffer on this VM (about 30 ms per 40 MB).
+//!
+//! Re-measured 19:25-19:35 the same day on an otherwise idle machine, five rounds alternating
+//! this bench (criterion's mean estimate) and `benches/csv_pandas.py` (15 reads each): ours
+//! parse 28.7-32.0 ms, read+parse 51.4-69.8 ms; pandas `read_csv(path)` best 53.1-97.4 ms,
+//! median 53.8-99.6 ms (the machine drifted by ~1.8x between rounds); pandas on the same
+//! text from memory (`io.StringIO`/`io.BytesIO`) best 134.7-149.8 ms. On one thread ours parse
+//! 66.3-75.0 ms, read+parse 103-111 ms: slower than pandas' best of a fast round, as fast as
+//! pandas in a slow one.
 
 use std::hint::black_box;
 
