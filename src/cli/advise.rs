@@ -101,6 +101,11 @@ fn advise_err(e: AdviseError) -> CliError {
             }
         },
         AdviseError::Verify(_) => failed_msg(e),
+        // A numerical failure of a verification run exits 4, as in `run` (issue #22 item 1).
+        AdviseError::VerifyRun { ref source, .. } => {
+            let numerical = source.is_numerical();
+            super::computed(e, numerical)
+        }
         AdviseError::Spec(s) => CliError::BadInput(miette::Report::new(s)),
         other => bad_msg(other),
     }
@@ -498,4 +503,30 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A verification run's numerical failure is exit 4, its setup failure exit 1.
+    #[test]
+    fn verification_failures_map_to_their_exit_codes() {
+        let numerical = AdviseError::VerifyRun {
+            specimen: "5-8".into(),
+            source: crate::control::RunError::Sim {
+                loop_index: 3,
+                level_db: -6.0,
+                source: crate::sim::SimError::Decomposition("singular".into()),
+            },
+        };
+        let e = advise_err(numerical);
+        assert!(matches!(e, CliError::Numerical(_)), "{e:?}");
+        assert!(format!("{e:?}").contains("5-8"));
+        let setup = AdviseError::VerifyRun {
+            specimen: "5-8".into(),
+            source: crate::control::RunError::Setup("no drive".into()),
+        };
+        assert!(matches!(advise_err(setup), CliError::Failed(_)));
+    }
 }

@@ -203,9 +203,17 @@ pub enum AdviseError {
     /// The frequency response failed (bad band, singular model).
     #[error(transparent)]
     Frf(#[from] FrfError),
-    /// A closed-loop verification run failed.
+    /// A closed-loop verification candidate is malformed.
     #[error("closed-loop verification: {0}")]
     Verify(String),
+    /// A closed-loop verification run failed (not an abort, which is a result).
+    #[error("closed-loop verification of {specimen}: {source}")]
+    VerifyRun {
+        /// The candidate's specimen location.
+        specimen: String,
+        /// Cause.
+        source: crate::control::RunError,
+    },
     /// The file gives no default test-mass spring.
     #[error("the file gives no default test-mass spring (defaults.test_mass_k)")]
     NoTestMassSpring,
@@ -1292,7 +1300,7 @@ pub struct Verification {
 ///
 /// # Errors
 /// As [`with_specimen`] and [`TestSpec::from_doc`]; a failed run is reported as
-/// [`AdviseError::Verify`].
+/// [`AdviseError::Verify`], [`AdviseError::VerifyRun`].
 pub fn verify(
     model: &Model,
     test: &TestDoc,
@@ -1350,7 +1358,10 @@ pub fn verify_on(
                     hybrid, reduced, ..
                 } => crate::control::run_test_hybrid(hybrid, reduced, &spec, &opts, |_| {}),
             }
-            .map_err(|e| AdviseError::Verify(e.to_string()))?;
+            .map_err(|source| AdviseError::VerifyRun {
+                specimen: c.specimen.clone(),
+                source,
+            })?;
             let last = res.loops.iter().rev().find(|l| !l.pretest);
             Ok(Verification {
                 specimen: c.specimen.clone(),
