@@ -8,7 +8,6 @@
 mod common;
 
 use common::{slipsim, temp_dir};
-use slipsim::control::TestSpec;
 use slipsim::fe::reduce::ReduceOptions;
 use slipsim::frf::c64;
 use slipsim::frf::hybrid::{HybridFrf, notches, transfer};
@@ -222,7 +221,6 @@ fn hybrid_closed_form_matches_the_transfer_path() {
             }
         }
     }
-    let _ = TestSpec::table_4_4;
 }
 
 #[test]

@@ -813,7 +813,7 @@ pub fn study(
 ) -> Result<(crate::study::Study, f64, DriveKind), CliError> {
     use super::run::SpecFlags;
     use crate::study::subject::Subject;
-    use crate::study::thesis::{run_study_on, scenarios_for};
+    use crate::study::thesis::scenarios_for;
     // 1. Validate everything.
     let h = load(path)?;
     let kind = physical_only(&args.shaker, false, &h)?;
@@ -849,23 +849,7 @@ pub fn study(
         args.allow_large,
     )?;
     // 2. Compute.
-    let bar = super::study::progress_bar(args.quiet, list.len());
-    let params = crate::study::StudyParams {
-        seed: args.seed,
-        parallel: !args.serial,
-        drive: Some(kind),
-        seeds: args.seeds,
-        ..crate::study::StudyParams::default()
-    };
-    let progress = |name: &str| {
-        bar.inc(1);
-        bar.set_message(name.to_string());
-    };
-    let study = run_study_on(base, &spec, &params, &progress).map_err(|e| {
-        let numerical = e.is_numerical();
-        super::computed(e, numerical)
-    })?;
-    bar.finish_and_clear();
+    let study = super::study::compute(args, base, &spec, kind, list.len())?;
     Ok((study, file_duration_s, kind))
 }
 

@@ -8,9 +8,9 @@ use super::common::{load_file, to_json};
 use super::run::spec_for;
 use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::model::DriveKind;
-use crate::study::{
-    Study, StudyParams, Verdict, run_study, thesis::to_json as study_json, thesis_scenarios,
-};
+use crate::study::subject::Subject;
+use crate::study::thesis::run_study_on;
+use crate::study::{Study, StudyParams, Verdict, thesis::to_json as study_json, thesis_scenarios};
 
 /// Arguments of `slipsim study`.
 #[derive(Debug, Clone, clap::Args)]
@@ -93,7 +93,7 @@ fn thesis(args: &StudyThesisArgs) -> CliResult {
 }
 
 /// The progress bar of a study of `n` scenarios (hidden with `-q` or off a terminal).
-pub(super) fn progress_bar(quiet: bool, n: usize) -> indicatif::ProgressBar {
+fn progress_bar(quiet: bool, n: usize) -> indicatif::ProgressBar {
     if !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(n as u64);
         b.set_style(
@@ -121,8 +121,22 @@ fn lumped(args: &StudyThesisArgs) -> Result<(Study, f64, DriveKind), CliError> {
     let runs = thesis_scenarios().len() * args.seeds;
     super::bounds::check_run(&spec, model.channels.len(), runs, args.allow_large)?;
     // 2. Compute.
-    let bar = progress_bar(args.quiet, thesis_scenarios().len());
     let drive = args.shaker.drive(model);
+    let n = thesis_scenarios().len();
+    let study = compute(args, Subject::Lumped(model), &spec, drive, n)?;
+    Ok((study, file_duration_s, drive))
+}
+
+/// Run the study's `n` scenarios on `base` with the flags' seed, seeds, parallelism and
+/// `drive`, behind the progress bar.
+pub(super) fn compute(
+    args: &StudyThesisArgs,
+    base: Subject<'_>,
+    spec: &crate::control::TestSpec,
+    drive: DriveKind,
+    n: usize,
+) -> Result<Study, CliError> {
+    let bar = progress_bar(args.quiet, n);
     let params = StudyParams {
         seed: args.seed,
         parallel: !args.serial,
@@ -134,12 +148,12 @@ fn lumped(args: &StudyThesisArgs) -> Result<(Study, f64, DriveKind), CliError> {
         bar.inc(1);
         bar.set_message(name.to_string());
     };
-    let study = run_study(model, &spec, &params, &progress).map_err(|e| {
+    let study = run_study_on(base, spec, &params, &progress).map_err(|e| {
         let numerical = e.is_numerical();
         super::computed(e, numerical)
     })?;
     bar.finish_and_clear();
-    Ok((study, file_duration_s, drive))
+    Ok(study)
 }
 
 /// Write the study's report and `study.json`, and print its summary.

@@ -489,6 +489,18 @@ pub struct MassResponse {
     pub magnitude: Vec<f64>,
 }
 
+impl MassResponse {
+    /// The mass's response from its notches and |H| on the band's lines `f`.
+    fn of(name: &str, notches: &[Notch], f: &[f64], magnitude: Vec<f64>) -> MassResponse {
+        MassResponse {
+            name: name.to_string(),
+            first_notch_hz: notches.first().map(|x| x.frequency_hz),
+            peak: Peak::of(f, &magnitude),
+            magnitude,
+        }
+    }
+}
+
 /// In/out of tolerance at full level: a loop is out when a line of its C^E lies outside the
 /// alarm band (pre-test loops excluded).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -923,13 +935,12 @@ fn closed_form_lumped(
         Some(tm) => {
             let node: &ChannelFrf = &frf.nodes[tm.node];
             let n = channel_notches(&solver, &frf, node, &np)?;
-            let mag = node.magnitude();
-            Some(MassResponse {
-                name: model.nodes[tm.node].name.clone(),
-                first_notch_hz: n.first().map(|x| x.frequency_hz),
-                peak: Peak::of(&lines, &mag),
-                magnitude: mag,
-            })
+            Some(MassResponse::of(
+                &model.nodes[tm.node].name,
+                &n,
+                &lines,
+                node.magnitude(),
+            ))
         }
     };
     Ok(ClosedForm {
@@ -1038,15 +1049,9 @@ fn closed_form_hybrid(
         notches.insert(name.clone(), n.clone());
         peak.insert(name.clone(), Peak::of(&lines, &nodes[i].magnitude()));
     }
-    let mass = all_notches.get(nch).map(|(name, n)| {
-        let mag = nodes[nch].magnitude();
-        MassResponse {
-            name: name.clone(),
-            first_notch_hz: n.first().map(|x| x.frequency_hz),
-            peak: Peak::of(&lines, &mag),
-            magnitude: mag,
-        }
-    });
+    let mass = all_notches
+        .get(nch)
+        .map(|(name, n)| MassResponse::of(name, n, &lines, nodes[nch].magnitude()));
     let (modes, unexcited_hz) = band_modes(dm, &params.band);
     let frf = Frf {
         control: sc.control.clone(),
@@ -1582,6 +1587,17 @@ impl Check {
             BTreeMap::new(),
         )
     }
+    /// [`Check::missing`], saying why when the study did not run `scenario` on its model
+    /// ([`Study::omitted`]).
+    fn missing_for(self, study: &Study, scenario: &str, what: &str) -> Finding {
+        match study.omitted.iter().find(|o| o.scenario == scenario) {
+            Some(o) => self.missing(&format!(
+                "the `{}` scenario was not run: {}",
+                o.scenario, o.reason
+            )),
+            None => self.missing(what),
+        }
+    }
 }
 
 /// The findings with every seed of the study ([`findings`] on the primary and on each
@@ -1671,28 +1687,6 @@ fn sig(v: f64) -> String {
 
 /// Check every finding of §6 and §7.1 against the study's numbers (the primary seed's runs).
 pub fn findings(study: &Study) -> Vec<Finding> {
-    let mut list = findings_all(study);
-    // A finding whose scenario was not run on this model says why.
-    for f in &mut list {
-        if f.verdict != Verdict::Inconclusive || !f.evidence.starts_with("not computed") {
-            continue;
-        }
-        let needs_slide_bang = f.id.starts_with("nonlinear-joint");
-        if let Some(o) = study
-            .omitted
-            .iter()
-            .find(|o| needs_slide_bang && o.scenario == "slide-bang")
-        {
-            f.evidence = format!(
-                "not computed: the `{}` scenario was not run: {}",
-                o.scenario, o.reason
-            );
-        }
-    }
-    list
-}
-
-fn findings_all(study: &Study) -> Vec<Finding> {
     vec![
         f_rises_outboard(study),
         f_largest_steps(study),
@@ -2957,7 +2951,7 @@ fn f_nl_response(study: &Study) -> Finding {
         ),
     );
     let Some(t) = &study.time_response else {
-        return c.missing("no time responses");
+        return c.missing_for(study, "slide-bang", "no time responses");
     };
     let ratio = t.slide_bang.rms_g / t.linear.rms_g;
     let ok = ratio > LARGER_RMS_RATIO && t.slide_bang.kurtosis > t.linear.kurtosis;
@@ -2997,7 +2991,7 @@ fn f_nl_jumps(study: &Study) -> Finding {
         study.get("baseline").and_then(|s| s.thesis_run.as_ref()),
         study.get("slide-bang").and_then(|s| s.thesis_run.as_ref()),
     ) else {
-        return c.missing("no thesis-protocol runs");
+        return c.missing_for(study, "slide-bang", "no thesis-protocol runs");
     };
     let (l, s) = (ToleranceStats::of(lr), ToleranceStats::of(nr));
     if s.full_level_loops == 0 {
@@ -3091,7 +3085,7 @@ fn f_nl_frf(study: &Study) -> Finding {
         ),
     );
     let Some([lin, nl]) = study.get_all(["baseline", "slide-bang"]) else {
-        return c.missing("no baseline or slide-bang");
+        return c.missing_for(study, "slide-bang", "no baseline or slide-bang");
     };
     let (Some(lr), Some(nr)) = (&lin.thesis_run, &nl.thesis_run) else {
         return c.missing("no thesis-protocol runs");
@@ -3169,7 +3163,7 @@ fn f_nl_shutdown(study: &Study) -> Finding {
         "A real controller (update lag, tolerance aborts) would probably be unable to cope with the slide-and-bang joint and the test would shut down: the Table 4.4 run of the slide-and-bang scenario aborts while the linear baseline completes.",
     );
     let Some([b, sb]) = study.get_all(["baseline", "slide-bang"]) else {
-        return c.missing("no baseline or slide-bang");
+        return c.missing_for(study, "slide-bang", "no baseline or slide-bang");
     };
     let ok = sb.run.status == Status::Aborted && b.run.status == Status::Complete;
     c.done(
