@@ -29,5 +29,6 @@ pub mod modal;
 pub mod model;
 pub mod report;
 pub mod sim;
+pub mod simd;
 pub mod study;
 pub mod units;

@@ -84,6 +84,11 @@ enum Command {
 
 fn main() -> ExitCode {
     let args = Cli::parse();
+    // A SIMD level the CPU lacks, or one misspelt, is bad input (results never depend on it).
+    if let Err(e) = slipsim::simd::from_env() {
+        slipsim::errln!("error: {e}");
+        return ExitCode::from(2);
+    }
     // The commands whose long loops read the stop flag take Ctrl-C as "stop and keep what was
     // measured" (exit 130); a second Ctrl-C, or any other command, ends the process at once.
     if matches!(

@@ -1,12 +1,15 @@
 //! The physical drive path (issue #20): the electrodynamic shaker and its amplifier, the drive in
 //! volts, and the rig's real limits.
 //!
-//! `ideal_shaker_is_bit_identical` compares a run on the thesis's prescribed armature
-//! acceleration (`--shaker ideal`, today's acceleration limit set explicitly) with the records
-//! written by the commit before the drive path existed (0f9589d): `tests/data/run_ideal_0f9589d.json`
-//! was made by `make_ideal_golden` at that commit (run it with `--ignored` and
-//! `SLIPSIM_WRITE_GOLDEN=1` to see how), with that commit's absolute Grms levels and pre-test
-//! gain ([`PretestGain::Legacy`]).
+//! Runs on the thesis's prescribed armature acceleration (`--shaker ideal`, today's acceleration
+//! limit set explicitly), with the absolute Grms levels and pre-test gain
+//! ([`PretestGain::Legacy`]) of the commit before the drive path existed (0f9589d), are compared
+//! twice: `ideal_shaker_is_bit_identical` with today's records, to the bit, through one SHA-256
+//! per field in `tests/data/run_ideal_digests.json` (written by `make_ideal_golden` with
+//! `--ignored` and `SLIPSIM_WRITE_GOLDEN=1`; the same on every CPU, see `tests/same_bits.rs`);
+//! `ideal_shaker_matches_the_0f9589d_record` with that commit's records,
+//! `tests/data/run_ideal_0f9589d.json`, at a tolerance: 0f9589d summed in an order that
+//! depended on the SIMD width of the machine that wrote it.
 
 mod common;
 
@@ -48,11 +51,24 @@ fn phasor(x: &[f64], fs: f64, f: f64, from: usize) -> c64 {
 /// The golden cases: (name, control channel, full-level test time, s).
 const GOLDEN_CASES: [(&str, &str, f64); 2] = [("control8", "8", 6.0), ("control2", "2", 6.0)];
 
-/// Path of the golden records.
+/// Path of 0f9589d's records.
 const GOLDEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tests/data/run_ideal_0f9589d.json"
 );
+
+/// Path of the digests of today's records.
+const DIGESTS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/run_ideal_digests.json"
+);
+
+/// Tolerance against 0f9589d's records, relative to the largest magnitude of each number's own
+/// array (or to the number itself outside arrays): rounding differences of 1e-16 in the plant
+/// grow through the closed loop (the drive is re-equalized every loop from measured spectra)
+/// to a measured 1e-10 or so; a change of physics (a coefficient, a loop, an event) moves the
+/// records by 1e-6 or more.
+const TOL_0F9589D: f64 = 1e-9;
 
 /// At 0f9589d this was Table 4.4 with the run's defaults; today the same test is the ideal
 /// shaker with the acceleration limit set explicitly.
@@ -77,23 +93,37 @@ fn golden_run(control: &str, duration_s: f64) -> serde_json::Value {
     v
 }
 
-/// Writes the golden (at 0f9589d it wrote `tests/data/run_ideal_0f9589d.json`).
+/// The digests of today's records of every golden case.
+fn record_digests() -> std::collections::BTreeMap<String, String> {
+    GOLDEN_CASES
+        .iter()
+        .flat_map(|(name, control, d)| common::field_digests(name, &golden_run(control, *d)))
+        .collect()
+}
+
+/// Writes `tests/data/run_ideal_digests.json` (at 0f9589d this wrote the whole records to
+/// `tests/data/run_ideal_0f9589d.json`, which is kept as it was).
 #[test]
 #[ignore]
 fn make_ideal_golden() {
     if std::env::var("SLIPSIM_WRITE_GOLDEN").is_err() {
         return;
     }
-    let mut all = serde_json::Map::new();
-    for (name, control, d) in GOLDEN_CASES {
-        all.insert(name.to_string(), golden_run(control, d));
-    }
-    std::fs::write(GOLDEN, serde_json::to_string(&all).unwrap()).unwrap();
+    let mut s = serde_json::to_string_pretty(&record_digests()).unwrap();
+    s.push('\n');
+    std::fs::write(DIGESTS, s).unwrap();
 }
 
-/// Every field of `want` (recursively) equals the same field of `got`, to the bit (JSON numbers
-/// are written shortest-round-trip, so equal text is equal f64); `got` may have more fields.
-fn same_fields(want: &serde_json::Value, got: &serde_json::Value, path: &str) {
+/// Every field of `want` (recursively) is in `got` (which may have more): numbers within
+/// [`TOL_0F9589D`] of the largest magnitude in their array (`scale`; the number itself outside
+/// arrays), everything else equal. `worst` keeps the largest relative difference and where.
+fn close_fields(
+    want: &serde_json::Value,
+    got: &serde_json::Value,
+    path: &str,
+    scale: Option<f64>,
+    worst: &mut (f64, String),
+) {
     use serde_json::Value;
     match (want, got) {
         (Value::Object(w), Value::Object(g)) => {
@@ -101,20 +131,33 @@ fn same_fields(want: &serde_json::Value, got: &serde_json::Value, path: &str) {
                 let gv = g
                     .get(k)
                     .unwrap_or_else(|| panic!("{path}.{k}: missing in the new record"));
-                same_fields(wv, gv, &format!("{path}.{k}"));
+                close_fields(wv, gv, &format!("{path}.{k}"), None, worst);
             }
         }
         (Value::Array(w), Value::Array(g)) => {
             assert_eq!(w.len(), g.len(), "{path}: length");
+            let s = w
+                .iter()
+                .filter_map(Value::as_f64)
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             for (i, (wv, gv)) in w.iter().zip(g).enumerate() {
-                same_fields(wv, gv, &format!("{path}[{i}]"));
+                close_fields(wv, gv, &format!("{path}[{i}]"), Some(s), worst);
             }
         }
         (Value::Number(w), Value::Number(g)) => {
             let (w, g) = (w.as_f64().unwrap(), g.as_f64().unwrap());
+            let s = scale.unwrap_or(w.abs()).max(w.abs());
+            let rel = if s > 0.0 {
+                (g - w).abs() / s
+            } else {
+                (g - w).abs()
+            };
+            if rel > worst.0 {
+                *worst = (rel, path.to_string());
+            }
             assert!(
-                w.to_bits() == g.to_bits(),
-                "{path}: expected {w:e}, found {g:e}"
+                rel <= TOL_0F9589D,
+                "{path}: expected {w:e}, found {g:e} ({rel:.2e} of {s:e}, tolerance {TOL_0F9589D:e})"
             );
         }
         (w, g) => assert_eq!(w, g, "{path}"),
@@ -123,12 +166,30 @@ fn same_fields(want: &serde_json::Value, got: &serde_json::Value, path: &str) {
 
 #[test]
 fn ideal_shaker_is_bit_identical() {
+    let want: std::collections::BTreeMap<String, String> =
+        serde_json::from_str(&std::fs::read_to_string(DIGESTS).unwrap()).unwrap();
+    let got = record_digests();
+    let differ = common::differing_digests(&want, &got);
+    assert!(
+        differ.is_empty(),
+        "fields that differ from today's records: {differ:?}"
+    );
+    assert_eq!(want.len(), got.len(), "the digest file lists every field");
+}
+
+#[test]
+fn ideal_shaker_matches_the_0f9589d_record() {
     let golden: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(GOLDEN).unwrap()).unwrap();
+    let mut worst = (0.0f64, String::new());
     for (name, control, d) in GOLDEN_CASES {
         let got = golden_run(control, d);
-        same_fields(&golden[name], &got, name);
+        close_fields(&golden[name], &got, name, None, &mut worst);
     }
+    eprintln!(
+        "largest difference from 0f9589d: {:.3e} at {}",
+        worst.0, worst.1
+    );
 }
 
 /// The exact plant under a sine of drive volts reaches the steady state that the frequency

@@ -75,7 +75,7 @@ impl SosFilter {
             );
             return;
         }
-        pulp::Arch::new().dispatch(FilterRun {
+        crate::simd::dispatch(FilterRun {
             sos: &self.sos,
             state: &mut self.state,
             x,
@@ -175,7 +175,7 @@ impl SosBank {
                     frame[ch] = *v;
                 }
             }
-            pulp::Arch::new().dispatch(BankRun {
+            crate::simd::dispatch(BankRun {
                 sos: &self.sos,
                 state: &mut self.state,
                 buf: blk,
@@ -469,7 +469,7 @@ mod tests {
             for len in [0, 1, 2, 3, 4, 5, 1000, 3, 2982] {
                 let b = a + len;
                 fast.process_in_place(&mut got[a..b]);
-                pulp::Arch::new().dispatch(FilterRun {
+                crate::simd::dispatch(FilterRun {
                     sos: &sos,
                     state: &mut slow_state,
                     x: &mut want[a..b],

@@ -130,7 +130,7 @@ impl FrameMaker {
         self.sin.resize(mp, 0.0);
         self.cos.resize(mp, 0.0);
         rng.fill_bytes(&mut self.raw);
-        pulp::Arch::new().dispatch(Phases {
+        crate::simd::dispatch(Phases {
             raw: &self.raw,
             u: &mut self.u,
             sin: &mut self.sin,
@@ -531,7 +531,7 @@ mod tests {
             .collect();
         u.resize(u.len().div_ceil(8) * 8, 0.3);
         let (mut sn, mut cs) = (vec![0.0; u.len()], vec![0.0; u.len()]);
-        pulp::Arch::new().dispatch(SinCosTurns {
+        crate::simd::dispatch(SinCosTurns {
             u: &u,
             sin: &mut sn,
             cos: &mut cs,

@@ -512,7 +512,7 @@ impl<S: Stepper> pulp::WithSimd for Advance<'_, S> {
 impl<S: Stepper> Plant for AdaptivePlant<S> {
     fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
         self.base.check(drive)?;
-        pulp::Arch::new().dispatch(Advance {
+        crate::simd::dispatch(Advance {
             plant: self,
             drive,
             out,

@@ -98,14 +98,20 @@ fn split_sum_sq<T: pulp::Simd>(simd: T, e: &[f64], masks: &[f64]) -> [f64; 2] {
     let (e, _) = T::as_simd_f64s(e);
     let (my, _) = T::as_simd_f64s(&masks[..len]);
     let (mv, _) = T::as_simd_f64s(&masks[len..2 * len]);
+    // The logical lanes of `crate::simd`: vector r into accumulator r mod groups, then the
+    // fixed tree, so the norm (and so every step size) is the same at every SIMD width.
+    let g = crate::simd::groups::<T>();
     let zero = simd.splat_f64s(0.0);
-    let (mut ay, mut av) = (zero, zero);
+    let (mut ay, mut av) = ([zero; 8], [zero; 8]);
     for r in 0..e.len() {
         let (y, v) = (simd.mul_f64s(my[r], e[r]), simd.mul_f64s(mv[r], e[r]));
-        ay = simd.mul_add_e_f64s(y, y, ay);
-        av = simd.mul_add_e_f64s(v, v, av);
+        ay[r % g] = simd.mul_add_f64s(y, y, ay[r % g]);
+        av[r % g] = simd.mul_add_f64s(v, v, av[r % g]);
     }
-    [simd.reduce_sum_f64s(ay), simd.reduce_sum_f64s(av)]
+    [
+        crate::simd::reduce8(simd, &ay),
+        crate::simd::reduce8(simd, &av),
+    ]
 }
 
 /// out = z + h·Σ_k c_k·s_k (z = 0 for `None`) over whole SIMD vectors (every state length is a
@@ -129,10 +135,10 @@ fn combo<T: pulp::Simd, const K: usize>(
     for (r, o) in out.iter_mut().enumerate() {
         let mut acc = simd.mul_f64s(c[0], s[0][r]);
         for k in 1..K {
-            acc = simd.mul_add_e_f64s(c[k], s[k][r], acc);
+            acc = simd.mul_add_f64s(c[k], s[k][r], acc);
         }
         *o = match z {
-            Some(z) => simd.mul_add_e_f64s(hs, acc, z[r]),
+            Some(z) => simd.mul_add_f64s(hs, acc, z[r]),
             None => simd.mul_f64s(hs, acc),
         };
     }
@@ -144,7 +150,7 @@ fn combo<T: pulp::Simd, const K: usize>(
 fn lin<T: pulp::Simd, const K: usize>(simd: T, c: [f64; K], s: [T::f64s; K]) -> T::f64s {
     let mut acc = simd.mul_f64s(simd.splat_f64s(c[0]), s[0]);
     for k in 1..K {
-        acc = simd.mul_add_e_f64s(simd.splat_f64s(c[k]), s[k], acc);
+        acc = simd.mul_add_f64s(simd.splat_f64s(c[k]), s[k], acc);
     }
     acc
 }
@@ -158,7 +164,7 @@ fn stage<T: pulp::Simd, const K: usize>(
     c: [f64; K],
     s: [T::f64s; K],
 ) -> T::f64s {
-    simd.mul_add_e_f64s(hs, lin(simd, c, s), z)
+    simd.mul_add_f64s(hs, lin(simd, c, s), z)
 }
 
 /// dp54's stages one after another over the whole state (any coordinates): k2 … k7 (k7 at the

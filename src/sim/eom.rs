@@ -488,7 +488,7 @@ impl Eom {
         let (neg, _) = S::as_simd_f64s(&self.g);
         let us = simd.splat_f64s(u);
         for ((d, &b), &m) in dv.iter_mut().zip(bias).zip(neg) {
-            *d = simd.mul_add_e_f64s(m, us, simd.add_f64s(*d, b));
+            *d = simd.mul_add_f64s(m, us, simd.add_f64s(*d, b));
         }
     }
 
@@ -650,7 +650,8 @@ impl Modal {
         if std::mem::size_of::<S::f64s>() != std::mem::size_of::<S::c64s>() {
             for (k, d) in dz[..len].iter_mut().enumerate() {
                 let other = z[k ^ 1];
-                *d = self.l1[k] * z[k] + (self.l2[k] * other + self.b[k] * u);
+                // The vector path's fused multiply-adds, in its order (same bits).
+                *d = self.l1[k].mul_add(z[k], self.l2[k].mul_add(other, self.b[k] * u));
             }
             return;
         }
@@ -679,8 +680,8 @@ pub(crate) fn modal_rhs_vector<S: pulp::Simd>(
 ) -> S::f64s {
     let pair: S::c64s = pulp::bytemuck::cast(q);
     let swapped: S::f64s = pulp::bytemuck::cast(simd.swap_re_im_c64s(pair));
-    let t = simd.mul_add_e_f64s(c[1], swapped, simd.mul_f64s(c[2], us));
-    simd.mul_add_e_f64s(c[0], q, t)
+    let t = simd.mul_add_f64s(c[1], swapped, simd.mul_f64s(c[2], us));
+    simd.mul_add_f64s(c[0], q, t)
 }
 
 /// out = A·z for up to eight SIMD vectors of rows: the accumulators are a fixed-size array
@@ -787,7 +788,7 @@ fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
             for c in 0..CHAINS {
                 let zc = simd.splat_f64s(zq[c]);
                 for r in 0..NV {
-                    acc[s][c][r] = simd.mul_add_e_f64s(quad[c * NV + r], zc, acc[s][c][r]);
+                    acc[s][c][r] = simd.mul_add_f64s(quad[c * NV + r], zc, acc[s][c][r]);
                 }
             }
         }
@@ -801,7 +802,7 @@ fn matvec_multi<S: pulp::Simd, const NV: usize, const NS: usize>(
             for s in 0..NS {
                 let zc = simd.splat_f64s(z[s][j]);
                 for r in 0..NV {
-                    acc[s][c][r] = simd.mul_add_e_f64s(col[r], zc, acc[s][c][r]);
+                    acc[s][c][r] = simd.mul_add_f64s(col[r], zc, acc[s][c][r]);
                 }
             }
         }
@@ -848,7 +849,7 @@ pub(crate) fn dense_matvec<S: pulp::Simd>(
                 let zc = simd.splat_f64s(z[j]);
                 let c = j % CHAINS;
                 for (e, &x) in acc[c * nv..(c + 1) * nv].iter_mut().zip(col) {
-                    *e = simd.mul_add_e_f64s(x, zc, *e);
+                    *e = simd.mul_add_f64s(x, zc, *e);
                 }
             }
             for (r, o) in out.iter_mut().enumerate() {
@@ -868,7 +869,7 @@ mod tests {
 
     /// `eom.rhs` on the best instruction set this CPU has.
     fn rhs(eom: &Eom, z: &[f64], u: f64, regions: &[i8], dz: &mut [f64]) {
-        pulp::Arch::new().dispatch(crate::sim::adaptive::Rhs {
+        crate::simd::dispatch(crate::sim::adaptive::Rhs {
             eom,
             z,
             u,
@@ -895,7 +896,7 @@ mod tests {
         let md = modal.modal.clone().unwrap();
         let (n, len, plen) = (phys.n, modal.state_len(), phys.physical_len());
         let conv = |q: &[f64], p: &mut [f64]| {
-            pulp::Arch::new().dispatch(|| modal.physical1(pulp::Scalar::new(), q, p))
+            crate::simd::dispatch(|| modal.physical1(pulp::Scalar::new(), q, p))
         };
         let mut worst = 0.0f64;
         for _ in 0..100 {

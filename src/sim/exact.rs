@@ -442,8 +442,8 @@ impl Rows for AllRows {
 /// run inside pulp's `#[target_feature]` function. Per sample: the modal update
 /// p ← e^{λh} p + γ a_prev (or the rest state p = −g1 a₀ at the first sample), then every output
 /// row y = d·a + Re(cᵀp) + base term, written at `dest[row][k]`. The lanes are independent modes;
-/// each row's dot product is reduced by the instruction set's fixed reduction, so a given CPU
-/// always gives the same bits.
+/// each row's dot product is summed in the logical lanes of [`crate::simd`], so every CPU gives
+/// the same bits.
 struct Stream<'a, 'b, M: Rows> {
     plant: &'a mut ExactPlant,
     drive: &'a [f64],
@@ -496,11 +496,9 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
             if pl.base.started() {
                 let u0 = simd.splat_f64s(pl.base.u_prev);
                 for i in 0..nv {
-                    let (a, b) = (pr[i], pi[i]);
-                    let re = simd.sub_f64s(simd.mul_f64s(fr[i], a), simd.mul_f64s(fi[i], b));
-                    let im = simd.add_f64s(simd.mul_f64s(fr[i], b), simd.mul_f64s(fi[i], a));
-                    pr[i] = simd.add_f64s(re, simd.mul_f64s(gr[i], u0));
-                    pi[i] = simd.add_f64s(im, simd.mul_f64s(gi[i], u0));
+                    let nfi = simd.neg_f64s(fi[i]);
+                    (pr[i], pi[i]) =
+                        mode_step(simd, [fr[i], nfi, fi[i], gr[i], gi[i]], pr[i], pi[i], u0);
                 }
             } else {
                 // At rest: q = 0, so p = −g1 a₀.
@@ -537,15 +535,9 @@ impl<M: Rows> pulp::WithSimd for Stream<'_, '_, M> {
             for (r, row) in self.dest.iter_mut().enumerate() {
                 let (cr, _) = S::as_simd_f64s(&pl.c[2 * r * mp..(2 * r + 1) * mp]);
                 let (ci, _) = S::as_simd_f64s(&pl.c[(2 * r + 1) * mp..(2 * r + 2) * mp]);
-                let mut acc = simd.splat_f64s(0.0);
-                for i in 0..nv {
-                    acc = simd.add_f64s(
-                        acc,
-                        simd.sub_f64s(simd.mul_f64s(cr[i], pr[i]), simd.mul_f64s(ci[i], pi[i])),
-                    );
-                }
+                let dot = row_dot(simd, cr, pr, pi, |i| simd.neg_f64s(ci[i]));
                 row[j] = pl.d[r] * u
-                    + simd.reduce_sum_f64s(acc)
+                    + dot
                     + match pl.add[r] {
                         Add::None => 0.0,
                         Add::BaseVelocity => vd,
@@ -648,11 +640,8 @@ impl<S: pulp::Simd, const NV: usize> Modal<S, NV> {
     fn step(&mut self, simd: S, a_prev: f64) {
         let u0 = simd.splat_f64s(a_prev);
         for i in 0..NV {
-            let (a, b) = (self.pr[i], self.pi[i]);
-            let re = simd.mul_add_f64s(self.nfi[i], b, simd.mul_f64s(self.gr[i], u0));
-            let im = simd.mul_add_f64s(self.fi[i], a, simd.mul_f64s(self.gi[i], u0));
-            self.pr[i] = simd.mul_add_f64s(self.fr[i], a, re);
-            self.pi[i] = simd.mul_add_f64s(self.fr[i], b, im);
+            let c = [self.fr[i], self.nfi[i], self.fi[i], self.gr[i], self.gi[i]];
+            (self.pr[i], self.pi[i]) = mode_step(simd, c, self.pr[i], self.pi[i], u0);
         }
     }
 
@@ -662,6 +651,56 @@ impl<S: pulp::Simd, const NV: usize> Modal<S, NV> {
         S::as_mut_simd_f64s(&mut pl.p_re).0[..NV].copy_from_slice(&self.pr);
         S::as_mut_simd_f64s(&mut pl.p_im).0[..NV].copy_from_slice(&self.pi);
     }
+}
+
+/// One SIMD vector of modes advanced one step, p ← e^{λh} p + γ a_prev, by fused multiply-adds
+/// (the state's dependency chain is two of them per sample): `c` = [Re e^{λh}, −Im e^{λh},
+/// Im e^{λh}, Re γ, Im γ] of those modes, `u0` = a_prev in every lane. Every path of the stream
+/// steps the modes through it, so they give the same bits at every SIMD width.
+#[inline(always)]
+fn mode_step<S: pulp::Simd>(
+    simd: S,
+    c: [S::f64s; 5],
+    pr: S::f64s,
+    pi: S::f64s,
+    u0: S::f64s,
+) -> (S::f64s, S::f64s) {
+    let [fr, nfi, fi, gr, gi] = c;
+    let re = simd.mul_add_f64s(nfi, pi, simd.mul_f64s(gr, u0));
+    let im = simd.mul_add_f64s(fi, pr, simd.mul_f64s(gi, u0));
+    (simd.mul_add_f64s(fr, pr, re), simd.mul_add_f64s(fr, pi, im))
+}
+
+/// Re(cᵀp) = Σ Re c·Re p + Σ (−Im c)·Im p of one output row over the padded modes, in the
+/// logical lanes of [`crate::simd`] (mode m in lane m mod 8, the Re and Im chains apart and
+/// added per lane, then the fixed tree), so equal at every SIMD width: `cr` the row's Re c,
+/// `nci(i)` its −Im c of vector i.
+#[inline(always)]
+fn row_dot<S: pulp::Simd>(
+    simd: S,
+    cr: &[S::f64s],
+    pr: &[S::f64s],
+    pi: &[S::f64s],
+    nci: impl Fn(usize) -> S::f64s,
+) -> f64 {
+    let g = crate::simd::groups::<S>();
+    let zero = simd.splat_f64s(0.0);
+    let mut acc = [zero; crate::simd::LOGICAL_LANES];
+    let mut acc2 = [zero; crate::simd::LOGICAL_LANES];
+    for i in 0..pr.len() {
+        let q = i % g;
+        if i < g {
+            acc[q] = simd.mul_f64s(cr[i], pr[i]);
+            acc2[q] = simd.mul_f64s(nci(i), pi[i]);
+        } else {
+            acc[q] = simd.mul_add_f64s(cr[i], pr[i], acc[q]);
+            acc2[q] = simd.mul_add_f64s(nci(i), pi[i], acc2[q]);
+        }
+    }
+    for q in 0..g {
+        acc[q] = simd.add_f64s(acc[q], acc2[q]);
+    }
+    crate::simd::reduce8(simd, &acc)
 }
 
 /// The base term of an output row.
@@ -717,15 +756,8 @@ fn per_row_fixed<S: pulp::Simd, const NV: usize, const R: usize>(
             continue;
         }
         for r in 0..R {
-            // Re c·Re p and −Im c·Im p in two chains, added at the end (half the latency).
-            let mut acc = simd.mul_f64s(cr[r][0], modal.pr[0]);
-            let mut acc2 = simd.mul_f64s(nci[r][0], modal.pi[0]);
-            for i in 1..NV {
-                acc = simd.mul_add_f64s(cr[r][i], modal.pr[i], acc);
-                acc2 = simd.mul_add_f64s(nci[r][i], modal.pi[i], acc2);
-            }
-            let acc = simd.add_f64s(acc, acc2);
-            rows[r][j] = d[r] * u + simd.reduce_sum_f64s(acc) + base_term(add[r], &base);
+            let dot = row_dot(simd, &cr[r], &modal.pr, &modal.pi, |i| nci[r][i]);
+            rows[r][j] = d[r] * u + dot + base_term(add[r], &base);
         }
         j += 1;
     }
@@ -873,7 +905,7 @@ impl Plant for ExactPlant {
             dest.len() <= PER_ROW_FIXED_MAX
         };
         if per_row || self.per_sample_rows {
-            pulp::Arch::new().dispatch(Stream {
+            crate::simd::dispatch(Stream {
                 plant: self,
                 drive,
                 dest: &mut dest,
@@ -883,7 +915,7 @@ impl Plant for ExactPlant {
         }
         // Many rows: all rows of a sample at once, as the matrix-vector product
         // [Re c; −Im c]ᵀ·[Re p; Im p] vectorized over the rows.
-        pulp::Arch::new().dispatch(Stream {
+        crate::simd::dispatch(Stream {
             plant: self,
             drive,
             dest: &mut dest,
@@ -935,10 +967,10 @@ mod tests {
         }
     }
 
-    /// The stream loops with their sizes fixed at compile time (registers, fused multiply-adds)
-    /// equal the generic loop over runtime sizes: the per-row path (2 rows: one channel and the
-    /// force) and the matrix-vector path (18 and 52 rows). Same tolerance as above: fused and
-    /// separate multiply-adds round differently.
+    /// The stream loops with their sizes fixed at compile time (registers) equal the generic
+    /// loop over runtime sizes to the bit: the per-row path (2 rows: one channel and the force)
+    /// and the matrix-vector path (18 and 52 rows). Which of the two runs depends on the SIMD
+    /// width (the fixed sizes are counted in vectors), so they must not differ.
     #[test]
     fn fixed_size_streams_equal_the_generic_loop() {
         rows_agree_with(&[7], false, |p| p.generic_rows = true);
@@ -1026,6 +1058,13 @@ mod tests {
         let mut fast = ExactPlant::new(&eom).unwrap();
         let mut slow = fast.clone();
         twin(&mut slow);
+        // The generic loop of the same path (per row, or matrix-vector) must give the same
+        // bits; the other path sums in another order. (The test flag also moves the switch
+        // between the paths; without it the path depends on the row count alone.)
+        let rows = fast.d.len();
+        let bits = slow.generic_rows
+            && !slow.per_sample_rows
+            && (rows <= PER_ROW_FIXED_MAX) == (rows < MATVEC_MIN_ROWS);
         let u = drive::white_noise(3000, opts.fs, 10.0, 2000.0, crate::units::G, 3);
         let (mut a, mut b) = (SimOutput::for_options(&opts), SimOutput::for_options(&opts));
         for blk in u.chunks(700) {
@@ -1055,6 +1094,9 @@ mod tests {
                 .map(|(p, q)| (p - q).abs())
                 .fold(0.0, f64::max);
             assert!(worst <= 1e-12 * rms, "worst {worst:.3e} vs rms {rms:.3e}");
+            if bits {
+                assert_eq!(x, y, "the twin differs in its bits");
+            }
         }
     }
 }

@@ -899,7 +899,7 @@ impl pulp::WithSimd for Advance<'_> {
 impl Plant for PiecewisePlant {
     fn advance(&mut self, drive: &[f64], out: &mut SimOutput) -> Result<(), SimError> {
         self.base.check(drive)?;
-        pulp::Arch::new().dispatch(Advance {
+        crate::simd::dispatch(Advance {
             plant: self,
             drive,
             out,

@@ -50,3 +50,39 @@ pub fn file_count(dir: &std::path::Path) -> usize {
         })
         .sum()
 }
+
+/// A record's text as the golden files hold it: shortest round-trip numbers, so equal text is
+/// equal bits.
+pub fn record_text(v: &serde_json::Value) -> String {
+    serde_json::to_string(v).unwrap()
+}
+
+/// One SHA-256 (hex) per top-level field of `v` (the whole value under `name` when it is not
+/// an object), keyed `name.field`: the digests of the same-bits goldens.
+pub fn field_digests(name: &str, v: &serde_json::Value) -> Vec<(String, String)> {
+    use sha2::{Digest, Sha256};
+    let hex = |v: &serde_json::Value| -> String {
+        Sha256::digest(record_text(v).as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    };
+    match v {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .map(|(k, f)| (format!("{name}.{k}"), hex(f)))
+            .collect(),
+        other => vec![(name.to_string(), hex(other))],
+    }
+}
+
+/// The fields of `want` (a digest map) that `got` lacks or differs in.
+pub fn differing_digests(
+    want: &std::collections::BTreeMap<String, String>,
+    got: &std::collections::BTreeMap<String, String>,
+) -> Vec<String> {
+    want.iter()
+        .filter(|(k, v)| got.get(*k) != Some(v))
+        .map(|(k, _)| k.clone())
+        .collect()
+}
