@@ -3,7 +3,8 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::parser::ValueSource;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use slipsim::cli;
 
 /// The exit codes of every command (the README's "Exit codes").
@@ -83,7 +84,30 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let args = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let mut args = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    // `run`, `simulate` and `study` without `--out` (or `--force`) write to a fresh default
+    // directory: the first of `slipsim-run`, `slipsim-run-2`, … that is absent or empty, so the
+    // README's `cargo run --release -- run` works twice in a row. A directory given with
+    // `--out` is never replaced: an existing non-empty one is refused (exit 2).
+    let defaulted = |path: &[&str]| {
+        path.iter()
+            .try_fold(&matches, |m, name| m.subcommand_matches(name))
+            .and_then(|m| m.value_source("out"))
+            == Some(ValueSource::DefaultValue)
+    };
+    match &mut args.command {
+        Command::Run(a) if defaulted(&["run"]) && !a.force => {
+            a.out = cli::common::fresh_dir(&a.out)
+        }
+        Command::Simulate(a) if defaulted(&["simulate"]) && !a.force => {
+            a.out = cli::common::fresh_dir(&a.out)
+        }
+        Command::Study(cli::study::StudyArgs {
+            command: cli::study::StudyCommand::Thesis(a),
+        }) if defaulted(&["study", "thesis"]) && !a.force => a.out = cli::common::fresh_dir(&a.out),
+        _ => {}
+    }
     // A SIMD level the CPU lacks, or one misspelt, is bad input (results never depend on it).
     if let Err(e) = slipsim::simd::from_env() {
         slipsim::errln!("error: {e}");

@@ -218,3 +218,36 @@ fn analyze_outputs_refused() {
         &csv,
     );
 }
+
+/// The README's main command twice in a row (the own-test issue, item 9): without `--out`, `run`
+/// writes to `slipsim-run`, then to `slipsim-run-2`, leaving the first untouched; the default
+/// name given explicitly (`--out slipsim-run`) is refused as any existing directory is.
+#[test]
+fn run_twice_without_out_writes_a_fresh_directory() {
+    let dir = temp_dir("run_twice_default_out");
+    let bin = env!("CARGO_BIN_EXE_slipsim");
+    let run = |args: &[&str]| {
+        std::process::Command::new(bin)
+            .args(["run", "-q", "--duration", "1s"])
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let first = run(&[]);
+    assert_eq!(code(&first), Some(0), "{}", stderr(&first));
+    let before = snapshot(&dir.join("slipsim-run"));
+    assert!(before.iter().any(|(n, _)| n == "summary.json"));
+    let second = run(&[]);
+    assert_eq!(code(&second), Some(0), "{}", stderr(&second));
+    assert!(dir.join("slipsim-run-2/summary.json").is_file());
+    assert_eq!(
+        snapshot(&dir.join("slipsim-run")),
+        before,
+        "the first run's files changed"
+    );
+    let explicit = run(&["--out", "slipsim-run"]);
+    assert_eq!(code(&explicit), Some(2), "{}", stderr(&explicit));
+    assert!(stderr(&explicit).contains("--force"));
+    assert!(!dir.join("slipsim-run-3").exists());
+}

@@ -232,6 +232,30 @@ pub fn drive_reference(kind: DriveKind) -> crate::io::modalfrf::ReferenceKind {
     }
 }
 
+/// The first of `base`, `base-2`, `base-3`, … that does not exist or is an empty directory:
+/// the default output directory of `run`, `simulate` and `study`, so that a second run beside
+/// the first does not need `--force` and overwrites nothing. (After 9,999 taken names, `base`
+/// itself, which the usual check then refuses.)
+pub fn fresh_dir(base: &Path) -> PathBuf {
+    let free = |p: &Path| match std::fs::metadata(p) {
+        Err(_) => true,
+        Ok(m) => {
+            m.is_dir()
+                && std::fs::read_dir(p)
+                    .map(|mut d| d.next().is_none())
+                    .unwrap_or(false)
+        }
+    };
+    if free(base) {
+        return base.to_path_buf();
+    }
+    let name = base.as_os_str().to_string_lossy().into_owned();
+    (2..10_000)
+        .map(|k| PathBuf::from(format!("{name}-{k}")))
+        .find(|p| free(p))
+        .unwrap_or_else(|| base.to_path_buf())
+}
+
 /// Refuse to overwrite an existing non-empty file `path` (given as `flag`) unless `force`;
 /// a directory there is always refused. Called before any work starts (issue #22, item 2):
 /// exit 2, nothing written.
