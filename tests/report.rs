@@ -6,8 +6,9 @@
 //! for console errors, and its script's toggles and cursor read-out are exercised (`#selftest`,
 //! read back with `--dump-dom`). The study uses its quick mode (`--duration 2s`: every run
 //! holds full level 2 s; the page says so) and the advisor three candidate control sets at two
-//! locations, so that the tests stay fast. Chromium is Debian's `chromium`, which `.ci/run` installs; outside CI a
-//! machine without it skips the browser test with a note (under `CI` it fails).
+//! locations, so that the tests stay fast. Chromium is Debian's `chromium`, which `.ci/run`
+//! installs. Without it the browser test fails, unless `SLIPSIM_SKIP_BROWSER=1` says to skip it
+//! (it then prints that it skipped); a missing browser never passes silently.
 
 mod common;
 
@@ -303,10 +304,11 @@ fn advise_page_refuses_an_existing_target() {
 fn report_renders_in_headless_chromium() {
     let Some(browser) = chromium() else {
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have chromium (.ci/run installs it)"
+            std::env::var("SLIPSIM_SKIP_BROWSER").as_deref() == Ok("1"),
+            "no chromium on this machine: apt-get install chromium, or set \
+             SLIPSIM_SKIP_BROWSER=1 to skip the browser test"
         );
-        eprintln!("skipped: no chromium on this machine (apt-get install chromium)");
+        eprintln!("skipped (SLIPSIM_SKIP_BROWSER=1): no chromium on this machine");
         return;
     };
     let (path, _) = report_of("report_browser", &["--duration", "40s"], 0);
