@@ -9,6 +9,8 @@
 
 use std::fmt;
 
+use crate::math;
+
 /// Standard gravity, m/s² per g.
 pub const G: f64 = 9.80665;
 /// Avoirdupois pound, kg.
@@ -356,12 +358,12 @@ pub fn parse_quantity(text: &str, expected: Dimension) -> Result<f64, UnitError>
 
 /// Convert a power ratio to dB.
 pub fn db_power(ratio: f64) -> f64 {
-    10.0 * ratio.log10()
+    10.0 * math::log10(ratio)
 }
 
 /// Convert an amplitude ratio to dB.
 pub fn db_amplitude(ratio: f64) -> f64 {
-    20.0 * ratio.log10()
+    20.0 * math::log10(ratio)
 }
 
 #[cfg(test)]

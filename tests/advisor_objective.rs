@@ -5,6 +5,8 @@
 //! candidate's, and within a near tie control on or next to the specimen ranks above control
 //! farther away.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use std::collections::HashMap;

@@ -2,6 +2,8 @@
 //! (Table 4.4's absolute levels still expressible), the reference outside its breakpoints, the
 //! pre-test checked against its own expected level.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

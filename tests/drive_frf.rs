@@ -6,6 +6,8 @@
 //! The measured H1 is checked against the closed form of the same system as driven
 //! ([`SystemFrf`], the direct frequency-domain solve of [`Model::system`]).
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

@@ -4,6 +4,8 @@
 //! closed-loop run of the hybrid with the specimen (the measured transfer functions of the
 //! attachment points re the control channel), and against the lumped model's advice.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::slipsim;

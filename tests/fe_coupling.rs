@@ -2,6 +2,8 @@
 //! (the hybrid model), its modal reduction (the table's modes to 6 kHz plus static residual
 //! vectors at the attachment line), and `examples/kimball-fe.toml`.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{assert_close, slipsim};

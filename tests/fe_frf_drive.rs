@@ -3,6 +3,8 @@
 //! acceleration-referenced one times the drive path's armature acceleration per volt, the
 //! latter solved here from the library's reduced hybrid on its physical drive path.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

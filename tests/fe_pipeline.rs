@@ -3,6 +3,8 @@
 //! on the physical drive path (volts). Checked against the hybrid's frequency response
 //! ([`HybridFrf`], the direct solve of the reduced system per line).
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

@@ -5,6 +5,8 @@
 //! path (`frf::hybrid::transfer`/`notches`, what `slipsim frf` uses) and its driven modes
 //! against the direct solve; the command runs end to end and says what it did not run.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

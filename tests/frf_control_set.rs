@@ -5,6 +5,8 @@
 //! independent of that module: it rebuilds the expected values from `frf --control 8`, the
 //! single-reference path.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

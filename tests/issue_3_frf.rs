@@ -1,6 +1,8 @@
 //! Issue 3: frequency response of the base-driven assembly, notches, the `frf` subcommand and
 //! its plots.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use std::collections::BTreeMap;

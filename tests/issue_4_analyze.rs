@@ -1,5 +1,7 @@
 //! Issue 4: `slipsim analyze` end to end, and the time-history CSV reader's errors.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -3,6 +3,8 @@
 //! `tests/data/make_dsp_goldens.py`); Welch against a naive-DFT twin; Parseval; and the
 //! statistics of the random synthesis.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 

@@ -1,6 +1,8 @@
 //! Issue 5: time-domain simulation — the integrators against each other, against an analytic
 //! single-DOF solution and against invariants (energy), the joint, streaming and bad input.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 use slipsim::model::{Channel, Connection, ConnectionKind, Model, Node, Shaker};
 use slipsim::sim::{
     IntegratorKind, JointKind, SimError, SimOptions, SimOutput, default_gap, drive, plant, simulate,

@@ -1,5 +1,7 @@
 //! Issue 6: closed-loop random vibration control (GenRad 2514 algorithm) and `slipsim run`.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{file_count, slipsim, temp_dir};

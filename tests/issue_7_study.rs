@@ -4,6 +4,8 @@
 //! bad input writes nothing. Issue 24: the run-based verdicts are recomputed for every seed of the
 //! study (each scenario's `runs`) and are inconclusive where the seeds disagree.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use std::path::{Path, PathBuf};

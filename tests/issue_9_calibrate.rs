@@ -2,6 +2,8 @@
 //! the damping ratio from half-power bandwidths (Eq. 5.14), FRAC, `slipsim correlate`,
 //! `slipsim calibrate` and `slipsim frf --uff`.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use std::path::Path;

@@ -7,6 +7,8 @@
 //!
 //! Also `--uff FILE` of `slipsim run` and `slipsim analyze` (the end of this file).
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use std::path::{Path, PathBuf};

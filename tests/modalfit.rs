@@ -7,6 +7,8 @@
 //! solve). Goldens come from sdypy-EMA (an independent LSCF/LSFD implementation) run by
 //! `tests/goldens/make_modal_goldens.py` on the committed data file.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{file_count, slipsim, temp_dir};

@@ -9,6 +9,8 @@
 //! locations, so that the tests stay fast. Chromium is Debian's `chromium`, which `.ci/run` installs; outside CI a
 //! machine without it skips the browser test with a note (under `CI` it fails).
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

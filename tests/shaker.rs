@@ -8,6 +8,8 @@
 //! `SLIPSIM_WRITE_GOLDEN=1` to see how), with that commit's absolute Grms levels and pre-test
 //! gain ([`PretestGain::Legacy`]).
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::assert_close;

@@ -18,6 +18,7 @@
 //!   default's stops at 51.5 kHz: a numerical failure, exit 4).
 
 use super::{CliError, bad_msg};
+use crate::math;
 
 /// Memory ceiling, bytes (4 GiB).
 pub const MEMORY_CEILING_BYTES: f64 = 4.0 * GIB;
@@ -80,7 +81,7 @@ pub fn simulate_bytes(samples: f64, fs: f64, channels: usize) -> f64 {
         + CSV_BYTES_PER_VALUE * (c + 3.0) // time.csv
         + 4.0 * 8.0 * (c + 2.0) // the 4× measurement run
         + 8.0 * (c + 1.0); // its decimated copies
-    let frame = fs.max(1.0).log2().ceil().exp2().max(1024.0);
+    let frame = math::exp2(math::log2(fs.max(1.0)).ceil()).max(1024.0);
     samples * per_sample + frame * (8.0 + 16.0 + 8.0)
 }
 

@@ -10,6 +10,7 @@ use super::common::{ModelArgs, to_json};
 use super::{CliError, CliResult, bad, bad_msg, failed_msg};
 use crate::frf::{NotchParams, c64};
 use crate::io::{frfcsv, uff58};
+use crate::math;
 use crate::model::Model;
 use crate::report::frf_plot::{Curve, H_LABEL, LogLogPlot};
 use crate::study::calibrate::{CalibrateError, Correlation, Measured, MeasuredChannel, correlate};
@@ -221,7 +222,7 @@ const NOTE: &str = "FRAC = |sum conj(Hm) Hp|^2 / (sum |Hm|^2 sum |Hp|^2) over ea
 
 /// The overlay plot of one channel.
 fn overlay(c: &crate::study::calibrate::ChannelCorrelation, control: &str) -> LogLogPlot {
-    let mag = |h: &[c64]| h.iter().map(|v| v.norm()).collect::<Vec<_>>();
+    let mag = |h: &[c64]| h.iter().map(|v| math::norm(*v)).collect::<Vec<_>>();
     LogLogPlot::new(
         format!(
             "Channel {} re control {control}: measured vs model (FRAC {:.3})",

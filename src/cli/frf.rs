@@ -8,6 +8,7 @@ use serde::Serialize;
 use super::common::{ModelArgs, load_file, to_json};
 use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::frf::{Band, ChannelNotches, Frf, FrfError, FrfSolver, Notch, NotchParams, notches};
+use crate::math;
 use crate::model::{Model, load_path_order};
 use crate::report::frf_plot::{channels_plot, variants_plot};
 use crate::units::LB;
@@ -127,7 +128,7 @@ struct MagPhase {
 impl MagPhase {
     fn of(h: &[crate::frf::c64]) -> MagPhase {
         MagPhase {
-            magnitude: h.iter().map(|v| v.norm()).collect(),
+            magnitude: h.iter().map(|v| math::norm(*v)).collect(),
             phase_deg: h
                 .iter()
                 .map(|v| crate::frf::transfer::phase_deg(*v))
@@ -243,7 +244,7 @@ pub fn frf_csv(frf: &Frf) -> String {
             let v = c.h[i];
             s.push_str(&format!(
                 ",{:e},{:.6}",
-                v.norm(),
+                math::norm(v),
                 crate::frf::transfer::phase_deg(v)
             ));
         }
@@ -430,7 +431,7 @@ fn print_table(
             .iter()
             .find(|n| n.channel == name)
             .expect("one entry per channel");
-        let hmax = ch.h.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
+        let hmax = ch.h.iter().map(|v| math::norm(*v)).fold(0.0_f64, f64::max);
         if control.channels.len() == 1 && ch.node == c.frf.control_node {
             crate::outln!(
                 "{:>7} {:>15} {:>10} {:>8} {:>9.3}",
@@ -544,10 +545,10 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
             let ph = crate::frf::transfer::phase_deg;
             for n in &names {
                 let h = chans[n][k];
-                s.push_str(&format!(",{:e},{:.6}", h.norm(), ph(h)));
+                s.push_str(&format!(",{:e},{:.6}", math::norm(h), ph(h)));
             }
             for h in [cur[k], imp[k], force[k]] {
-                s.push_str(&format!(",{:e},{:.6}", h.norm(), ph(h)));
+                s.push_str(&format!(",{:e},{:.6}", math::norm(h), ph(h)));
             }
             s.push('\n');
         }
@@ -589,7 +590,7 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
             .map(|c| Series {
                 label: format!("channel {c}"),
                 x: lines.to_vec(),
-                y: chans[c].iter().map(|h| h.norm()).collect(),
+                y: chans[c].iter().map(|h| math::norm(*h)).collect(),
             })
             .collect();
         plot(
@@ -617,7 +618,7 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
             &[Series {
                 label: "electrical impedance |u/i| (Ω)".into(),
                 x: lines.to_vec(),
-                y: imp.iter().map(|h| h.norm()).collect(),
+                y: imp.iter().map(|h| math::norm(*h)).collect(),
             }],
         )?;
     }
@@ -668,7 +669,7 @@ fn run_driven(args: &FrfArgs, model: &Model, lines: &[f64]) -> CliResult {
     let row = |name: &str, v: &[c64]| {
         crate::out!("{name:<22}");
         for &k in &probes {
-            crate::out!(" {:>11.4e}", v[k].norm());
+            crate::out!(" {:>11.4e}", math::norm(v[k]));
         }
         crate::outln!();
     };

@@ -14,6 +14,7 @@ use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::fe::reduce::ReduceOptions;
 use crate::frf::hybrid::{HybridFrf, notches, transfer};
 use crate::frf::{Notch, NotchParams};
+use crate::math;
 use crate::modal::Boundary;
 use crate::model::DriveKind;
 use crate::model::hybrid::{ChannelAt, Hybrid, HybridSystem, load_hybrid_str};
@@ -283,7 +284,7 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
             for (_, h) in &t.channels {
                 s.push_str(&format!(
                     ",{:e},{:.6}",
-                    h[i].norm(),
+                    math::norm(h[i]),
                     crate::frf::transfer::phase_deg(h[i])
                 ));
             }
@@ -343,7 +344,7 @@ pub fn frf(args: &FrfArgs, path: &Path) -> CliResult {
                     (
                         n.as_str(),
                         MagPhase {
-                            magnitude: v.iter().map(|x| x.norm()).collect(),
+                            magnitude: v.iter().map(|x| math::norm(*x)).collect(),
                             phase_deg: v
                                 .iter()
                                 .map(|x| crate::frf::transfer::phase_deg(*x))
@@ -440,7 +441,7 @@ fn plot_channels(
         .map(|(c, i)| Series {
             label: format!("channel {c}"),
             x: lines.to_vec(),
-            y: h[i].iter().map(|v| v.norm()).collect(),
+            y: h[i].iter().map(|v| math::norm(*v)).collect(),
         })
         .collect();
     let spec = PlotSpec {
@@ -472,7 +473,7 @@ struct DrivenJson<'a> {
 
 fn mag_phase(v: &[crate::frf::c64]) -> MagPhase {
     MagPhase {
-        magnitude: v.iter().map(|x| x.norm()).collect(),
+        magnitude: v.iter().map(|x| math::norm(*x)).collect(),
         phase_deg: v
             .iter()
             .map(|x| crate::frf::transfer::phase_deg(*x))
@@ -528,9 +529,9 @@ fn frf_driven(args: &FrfArgs, h: &Hybrid, lines: &[f64]) -> CliResult {
             s.push_str(&format!("{f}"));
             for c in &chans {
                 let v = c[k] * (1.0 / g);
-                s.push_str(&format!(",{:e},{:.6}", v.norm(), ph(v)));
+                s.push_str(&format!(",{:e},{:.6}", math::norm(v), ph(v)));
             }
-            s.push_str(&format!(",{:e},{:.6}\n", cur[k].norm(), ph(cur[k])));
+            s.push_str(&format!(",{:e},{:.6}\n", math::norm(cur[k]), ph(cur[k])));
         }
         crate::io::write_atomic(p, s.as_bytes())
             .map_err(|e| failed_msg(format!("writing {}: {e}", p.display())))?;
@@ -598,7 +599,7 @@ fn frf_driven(args: &FrfArgs, h: &Hybrid, lines: &[f64]) -> CliResult {
         let (k, m) = c
             .iter()
             .enumerate()
-            .map(|(k, v)| (k, v.norm() / g))
+            .map(|(k, v)| (k, math::norm(*v) / g))
             .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
         crate::outln!("{n:>8}  {m:>12.4e}  {:>10.1}", lines[k]);
     }

@@ -17,6 +17,7 @@ use super::common::to_json;
 use super::{CliError, CliResult, bad, bad_msg, failed, failed_msg};
 use crate::frf::c64;
 use crate::io::modalfrf::{self, MeasuredFrfs, Quantity, ReadOptions, ReferenceKind};
+use crate::math;
 use crate::modal::ident::{
     FrfData, IdentError, IdentParams, Identification, PoleStatus, RefineParams, Weighting,
     identify, mac, mac_matrix,
@@ -315,8 +316,8 @@ fn build_json<'a>(
                 pole_re: m.lambda.re,
                 pole_im: m.lambda.im,
                 stable_orders: m.stable_orders,
-                lscf_frequency_hz: l.norm() / (2.0 * PI),
-                lscf_damping_ratio: -l.re / l.norm(),
+                lscf_frequency_hz: math::norm(l) / (2.0 * PI),
+                lscf_damping_ratio: -l.re / math::norm(l),
                 shape: id
                     .labels
                     .iter()
@@ -325,8 +326,8 @@ fn build_json<'a>(
                         frf: f.clone(),
                         re: v.re,
                         im: v.im,
-                        magnitude: v.norm(),
-                        phase_deg: v.arg().to_degrees(),
+                        magnitude: math::norm(*v),
+                        phase_deg: math::arg(*v).to_degrees(),
                     })
                     .collect(),
                 residues: m.residues.iter().map(|v| [v.re, v.im]).collect(),
@@ -447,7 +448,7 @@ fn compare_model(
         .map(|md| {
             nodes
                 .iter()
-                .map(|&n| md.residues[n].norm())
+                .map(|&n| math::norm(md.residues[n]))
                 .fold(0.0, f64::max)
         })
         .fold(0.0_f64, f64::max);
@@ -457,7 +458,7 @@ fn compare_model(
         .filter(|md| md.frequency_hz >= lo && md.frequency_hz <= hi)
         .map(|md| {
             let shape: Vec<c64> = nodes.iter().map(|&n| md.residues[n]).collect();
-            let size = shape.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let size = shape.iter().map(|v| math::norm(*v)).fold(0.0, f64::max);
             let best = id
                 .modes
                 .iter()
@@ -487,7 +488,7 @@ fn sum_frf(data: &FrfData, h: impl Fn(usize, usize) -> c64) -> Vec<f64> {
     (0..data.frequency_hz.len())
         .map(|k| {
             (0..data.channels.len())
-                .map(|o| h(o, k).norm())
+                .map(|o| math::norm(h(o, k)))
                 .sum::<f64>()
                 / n
         })

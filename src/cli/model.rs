@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use super::CliResult;
 use super::common::{ModelArgs, to_json};
+use crate::math;
 use crate::model::{ConnectionKind, Model};
 
 /// Arguments of `slipsim model`.
@@ -88,7 +89,7 @@ fn to_view(m: &Model) -> ModelJson<'_> {
         test_masses: m.test_masses.iter().map(|t| nm(t.node)).collect(),
         shaker: &m.shaker,
         back_emf_damping_kg_per_s: m.shaker.back_emf_damping(),
-        bare_armature_poles_hz: poles.map(|p| p.norm() / (2.0 * std::f64::consts::PI)),
+        bare_armature_poles_hz: poles.map(|p| math::norm(p) / (2.0 * std::f64::consts::PI)),
         drive_path_modes: crate::modal::drive_path::drive_path_modes(m).unwrap_or_default(),
     }
 }
@@ -238,8 +239,8 @@ fn print_shaker(m: &Model, assembly_modes: bool) {
     crate::outln!(
         "  bare armature ({:.1} kg) on k_s with c_s + Bl²/R, voltage mode: poles at {:.1} and {:.1} Hz{}",
         s.armature_mass,
-        poles[0].norm() / (2.0 * std::f64::consts::PI),
-        poles[1].norm() / (2.0 * std::f64::consts::PI),
+        math::norm(poles[0]) / (2.0 * std::f64::consts::PI),
+        math::norm(poles[1]) / (2.0 * std::f64::consts::PI),
         if poles[0].im == 0.0 {
             " (real: overdamped)"
         } else {

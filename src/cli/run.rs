@@ -17,6 +17,7 @@ use super::common::{ModelArgs, ShakerArgs, to_json};
 use super::{CliError, CliResult, bad_msg, failed_msg};
 use crate::control::run::{LoopRecord, RunResult};
 use crate::control::{RunOptions, Status, Strategy, Synthesis, TestSpec, run_test};
+use crate::math;
 use crate::model::Model;
 use crate::report::plot::line_plot;
 use crate::sim::{IntegratorKind, JointKind};
@@ -578,7 +579,7 @@ pub fn write_outputs(
         "loop,level_db,pretest,frequency_hz,reference_g2hz,control_g2hz,control_avg_g2hz,drive_g2hz\n",
     );
     for (l, h) in res.loops.iter().zip(&res.history) {
-        let g = 10f64.powf(l.level_db / 10.0);
+        let g = math::powf(10.0, l.level_db / 10.0);
         for k in 0..res.frequency_hz.len() {
             let _ = writeln!(
                 s,

@@ -15,6 +15,7 @@ use faer::c64;
 
 use super::Strategy;
 use crate::frf::{ChannelNotches, Frf, FrfError, FrfSolver, NotchParams, notch::notches_of};
+use crate::math;
 
 /// The reference r of control responses `h` (relative to a common pivot) under `strategy`:
 /// |r|² = mean |h_c|² (single, average) or max |h_c|² (maximum); see the module doc for the
@@ -32,8 +33,8 @@ pub fn combine(h: &[c64], strategy: Strategy) -> c64 {
                 let n = h.len() as f64;
                 let mag = (h.iter().map(|v| v.norm_sqr()).sum::<f64>() / n).sqrt();
                 let mean = h.iter().fold(c64::new(0.0, 0.0), |a, v| a + v) / n;
-                let unit = if mean.norm() > 0.0 {
-                    mean / mean.norm()
+                let unit = if math::norm(mean) > 0.0 {
+                    mean / math::norm(mean)
                 } else {
                     c64::new(1.0, 0.0)
                 };
@@ -121,7 +122,7 @@ pub fn notches(
             let notches = if nodes == [p] {
                 vec![]
             } else {
-                let m: Vec<f64> = ch.h.iter().map(|v| v.norm()).collect();
+                let m: Vec<f64> = ch.h.iter().map(|v| math::norm(*v)).collect();
                 let mag = |x: f64| {
                     // One solve at x: buf holds every node's response, h_c = buf[n] / buf[c].
                     let c = nodes[0];
@@ -129,7 +130,7 @@ pub fn notches(
                     for (hc, &n) in h.iter_mut().zip(&nodes) {
                         *hc = buf[n] / buf[c];
                     }
-                    Ok((hp / combine(&h, strategy)).norm())
+                    Ok(math::norm(hp / combine(&h, strategy)))
                 };
                 notches_of(&frf.frequency_hz, &m, mag, params)?
             };
@@ -152,7 +153,7 @@ mod tests {
         let mean_psd = h.iter().map(|v| v.norm_sqr()).sum::<f64>() / 3.0;
         assert!((avg.norm_sqr() - mean_psd).abs() < 1e-15);
         let mean = (h[0] + h[1] + h[2]) / 3.0;
-        assert!((avg.arg() - mean.arg()).abs() < 1e-15);
+        assert!((math::arg(avg) - math::arg(mean)).abs() < 1e-15);
         let max = combine(&h, Strategy::Maximum);
         assert_eq!(max, h[1]);
         assert_eq!(combine(&h[..1], Strategy::Average), h[0]);

@@ -12,6 +12,7 @@ use std::ops::Range;
 
 use serde::Serialize;
 
+use crate::math;
 use crate::model::build::{ModelError, q, sp};
 use crate::model::file::{OneOrMany, Quantity, QuantityOrList, SQ, TestDoc};
 use crate::model::shaker::Preset;
@@ -134,7 +135,7 @@ impl GrmsLimit {
     /// (m/s² rms).
     pub fn at(&self, reference_grms: f64) -> f64 {
         match *self {
-            GrmsLimit::RelativeDb(db) => reference_grms * 10f64.powf(db / 20.0),
+            GrmsLimit::RelativeDb(db) => reference_grms * math::powf(10.0, db / 20.0),
             GrmsLimit::Absolute(a) => a,
         }
     }
@@ -243,7 +244,9 @@ impl TestSpec {
         let (f0, p0) = bp[0];
         let (fl, pl) = bp[bp.len() - 1];
         let slope = |fa: f64, pa: f64, s_db: Option<f64>, f: f64| {
-            s_db.map_or(0.0, |s| pa * 10f64.powf(s / 10.0 * (f / fa).log2()))
+            s_db.map_or(0.0, |s| {
+                pa * math::powf(10.0, s / 10.0 * math::log2(f / fa))
+            })
         };
         if f == f0 {
             return p0;
@@ -260,8 +263,8 @@ impl TestSpec {
         let i = bp.iter().position(|&(x, _)| x >= f).unwrap_or(bp.len() - 1);
         let (fa, pa) = bp[i - 1];
         let (fb, pb) = bp[i];
-        let t = (f / fa).ln() / (fb / fa).ln();
-        (pa.ln() + t * (pb.ln() - pa.ln())).exp()
+        let t = math::ln(f / fa) / math::ln(fb / fa);
+        math::exp(math::ln(pa) + t * (math::ln(pb) - math::ln(pa)))
     }
 
     /// The reference on the control lines at full level.
@@ -283,7 +286,7 @@ impl TestSpec {
         }
         for i in 1..bp.len() {
             if f <= bp[i].0 {
-                let t = (f / bp[i - 1].0).ln() / (bp[i].0 / bp[i - 1].0).ln();
+                let t = math::ln(f / bp[i - 1].0) / math::ln(bp[i].0 / bp[i - 1].0);
                 return band[i - 1] + t * (band[i] - band[i - 1]);
             }
         }

@@ -20,6 +20,7 @@ use serde::Serialize;
 
 use super::analyzer::LoopFigures;
 use super::spec::{GrmsLimit, Limits, TestSpec};
+use crate::math;
 use crate::model::DriveKind;
 use crate::units::{G, INCH, LBF, db_power};
 
@@ -115,7 +116,7 @@ pub struct Supervisor {
 
 /// Power ratio of a level in dB.
 pub fn level(db: f64) -> f64 {
-    10f64.powf(db / 10.0)
+    math::powf(10.0, db / 10.0)
 }
 
 impl Supervisor {
@@ -189,7 +190,7 @@ impl Supervisor {
 
     /// The reference's Grms at `level_db`, m/s².
     pub fn reference_grms_at(&self, level_db: f64) -> f64 {
-        self.reference_grms * 10f64.powf(level_db / 20.0)
+        self.reference_grms * math::powf(10.0, level_db / 20.0)
     }
 
     /// The Grms alarm and abort levels at `level_db`, m/s².

@@ -16,6 +16,7 @@
 use std::f64::consts::PI;
 
 use super::{Complex64, DspError};
+use crate::math;
 
 /// Second-order sections: each row `[b0, b1, b2, a0 = 1, a1, a2]`, applied in order.
 pub type Sos = Vec<[f64; 6]>;
@@ -59,13 +60,13 @@ pub fn butter(order: usize, band: BandType, fs: f64) -> Result<Sos, DspError> {
             });
         }
         let wn = 2.0 * f / fs;
-        Ok(2.0 * 2.0 * (PI * wn / 2.0).tan())
+        Ok(2.0 * 2.0 * math::tan(PI * wn / 2.0))
     };
     let n = order;
     let proto: Vec<C> = (0..n)
         .map(|i| {
             let m = -(n as f64) + 1.0 + 2.0 * i as f64;
-            -C::new(0.0, PI * m / (2.0 * n as f64)).exp()
+            -math::cexp(C::new(0.0, PI * m / (2.0 * n as f64)))
         })
         .collect();
     // Analog zeros, poles, gain after the band transformation.
@@ -93,7 +94,7 @@ pub fn butter(order: usize, band: BandType, fs: f64) -> Result<Sos, DspError> {
             let bw = w2 - w1;
             let wo = (w1 * w2).sqrt();
             let p_lp: Vec<C> = proto.iter().map(|&p| p * bw / 2.0).collect();
-            let root = |p: C| (p * p - wo * wo).sqrt();
+            let root = |p: C| math::csqrt(p * p - wo * wo);
             let mut p: Vec<C> = p_lp.iter().map(|&p| p + root(p)).collect();
             p.extend(p_lp.iter().map(|&p| p - root(p)));
             (vec![C::new(0.0, 0.0); n], p, bw.powi(n as i32))
@@ -120,7 +121,7 @@ fn cplxreal(mut v: Vec<C>) -> Vec<C> {
         a.re.total_cmp(&b.re)
             .then(a.im.abs().total_cmp(&b.im.abs()))
     });
-    let is_real = |c: &C| c.im.abs() <= CPLX_TOL * c.norm();
+    let is_real = |c: &C| c.im.abs() <= CPLX_TOL * math::norm(*c);
     let reals: Vec<C> = v
         .iter()
         .filter(|c| is_real(c))
@@ -134,7 +135,9 @@ fn cplxreal(mut v: Vec<C>) -> Vec<C> {
     let mut start = 0;
     while start < zp.len() {
         let mut stop = start + 1;
-        while stop < zp.len() && zp[stop].re - zp[stop - 1].re <= CPLX_TOL * zp[stop - 1].norm() {
+        while stop < zp.len()
+            && zp[stop].re - zp[stop - 1].re <= CPLX_TOL * math::norm(zp[stop - 1])
+        {
             stop += 1;
         }
         zp[start..stop].sort_by(|a, b| a.im.abs().total_cmp(&b.im.abs()));
@@ -164,7 +167,7 @@ enum Which {
 
 fn nearest(v: &[C], to: C, which: Which) -> usize {
     let mut order: Vec<usize> = (0..v.len()).collect();
-    order.sort_by(|&a, &b| (v[a] - to).norm().total_cmp(&(v[b] - to).norm()));
+    order.sort_by(|&a, &b| math::norm(v[a] - to).total_cmp(&math::norm(v[b] - to)));
     order
         .into_iter()
         .find(|&i| match which {
@@ -179,7 +182,7 @@ fn nearest(v: &[C], to: C, which: Which) -> usize {
 fn idx_worst(v: &[C], among: impl Iterator<Item = usize>) -> usize {
     let mut best: Option<(usize, f64)> = None;
     for i in among {
-        let d = (1.0 - v[i].norm()).abs();
+        let d = (1.0 - math::norm(v[i])).abs();
         if best.is_none_or(|(_, bd)| d < bd) {
             best = Some((i, d));
         }
@@ -279,7 +282,7 @@ pub fn sos_response(sos: &[[f64; 6]], freqs_hz: &[f64], fs: f64) -> Vec<Complex6
     freqs_hz
         .iter()
         .map(|&f| {
-            let zi = C::from_polar(1.0, -2.0 * PI * f / fs); // z^-1
+            let zi = math::from_polar(1.0, -2.0 * PI * f / fs); // z^-1
             let zi2 = zi * zi;
             sos.iter().fold(C::new(1.0, 0.0), |acc, s| {
                 let num = zi2 * s[2] + zi * s[1] + s[0];

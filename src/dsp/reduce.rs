@@ -51,6 +51,7 @@ fn lanes(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
 
     /// Against left-to-right folds, every length from 0 to 40 and a long one: sums within
     /// 4·n·ε·Σ|x| (the standard bound for both orders together), the maximum exactly (max is
@@ -58,7 +59,7 @@ mod tests {
     #[test]
     fn lane_reductions_equal_folds() {
         let x: Vec<f64> = (0..100_003)
-            .map(|k| ((k * 37) as f64 * 0.013).sin() * (1.0 + (k % 7) as f64))
+            .map(|k| math::sin((k * 37) as f64 * 0.013) * (1.0 + (k % 7) as f64))
             .collect();
         for n in (0..=40).chain([100_003]) {
             let x = &x[..n];

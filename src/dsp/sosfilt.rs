@@ -445,6 +445,7 @@ pub fn sosfiltfilt(sos: &[[f64; 6]], x: &[f64]) -> Result<Vec<f64>, DspError> {
 mod tests {
     use super::*;
     use crate::dsp::{BandType, butter};
+    use crate::math;
 
     /// The four-section wavefront equals the sample-major scalar sections ([`FilterRun`], its
     /// slow twin) to the bit, with the state carried across blocks of every length around the
@@ -459,7 +460,7 @@ mod tests {
         for sos in designs {
             assert_eq!(sos.len(), GROUP);
             let x: Vec<f64> = (0..4000)
-                .map(|k| ((k * 13) as f64 * 0.21).sin() + 0.3 * ((k * 5) as f64 * 0.07).cos())
+                .map(|k| math::sin((k * 13) as f64 * 0.21) + 0.3 * math::cos((k * 5) as f64 * 0.07))
                 .collect();
             let zi: Vec<[f64; 2]> = (0..GROUP).map(|j| [0.1 * j as f64, -0.05]).collect();
             let mut fast = SosFilter::with_state(&sos, zi.clone());

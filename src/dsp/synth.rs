@@ -481,6 +481,7 @@ pub fn psd_on_fft_grid(freq_hz: &[f64], psd: &[f64], fs: f64, n: usize) -> Vec<f
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // std's sin/cos: the slow twin the SIMD polynomial is checked against
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};

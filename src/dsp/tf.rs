@@ -3,6 +3,7 @@
 //! input `x` and an output `y`. Lines where a denominator is zero give NaN.
 
 use super::{Complex64, CrossSpectra, DspError, Welch};
+use crate::math;
 
 /// `H1 = S_xy / S_xx` line by line: unbiased by noise on the output.
 pub fn h1(s: &CrossSpectra) -> Vec<Complex64> {
@@ -75,11 +76,11 @@ impl TransferEstimate {
 
     /// `|H1|` per line.
     pub fn h1_magnitude(&self) -> Vec<f64> {
-        self.h1.iter().map(|h| h.norm()).collect()
+        self.h1.iter().map(|h| math::norm(*h)).collect()
     }
 
     /// Phase of H1 in degrees, in (−180, 180]; negative = output lags input.
     pub fn h1_phase_deg(&self) -> Vec<f64> {
-        self.h1.iter().map(|h| h.arg().to_degrees()).collect()
+        self.h1.iter().map(|h| math::arg(*h).to_degrees()).collect()
     }
 }

@@ -335,18 +335,19 @@ pub fn csd(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
 
     /// One input against several outputs in one pass equals one call per output, to the bit
     /// (the input's segments are transformed once; the sums are the same).
     #[test]
     fn cross_spectra_many_equals_one_call_per_output() {
         let x: Vec<f64> = (0..5000)
-            .map(|i| (0.37 * i as f64).sin() + 0.1 * (i % 7) as f64)
+            .map(|i| math::sin(0.37 * i as f64) + 0.1 * (i % 7) as f64)
             .collect();
         let y1: Vec<f64> = x
             .iter()
             .enumerate()
-            .map(|(i, v)| v * 0.5 + (0.011 * i as f64).cos())
+            .map(|(i, v)| v * 0.5 + math::cos(0.011 * i as f64))
             .collect();
         let y2: Vec<f64> = x.iter().rev().copied().collect();
         let params = WelchParams {

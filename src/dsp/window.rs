@@ -6,6 +6,8 @@
 
 use std::f64::consts::PI;
 
+use crate::math;
+
 /// Flat-top window coefficients `a_0..a_4` (the values scipy uses for `'flattop'`).
 const FLATTOP: [f64; 5] = [
     0.215_578_95,
@@ -64,7 +66,7 @@ fn general_cosine(n: usize, a: &[f64], symmetric: bool) -> Vec<f64> {
             let theta = i as f64 * step - PI;
             a.iter()
                 .enumerate()
-                .map(|(k, &ak)| ak * (k as f64 * theta).cos())
+                .map(|(k, &ak)| ak * math::cos(k as f64 * theta))
                 .sum()
         })
         .collect()
@@ -80,6 +82,6 @@ pub fn density_scale(window: &[f64], fs: f64) -> f64 {
 /// 50 % overlap, so independent frames give a stream of constant variance.
 pub(crate) fn sqrt_hann(n: usize) -> Vec<f64> {
     (0..n)
-        .map(|i| (0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos()).sqrt())
+        .map(|i| (0.5 - 0.5 * math::cos(2.0 * PI * i as f64 / n as f64)).sqrt())
         .collect()
 }

@@ -12,6 +12,7 @@ use std::f64::consts::PI;
 use super::notch::{Notch, NotchParams, notches_of};
 use super::system::{SystemFrf, observable_at, solve_augmented};
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::hybrid::{Coupled, HybridSystem};
 
 /// Absolute displacement of every DOF of a [`Coupled`] system per unit input at `f_hz` (> 0):
@@ -177,11 +178,11 @@ pub fn notches(
         .iter()
         .enumerate()
         .map(|(p, (name, h))| {
-            if p == control || h.iter().all(|v| v.norm() < NOT_EXCITED) {
+            if p == control || h.iter().all(|v| math::norm(*v) < NOT_EXCITED) {
                 return Ok((name.clone(), vec![]));
             }
-            let m: Vec<f64> = h.iter().map(|v| v.norm()).collect();
-            let mag = |f: f64| eval(f).map(|a| (a[p] / a[control]).norm());
+            let m: Vec<f64> = h.iter().map(|v| math::norm(*v)).collect();
+            let mag = |f: f64| eval(f).map(|a| math::norm(a[p] / a[control]));
             Ok((name.clone(), notches_of(&t.frequency_hz, &m, mag, params)?))
         })
         .collect()

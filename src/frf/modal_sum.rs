@@ -20,6 +20,7 @@ use std::f64::consts::PI;
 
 use super::c64;
 use super::solve::FrfSolver;
+use crate::math;
 
 /// One term of the modal sum: a mode with Im λ > 0 and its conjugate partner, or a real mode.
 #[derive(Debug, Clone, Copy)]
@@ -92,13 +93,13 @@ impl ModalSum {
         let vecs = evd.U();
         out.all_poles = (0..2 * nf).map(|r| lam[r]).collect();
         // A real matrix: every complex pole needs its conjugate among the poles.
-        let is_real = |l: c64| l.im.abs() <= 1e-12 * l.norm();
+        let is_real = |l: c64| l.im.abs() <= 1e-12 * math::norm(l);
         let partnered = out.all_poles.iter().all(|&l| {
             is_real(l)
                 || out
                     .all_poles
                     .iter()
-                    .any(|&m| (m - l.conj()).norm() <= 1e-9 * l.norm())
+                    .any(|&m| math::norm(m - l.conj()) <= 1e-9 * math::norm(l))
         });
         let n_up = out
             .all_poles
@@ -132,15 +133,15 @@ impl ModalSum {
                 ar += u[i] * (u[i] * (2.0 * l) + cu);
             }
             let un = u.iter().map(|v| v.norm_sqr()).sum::<f64>();
-            let thr = 1e-12 * un * (l.norm() + omega);
-            if ar.norm().is_nan() || ar.norm() <= thr {
+            let thr = 1e-12 * un * (math::norm(l) + omega);
+            if math::norm(ar).is_nan() || math::norm(ar) <= thr {
                 return None;
             }
             let phi: Vec<c64> = (0..nf).map(|i| u[i] * sc[i]).collect();
             let pn = phi.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
             let pk: c64 = phi.iter().zip(&s.k1).map(|(p, &k)| p * k).sum();
             let pc: c64 = phi.iter().zip(&s.c1).map(|(p, &c)| p * c).sum();
-            if pk.norm() <= 1e-13 * pn * k1n && pc.norm() <= 1e-13 * pn * c1n {
+            if math::norm(pk) <= 1e-13 * pn * k1n && math::norm(pc) <= 1e-13 * pn * c1n {
                 continue; // not excited by the base drive
             }
             let (alpha, beta) = (pk / ar, pc / ar);
@@ -242,11 +243,11 @@ impl ModalSum {
         let fmax = self
             .all_poles
             .iter()
-            .map(|p| p.norm())
+            .map(|p| math::norm(*p))
             .fold(0.0_f64, f64::max)
             / (2.0 * PI);
         let mut lines: Vec<f64> = (0..=60)
-            .map(|k| 0.1 * (40.0 * fmax / 0.1).powf(k as f64 / 60.0))
+            .map(|k| 0.1 * math::powf(40.0 * fmax / 0.1, k as f64 / 60.0))
             .collect();
         lines.extend(self.all_poles.iter().map(|p| p.im.abs() / (2.0 * PI)));
         let n = self.n_nodes;
@@ -257,11 +258,11 @@ impl ModalSum {
                 return false;
             }
             self.response_into(f, &mut xm);
-            let scale = xd.iter().map(|v| v.norm()).fold(0.0_f64, f64::max);
+            let scale = xd.iter().map(|v| math::norm(*v)).fold(0.0_f64, f64::max);
             let err = xm
                 .iter()
                 .zip(&xd)
-                .map(|(a, b)| (a - b).norm())
+                .map(|(a, b)| math::norm(a - b))
                 .fold(0.0_f64, f64::max);
             err <= Self::TOLERANCE * scale
         })

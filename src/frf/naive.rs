@@ -5,6 +5,7 @@
 use std::f64::consts::PI;
 
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::Model;
 
 /// Node accelerations (model order) per unit base acceleration at `f_hz`, by an explicit
@@ -42,9 +43,9 @@ pub fn node_response(model: &Model, f_hz: f64) -> Result<Vec<c64>, FrfError> {
         .collect();
     for col in 0..n {
         let p = (col..n)
-            .max_by(|&a, &b| aug[a][col].norm().total_cmp(&aug[b][col].norm()))
+            .max_by(|&a, &b| math::norm(aug[a][col]).total_cmp(&math::norm(aug[b][col])))
             .expect("non-empty range");
-        if aug[p][col].norm() == 0.0 {
+        if math::norm(aug[p][col]) == 0.0 {
             return Err(FrfError::Singular {
                 frequency_hz: f_hz,
                 node: model.nodes[free[col]].name.clone(),

@@ -16,6 +16,7 @@ use std::collections::BTreeMap;
 use super::solve::FrfSolver;
 use super::transfer::{Band, ChannelFrf, Frf};
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::Model;
 
 /// Options of the notch search.
@@ -107,9 +108,9 @@ pub fn channel_notches(
     if p == c {
         return Ok(vec![]);
     }
-    let m: Vec<f64> = ch.h.iter().map(|v| v.norm()).collect();
+    let m: Vec<f64> = ch.h.iter().map(|v| math::norm(*v)).collect();
     let mut buf = vec![c64::new(0.0, 0.0); solver.n_nodes()];
-    let mag = |x: f64| solver.ratio_at(x, p, c, &mut buf).map(|v| v.norm());
+    let mag = |x: f64| solver.ratio_at(x, p, c, &mut buf).map(math::norm);
     notches_of(&frf.frequency_hz, &m, mag, params)
 }
 
@@ -170,7 +171,7 @@ pub fn notches_of(
             Ok((-neg).max(m[i]))
         };
         let base = refine_max(il)?.min(refine_max(ir)?);
-        let depth_db = 20.0 * (base / hmin).log10();
+        let depth_db = 20.0 * math::log10(base / hmin);
         if depth_db >= params.min_depth_db {
             out.push(Notch {
                 frequency_hz: fmin,

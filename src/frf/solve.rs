@@ -6,6 +6,7 @@ use std::f64::consts::PI;
 
 use super::modal_sum::ModalSum;
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::Model;
 
 /// Which method a [`FrfSolver`] uses at each line.
@@ -218,7 +219,7 @@ impl FrfSolver {
         let mut perm: Vec<usize> = (0..nf).collect();
         for col in 0..nf {
             let (p, pmax) = (col..nf)
-                .map(|r| (r, a[r * cols + col].norm()))
+                .map(|r| (r, math::norm(a[r * cols + col])))
                 .fold((col, -1.0), |b, x| if x.1 > b.1 { x } else { b });
             if pmax.is_nan() || pmax <= tiny {
                 return Err(FrfError::Singular {

@@ -11,6 +11,7 @@
 use std::f64::consts::PI;
 
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::system::{ForceDef, LinearSystem, Observable};
 
 /// A frequency-response plan for a [`LinearSystem`].
@@ -103,7 +104,7 @@ pub(crate) fn solve_augmented(
     // Row equilibration: the coil charge's row (ohms, henries) is ten orders of magnitude below
     // the structure's (N/m); scaled rows keep partial pivoting accurate for both.
     for r in 0..n {
-        let m = (0..n).fold(0.0f64, |m, j| m.max(a[r * cols + j].norm()));
+        let m = (0..n).fold(0.0f64, |m, j| m.max(math::norm(a[r * cols + j])));
         if m > 0.0 && m.is_finite() {
             for j in 0..cols {
                 a[r * cols + j] *= 1.0 / m;
@@ -112,7 +113,7 @@ pub(crate) fn solve_augmented(
     }
     for col in 0..n {
         let (p, pmax) = (col..n)
-            .map(|r| (r, a[r * cols + col].norm()))
+            .map(|r| (r, math::norm(a[r * cols + col])))
             .fold((col, -1.0), |b, x| if x.1 > b.1 { x } else { b });
         if pmax.is_nan() || pmax <= tiny {
             return Err((col, pmax));

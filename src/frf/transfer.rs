@@ -3,6 +3,7 @@
 
 use super::solve::FrfSolver;
 use super::{FrfError, c64};
+use crate::math;
 use crate::model::Model;
 
 /// A frequency band with a uniform line spacing, Hz. The grid is `start_hz + k·df_hz` for every
@@ -91,7 +92,7 @@ pub struct ChannelFrf {
 impl ChannelFrf {
     /// |H| at every line.
     pub fn magnitude(&self) -> Vec<f64> {
-        self.h.iter().map(|v| v.norm()).collect()
+        self.h.iter().map(|v| math::norm(*v)).collect()
     }
     /// Phase of H in degrees, (−180, 180], at every line.
     pub fn phase_deg(&self) -> Vec<f64> {
@@ -101,7 +102,7 @@ impl ChannelFrf {
 
 /// Phase in degrees in (−180, 180].
 pub fn phase_deg(v: c64) -> f64 {
-    let p = v.arg().to_degrees();
+    let p = math::arg(v).to_degrees();
     if p <= -180.0 { p + 360.0 } else { p }
 }
 

@@ -17,6 +17,8 @@ use std::path::{Path, PathBuf};
 
 use rustfft::num_complex::Complex64;
 
+use crate::math;
+
 /// One channel: its name, |H| and optionally the phase in degrees.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CsvChannel {
@@ -33,8 +35,8 @@ impl CsvChannel {
     pub fn from_complex(name: &str, h: &[Complex64]) -> Self {
         Self {
             name: name.to_owned(),
-            magnitude: h.iter().map(|z| z.norm()).collect(),
-            phase_deg: Some(h.iter().map(|z| z.arg().to_degrees()).collect()),
+            magnitude: h.iter().map(|z| math::norm(*z)).collect(),
+            phase_deg: Some(h.iter().map(|z| math::arg(*z).to_degrees()).collect()),
         }
     }
 
@@ -45,7 +47,7 @@ impl CsvChannel {
                 .magnitude
                 .iter()
                 .zip(p)
-                .map(|(&m, &d)| Complex64::from_polar(m, d.to_radians()))
+                .map(|(&m, &d)| math::from_polar(m, d.to_radians()))
                 .collect(),
             None => self
                 .magnitude

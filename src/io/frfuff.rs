@@ -9,6 +9,7 @@
 
 use super::uff58::{Axis, Complex64, Dof, Uff58, Uff58Error, data_type, frf_record};
 use crate::frf::Frf;
+use crate::math;
 use crate::model::load_path_order;
 
 /// Longest label the record-6 entity-name field holds.
@@ -88,7 +89,7 @@ pub fn from_magnitude_phase(magnitude: &[f64], phase_deg: &[f64]) -> Vec<Complex
     magnitude
         .iter()
         .zip(phase_deg)
-        .map(|(&m, &p)| Complex64::from_polar(m, p.to_radians()))
+        .map(|(&m, &p)| math::from_polar(m, p.to_radians()))
         .collect()
 }
 

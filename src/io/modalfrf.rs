@@ -39,6 +39,7 @@ use std::path::Path;
 use faer::c64;
 
 use super::uff58::{self, FunctionType, Ordinate, data_type};
+use crate::math;
 use crate::modal::ident::{FrfChannel, FrfData, ResponseKind};
 
 /// What the reference of an FRF is.
@@ -622,7 +623,7 @@ pub fn parse_csv(text: &str, options: &ReadOptions) -> Result<MeasuredFrfs, Moda
         for (c, hc) in cols.iter().zip(h.iter_mut()) {
             let (a, b) = (num(c.a.unwrap_or(0))?, num(c.b.unwrap_or(0))?);
             hc.push(if c.polar == Some(true) {
-                c64::from_polar(a, b.to_radians())
+                math::from_polar(a, b.to_radians())
             } else {
                 c64::new(a, b)
             });

@@ -10,6 +10,7 @@
 
 use faer::Mat;
 
+use crate::math;
 use crate::model::{DriveKind, Model};
 
 /// One damped mode of the drive path.
@@ -54,7 +55,7 @@ pub fn drive_path_modes(model: &Model) -> Result<Vec<DrivePathMode>, String> {
     let mut out = Vec::new();
     for j in 0..2 * n {
         let l = evd.S().column_vector()[j];
-        if l.norm() <= 1e-12 * scale || l.im < -1e-9 * l.norm() {
+        if math::norm(l) <= 1e-12 * scale || l.im < -1e-9 * math::norm(l) {
             continue;
         }
         let e: Vec<f64> = (0..n)
@@ -64,9 +65,9 @@ pub fn drive_path_modes(model: &Model) -> Result<Vec<DrivePathMode>, String> {
         let share = |ds: &[usize]| ds.iter().map(|&d| e[d]).sum::<f64>() / total;
         let coil_dof = coil.and_then(|c| free.iter().position(|&i| i == c));
         out.push(DrivePathMode {
-            frequency_hz: l.norm() / (2.0 * std::f64::consts::PI),
-            damping_ratio: -l.re / l.norm(),
-            real: l.im.abs() <= 1e-9 * l.norm(),
+            frequency_hz: math::norm(l) / (2.0 * std::f64::consts::PI),
+            damping_ratio: -l.re / math::norm(l),
+            real: l.im.abs() <= 1e-9 * math::norm(l),
             armature_share: share(&armature),
             coil_share: coil_dof.map_or(0.0, |c| share(&[c])),
         });

@@ -28,6 +28,7 @@ use std::f64::consts::PI;
 
 use faer::c64;
 
+use crate::math;
 use crate::model::Model;
 
 /// One complex mode (Im λ > 0) of the base-driven system.
@@ -215,7 +216,7 @@ pub fn driven_modes_of(
             ar += u[i] * (u[i] * (2.0 * l) + cu);
         }
         let un: f64 = u.iter().map(|v| v.norm_sqr()).sum();
-        if ar.norm().is_nan() || ar.norm() <= 1e-12 * un * (l.norm() + omega) {
+        if math::norm(ar).is_nan() || math::norm(ar) <= 1e-12 * un * (math::norm(l) + omega) {
             return Err(DrivenError::Eigen(format!(
                 "mode with eigenvalue {l} 1/s has a vanishing normalization (defective system)"
             )));
@@ -239,8 +240,8 @@ pub fn driven_modes_of(
         normalize_shape(&mut shape);
         modes.push(DrivenMode {
             lambda: l,
-            frequency_hz: l.norm() / (2.0 * PI),
-            damping_ratio: -l.re / l.norm(),
+            frequency_hz: math::norm(l) / (2.0 * PI),
+            damping_ratio: -l.re / math::norm(l),
             residues,
             shape,
             excited: true,
@@ -251,7 +252,11 @@ pub fn driven_modes_of(
     }
     // Excitation: the peak height of the mode's term, |R|/|Re λ|, against the largest.
     let peak = |m: &DrivenMode| {
-        m.residues.iter().map(|r| r.norm()).fold(0.0_f64, f64::max) / m.lambda.re.abs().max(1e-300)
+        m.residues
+            .iter()
+            .map(|r| math::norm(*r))
+            .fold(0.0_f64, f64::max)
+            / m.lambda.re.abs().max(1e-300)
     };
     let pmax = modes.iter().map(peak).fold(0.0_f64, f64::max);
     for m in &mut modes {
@@ -270,9 +275,9 @@ pub fn normalize_shape(shape: &mut [c64]) {
     let big = shape
         .iter()
         .copied()
-        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .max_by(|a, b| math::norm(*a).total_cmp(&math::norm(*b)))
         .unwrap_or(c64::new(0.0, 0.0));
-    if big.norm() > 0.0 {
+    if math::norm(big) > 0.0 {
         let inv = big.inv();
         for v in shape.iter_mut() {
             *v *= inv;

@@ -496,6 +496,7 @@ impl Shaker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
 
     #[test]
     fn the_default_is_table_4_1_with_its_derivations() {
@@ -512,7 +513,7 @@ mod tests {
         let f = s
             .bare_armature_poles()
             .iter()
-            .map(|p| p.norm() / (2.0 * std::f64::consts::PI))
+            .map(|p| math::norm(*p) / (2.0 * std::f64::consts::PI))
             .fold(0.0, f64::max);
         assert!((250.0..350.0).contains(&f), "{f} Hz");
     }

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use super::plot::{Legend, PlotSpec, Series, render_svg, small_multiples, stack_svg, stacked_plot};
+use crate::math;
 
 use crate::frf::Frf;
 
@@ -89,9 +90,12 @@ impl LogLogPlot {
         if fx.0 >= fx.1 || my.0 > my.1 || my.0.is_infinite() {
             return Err(PlotError::Empty(self.title.clone()));
         }
-        let top = 10f64.powf(my.1.log10().ceil().max(my.1.log10() + 0.1).ceil());
+        let top = math::powf(
+            10.0,
+            math::log10(my.1).ceil().max(math::log10(my.1) + 0.1).ceil(),
+        );
         let floor = my.0.max(my.1 * self.min_ratio);
-        let bottom = 10f64.powf(floor.log10().floor());
+        let bottom = math::powf(10.0, math::log10(floor).floor());
         // Pad by a hair so the end decades are inside the range and get their tick labels.
         Ok((
             fx,

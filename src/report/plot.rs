@@ -25,6 +25,8 @@ use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, ValueFormatte
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use crate::math;
+
 /// Font family under which the bundled font is registered.
 const FONT: &str = "sans-serif";
 
@@ -188,14 +190,14 @@ struct Axis {
 impl Axis {
     /// A plotted-space value back in the axis's unit.
     fn unmap(&self, v: f64) -> f64 {
-        if self.log { 10f64.powf(v) } else { v }
+        if self.log { math::powf(10.0, v) } else { v }
     }
 
     fn map(&self, v: f64) -> Option<f64> {
         if !v.is_finite() || (self.log && v <= 0.0) {
             None
         } else if self.log {
-            Some(v.log10())
+            Some(math::log10(v))
         } else {
             Some(v)
         }
@@ -209,7 +211,7 @@ impl Axis {
         max_span: Option<f64>,
     ) -> Option<Axis> {
         let (lo, hi) = match fixed {
-            Some((a, b)) if log => (a.log10(), b.log10()),
+            Some((a, b)) if log => (math::log10(a), math::log10(b)),
             Some(r) => r,
             None => {
                 let (a, b) = data?;
@@ -235,13 +237,13 @@ impl Axis {
                 .map(f64::from)
                 .collect();
             let light = (self.lo.floor() as i32..=self.hi.ceil() as i32)
-                .flat_map(|d| (2..10).map(move |m| f64::from(d) + f64::from(m).log10()))
+                .flat_map(|d| (2..10).map(move |m| f64::from(d) + math::log10(f64::from(m))))
                 .filter(|&v| v > self.lo && v < self.hi)
                 .collect();
             (bold, light)
         } else {
             let raw = (self.hi - self.lo) / 8.0;
-            let mag = 10f64.powf(raw.log10().floor());
+            let mag = math::powf(10.0, math::log10(raw).floor());
             let step = [1.0, 2.0, 5.0, 10.0]
                 .iter()
                 .map(|m| m * mag)

@@ -20,6 +20,7 @@ use super::html::{esc, figure, page_end, page_start};
 use super::plot::{HLine, PlotError, PlotSpec, Series};
 use crate::control::TestSpec;
 use crate::control::run::{LoopRecord, RunResult, Status};
+use crate::math;
 use crate::model::{DriveKind, Model};
 use crate::units::G;
 
@@ -43,10 +44,11 @@ const FRF_CHANNELS: [&str; 7] = ["A", "G", "C", "E", "2", "5", "8"];
 /// the measured transfer functions (when there are any).
 pub fn run_plots(res: &RunResult, spec: &TestSpec, model: &Model) -> Vec<NamedPlot> {
     let last = res.loops.iter().rev().find(|l| !l.pretest);
-    let g = last.map_or(1.0, |l| 10f64.powf(l.level_db / 10.0));
+    let g = last.map_or(1.0, |l| math::powf(10.0, l.level_db / 10.0));
     let fr = &res.frequency_hz;
     let rl: Vec<f64> = res.reference_g2hz.iter().map(|r| r * g).collect();
-    let band = |db: f64| -> Vec<f64> { rl.iter().map(|r| r * 10f64.powf(db / 10.0)).collect() };
+    let band =
+        |db: f64| -> Vec<f64> { rl.iter().map(|r| r * math::powf(10.0, db / 10.0)).collect() };
     let line = |label: String, y: Vec<f64>| Series {
         label,
         x: fr.clone(),

@@ -8,6 +8,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::plot::PlotError;
+use crate::math;
 use crate::modal::ident::{PoleStatus, Stabilization};
 
 /// Draw `diagram` with the sum FRF (`frequency_hz`, `sum_frf` of the same length) and the
@@ -97,7 +98,7 @@ fn draw<DB: DrawingBackend>(
         .iter()
         .zip(sum_frf)
         .filter(|(f, v)| **f >= lo && **f <= hi && v.is_finite() && **v > 0.0)
-        .map(|(f, v)| (*f, v.log10()))
+        .map(|(f, v)| (*f, math::log10(*v)))
         .collect();
     if let (Some(a), Some(b)) = (
         pts.iter().map(|p| p.1).reduce(f64::min),

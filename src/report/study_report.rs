@@ -16,6 +16,7 @@ use super::html::{ReportMeta, esc, figure, num, page_end, page_start, table};
 use super::plot::{HLine, Legend, PlotError, PlotSpec, Series, line_plot};
 use super::run_report::NamedPlot;
 use crate::control::Status;
+use crate::math;
 use crate::model::load_path_order;
 use crate::study::thesis::{EXPERIMENT, LOAD_PATH};
 use crate::study::{ScenarioResult, Study, Verdict};
@@ -278,7 +279,7 @@ pub fn figure_plots(study: &Study) -> Result<Vec<NamedPlot>, PlotError> {
         let fr = &r.frequency_hz;
         let pre: Vec<usize> = (0..r.loops.len()).filter(|&i| r.loops[i].pretest).collect();
         let flat: Option<Vec<f64>> = (!pre.is_empty()).then(|| {
-            let g = 10f64.powf(-r.loops[pre[0]].level_db / 10.0);
+            let g = math::powf(10.0, -r.loops[pre[0]].level_db / 10.0);
             (0..fr.len())
                 .map(|k| {
                     g * pre.iter().map(|&i| r.history[i].control[k]).sum::<f64>() / pre.len() as f64
@@ -288,11 +289,11 @@ pub fn figure_plots(study: &Study) -> Result<Vec<NamedPlot>, PlotError> {
         let last = (0..r.loops.len()).rev().find(|&i| !r.loops[i].pretest);
         if let Some(i1) = last {
             let l1 = &r.loops[i1];
-            let g = 10f64.powf(l1.level_db / 10.0);
+            let g = math::powf(10.0, l1.level_db / 10.0);
             let scaled = |db: f64| -> Vec<f64> {
                 r.reference_g2hz
                     .iter()
-                    .map(|v| v * g * 10f64.powf(db / 10.0))
+                    .map(|v| v * g * math::powf(10.0, db / 10.0))
                     .collect()
             };
             let s = |label: &str, y: Vec<f64>| {

@@ -538,6 +538,7 @@ impl<S: Stepper> Plant for AdaptivePlant<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
     use crate::model::Model;
     use crate::sim::{dp54::Dp54, rk4::Rk4};
 
@@ -658,7 +659,7 @@ mod tests {
             let n = eom.state_len();
             let mut z = vec![0.0; n];
             for i in 0..2 * eom.n {
-                z[i] = ((i as f64) * 0.7).sin() * if i < eom.n { 1e-6 } else { 1e-2 };
+                z[i] = math::sin((i as f64) * 0.7) * if i < eom.n { 1e-6 } else { 1e-2 };
             }
             let ctx = Ctx {
                 simd: pulp::Scalar::new(),

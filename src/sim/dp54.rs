@@ -23,6 +23,7 @@
 
 use super::adaptive::{Ctx, Stepper};
 use super::eom::modal_rhs_vector;
+use crate::math;
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -246,7 +247,7 @@ impl Dp54 {
     /// A fresh stepper (buffers sized on first use).
     pub fn new() -> Dp54 {
         Dp54 {
-            ln_facold: FACOLD_MIN.ln(),
+            ln_facold: math::ln(FACOLD_MIN),
             ..Dp54::default()
         }
     }
@@ -399,11 +400,11 @@ impl Stepper for Dp54 {
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
         // err^α = exp(α ln err), and the PI factor err^α / facold^β in one exponential: one
         // logarithm and one exponential per try (they are on the step's critical path).
-        let ln_err = err.ln();
+        let ln_err = math::ln(err);
         if accepted {
-            let ratio = (EXPO1 * ln_err - BETA * self.ln_facold).exp();
+            let ratio = math::exp(EXPO1 * ln_err - BETA * self.ln_facold);
             let fac = (ratio / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            self.ln_facold = ln_err.max(FACOLD_MIN.ln());
+            self.ln_facold = ln_err.max(math::ln(FACOLD_MIN));
             let hn = h / fac;
             if std::mem::replace(&mut self.last_rejected, false) {
                 hn.min(h)
@@ -412,7 +413,7 @@ impl Stepper for Dp54 {
             }
         } else {
             self.last_rejected = true;
-            let fac11 = (EXPO1 * ln_err).exp();
+            let fac11 = math::exp(EXPO1 * ln_err);
             h / (fac11 / SAFE).min(1.0 / FAC_MIN)
         }
     }

@@ -8,6 +8,7 @@ use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
 use super::SimError;
+use crate::math;
 
 /// Seed of [`white_noise`] when none is given.
 pub const DEFAULT_SEED: u64 = 0x5119_7AB1E;
@@ -102,7 +103,7 @@ pub fn white_noise(n: usize, fs: f64, f_lo: f64, f_hi: f64, rms: f64, seed: u64)
         let f = b as f64 * df;
         let ph: f64 = rng.random::<f64>() * std::f64::consts::TAU;
         if (f_lo..=f_hi).contains(&f) && !(n.is_multiple_of(2) && b == n / 2) {
-            *s = Complex::from_polar(1.0, ph);
+            *s = math::from_polar(1.0, ph);
             any = true;
         }
     }
@@ -155,7 +156,7 @@ pub fn white_lines(
         }
         let ph: f64 = rng.random::<f64>() * std::f64::consts::TAU;
         if f >= f_lo {
-            spec[b] = Complex::from_polar(gain(f), ph);
+            spec[b] = math::from_polar(gain(f), ph);
             lines += 1;
         }
     }

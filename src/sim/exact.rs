@@ -16,6 +16,7 @@ use faer::{Mat, c64};
 use super::drive::Base;
 use super::eom::{Eom, ObsRow, OutNode};
 use super::{Plant, SimError, SimOutput, StepStats};
+use crate::math;
 use crate::model::Dense;
 
 /// What is added to an output row besides Re(cᵀp) + d·a.
@@ -100,7 +101,7 @@ pub struct ExactPlant {
 
 /// φ₁(x) = (eˣ − 1)/x and φ₂(x) = (eˣ − 1 − x)/x², by series near 0.
 pub fn phi12(x: c64) -> (c64, c64) {
-    if x.norm() < 0.5 {
+    if math::norm(x) < 0.5 {
         // Σ xⁿ/(n+1)!, Σ xⁿ/(n+2)!: 25 terms reach f64 precision for |x| < 0.5.
         let mut p1 = c64::new(0.0, 0.0);
         let mut p2 = c64::new(0.0, 0.0);
@@ -112,7 +113,7 @@ pub fn phi12(x: c64) -> (c64, c64) {
         }
         (p1, p2)
     } else {
-        let e = x.exp();
+        let e = math::cexp(x);
         let one = c64::new(1.0, 0.0);
         ((e - one) / x, (e - one - x) / (x * x))
     }
@@ -178,7 +179,7 @@ impl ModalForm {
         let lam: Vec<c64> = (0..nn)
             .map(|j| evd.S().column_vector()[j])
             .map(|l| {
-                if l.norm() <= 1e-12 * amax0 {
+                if math::norm(l) <= 1e-12 * amax0 {
                     c64::new(0.0, 0.0)
                 } else {
                     l
@@ -198,9 +199,9 @@ impl ModalForm {
                     av += v[(k, j)] * a[(i, k)];
                     vv += vinv[(i, k)] * v[(k, j)];
                 }
-                res = res.max((av - v[(i, j)] * lam[j]).norm());
+                res = res.max(math::norm(av - v[(i, j)] * lam[j]));
                 let id = if i == j { 1.0 } else { 0.0 };
-                inv_res = inv_res.max((vv - c64::new(id, 0.0)).norm());
+                inv_res = inv_res.max(math::norm(vv - c64::new(id, 0.0)));
             }
         }
         if !(res <= 1e-10 * amax && inv_res <= 1e-8) {
@@ -209,7 +210,7 @@ impl ModalForm {
             )));
         }
         // One representative per conjugate pair (weight 2), real eigenvalues weight 1.
-        let tol = |l: c64| 1e-9 * l.norm().max(1e-300);
+        let tol = |l: c64| 1e-9 * math::norm(l).max(1e-300);
         let pos = lam.iter().filter(|l| l.im > tol(**l)).count();
         let neg = lam.iter().filter(|l| l.im < -tol(**l)).count();
         let keep: Vec<(usize, f64)> = if pos == neg {
@@ -229,7 +230,7 @@ impl ModalForm {
             (0..nn).map(|j| (j, 1.0)).collect()
         };
         // Undamped modes (Re λ = 0) are fine; growing ones mean a non-physical model.
-        if let Some(l) = lam.iter().find(|l| l.re > 1e-6 * l.norm()) {
+        if let Some(l) = lam.iter().find(|l| l.re > 1e-6 * math::norm(**l)) {
             return Err(SimError::BadModel(format!(
                 "the fixed-base system is unstable (eigenvalue {l} 1/s)"
             )));
@@ -275,7 +276,7 @@ impl ExactPlant {
         for &(j, _) in keep {
             let b = mf.input(j);
             let x = lam[j] * h;
-            let e = x.exp();
+            let e = math::cexp(x);
             let (p1, p2) = phi12(x);
             let g0 = b * (p1 - p2) * h;
             let g1 = b * p2 * h;

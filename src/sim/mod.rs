@@ -63,6 +63,7 @@ pub mod joint;
 pub mod piecewise;
 pub mod rk4;
 
+use crate::math;
 use crate::model::{DriveKind, Model};
 
 /// Which integrator.
@@ -359,7 +360,11 @@ pub trait Plant {
 /// the plant's frequency response times this.
 pub fn foh_gain(f: f64, fs: f64) -> f64 {
     let x = std::f64::consts::PI * f / fs;
-    if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) }
+    if x == 0.0 {
+        1.0
+    } else {
+        (math::sin(x) / x).powi(2)
+    }
 }
 
 /// Build a streaming plant for `model`.

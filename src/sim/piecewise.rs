@@ -37,6 +37,7 @@ use super::eom::Eom;
 use super::exact::ModalForm;
 use super::joint::SLIP_STIFFNESS_FRACTION;
 use super::{Plant, SimError, SimOutput, StepStats};
+use crate::math;
 
 /// Default sub-steps per sample interval (see the module doc): checks about 30 µs apart at
 /// fs 8192. The events are located on the exact solution, so the count changes only where the
@@ -222,7 +223,7 @@ fn phi012(x: c64, inv_x: c64) -> (c64, c64, c64) {
         let p1 = one + x * p2;
         (one + x * p1, p1, p2)
     } else {
-        let e = x.exp();
+        let e = math::cexp(x);
         let p1 = (e - one) * inv_x;
         (e, p1, (p1 - one) * inv_x)
     }
@@ -935,11 +936,11 @@ mod tests {
             1e-9, 5e-4, 9e-4, 5e-3, 9e-3, 0.05, 0.09, 0.15, 0.19, 0.3, 0.49, 0.51, 1.0, 3.0,
         ] {
             for ang in [0.5f64, 1.0, 1.5, 1.56, 2.0, 3.0] {
-                let x = c64::new(-r * ang.cos().abs() * 0.05, r * ang.sin());
+                let x = c64::new(-r * math::cos(ang).abs() * 0.05, r * math::sin(ang));
                 let (e, p1, p2) = phi012(x, c64::new(1.0, 0.0) / x);
                 let (q1, q2) = super::super::exact::phi12(x);
-                let rel = |a: c64, b: c64| (a - b).norm() / b.norm();
-                let w = rel(e, x.exp()).max(rel(p1, q1)).max(rel(p2, q2));
+                let rel = |a: c64, b: c64| math::norm(a - b) / math::norm(b);
+                let w = rel(e, math::cexp(x)).max(rel(p1, q1)).max(rel(p2, q2));
                 assert!(w <= 1e-13, "x = {x}: {w:e}");
                 worst = worst.max(w);
             }
@@ -967,7 +968,10 @@ mod tests {
         for fm in p.forms.iter().map(|f| f.as_ref().unwrap()) {
             let n = fm.m;
             let wave = |k: f64| {
-                Cv::of((0..n).map(|j| c64::new((j as f64 * k).sin(), (j as f64 * k * 1.3).cos())))
+                Cv::of(
+                    (0..n)
+                        .map(|j| c64::new(math::sin(j as f64 * k), math::cos(j as f64 * k * 1.3))),
+                )
             };
             let (q, beta) = (wave(0.7), wave(1.9));
             let (u, slope) = (3.0, -2e4);
@@ -982,8 +986,8 @@ mod tests {
                     let want = e * q.at(j)
                         + p1 * (fm.bv.at(j) * u + beta.at(j))
                         + p2 * fm.bv.at(j) * slope;
-                    norm = norm.max(want.norm());
-                    diff = diff.max((out.at(j) - want).norm());
+                    norm = norm.max(math::norm(want));
+                    diff = diff.max(math::norm(out.at(j) - want));
                 }
                 assert!(
                     diff <= 1e-13 * norm,

@@ -10,6 +10,7 @@
 //! fifth-order correction). Dense output: the cubic Hermite interpolant through both ends.
 
 use super::adaptive::{Ctx, Stepper};
+use crate::math;
 
 const SAFETY: f64 = 0.9;
 const PGROW: f64 = -0.2;
@@ -172,9 +173,9 @@ impl Stepper for Rk4 {
     #[inline(always)]
     fn propose(&mut self, h: f64, err: f64, accepted: bool) -> f64 {
         if !accepted {
-            SAFETY * h * err.powf(PSHRNK)
+            SAFETY * h * math::powf(err, PSHRNK)
         } else if err > ERRCON {
-            SAFETY * h * err.powf(PGROW)
+            SAFETY * h * math::powf(err, PGROW)
         } else {
             4.0 * h
         }

@@ -78,6 +78,7 @@ use crate::control::supervisor::{LimitReading, Supervisor};
 use crate::control::{Strategy, TestSpec};
 use crate::frf::SystemFrf;
 use crate::frf::{Band, FrfError, c64};
+use crate::math;
 use crate::model::DriveKind;
 use crate::model::Model;
 use crate::model::build::ModelError;
@@ -621,7 +622,7 @@ pub(crate) fn first_notch(
             (-neg).max(m[i])
         };
         let base = refine_max(il).min(refine_max(ir));
-        let depth = 20.0 * (base / hmin).log10();
+        let depth = 20.0 * math::log10(base / hmin);
         if depth >= min_db {
             return Some((fmin, depth));
         }
@@ -761,7 +762,7 @@ impl Plan {
             .map(|x| combine(x, nodes, st).sqrt())
             .collect();
         let [a, b] = self.attach;
-        let dev = |x: c64, j: usize| 20.0 * (x.norm() / gm[j]).log10();
+        let dev = |x: c64, j: usize| 20.0 * math::log10(math::norm(x) / gm[j]);
         let dev_in: Vec<f64> = (0..self.fine_f.len())
             .map(|j| dev((self.fine_x[j][a] + self.fine_x[j][b]) * 0.5, j))
             .collect();
@@ -826,7 +827,7 @@ impl Plan {
                 .map(|r| (r.what.clone(), r.margin_pct()))
                 .min_by(|a, b| a.1.total_cmp(&b.1)),
             limits: readings,
-            peak_line_db: 10.0 * peak.log10(),
+            peak_line_db: 10.0 * math::log10(peak),
             peak_line_hz: peak_hz,
             force_rms_lbf: force_rms / LBF,
             force_limit_lbf: lim.force_rms / LBF,
@@ -1197,7 +1198,7 @@ fn sig4(v: f64) -> String {
     let d = if v == 0.0 || !v.is_finite() {
         0
     } else {
-        (3 - v.abs().log10().floor() as i32).max(0) as usize
+        (3 - math::log10(v.abs()).floor() as i32).max(0) as usize
     };
     format!("{v:.d$}")
 }

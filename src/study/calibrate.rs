@@ -41,6 +41,7 @@
 use std::cmp::Ordering;
 
 use crate::frf::{FrfError, FrfSolver, Notch, NotchParams, c64, channel_notches};
+use crate::math;
 use crate::model::{ConnectionKind, Model};
 
 /// One measured transfer function.
@@ -59,7 +60,7 @@ pub struct MeasuredChannel {
 impl MeasuredChannel {
     /// |H| at every line.
     pub fn magnitude(&self) -> Vec<f64> {
-        self.h.iter().map(|v| v.norm()).collect()
+        self.h.iter().map(|v| math::norm(*v)).collect()
     }
 }
 
@@ -287,7 +288,7 @@ fn grid_extrema(f: &[f64], m: &[f64], minima: bool, min_depth_db: f64) -> Vec<(u
         } else {
             (0.5 * (f[k] + f[j]), v[k])
         };
-        let depth_db = 20.0 * (base / vx.max(f64::MIN_POSITIVE)).log10();
+        let depth_db = 20.0 * math::log10(base / vx.max(f64::MIN_POSITIVE));
         if depth_db >= min_depth_db {
             let magnitude = if minima { vx } else { 1.0 / vx };
             out.push((
@@ -333,7 +334,7 @@ pub fn frac(measured: &[c64], predicted: &[c64], use_phase: bool) -> f64 {
         let (a, b) = if use_phase {
             (*a, *b)
         } else {
-            (c64::new(a.norm(), 0.0), c64::new(b.norm(), 0.0))
+            (c64::new(math::norm(*a), 0.0), c64::new(math::norm(*b), 0.0))
         };
         cross += a.conj() * b;
         aa += a.norm_sqr();
@@ -616,11 +617,11 @@ pub fn joint_scale_for_notch(
                 scale: s,
             });
         }
-        let s_next = s * (target / fm).powf(1.0 / p);
+        let s_next = s * math::powf(target / fm, 1.0 / p);
         let (m2, f2) = at(s_next)?;
-        let ds = (s_next / s).ln();
+        let ds = math::ln(s_next / s);
         if ds.abs() > 1e-12 {
-            let est = (f2 / fm).ln() / ds;
+            let est = math::ln(f2 / fm) / ds;
             if est.is_finite() {
                 p = est.clamp(0.05, 2.0);
             }
@@ -827,7 +828,7 @@ fn model_zeta(
         let Some(mc) = frf.channel(name) else {
             continue;
         };
-        let mag: Vec<f64> = mc.h.iter().map(|z| z.norm()).collect();
+        let mag: Vec<f64> = mc.h.iter().map(|z| math::norm(*z)).collect();
         let best = half_power_peaks(&ch.frequency_hz, &mag, params.min_depth_db)
             .into_iter()
             .min_by(|a, b| {
@@ -907,13 +908,13 @@ pub fn calibrate_damping(
         }
         it += 1;
         let p = match prev {
-            Some((sp, zp)) if (s / sp).ln().abs() > 1e-12 => {
-                ((z / zp).ln() / (s / sp).ln()).clamp(0.2, 2.0)
+            Some((sp, zp)) if math::ln(s / sp).abs() > 1e-12 => {
+                (math::ln(z / zp) / math::ln(s / sp)).clamp(0.2, 2.0)
             }
             _ => 1.0,
         };
         prev = Some((s, z));
-        s *= (target / z).powf(1.0 / p);
+        s *= math::powf(target / z, 1.0 / p);
         let (zn, _) = model_zeta(&scaled(s), measured, &peaks, params)?;
         z = zn;
     }

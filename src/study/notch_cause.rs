@@ -20,6 +20,7 @@ use serde::Serialize;
 
 use super::calibrate::{CalibrateError, JointParams, joint_scale_for_notch};
 use crate::frf::{FrfSolver, NotchParams, channel_notches};
+use crate::math;
 use crate::model::Model;
 
 /// The thesis's single-degree-of-freedom pin joint, Σ of its four springs, N/m (§5.2.2: k = ω²m
@@ -127,7 +128,8 @@ pub fn notch_cause(
             }
             first_notch(&m, control, channel, &window)?.ok_or_else(no_notch)
         };
-        Ok((at(1.0 + h)?.ln() - at(1.0 - h)?.ln()) / ((1.0 + h).ln() - (1.0 - h).ln()))
+        Ok((math::ln(at(1.0 + h)?) - math::ln(at(1.0 - h)?))
+            / (math::ln(1.0 + h) - math::ln(1.0 - h)))
     };
     let label = |i: usize| {
         let c = &model.connections[i];

@@ -36,6 +36,7 @@ use crate::dsp::PsdSynth;
 use crate::fe::reduce::Reduced;
 use crate::frf::c64;
 use crate::frf::{Band, ChannelFrf, Frf, FrfError, FrfSolver, Notch, NotchParams, channel_notches};
+use crate::math;
 use crate::model::hybrid::{ChannelAt, Hybrid, HybridChannel};
 use crate::model::{DriveKind, Model};
 use crate::sim::{IntegratorKind, JointKind, SimError, SimOptions, simulate};
@@ -581,7 +582,7 @@ impl ScenarioResult {
     /// |H| of a channel at the band line nearest `f_hz`.
     pub fn h_at(&self, ch: &str, f_hz: f64) -> Option<f64> {
         let i = line_index(&self.frf.frequency_hz, f_hz)?;
-        self.frf.channel(ch).map(|c| c.h[i].norm())
+        self.frf.channel(ch).map(|c| math::norm(c.h[i]))
     }
 
     /// Drive demand at the band line nearest `f_hz`.
@@ -928,7 +929,7 @@ fn closed_form_lumped(
         notches.insert(name.to_string(), n);
         peak.insert(name.to_string(), Peak::of(&lines, &ch.magnitude()));
     }
-    let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| v.norm()).collect();
+    let drive_demand: Vec<f64> = frf.drive_demand.iter().map(|v| math::norm(*v)).collect();
     let (modes, unexcited_hz) = band_modes(crate::modal::driven::driven_modes(model), &params.band);
     let mass = match model.test_masses.first() {
         None => None,
@@ -1063,7 +1064,7 @@ fn closed_form_hybrid(
         control_response: cr,
         shaker_force: force,
     };
-    let drive_demand = frf.drive_demand.iter().map(|v| v.norm()).collect();
+    let drive_demand = frf.drive_demand.iter().map(|v| math::norm(*v)).collect();
     Ok(ClosedForm {
         frf,
         notches,
@@ -1680,7 +1681,7 @@ fn sig(v: f64) -> String {
     let d = if v == 0.0 || !v.is_finite() {
         0
     } else {
-        (3 - v.abs().log10().floor() as i32).max(0) as usize
+        (3 - math::log10(v.abs()).floor() as i32).max(0) as usize
     };
     format!("{v:.d$}")
 }
@@ -1792,7 +1793,7 @@ fn f_rocking(study: &Study) -> Finding {
             f.iter()
                 .zip(cz.h.iter().zip(&cx.h))
                 .filter(|(fr, _)| (lo..hi).contains(*fr))
-                .map(|(_, (a, x))| a.norm() / x.norm().max(1e-300))
+                .map(|(_, (a, x))| math::norm(*a) / math::norm(*x).max(1e-300))
                 .fold(0.0f64, f64::max)
         };
         let below = ratio(f[0], CROSS_AXIS_HZ);
@@ -2119,7 +2120,12 @@ fn f_uncontrolled(study: &Study) -> Finding {
     let Some(b) = study.get("baseline") else {
         return c.missing("no baseline");
     };
-    let t: Vec<f64> = b.frf.control_response.iter().map(|v| v.norm()).collect();
+    let t: Vec<f64> = b
+        .frf
+        .control_response
+        .iter()
+        .map(|v| math::norm(*v))
+        .collect();
     let pk = local_maxima(&b.frf.frequency_hz, &t, 1.0);
     let mut ok = true;
     let mut n = BTreeMap::new();
@@ -2423,7 +2429,9 @@ fn f_control_harder_inboard(study: &Study) -> Finding {
     let drive: Vec<f64> = list
         .iter()
         .map(|s| {
-            last_main(&s.run).map_or(f64::NAN, |l| l.drive_rms_g / 10f64.powf(l.level_db / 20.0))
+            last_main(&s.run).map_or(f64::NAN, |l| {
+                l.drive_rms_g / math::powf(10.0, l.level_db / 20.0)
+            })
         })
         .collect();
     let inc = |v: &[f64]| v.windows(2).all(|w| w[0] < w[1]);
@@ -3008,8 +3016,8 @@ fn f_nl_jumps(study: &Study) -> Finding {
     let ok = s.first_in.is_some() && s.jumps_out >= 2 && s.jumps_out > l.jumps_out;
     let (above, below) = match (nr.history.last(), nr.loops.last()) {
         (Some(h), Some(last)) => {
-            let g = 10f64.powf(last.level_db / 10.0);
-            let a3 = 10f64.powf(0.3);
+            let g = math::powf(10.0, last.level_db / 10.0);
+            let a3 = math::powf(10.0, 0.3);
             let above = h
                 .control_avg
                 .iter()
@@ -3115,7 +3123,7 @@ fn f_nl_frf(study: &Study) -> Finding {
             if !away || a.coherence[k] < 0.9 || b.coherence[k] < 0.9 {
                 continue;
             }
-            let d = 20.0 * (b.magnitude[k] / a.magnitude[k]).log10();
+            let d = 20.0 * math::log10(b.magnitude[k] / a.magnitude[k]);
             if d.is_finite() {
                 if d.abs() > worst.0.abs() {
                     worst = (d, ch.clone(), f[k]);

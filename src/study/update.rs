@@ -30,6 +30,7 @@
 
 use faer::c64;
 
+use crate::math;
 use crate::modal::driven::{DrivenError, DrivenModes, driven_modes};
 use crate::modal::ident::mac;
 use crate::model::{ConnectionKind, Model};
@@ -395,10 +396,10 @@ pub fn update(
     }
     let nodes = response_nodes(base, targets)?;
     let np = params.len();
-    let lo: Vec<f64> = params.iter().map(|p| p.bounds.0.ln()).collect();
-    let hi: Vec<f64> = params.iter().map(|p| p.bounds.1.ln()).collect();
+    let lo: Vec<f64> = params.iter().map(|p| math::ln(p.bounds.0)).collect();
+    let hi: Vec<f64> = params.iter().map(|p| math::ln(p.bounds.1)).collect();
     let eval = |theta: &[f64]| -> Result<Vec<(Pair, Option<usize>)>, UpdateError> {
-        let f: Vec<f64> = theta.iter().map(|t| t.exp()).collect();
+        let f: Vec<f64> = theta.iter().map(|t| math::exp(*t)).collect();
         let dm = driven_modes(&apply(base, params, &f))?;
         Ok(pairs(&dm, &nodes, targets))
     };
@@ -475,7 +476,7 @@ pub fn update(
         }
         break;
     }
-    let factors: Vec<f64> = theta.iter().map(|t| t.exp()).collect();
+    let factors: Vec<f64> = theta.iter().map(|t| math::exp(*t)).collect();
     let model = apply(base, params, &factors);
     let fin = eval(&theta)?;
     let after: Vec<Pair> = fin.iter().map(|p| p.0.clone()).collect();
@@ -496,8 +497,8 @@ pub fn update(
                 a[t].0.model_damping_ratio,
                 b[t].0.model_damping_ratio,
             ) {
-                fs[t][j] = (fa.ln() - fb.ln()) / (2.0 * H);
-                zs[t][j] = (za.ln() - zb.ln()) / (2.0 * H);
+                fs[t][j] = (math::ln(fa) - math::ln(fb)) / (2.0 * H);
+                zs[t][j] = (math::ln(za) - math::ln(zb)) / (2.0 * H);
             }
         }
     }

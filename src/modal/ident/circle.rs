@@ -22,6 +22,7 @@ use std::f64::consts::PI;
 use faer::c64;
 
 use super::{FrfData, ResponseKind};
+use crate::math;
 
 /// The circle fit of one mode in one FRF.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,7 +115,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
     let my = pts.iter().map(|p| p.1.im).sum::<f64>() / n;
     let sc = pts
         .iter()
-        .map(|p| (p.1 - c64::new(mx, my)).norm())
+        .map(|p| math::norm(p.1 - c64::new(mx, my)))
         .fold(0.0_f64, f64::max);
     if !(sc > 0.0 && sc.is_finite()) {
         return None;
@@ -144,7 +145,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
     let rq = r2.sqrt();
     let misfit = (q
         .iter()
-        .map(|&(x, y)| ((x - cx).hypot(y - cy) - rq).powi(2))
+        .map(|&(x, y)| (math::hypot(x - cx, y - cy) - rq).powi(2))
         .sum::<f64>()
         / n)
         .sqrt()
@@ -152,7 +153,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
     let centre = c64::new(mx + cx * sc, my + cy * sc);
     let radius = rq * sc;
     // Angles about the centre, unwrapped.
-    let mut theta: Vec<f64> = pts.iter().map(|p| (p.1 - centre).arg()).collect();
+    let mut theta: Vec<f64> = pts.iter().map(|p| math::arg(p.1 - centre)).collect();
     for i in 1..theta.len() {
         while theta[i] - theta[i - 1] > PI {
             theta[i] -= 2.0 * PI;
@@ -203,7 +204,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
             }
             let (ta, tb) = ((theta[a] - theta_r).abs(), (theta[b] - theta_r).abs());
             let (wa, wb) = (pts[a].0, pts[b].0);
-            let den = 2.0 * wr * (wa * (ta / 2.0).tan() + wb * (tb / 2.0).tan());
+            let den = 2.0 * wr * (wa * math::tan(ta / 2.0) + wb * math::tan(tb / 2.0));
             let z = (wb * wb - wa * wa) / den;
             if z.is_finite() && z > 0.0 && ta < 0.9 * PI && tb < 0.9 * PI {
                 zsum += z;
@@ -215,7 +216,7 @@ pub fn fit_one(data: &FrfData, o: usize, f0_hz: f64, zeta0: f64) -> Option<Circl
         return None;
     }
     let zeta = zsum / zn as f64;
-    let pr = centre + c64::from_polar(radius, theta_r);
+    let pr = centre + math::from_polar(radius, theta_r);
     Some(CircleFit {
         frequency_hz: wr / (2.0 * PI),
         damping_ratio: zeta,

@@ -10,6 +10,7 @@ use super::refine::{RefineParams, refine};
 use super::residues::{ModalFit, Problem};
 use super::stabilization::{StabilityCriteria, Stabilization, select_poles, stabilization};
 use super::{FrfData, IdentError, label};
+use crate::math;
 use crate::modal::driven::normalize_shape;
 
 /// Parameters of [`identify()`].
@@ -126,8 +127,8 @@ pub fn identify(data: &FrfData, params: &IdentParams) -> Result<Identification, 
             normalize_shape(&mut shape);
             IdentifiedMode {
                 lambda,
-                frequency_hz: lambda.norm() / (2.0 * std::f64::consts::PI),
-                damping_ratio: -lambda.re / lambda.norm(),
+                frequency_hz: math::norm(lambda) / (2.0 * std::f64::consts::PI),
+                damping_ratio: -lambda.re / math::norm(lambda),
                 residues: r.clone(),
                 shape,
                 stable_orders: *n,

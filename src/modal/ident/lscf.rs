@@ -30,6 +30,7 @@ use faer::linalg::solvers::Solve;
 use faer::{Mat, Side, c64};
 
 use super::{FrfData, IdentError};
+use crate::math;
 
 /// Weights of the LSCF equation errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -145,7 +146,7 @@ impl Lscf {
             )));
         }
         for (k, &fk) in f.iter().enumerate() {
-            let z = c64::from_polar(1.0, 2.0 * PI * fk * dt);
+            let z = math::from_polar(1.0, 2.0 * PI * fk * dt);
             zp[0] = c64::new(1.0, 0.0);
             for m in 1..=n {
                 zp[m] = zp[m - 1] * z;
@@ -262,11 +263,11 @@ impl Lscf {
             .collect();
         let mut out = vec![];
         for z in roots {
-            if !(z.im > 0.0 && z.norm() > 0.0) {
+            if !(z.im > 0.0 && math::norm(z) > 0.0) {
                 continue;
             }
-            let lambda = c64::new(z.norm().ln(), z.arg()) / self.dt;
-            let wn = lambda.norm();
+            let lambda = c64::new(math::ln(math::norm(z)), math::arg(z)) / self.dt;
+            let wn = math::norm(lambda);
             // A'(z) and B_o(z) by Horner.
             let mut da = c64::new(0.0, 0.0);
             for j in (1..=n).rev() {

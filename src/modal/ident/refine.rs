@@ -12,6 +12,7 @@ use faer::c64;
 
 use super::IdentError;
 use super::residues::{ModalFit, Problem};
+use crate::math;
 
 /// Settings of the refinement.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,7 +59,7 @@ pub(crate) fn refine(
     params: &RefineParams,
 ) -> Result<Refined, IdentError> {
     let np = 2 * poles.len();
-    let scale: Vec<f64> = poles.iter().map(|p| p.norm()).collect();
+    let scale: Vec<f64> = poles.iter().map(|p| math::norm(*p)).collect();
     let mut theta: Vec<f64> = poles
         .iter()
         .zip(&scale)
@@ -119,7 +120,7 @@ pub(crate) fn refine(
             let ok = (0..poles.len()).all(|r| {
                 t[2 * r] < 0.0
                     && t[2 * r + 1] > 0.0
-                    && (t[2 * r] - theta0[2 * r]).hypot(t[2 * r + 1] - theta0[2 * r + 1])
+                    && math::hypot(t[2 * r] - theta0[2 * r], t[2 * r + 1] - theta0[2 * r + 1])
                         <= params.max_shift
             }) && t.iter().all(|v| v.is_finite());
             if ok && let Ok((f2, e2)) = problem.solve_residual(&poles_of(&t, &scale)) {

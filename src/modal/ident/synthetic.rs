@@ -16,6 +16,7 @@ use rand_chacha::ChaCha20Rng;
 
 use super::{FrfChannel, FrfData, ResponseKind};
 use crate::frf::{FrfError, FrfSolver};
+use crate::math;
 use crate::model::Model;
 
 /// Drive-referenced FRFs of every channel of `model` not at a driven node, at `freqs_hz`.
@@ -60,7 +61,7 @@ pub fn add_noise(data: &mut FrfData, p: f64, seed: u64) {
     let mut normal = move || {
         let u1: f64 = 1.0 - rng.random::<f64>();
         let u2: f64 = rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        (-2.0 * math::ln(u1)).sqrt() * math::cos(2.0 * std::f64::consts::PI * u2)
     };
     let k = p / std::f64::consts::SQRT_2;
     for c in &mut data.channels {
