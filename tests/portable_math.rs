@@ -9,7 +9,7 @@ mod common;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use slipsim::math::{self, Complex64};
+use slipsim::math::{self, Complex64, fft};
 
 #[allow(clippy::disallowed_methods)] // std is the independent reference here
 mod reference {
@@ -503,5 +503,203 @@ fn pinned_values_are_the_same_bits_everywhere() {
         math::ln_1p(-1.5104901995060597e-9),
         0xbe19f334c6b4b6ec,
         "-0.497"
+    );
+}
+
+// ---- One FFT path -------------------------------------------------------------------------
+
+/// Lengths: every one to 64 (odd, even, M = N/2 odd and even), then powers of two, primes and
+/// composites up to the sizes Welch and the synthesis use.
+fn fft_lengths() -> Vec<usize> {
+    let mut v: Vec<usize> = (1..=64).collect();
+    v.extend([
+        96, 100, 127, 128, 210, 256, 1000, 1024, 1031, 2048, 4096, 4097, 6000,
+    ]);
+    v
+}
+
+fn random_signal(n: usize, rng: &mut ChaCha20Rng) -> Vec<f64> {
+    (0..n).map(|_| 2.0 * rng.random::<f64>() - 1.0).collect()
+}
+
+/// `Σ_n x_n e^{sign·2πikn/N}` term by term, the angle reduced exactly (kn mod N) and its sine
+/// and cosine from std: the slow, obviously correct twin of `math::fft`.
+fn naive_dft(x: &[Complex64], sign: f64) -> Vec<Complex64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            x.iter()
+                .enumerate()
+                .fold(Complex64::new(0.0, 0.0), |acc, (j, &v)| {
+                    let t = sign * std::f64::consts::TAU * ((k * j) % n) as f64 / n as f64;
+                    acc + v * Complex64::new(reference::cos(t), reference::sin(t))
+                })
+        })
+        .collect()
+}
+
+/// Largest |a_k − b_k| over the largest |b_k|.
+fn rel_err(a: &[Complex64], b: &[Complex64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().map(|&v| reference::norm(v)).fold(0.0, f64::max);
+    let err = a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| reference::norm(x - y))
+        .fold(0.0, f64::max);
+    err / scale.max(f64::MIN_POSITIVE)
+}
+
+fn forward(x: &[f64]) -> Vec<Complex64> {
+    let f = fft::RealFft::new(x.len());
+    let mut out = f.make_output_vec();
+    f.process(x, &mut out, &mut f.make_scratch_vec());
+    out
+}
+
+fn inverse(spec: &[Complex64], n: usize) -> Vec<f64> {
+    let f = fft::RealIfft::new(n);
+    let mut input = spec.to_vec();
+    let mut out = f.make_output_vec();
+    f.process(&mut input, &mut out, &mut f.make_scratch_vec());
+    out
+}
+
+/// Relative error allowed against another correct transform: a few ε per stage.
+fn fft_tol(n: usize) -> f64 {
+    8.0 * f64::EPSILON * reference::log2(n as f64).max(1.0)
+}
+
+#[test]
+fn real_fft_matches_a_naive_dft() {
+    let mut rng = ChaCha20Rng::seed_from_u64(SEED + 10);
+    let mut worst = (0.0f64, 0);
+    for n in fft_lengths() {
+        let x = random_signal(n, &mut rng);
+        let full: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+        let want = naive_dft(&full, -1.0);
+        let got = forward(&x);
+        assert_eq!(got.len(), n / 2 + 1, "n = {n}: lines");
+        let e = rel_err(&got, &want[..n / 2 + 1]);
+        assert!(e <= fft_tol(n), "forward, n = {n}: relative error {e:e}");
+        if e > worst.0 {
+            worst = (e, n);
+        }
+        // The DC and (even n) Nyquist lines are real, exactly.
+        assert_eq!(got[0].im, 0.0, "n = {n}: DC");
+        if n % 2 == 0 {
+            assert_eq!(got[n / 2].im, 0.0, "n = {n}: Nyquist");
+        }
+        // Inverse: the same lines, completed by symmetry, through the naive inverse.
+        let mut spec = want[..n / 2 + 1].to_vec();
+        spec[0].im = 0.0;
+        if n % 2 == 0 {
+            spec[n / 2].im = 0.0;
+        }
+        let mut herm = spec.clone();
+        herm.extend((n / 2 + 1..n).map(|k| spec[n - k].conj()));
+        let want_x = naive_dft(&herm, 1.0);
+        let got_x: Vec<Complex64> = inverse(&spec, n)
+            .iter()
+            .map(|&v| Complex64::new(v, 0.0))
+            .collect();
+        let e = rel_err(&got_x, &want_x);
+        assert!(e <= fft_tol(n), "inverse, n = {n}: relative error {e:e}");
+        if e > worst.0 {
+            worst = (e, n);
+        }
+    }
+    eprintln!(
+        "math::fft vs naive DFT: worst relative error {:.2e} (n = {})",
+        worst.0, worst.1
+    );
+}
+
+#[test]
+fn real_fft_round_trips_and_keeps_parseval() {
+    let mut rng = ChaCha20Rng::seed_from_u64(SEED + 11);
+    for n in fft_lengths() {
+        let x = random_signal(n, &mut rng);
+        let spec = forward(&x);
+        // Parseval: N·Σx² = |X_0|² + 2·Σ|X_k|² over the interior lines + |X_{N/2}|² (even N).
+        let energy: f64 = x.iter().map(|v| v * v).sum::<f64>() * n as f64;
+        let lines: f64 = spec
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let twice = k != 0 && !(n % 2 == 0 && k == n / 2);
+                c.norm_sqr() * if twice { 2.0 } else { 1.0 }
+            })
+            .sum();
+        assert!(
+            (lines - energy).abs() <= 4.0 * fft_tol(n) * energy,
+            "Parseval, n = {n}: {lines:e} vs {energy:e}"
+        );
+        let back = inverse(&spec, n);
+        let err = x
+            .iter()
+            .zip(&back)
+            .map(|(a, b)| (a - b / n as f64).abs())
+            .fold(0.0, f64::max);
+        assert!(err <= fft_tol(n), "round trip, n = {n}: {err:e}");
+    }
+}
+
+#[test]
+fn real_ifft_ignores_the_imaginary_parts_of_dc_and_nyquist() {
+    let mut rng = ChaCha20Rng::seed_from_u64(SEED + 12);
+    for n in [1, 2, 3, 8, 9, 1000, 1001] {
+        let spec = forward(&random_signal(n, &mut rng));
+        let mut dirty = spec.clone();
+        dirty[0].im = 5.0;
+        if n % 2 == 0 {
+            dirty[n / 2].im = -7.0;
+        }
+        let (a, b) = (inverse(&spec, n), inverse(&dirty, n));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "n = {n}"
+        );
+    }
+}
+
+/// The transform slipsim used before (realfft over rustfft's auto-detecting planner) agrees
+/// to rounding: the change of path moves bits, not values.
+#[test]
+#[allow(clippy::disallowed_types)] // the old, CPU-dependent path is the reference here
+fn real_fft_agrees_with_the_previous_realfft_path() {
+    let mut rng = ChaCha20Rng::seed_from_u64(SEED + 13);
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let mut worst = (0.0f64, 0);
+    for n in fft_lengths() {
+        let x = random_signal(n, &mut rng);
+        let r2c = planner.plan_fft_forward(n);
+        let mut old = r2c.make_output_vec();
+        r2c.process(&mut x.clone(), &mut old).unwrap();
+        let got = forward(&x);
+        let e = rel_err(&got, &old);
+        assert!(e <= fft_tol(n), "forward, n = {n}: relative error {e:e}");
+        if e > worst.0 {
+            worst = (e, n);
+        }
+
+        let c2r = planner.plan_fft_inverse(n);
+        let mut old_x = c2r.make_output_vec();
+        c2r.process(&mut old.clone(), &mut old_x).unwrap();
+        let new_x = inverse(&old, n);
+        let as_c = |v: &[f64]| {
+            v.iter()
+                .map(|&r| Complex64::new(r, 0.0))
+                .collect::<Vec<_>>()
+        };
+        let e = rel_err(&as_c(&new_x), &as_c(&old_x));
+        assert!(e <= fft_tol(n), "inverse, n = {n}: relative error {e:e}");
+        if e > worst.0 {
+            worst = (e, n);
+        }
+    }
+    eprintln!(
+        "math::fft vs realfft: worst relative error {:.2e} (n = {})",
+        worst.0, worst.1
     );
 }

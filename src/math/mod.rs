@@ -8,7 +8,7 @@
 //! the same everywhere. The complex functions of `num_complex` (`faer::c64`,
 //! [`Complex64`]) — `norm`, `arg`, `exp`, `ln`, `sqrt`, `powf`, `to_polar`, `from_polar`,
 //! `cis` — are written here over the same real functions, with `num_complex`'s formulas and
-//! special cases.
+//! special cases. [`fft`] is the one FFT path (no run-time choice of SIMD kernels).
 //!
 //! The names are std's: `x.ln()` is `math::ln(x)`, `y.atan2(x)` is `math::atan2(y, x)`,
 //! `x.powf(y)` is `math::powf(x, y)`; the complex ones that share a name with a real one carry a
@@ -23,6 +23,8 @@
 //! let z = math::from_polar(2.0, 0.5);
 //! assert!((math::norm(z) - 2.0).abs() < 1e-15 && (math::arg(z) - 0.5).abs() < 1e-15);
 //! ```
+
+pub mod fft;
 
 pub use rustfft::num_complex::Complex64;
 
