@@ -703,3 +703,35 @@ fn real_fft_agrees_with_the_previous_realfft_path() {
         worst.0, worst.1
     );
 }
+
+/// Welch's spectrum is `math::fft`'s, to the bit: one boxcar segment without detrending is
+/// |X_k|² times the density scale (doubled off DC and Nyquist), in Welch's order of operations.
+/// A Welch that planned another FFT (the auto-detecting planner's AVX or NEON kernels, realfft)
+/// would give other bits.
+#[test]
+fn welch_transforms_through_math_fft() {
+    use slipsim::dsp::{Detrend, Welch, WelchParams, Window, density_scale};
+    let mut rng = ChaCha20Rng::seed_from_u64(SEED + 14);
+    let fs = 4096.0;
+    for n in [1000, 1024, 4096, 4097] {
+        let x = random_signal(n, &mut rng);
+        let params = WelchParams {
+            nperseg: n,
+            noverlap: Some(0),
+            window: Window::Boxcar,
+            detrend: Detrend::None,
+        };
+        let psd = Welch::new(fs, &params).unwrap().psd(&x).unwrap();
+        let scale = density_scale(&vec![1.0; n], fs);
+        for (k, c) in forward(&x).iter().enumerate() {
+            let edge = k == 0 || (n % 2 == 0 && k == n / 2);
+            let want = (c.re * c.re + c.im * c.im) * if edge { scale } else { 2.0 * scale };
+            assert_eq!(
+                psd[k].to_bits(),
+                want.to_bits(),
+                "n = {n}, line {k}: {} vs {want}",
+                psd[k]
+            );
+        }
+    }
+}

@@ -15,14 +15,13 @@
 //! thesis's scheme for comparison (one block repeated: exactly periodic, Appendix A).
 
 use std::f64::consts::PI;
-use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use realfft::{ComplexToReal, RealFftPlanner};
 
 use super::window::sqrt_hann;
 use super::{Complex64, DspError};
+use crate::math::fft::RealIfft;
 
 /// Seed of the phase generator when the caller has no preference.
 pub const DEFAULT_SEED: u64 = 0x5EED_1994;
@@ -88,7 +87,7 @@ fn half_amplitudes(psd: &[f64], df: f64) -> Vec<f64> {
 
 /// One random-phase frame: inverse FFT of `half_amp·e^{iφ}`.
 struct FrameMaker {
-    ifft: Arc<dyn ComplexToReal<f64>>,
+    ifft: RealIfft,
     spec: Vec<Complex64>,
     scratch: Vec<Complex64>,
     /// The frame's random bytes, its uniform draws and their sin and cos (interior lines,
@@ -101,7 +100,7 @@ struct FrameMaker {
 
 impl FrameMaker {
     fn new(n: usize) -> Self {
-        let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        let ifft = RealIfft::new(n);
         FrameMaker {
             spec: ifft.make_input_vec(),
             scratch: ifft.make_scratch_vec(),
@@ -148,9 +147,7 @@ impl FrameMaker {
                 *s = Complex64::new(a * cs, a * sn);
             }
         }
-        self.ifft
-            .process_with_scratch(&mut self.spec, out, &mut self.scratch)
-            .expect("buffer lengths come from the plan and DC/Nyquist are real");
+        self.ifft.process(&mut self.spec, out, &mut self.scratch);
     }
 }
 

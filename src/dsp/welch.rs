@@ -5,11 +5,8 @@
 //! Plan once, run many: a [`Welch`] holds the window, the scale, the real-FFT plan and all
 //! scratch buffers, and reuses them for every segment and every call.
 
-use std::sync::Arc;
-
-use realfft::{RealFftPlanner, RealToComplex};
-
 use super::{Complex64, DspError, Window, density_scale};
+use crate::math::fft::RealFft;
 
 /// Removal of a trend from each segment before windowing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -68,7 +65,7 @@ pub struct Welch {
     detrend: Detrend,
     window: Vec<f64>,
     scale: f64,
-    fft: Arc<dyn RealToComplex<f64>>,
+    fft: RealFft,
     seg_x: Vec<f64>,
     seg_y: Vec<f64>,
     spec_x: Vec<Complex64>,
@@ -108,7 +105,7 @@ impl Welch {
         }
         let window = params.window.coefficients(nperseg);
         let scale = density_scale(&window, fs);
-        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nperseg);
+        let fft = RealFft::new(nperseg);
         let scratch = fft.make_scratch_vec();
         Ok(Welch {
             fs,
@@ -192,8 +189,7 @@ impl Welch {
             let seg = &x[s * step..s * step + self.nperseg];
             prepare(seg, &self.window, self.detrend, &mut self.seg_x);
             self.fft
-                .process_with_scratch(&mut self.seg_x, &mut self.spec_x, &mut self.scratch)
-                .expect("buffer lengths come from the plan");
+                .process(&self.seg_x, &mut self.spec_x, &mut self.scratch);
             for (o, c) in out.iter_mut().zip(&self.spec_x) {
                 *o += c.re * c.re + c.im * c.im;
             }
@@ -251,16 +247,14 @@ impl Welch {
             let r = s * step..s * step + self.nperseg;
             prepare(&x[r.clone()], &self.window, self.detrend, &mut self.seg_x);
             self.fft
-                .process_with_scratch(&mut self.seg_x, &mut self.spec_x, &mut self.scratch)
-                .expect("buffer lengths come from the plan");
+                .process(&self.seg_x, &mut self.spec_x, &mut self.scratch);
             for (a, v) in sxx.iter_mut().zip(&self.spec_x) {
                 *a += v.norm_sqr();
             }
             for (o, y) in out.iter_mut().zip(ys) {
                 prepare(&y[r.clone()], &self.window, self.detrend, &mut self.seg_y);
                 self.fft
-                    .process_with_scratch(&mut self.seg_y, &mut self.spec_y, &mut self.scratch)
-                    .expect("buffer lengths come from the plan");
+                    .process(&self.seg_y, &mut self.spec_y, &mut self.scratch);
                 for (((syy, sxy), a), b) in o
                     .syy
                     .iter_mut()

@@ -4,11 +4,10 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
 use super::SimError;
-use crate::math;
+use crate::math::{self, fft};
 
 /// Seed of [`white_noise`] when none is given.
 pub const DEFAULT_SEED: u64 = 0x5119_7AB1E;
@@ -111,7 +110,7 @@ pub fn white_noise(n: usize, fs: f64, f_lo: f64, f_hi: f64, rms: f64, seed: u64)
     for b in 1..n.div_ceil(2) {
         spec[n - b] = spec[b].conj();
     }
-    FftPlanner::new().plan_fft_inverse(n).process(&mut spec);
+    fft::plan_inverse(n).process(&mut spec);
     let x: Vec<f64> = spec.iter().map(|c| c.re).collect();
     let r = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
     x.iter().map(|v| v * rms / r).collect()
@@ -164,10 +163,8 @@ pub fn white_lines(
         return None;
     }
     let mut x = vec![0.0; m];
-    realfft::RealFftPlanner::<f64>::new()
-        .plan_fft_inverse(m)
-        .process(&mut spec, &mut x)
-        .expect("spectrum of length m/2+1, real ends");
+    let ifft = fft::RealIfft::new(m);
+    ifft.process(&mut spec, &mut x, &mut ifft.make_scratch_vec());
     // x_j = Σ 2·g·cos(2π b j / m + φ): the unshaped lines' rms is √(2 · lines).
     let scale = rms / (2.0 * lines as f64).sqrt();
     x.iter_mut().for_each(|v| *v *= scale);
