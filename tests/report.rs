@@ -10,6 +10,8 @@
 //! installs. Without it the browser test fails, unless `SLIPSIM_SKIP_BROWSER=1` says to skip it
 //! (it then prints that it skipped); a missing browser never passes silently.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::{slipsim, temp_dir};

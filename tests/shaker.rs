@@ -11,6 +11,8 @@
 //! `tests/data/run_ideal_0f9589d.json`, at a tolerance: 0f9589d summed in an order that
 //! depended on the SIMD width of the machine that wrote it.
 
+#![allow(clippy::disallowed_methods)] // test arithmetic: std is independent of crate::math
+
 mod common;
 
 use common::assert_close;
