@@ -18,8 +18,8 @@
 //!   width L keeps 8/L vector accumulators ([`groups`]); every array is padded to a multiple of 8
 //!   (`sim::eom::SIMD_PAD`), so there is no tail.
 //!
-//! Transcendentals and FFTs have one implementation each as well (see `units::math` and
-//! `dsp::fft`); the dense decompositions that feed the time simulation are ours, scalar and in
+//! Transcendentals and FFTs have one implementation each as well (see `math` and
+//! `math::fft`); the dense decompositions that feed the time simulation are ours, scalar and in
 //! a fixed order (`linalg`). faer, which dispatches at run time, stays where results are compared
 //! at a tolerance (the FE reduction, modal identification).
 //!
