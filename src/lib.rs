@@ -5,6 +5,8 @@
 //! response, an explicit time simulation and a closed-loop random-vibration controller.
 //!
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
+//! [`linalg`] holds the dense decompositions of the lumped path, written to give the same bits on
+//! every CPU.
 //! [`fe`] is the continuous table of issue #21 (a layered MITC4 shell mesh of the slip table with
 //! a sparse eigensolver), read from a file's `[table]`; the default model stays the thesis's.
 //!
@@ -25,6 +27,7 @@ pub mod dsp;
 pub mod fe;
 pub mod frf;
 pub mod io;
+pub mod linalg;
 pub mod modal;
 pub mod model;
 pub mod report;
