@@ -64,10 +64,8 @@ fn check_stable(h: &Hybrid, what: &str) -> Result<(), CliError> {
     let a = faer::Mat::<f64>::from_fn(nf, nf, |i, j| {
         0.5 * (s.k[dofs[i]][dofs[j]] + s.k[dofs[j]][dofs[i]]) / (sq[i] * sq[j])
     });
-    let evd = a
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| failed_msg(format!("eigen: {e:?}")))?;
-    let ev: Vec<f64> = (0..nf).map(|m| evd.S().column_vector()[m]).collect();
+    let evd = crate::linalg::symmetric_eigen(&a).map_err(|e| failed_msg(format!("eigen: {e}")))?;
+    let ev = evd.values;
     let top = ev.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if let Some(&low) = ev.first()
         && low < -1e-9 * top
@@ -645,9 +643,8 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
     let a = faer::Mat::<f64>::from_fn(nf, nf, |i, j| {
         0.5 * (s.k[dofs[i]][dofs[j]] + s.k[dofs[j]][dofs[i]]) / (sq[i] * sq[j])
     });
-    let evd = a
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| super::computed(format!("eigen: {e:?}"), true))?;
+    let evd = crate::linalg::symmetric_eigen(&a)
+        .map_err(|e| super::computed(format!("eigen: {e}"), true))?;
     let o = hs.table_offset;
     let r = hs.reduced.len();
     let w = h.table.geometry.width;
@@ -661,10 +658,10 @@ pub fn modes(args: &ModesArgs, path: &Path) -> CliResult {
     let count = args.count.unwrap_or(30).min(nf);
     let mut out = Vec::new();
     for m in 0..count {
-        let lam = evd.S().column_vector()[m];
+        let lam = evd.values[m];
         let mut phi = vec![0.0; s.n()];
         for (i, &d) in dofs.iter().enumerate() {
-            phi[d] = evd.U()[(i, m)] / sq[i];
+            phi[d] = evd.vectors[(i, m)] / sq[i];
         }
         let lumped: f64 = (0..o).map(|i| s.masses[i] * phi[i] * phi[i]).sum();
         let qt = &phi[o..o + r];

@@ -6,7 +6,8 @@
 //! conjugate). So Ẍ_f(ω) = −Σ_r φ_r (φ_rᵀk₁ + iω φ_rᵀc₁) / (a_r (iω − λ_r)) with k₁ = K_fd·1 and
 //! c₁ = C_fd·1: one complex division per mode and one multiply-add per mode and node per line.
 //!
-//! The eigenproblem is solved once with faer on the balanced first-order form: mass-scaled
+//! The eigenproblem is solved once ([`crate::linalg::eigen`], the same bits on every CPU) on the
+//! balanced first-order form: mass-scaled
 //! coordinates u = M^{1/2}x, and velocities divided by a reference frequency Ω, so that the
 //! 2n × 2n matrix [[0, ΩI], [−K̃/Ω, −C̃]] has entries of comparable size. Modes that the symmetric
 //! base drive cannot excite (φᵀk₁ = φᵀc₁ = 0 to rounding, e.g. the left–right antisymmetric modes)
@@ -87,9 +88,8 @@ impl ModalSum {
             return None;
         }
         let a = crate::modal::scaled_state_matrix(nf, omega, kt, ct);
-        let evd = a.eigen().ok()?;
-        let lam = evd.S().column_vector();
-        let vecs = evd.U();
+        let evd = crate::linalg::eigen(&a).ok()?;
+        let (lam, vecs) = (&evd.values, &evd.vectors);
         out.all_poles = (0..2 * nf).map(|r| lam[r]).collect();
         // A real matrix: every complex pole needs its conjugate among the poles.
         let is_real = |l: c64| l.im.abs() <= 1e-12 * l.norm();

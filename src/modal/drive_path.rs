@@ -40,7 +40,7 @@ pub fn drive_path_modes(model: &Model) -> Result<Vec<DrivePathMode>, String> {
         (false, true) => -sys.k[free[i - n]][free[j]] / m[i - n],
         (false, false) => -sys.c[free[i - n]][free[j - n]] / m[i - n],
     });
-    let evd = a.eigen().map_err(|e| format!("{e:?}"))?;
+    let evd = crate::linalg::eigen(&a).map_err(|e| e.to_string())?;
     let scale = (0..2 * n)
         .flat_map(|i| (0..2 * n).map(move |j| (i, j)))
         .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
@@ -53,12 +53,12 @@ pub fn drive_path_modes(model: &Model) -> Result<Vec<DrivePathMode>, String> {
     let coil = sys.names.iter().position(|s| s == "coil charge");
     let mut out = Vec::new();
     for j in 0..2 * n {
-        let l = evd.S().column_vector()[j];
+        let l = evd.values[j];
         if l.norm() <= 1e-12 * scale || l.im < -1e-9 * l.norm() {
             continue;
         }
         let e: Vec<f64> = (0..n)
-            .map(|d| m[d] * (evd.U()[(d, j)] * l).norm_sqr())
+            .map(|d| m[d] * (evd.vectors[(d, j)] * l).norm_sqr())
             .collect();
         let total: f64 = e.iter().sum();
         let share = |ds: &[usize]| ds.iter().map(|&d| e[d]).sum::<f64>() / total;

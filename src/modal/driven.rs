@@ -20,7 +20,7 @@
 //!   under the symmetric drive) is kept in the list with [`DrivenMode::excited`] `false`: it is
 //!   not identifiable from drive-referenced data.
 //!
-//! The eigenproblem is solved with faer on the balanced first-order form in mass-scaled
+//! The eigenproblem is solved with [`crate::linalg::eigen`] on the balanced first-order form in mass-scaled
 //! coordinates (as [`crate::frf::modal_sum`] does, written independently here so that the two
 //! can check each other through [`DrivenModes::response`] vs [`crate::frf::FrfSolver`]).
 
@@ -191,11 +191,8 @@ pub fn driven_modes_of(
         return Err(DrivenError::Eigen("no stiffness on the free DOFs".into()));
     }
     let a = crate::modal::scaled_state_matrix(nf, omega, kt, ct);
-    let evd = a
-        .eigen()
-        .map_err(|e| DrivenError::Eigen(format!("{e:?}")))?;
-    let lam = evd.S().column_vector();
-    let vecs = evd.U();
+    let evd = crate::linalg::eigen(&a).map_err(|e| DrivenError::Eigen(e.to_string()))?;
+    let (lam, vecs) = (&evd.values, &evd.vectors);
     let n_nodes = m.len();
     let mut feed = vec![0.0; n_nodes];
     for &d in driven {

@@ -1,6 +1,7 @@
-//! The modal solve with faer.
+//! The modal solve: the symmetric eigenproblem of [`crate::linalg::symmetric_eigen`] (the same
+//! bits on every CPU).
 
-use faer::{Mat, Side};
+use faer::Mat;
 
 use crate::model::Model;
 
@@ -42,9 +43,9 @@ pub struct ModalResult {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModalError {
-    /// faer's eigensolver did not converge.
-    #[error("the symmetric eigensolver did not converge ({0:?})")]
-    NoConvergence(faer::linalg::evd::EvdError),
+    /// The symmetric eigensolver did not converge.
+    #[error("the symmetric eigensolver failed: {0}")]
+    NoConvergence(crate::linalg::LinalgError),
     /// Nothing to solve.
     #[error("no degrees of freedom left under the {0:?} boundary")]
     Empty(Boundary),
@@ -82,11 +83,8 @@ pub fn modes(model: &Model, boundary: Boundary) -> Result<ModalResult, ModalErro
     }
     let s: Vec<f64> = m.iter().map(|v| 1.0 / v.sqrt()).collect();
     let a = Mat::<f64>::from_fn(n, n, |i, j| s[i] * k[i][j] * s[j]);
-    let evd = a
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(ModalError::NoConvergence)?;
-    let lam = evd.S().column_vector();
-    let u = evd.U();
+    let evd = crate::linalg::symmetric_eigen(&a).map_err(ModalError::NoConvergence)?;
+    let (lam, u) = (&evd.values, &evd.vectors);
     let lmax = (0..n).map(|i| lam[i].abs()).fold(0.0, f64::max);
     let modes = (0..n)
         .map(|r| {

@@ -2,7 +2,7 @@
 //!
 //! The relative state is scaled for conditioning, z̃ = [s·M^½ y; M^½ ẏ] with s = √max K̃_ii, so
 //! ż̃ = Ã z̃ + B̃ a with Ã = [[0, s I], [−K̃/s, −C̃]], K̃ = M^-½ K_ff M^-½, C̃ likewise, and
-//! B̃ = [0; −M^½ 1]. faer diagonalizes Ã = V Λ V⁻¹; in modal coordinates q = V⁻¹ z̃ each mode obeys
+//! B̃ = [0; −M^½ 1]. [`crate::linalg`] diagonalizes Ã = V Λ V⁻¹ (the same bits on every CPU); in modal coordinates q = V⁻¹ z̃ each mode obeys
 //! q̇ = λ q + b a(t), b = V⁻¹ B̃. Over one sample interval h with a linear between a_k and a_{k+1}:
 //! q_{k+1} = e^{λh} q_k + b h [(φ₁ − φ₂) a_k + φ₂ a_{k+1}], φ₁(x) = (eˣ − 1)/x,
 //! φ₂(x) = (eˣ − 1 − x)/x² at x = λh — exact, no truncation error. With p_k = q_k − b h φ₂ a_k the
@@ -10,7 +10,6 @@
 //! complex-conjugate pair of modes is kept (weight 2); the outputs are computed only for the
 //! requested nodes, from structure-of-arrays buffers without per-sample allocation.
 
-use faer::linalg::solvers::DenseSolveCore;
 use faer::{Mat, c64};
 
 use super::drive::Base;
@@ -165,10 +164,17 @@ impl ModalForm {
             ));
         }
         let a = crate::modal::scaled_state_matrix(n, s, kd, cd);
-        let evd = a
-            .eigen()
-            .map_err(|e| SimError::Decomposition(format!("{e:?}")))?;
-        let v = evd.U().to_owned();
+        let evd = crate::linalg::eigen(&a).map_err(|e| SimError::Decomposition(e.to_string()))?;
+        // A (nearly) defective system has (nearly) parallel eigenvectors: V⁻¹ would amplify
+        // rounding by κ(V) ≥ 1/σ_min(V), which the checks of V⁻¹V = I below do not see for a
+        // triangular V. Past 1e8 the modal form would lose more than its 1e-8.
+        if evd.sigma_min_bound < 1e-8 {
+            return Err(SimError::Decomposition(format!(
+                "the fixed-base system is (nearly) defective: its eigenvectors are dependent (σ_min(V) ≤ {:.2e})",
+                std::f64::consts::SQRT_2 * evd.sigma_min_bound
+            )));
+        }
+        let v = evd.vectors;
         let amax0 = (0..nn)
             .flat_map(|i| (0..nn).map(move |j| (i, j)))
             .map(|(i, j)| a[(i, j)].abs())
@@ -176,7 +182,7 @@ impl ModalForm {
         // An eigenvalue at rounding level of |A| is a zero one (the coil charge's, which has no
         // stiffness): taken as exactly 0 so that it is neither growing nor half of a pair.
         let lam: Vec<c64> = (0..nn)
-            .map(|j| evd.S().column_vector()[j])
+            .map(|j| evd.values[j])
             .map(|l| {
                 if l.norm() <= 1e-12 * amax0 {
                     c64::new(0.0, 0.0)
@@ -185,7 +191,9 @@ impl ModalForm {
                 }
             })
             .collect();
-        let vinv = v.partial_piv_lu().inverse();
+        let vinv = crate::linalg::ComplexLu::factor(&v)
+            .map_err(|e| SimError::Decomposition(format!("eigenvectors: {e}")))?
+            .inverse();
         // Check the decomposition: A V = V Λ and V⁻¹ V = I.
         let amax = amax0;
         let mut res = 0.0f64;
