@@ -5,8 +5,9 @@
 //! response, an explicit time simulation and a closed-loop random-vibration controller.
 //!
 //! Modules follow the data flow: [`units`] → [`model`] → [`modal`] → … SI units everywhere inside.
-//! [`math`] lies under all of them: the elementary functions and FFTs that give the same bits on
-//! every CPU.
+//! [`math`] and [`linalg`] lie under all of them: the elementary functions and FFTs, and the
+//! dense decompositions of the lumped path, written to give the same bits on every CPU (with
+//! [`simd`], the one dispatch of the vector kernels).
 //! [`fe`] is the continuous table of issue #21 (a layered MITC4 shell mesh of the slip table with
 //! a sparse eigensolver), read from a file's `[table]`; the default model stays the thesis's.
 //!
@@ -27,6 +28,7 @@ pub mod dsp;
 pub mod fe;
 pub mod frf;
 pub mod io;
+pub mod linalg;
 pub mod math;
 pub mod modal;
 pub mod model;
