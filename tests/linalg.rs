@@ -354,7 +354,7 @@ fn defective_matrix_gives_a_singular_vector_matrix_not_garbage() {
             for l in &e.values {
                 let d = cabs(*l - c64::new(2.0, 0.0));
                 assert!(
-                    d <= 4.0 * (n as f64 * EPS).powf(1.0 / n as f64),
+                    d <= 4.0 * slipsim::math::powf(n as f64 * EPS, 1.0 / n as f64),
                     "{case}: λ = {l}"
                 );
             }
