@@ -19,8 +19,7 @@ fn chattering_joint_exits_4() {
     let out = out.to_str().unwrap();
     let joint = ["--joint", "slide-bang", "--gap", "1e-30"];
     // simulate: the thesis's RK4 at a tolerance its step cannot meet above the step floor (the
-    // plant at 2 × fs no longer chatters on this gap within 0.05 s, it only slows down); run:
-    // the joint chatters in the pre-test.
+    // plant at 2 × fs no longer chatters on this gap within 0.05 s, it only slows down).
     let sim: &[&str] = &[
         "--duration",
         "0.05s",
@@ -29,25 +28,52 @@ fn chattering_joint_exits_4() {
         "--rtol",
         "1e-14",
     ];
-    let run: &[&str] = &["--duration", "1s"];
-    for (cmd, extra, why) in [
-        ("simulate", sim, "fell below the floor"),
-        ("run", run, "chattered"),
-    ] {
-        let args: Vec<&str> = [cmd]
-            .into_iter()
-            .chain(joint)
-            .chain(extra.iter().copied())
-            .chain(["--out", out])
-            .collect();
-        let o = slipsim(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(4), "{cmd}: {err}");
-        assert!(
-            err.contains("numerical failure") && err.contains(why),
-            "{cmd}: {err}"
-        );
-        assert_eq!(file_count(&dir), 0, "{cmd}: nothing written");
+    let args: Vec<&str> = ["simulate"]
+        .into_iter()
+        .chain(joint)
+        .chain(sim.iter().copied())
+        .chain(["--out", out])
+        .collect();
+    let o = slipsim(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(4), "simulate: {err}");
+    assert!(
+        err.contains("numerical failure") && err.contains("fell below the floor"),
+        "simulate: {err}"
+    );
+    assert_eq!(file_count(&dir), 0, "simulate: nothing written");
+}
+
+/// `run` on the same 1e-30 m gap: until the same-bits change the joint chattered in the
+/// pre-test (exit 4); on today's path (libm, the scalar decompositions) the piecewise plant's
+/// event location passes the 2e-30 m window without chattering and the test completes. Whether
+/// it chatters is a matter of round-off, so this only requires a clean outcome: the test
+/// completed (0, its files written) or a numerical failure (4, nothing written), never a
+/// panic or another code.
+#[test]
+fn run_on_a_round_off_gap_ends_cleanly() {
+    let dir = temp_dir("exit4_run");
+    let out = dir.join("run");
+    let o = slipsim(&[
+        "run",
+        "-q",
+        "--joint",
+        "slide-bang",
+        "--gap",
+        "1e-30",
+        "--duration",
+        "1s",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    match o.status.code() {
+        Some(0) => assert!(out.join("summary.json").is_file(), "{err}"),
+        Some(4) => {
+            assert!(err.contains("numerical failure"), "{err}");
+            assert_eq!(file_count(&dir), 0, "nothing written");
+        }
+        other => panic!("run: exit {other:?}: {err}"),
     }
 }
 

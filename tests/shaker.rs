@@ -68,8 +68,8 @@ const DIGESTS: &str = concat!(
 /// Tolerance against 0f9589d's records, relative to the largest magnitude of each number's own
 /// array (or to the number itself outside arrays): rounding differences of 1e-16 in the plant
 /// grow through the closed loop (the drive is re-equalized every loop from measured spectra)
-/// to a measured 1e-10 or so; a change of physics (a coefficient, a loop, an event) moves the
-/// records by 1e-6 or more.
+/// to a measured 3.9e-10 (`control2.loops[27].stroke_pp_in`); a change of physics (a
+/// coefficient, a loop, an event) moves the records by 1e-6 or more.
 const TOL_0F9589D: f64 = 1e-9;
 
 /// At 0f9589d this was Table 4.4 with the run's defaults; today the same test is the ideal
