@@ -79,17 +79,7 @@ fn hessenberg(n: usize, h: &mut [f64]) -> Vec<f64> {
         v[1..m].copy_from_slice(&h[k * n + k + 2..k * n + n]);
         h[k * n + k + 1] = beta;
         // From the left on rows k+1..n of columns k+1..n: H ← (I − τvvᵀ) H.
-        for j in k + 1..n {
-            let col = &mut h[j * n + k + 1..j * n + n];
-            let mut s = 0.0;
-            for i in 0..m {
-                s += v[i] * col[i];
-            }
-            let ts = tau * s;
-            for i in 0..m {
-                col[i] -= ts * v[i];
-            }
-        }
+        super::reflect_from_left(h, n, k, &v[..m], tau);
         // From the right on columns k+1..n, every row: H ← H (I − τvvᵀ).
         w.fill(0.0);
         for (jj, &vj) in v[..m].iter().enumerate() {

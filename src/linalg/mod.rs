@@ -162,19 +162,26 @@ pub(crate) fn accumulate_reflectors(n: usize, store: &[f64], taus: &[f64]) -> Ve
         let m = n - k - 1;
         v[0] = 1.0;
         v[1..m].copy_from_slice(&store[k * n + k + 2..k * n + n]);
-        for j in k + 1..n {
-            let col = &mut q[j * n + k + 1..j * n + n];
-            let mut s = 0.0;
-            for i in 0..m {
-                s += v[i] * col[i];
-            }
-            let ts = tau * s;
-            for i in 0..m {
-                col[i] -= ts * v[i];
-            }
-        }
+        reflect_from_left(&mut q, n, k, &v[..m], tau);
     }
     q
+}
+
+/// A ← (I − τvvᵀ) A on rows k+1..n of columns k+1..n of the column-major n × n `a`, `v` the
+/// reflector's n − k − 1 components: per column, the dot product in row order, then the update.
+pub(crate) fn reflect_from_left(a: &mut [f64], n: usize, k: usize, v: &[f64], tau: f64) {
+    let m = n - k - 1;
+    for j in k + 1..n {
+        let col = &mut a[j * n + k + 1..j * n + n];
+        let mut s = 0.0;
+        for i in 0..m {
+            s += v[i] * col[i];
+        }
+        let ts = tau * s;
+        for i in 0..m {
+            col[i] -= ts * v[i];
+        }
+    }
 }
 
 /// Copy a faer matrix into a column-major vector, checking that it is square and finite.
