@@ -106,14 +106,40 @@ impl Plan {
     }
 }
 
+/// The accessors and `Debug` that [`RealFft`] and [`RealIfft`] share over their [`Plan`].
+macro_rules! plan_accessors {
+    ($t:ident) => {
+        impl std::fmt::Debug for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.debug_struct(stringify!($t))
+                    .field("n", &self.0.n)
+                    .finish()
+            }
+        }
+
+        impl $t {
+            /// Number of samples `n`.
+            pub fn len(&self) -> usize {
+                self.0.n
+            }
+
+            /// Always false (a plan has at least one sample).
+            pub fn is_empty(&self) -> bool {
+                false
+            }
+
+            /// Number of lines `n/2 + 1`.
+            pub fn n_lines(&self) -> usize {
+                self.0.n_lines()
+            }
+        }
+    };
+}
+
 /// A planned forward FFT of a real signal of `n` samples into its `n/2 + 1` lines.
 pub struct RealFft(Plan);
 
-impl std::fmt::Debug for RealFft {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RealFft").field("n", &self.0.n).finish()
-    }
-}
+plan_accessors!(RealFft);
 
 impl RealFft {
     /// Plan a forward real FFT of `n` samples.
@@ -122,21 +148,6 @@ impl RealFft {
     /// If `n` is 0.
     pub fn new(n: usize) -> RealFft {
         RealFft(Plan::new(n, FftDirection::Forward))
-    }
-
-    /// Number of samples `n`.
-    pub fn len(&self) -> usize {
-        self.0.n
-    }
-
-    /// Always false (a plan has at least one sample).
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-
-    /// Number of lines `n/2 + 1`.
-    pub fn n_lines(&self) -> usize {
-        self.0.n_lines()
     }
 
     /// A zeroed input buffer of `n` samples.
@@ -206,11 +217,7 @@ impl RealFft {
 /// A planned inverse FFT from the `n/2 + 1` lines of a real signal to its `n` samples.
 pub struct RealIfft(Plan);
 
-impl std::fmt::Debug for RealIfft {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RealIfft").field("n", &self.0.n).finish()
-    }
-}
+plan_accessors!(RealIfft);
 
 impl RealIfft {
     /// Plan an inverse real FFT to `n` samples.
@@ -219,21 +226,6 @@ impl RealIfft {
     /// If `n` is 0.
     pub fn new(n: usize) -> RealIfft {
         RealIfft(Plan::new(n, FftDirection::Inverse))
-    }
-
-    /// Number of samples `n`.
-    pub fn len(&self) -> usize {
-        self.0.n
-    }
-
-    /// Always false (a plan has at least one sample).
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-
-    /// Number of lines `n/2 + 1`.
-    pub fn n_lines(&self) -> usize {
-        self.0.n_lines()
     }
 
     /// A zeroed input buffer of `n/2 + 1` lines.
