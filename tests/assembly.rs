@@ -29,9 +29,10 @@ fn the_hybrid_example_is_one_assembly_that_says_what_it_lacks() {
     let ia = a.channel_index("A").unwrap();
     assert_eq!(a.channel_where(ia), "A");
     assert!(!a.channel_on_table(ia));
-    // One refusal each, with the reason.
-    let e = a.supports(DriveKind::Acceleration, false).unwrap_err();
-    assert!(e.0.contains("ideal shaker"), "{e}");
+    // Both drives; the slide-and-bang joint is refused with the reason.
+    assert!(a.supports(DriveKind::Acceleration, false).is_ok());
+    let e = a.supports(DriveKind::Acceleration, true).unwrap_err();
+    assert!(e.0.contains("slide-and-bang"), "{e}");
     let e = a.supports(DriveKind::Voltage, true).unwrap_err();
     assert!(e.0.contains("slide-and-bang"), "{e}");
     assert!(a.supports(DriveKind::Voltage, false).is_ok());

@@ -309,8 +309,7 @@ fn phasor(y: &[f64], f: f64, fs: f64, from: usize) -> c64 {
 /// H_p = Ẍ_p / Ẍ_8 are the frequency response's within 0.2 % and 0.2°. The sample rate is
 /// 65,536 Hz: at 16,384 Hz the plant's linearly interpolated drive (its convention) puts the
 /// ratio A/8 1.2 % off the continuous response on the lumped default too (measured; 4e-7 at
-/// 65,536 Hz); the fit runs over the second of two seconds, after the transient. Under the
-/// prescribed acceleration the plant refuses the hybrid.
+/// 65,536 Hz); the fit runs over the second of two seconds, after the transient.
 #[test]
 fn the_exact_integrator_runs_the_reduced_hybrid() {
     use slipsim::sim::{SimOptions, SimOutput, system_plant};
@@ -352,11 +351,129 @@ fn the_exact_integrator_runs_the_reduced_hybrid() {
         compared += 1;
     }
     assert!(compared >= 15, "{compared} channels compared");
-    let ideal = h
-        .system(DriveKind::Acceleration, red)
-        .with_channel_observables();
-    let e = system_plant(&ideal, &SimOptions::default())
-        .err()
-        .expect("refused");
-    assert!(e.to_string().contains("K·1 = 0"), "{e}");
+}
+
+/// The ideal shaker on the hybrid (#31 item 3): under a prescribed armature acceleration the
+/// exact integrator runs the reduced hybrid in coordinates relative to the rigid x translation
+/// ι (1 on the lumped DOFs, the table's rigid translation in its reduced coordinates; K·ι = 0),
+/// with the oil film's drag on the absolute velocity, −(C ι) v_b, carried by the base velocity
+/// as an extra state. Under a sine its steady-state absolute channel accelerations per unit
+/// armature acceleration are the frequency response's (absolute coordinates with the driven
+/// nodes at −1/ω², an independent solve) times the hold's sinc² (but for the driven nodes A
+/// and B, which read the drive's samples), within 1e-4 and 0.01°, at
+/// 300, 600 and 1,500 Hz (the fit over the second of two seconds, 65,536 Hz). Measured:
+/// 1.4e-5 and 0.0019° at most over 57 channel-lines; without the film's v_b term channel 1 is
+/// 2.1e-3 and 0.12° off at 300 Hz, which the test refuses.
+#[test]
+fn the_exact_integrator_runs_the_reduced_hybrid_on_the_ideal_shaker() {
+    use slipsim::sim::{SimOptions, SimOutput, foh_gain, system_plant};
+    let h = kimball();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Acceleration, red);
+    let plan = HybridFrf::new(&hs);
+    let sys = hs.with_channel_observables();
+    let opts = SimOptions {
+        fs: 65536.0,
+        drive: DriveKind::Acceleration,
+        ..SimOptions::default()
+    };
+    let mut compared = 0;
+    let (mut worst_rel, mut worst_deg) = (0.0f64, 0.0f64);
+    for f in [300.0, 600.0, 1500.0] {
+        let n = (2.0 * opts.fs) as usize;
+        let drive: Vec<f64> = (0..n)
+            .map(|k| (2.0 * std::f64::consts::PI * f * k as f64 / opts.fs).sin())
+            .collect();
+        let mut plant = system_plant(&sys, &opts).unwrap();
+        let mut out = SimOutput::for_system(&opts, &sys);
+        plant.advance(&drive, &mut out).unwrap();
+        let first = sys.observables.len() - hs.channels.len();
+        let a = plan.channel_accels(f).unwrap();
+        let from = n - (1.0 * opts.fs) as usize;
+        let u = phasor(&drive, f, opts.fs, from);
+        for (j, (name, ob)) in hs.channels.iter().enumerate() {
+            // A driven node reads the drive's samples; the rest respond to the held drive,
+            // whose fundamental is the samples' times sinc².
+            let driven = ob.accel.iter().all(|(d, _)| sys.driven.contains(d));
+            let hold = if driven { 1.0 } else { foh_gain(f, opts.fs) };
+            let want = a[j] * hold;
+            if want.norm() < 1e-6 {
+                continue;
+            }
+            let got = phasor(&out.extra[first + j], f, opts.fs, from) / u;
+            let rel = got.norm() / want.norm() - 1.0;
+            let dphase = (got / want).arg().to_degrees();
+            worst_rel = worst_rel.max(rel.abs());
+            worst_deg = worst_deg.max(dphase.abs());
+            assert!(
+                rel.abs() < 1e-4 && dphase.abs() < 0.01,
+                "channel {name} at {f} Hz: simulated {got}, frequency response {want}"
+            );
+            compared += 1;
+        }
+    }
+    eprintln!("worst |Δ| {worst_rel:.2e}, {worst_deg:.2e}° over {compared} channel-lines");
+    assert!(compared >= 45, "{compared} channel-lines compared");
+}
+
+/// The base velocity, the exact integral of the held drive, does not drift: over 300 s of a
+/// drive whose mean velocity is not zero (a sum of sines started at rest), the relative
+/// displacement of the lumped node C (its absolute displacement less the armature's, ι = 1
+/// there) has the same peak over the last 30 s as over 30 s after the start, within 1e-6, and
+/// so has channel 8's acceleration: the frame's extra state neither grows nor leaks. At the
+/// lumped default's 8,192 Hz (2.5 million samples).
+#[test]
+fn the_hybrids_ideal_shaker_does_not_drift_over_300_seconds() {
+    use slipsim::sim::{SimOptions, SimOutput, system_plant};
+    let h = kimball();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Acceleration, red);
+    let sys = hs.with_channel_observables();
+    let (ia, ic) = (
+        sys.names.iter().position(|n| n == "A").unwrap(),
+        sys.names.iter().position(|n| n == "C").unwrap(),
+    );
+    let opts = SimOptions {
+        fs: 8192.0,
+        drive: DriveKind::Acceleration,
+        outputs: vec![ia, ic],
+        want_displacement: true,
+        ..SimOptions::default()
+    };
+    let n = (300.0 * opts.fs) as usize;
+    let drive: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 / opts.fs;
+            [(97.0, 1.0), (251.3, 0.7), (613.7, 0.5), (1409.1, 0.3)]
+                .iter()
+                .map(|(f, a)| a * (2.0 * std::f64::consts::PI * f * t).sin())
+                .sum::<f64>()
+        })
+        .collect();
+    let mut plant = system_plant(&sys, &opts).unwrap();
+    let mut out = SimOutput::for_system(&opts, &sys);
+    plant.advance(&drive, &mut out).unwrap();
+    let first = sys.observables.len() - hs.channels.len();
+    let c8 = hs.channels.iter().position(|(n, _)| n == "8").unwrap();
+    let rel: Vec<f64> = out.displacement[1]
+        .iter()
+        .zip(&out.displacement[0])
+        .map(|(c, a)| c - a)
+        .collect();
+    let w = (30.0 * opts.fs) as usize;
+    let peak = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (what, x) in [
+        ("C − A", &rel[..]),
+        ("channel 8", &out.extra[first + c8][..]),
+    ] {
+        let (early, late) = (peak(&x[w..2 * w]), peak(&x[n - w..]));
+        eprintln!("{what}: peak {early:.6e} early, {late:.6e} late");
+        assert!(
+            (late / early - 1.0).abs() < 1e-6,
+            "{what}: peak {early:e} over 30–60 s, {late:e} over the last 30 s"
+        );
+    }
+    // The base itself moves on: its mean velocity is Σ a/ω, so its displacement grows.
+    let xa = &out.displacement[0];
+    assert!(xa[n - 1].abs() > 100.0 * peak(&rel), "the armature travels");
 }

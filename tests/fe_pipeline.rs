@@ -18,11 +18,12 @@ use slipsim::model::hybrid::{HybridSystem, load_hybrid_str};
 const KIMBALL_FE: &str = include_str!("../examples/kimball-fe.toml");
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/kimball-fe.toml");
 
-/// The example's reduced system per volt of controller drive.
-fn per_volt() -> HybridSystem {
+/// The example's reduced system per unit drive of `kind` (a volt of controller drive, or a
+/// m/s² of armature acceleration on the ideal shaker).
+fn per_unit(kind: DriveKind) -> HybridSystem {
     let h = load_hybrid_str(KIMBALL_FE, "kimball-fe.toml").unwrap();
     let red = h.reduce(&ReduceOptions::default()).unwrap();
-    h.system(DriveKind::Voltage, red)
+    h.system(kind, red)
 }
 
 /// Every channel's acceleration per volt at `freqs`, channel order.
@@ -122,20 +123,53 @@ fn worst(h: &[c64], want: &[c64], lines: &[usize]) -> (f64, f64, usize) {
 /// (a random 5 s record: the estimate's scatter; measured: 2.8 % at most, on channel 2).
 #[test]
 fn simulate_runs_the_hybrid_and_agrees_with_its_frequency_response() {
-    let dir = temp_dir("fe_pipeline_simulate");
+    simulate_agrees_with_the_frequency_response(DriveKind::Voltage, &[], 0.1);
+}
+
+/// The same on the ideal shaker (`--shaker ideal`, 1 g rms of armature acceleration): the
+/// frame moves along the rigid x translation, the table's in its reduced coordinates, and the
+/// oil film, damped to ground, drags on the absolute velocity (the exact plant's base-velocity
+/// state). Its H1 per m/s² of armature acceleration (`drive_frf.csv`, referenced to `A`) and
+/// its rms are the frequency response's of the prescribed-acceleration system (absolute
+/// coordinates, driven nodes held at −1/ω², an independent solve) within the same 0.25 dB, 2°
+/// and 5 %. Measured: 0.061 dB, 0.45° at most (G, H at 1,550 Hz, over 504–956 of 992 lines);
+/// rms within 0.4 %.
+#[test]
+fn simulate_runs_the_hybrid_on_the_ideal_shaker_and_agrees_with_its_frequency_response() {
+    simulate_agrees_with_the_frequency_response(
+        DriveKind::Acceleration,
+        &["--shaker", "ideal"],
+        slipsim::units::G,
+    );
+}
+
+/// `simulate` on the example with `args` (the drive of `kind`, white 10–2000 Hz at the default
+/// `drive_rms` in SI): see the two tests above.
+fn simulate_agrees_with_the_frequency_response(kind: DriveKind, args: &[&str], drive_rms: f64) {
+    let dir = temp_dir(&format!("fe_pipeline_simulate_{kind:?}"));
     let out = dir.join("sim");
-    let o = slipsim(&["simulate", EXAMPLE, "--out", out.to_str().unwrap()]);
+    let mut a = vec!["simulate", EXAMPLE, "--out", out.to_str().unwrap()];
+    a.extend_from_slice(args);
+    let o = slipsim(&a);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in ["time.csv", "summary.json", "drive_frf.csv", "drive_frf.uff"] {
         assert!(out.join(f).exists(), "{f} written");
     }
-    let hs = per_volt();
+    let hs = per_unit(kind);
     let plan = HybridFrf::new(&hs);
-    // H1 per volt.
+    // H1 per unit drive.
     let back = modalfrf::read(&out.join("drive_frf.csv"), &ReadOptions::default()).unwrap();
     let f = &back.data.frequency_hz;
     let want = closed_form(&plan, f);
-    assert_eq!(back.data.channels.len(), hs.channels.len());
+    // On the ideal shaker the driven nodes' channels (A, B) are the reference itself: not
+    // written.
+    let driven = hs
+        .channels
+        .iter()
+        .filter(|(_, o)| o.accel.iter().all(|(d, _)| hs.sys.driven.contains(d)))
+        .count();
+    assert_eq!(driven, if args.is_empty() { 0 } else { 2 });
+    assert_eq!(back.data.channels.len(), hs.channels.len() - driven);
     // One grid for the smoothness and the rms: 0.5 Hz, a third of the sharpest half-power
     // width.
     let grid = Grid::new(4.0, 2006.0, 0.5, |x| plan.channel_accels(x).unwrap());
@@ -169,16 +203,16 @@ fn simulate_runs_the_hybrid_and_agrees_with_its_frequency_response() {
         );
         compared += 1;
     }
-    assert!(compared >= 17, "{compared} channels compared");
+    assert!(compared >= 17 - driven, "{compared} channels compared");
     // rms.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let fs = summary["fs_hz"].as_f64().unwrap();
     assert_eq!(fs, 65536.0, "the hybrid's default sample rate");
     // The drive: 1991 synthesis lines of 1 Hz (10..=2000 Hz) of equal power, smeared over
-    // their neighbours by the frames' overlap-add: a density of 0.1² V² / 1991 Hz, integrated
-    // on the 0.5 Hz grid.
-    let su = 0.1f64.powi(2) / 1991.0 * 0.5; // V² per grid step
+    // their neighbours by the frames' overlap-add: a density of drive_rms² / 1991 Hz,
+    // integrated on the 0.5 Hz grid.
+    let su = drive_rms.powi(2) / 1991.0 * 0.5; // (unit)² per grid step
     let g = slipsim::units::G;
     let mut worst_rel = 0.0f64;
     for (i, (name, _)) in hs.channels.iter().enumerate() {
@@ -206,14 +240,22 @@ fn simulate_runs_the_hybrid_and_agrees_with_its_frequency_response() {
     eprintln!("worst rms deviation {worst_rel:.4}");
 }
 
-/// What the hybrid does not take yet is refused with exit 2 and a message saying so: the ideal
-/// shaker and the slide-and-bang joint.
+/// What the hybrid does not take yet is refused with exit 2 and a message saying so: the
+/// slide-and-bang joint, and the ideal shaker on the adaptive integrators (whose right-hand
+/// side has no base velocity for the oil film to drag on).
 #[test]
 fn simulate_refuses_what_the_hybrid_does_not_take() {
     let dir = temp_dir("fe_pipeline_refuse");
     for (args, says) in [
-        (vec!["--shaker", "ideal"], "ideal shaker"),
         (vec!["--joint", "slide-bang"], "slide-bang"),
+        (
+            vec!["--shaker", "ideal", "--integrator", "dp54"],
+            "use the exact integrator",
+        ),
+        (
+            vec!["--shaker", "ideal", "--integrator", "rk4"],
+            "use the exact integrator",
+        ),
     ] {
         let out = dir.join("x");
         let mut a = vec!["simulate", EXAMPLE, "--out", out.to_str().unwrap()];
@@ -267,7 +309,7 @@ fn run_controls_the_hybrid_and_measures_its_transfer_functions() {
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     let freqs: Vec<f64> = data.iter().map(|r| r[0]).collect();
-    let plan = HybridFrf::new(&per_volt());
+    let plan = HybridFrf::new(&per_unit(DriveKind::Voltage));
     let want = closed_form(&plan, &freqs);
     let c8 = plan.channel_index("8").unwrap();
     let ratio = |x: f64| {

@@ -398,8 +398,12 @@ fn check_stop(t: f64, total: f64) -> Result<(), super::CliError> {
     Ok(())
 }
 
-/// A failure of the plant: numerical (exit 4) or not (exit 1), by its kind.
+/// A failure of the plant: numerical (exit 4) or not (exit 1), by its kind; a combination the
+/// plant does not take is a refusal of the input (exit 2).
 fn sim_err(e: slipsim::sim::SimError) -> super::CliError {
+    if matches!(e, slipsim::sim::SimError::Unsupported(_)) {
+        return bad_msg(e);
+    }
     let numerical = e.is_numerical();
     super::computed(e, numerical)
 }

@@ -103,19 +103,14 @@ pub enum ProbeError {
     Eigen(#[from] EigenError),
 }
 
-/// What the hybrid FE model takes ([`Assembly::supports`]).
+/// What the hybrid FE model takes ([`Assembly::supports`]): either drive, the linear joint.
 ///
 /// # Errors
-/// The ideal shaker, the slide-and-bang joint.
-pub fn hybrid_supports(drive: DriveKind, slide_bang: bool) -> Result<(), Unsupported> {
+/// The slide-and-bang joint.
+pub fn hybrid_supports(slide_bang: bool) -> Result<(), Unsupported> {
     if slide_bang {
         return Err(Unsupported(
             "the slide-and-bang joint (--joint slide-bang) is not yet for the hybrid FE model (the linear joint only)".into(),
-        ));
-    }
-    if drive == DriveKind::Acceleration {
-        return Err(Unsupported(
-            "the ideal shaker (--shaker ideal, or [shaker] drive = \"acceleration\") is not yet for the hybrid FE model: a prescribed base acceleration needs every coordinate a translation in x, and the table's modal coordinates are not; drive it through its shaker (--shaker physical, volts)".into(),
         ));
     }
     Ok(())
@@ -593,16 +588,17 @@ impl Assembly {
     }
 
     /// Whether the assembly takes the drive `drive` with the pin joint linear or
-    /// slide-and-bang (`slide_bang`); the reason when not.
+    /// slide-and-bang (`slide_bang`); the reason when not. Both drives run on both kinds: on the
+    /// hybrid the ideal shaker moves the frame along the rigid x translation, the table's in its
+    /// reduced coordinates ([`crate::model::LinearSystem::influence`]).
     ///
     /// # Errors
-    /// On the hybrid: the ideal shaker (a prescribed base acceleration needs every coordinate
-    /// a translation in x, which the table's modal coordinates are not) and the slide-and-bang
-    /// joint (not modelled on the FE table's links).
+    /// On the hybrid: the slide-and-bang joint (not modelled on the FE table's links).
     pub fn supports(&self, drive: DriveKind, slide_bang: bool) -> Result<(), Unsupported> {
+        let _ = drive;
         match self.form {
             Form::Lumped(_) => Ok(()),
-            Form::Hybrid(_) => hybrid_supports(drive, slide_bang),
+            Form::Hybrid(_) => hybrid_supports(slide_bang),
         }
     }
 

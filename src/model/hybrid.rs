@@ -659,6 +659,14 @@ impl Hybrid {
                 x_mass: x_table,
             },
         );
+        // Under a prescribed base motion the frame moves with the rigid x translation: 1 on
+        // the lumped DOFs, the table's rigid x translation in its reduced coordinates (its
+        // mass-weighted projection Φᵀ M r, exact as the basis holds that translation).
+        let influence = (kind == DriveKind::Acceleration).then(|| {
+            let mut v = vec![1.0; cp.table_offset];
+            v.extend_from_slice(&xm);
+            v
+        });
         let sys = LinearSystem {
             names: cp.names,
             masses: (0..cp.m.len()).map(|i| cp.m[i][i]).collect(),
@@ -671,6 +679,7 @@ impl Hybrid {
             observables: cp.observables,
             input_unit: cp.input_unit,
             n_nodes: cp.n_nodes,
+            influence,
         };
         HybridSystem {
             sys,

@@ -75,6 +75,11 @@ pub struct LinearSystem {
     pub input_unit: &'static str,
     /// Number of the model's own nodes (the first DOFs).
     pub n_nodes: usize,
+    /// The influence vector ι of a prescribed base motion: each DOF's displacement when the
+    /// whole assembly translates rigidly by 1 m in x with the driven DOFs (so K·ι = 0).
+    /// `None`: every DOF is an x translation (ι = 1), the lumped model's case. The hybrid's
+    /// table coordinates carry the reduced coordinates of the table's rigid x translation.
+    pub influence: Option<Vec<f64>>,
 }
 
 /// Index of the observable of the armature's velocity relative to the body in the physical
@@ -134,6 +139,7 @@ impl Model {
                 observables: Vec::new(),
                 input_unit: "m/s^2",
                 n_nodes: self.n(),
+                influence: None,
             },
             DriveKind::Voltage => electromechanical(self, &self.shaker),
         }
@@ -270,5 +276,6 @@ fn electromechanical(model: &Model, sh: &Shaker) -> LinearSystem {
         ],
         input_unit: "V",
         n_nodes: n0,
+        influence: None,
     }
 }

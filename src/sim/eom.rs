@@ -89,6 +89,12 @@ pub struct Eom {
     pub force_input: bool,
     /// β: the driven DOFs' acceleration per unit input.
     pub beta: f64,
+    /// −M⁻¹(C ι) per free DOF, 1/s: ÿ's term per unit base velocity under a prescribed base
+    /// motion whose influence vector ι has C·ι ≠ 0 (the hybrid's table, damped to ground by its
+    /// oil film: the film drags on the absolute velocity). Empty where the term is not formed:
+    /// every DOF an x translation (ι = 1, C·1 = 0 by construction), or no base motion (β = 0).
+    /// Only the exact integrator takes it ([`super::exact::ModalForm`]'s extra state).
+    pub base_velocity_in: Vec<f64>,
     /// The force output when it is not Σ m ẍ (the physical drive path's coil force).
     pub force_obs: Option<ObsRow>,
     /// Further outputs ([`SimOutput::extra`](super::SimOutput)).
@@ -112,6 +118,27 @@ pub struct Eom {
     pub want_displacement: bool,
     /// Sample rate, Hz.
     pub fs: f64,
+}
+
+/// −M⁻¹(C ι) over the free DOFs `free` (masses `m`) of `sys` under a prescribed base motion
+/// with its own influence vector ι; empty when there is no such term to form (see
+/// [`Eom::base_velocity_in`]). With y = x_f − ι_f x_b the free rows of M ẍ + C ẋ + K x = f u
+/// become M ÿ + C_ff ẏ + K_ff y = f u − M ι a_b − (C ι)_f v_b − (K ι)_f x_b, and K·ι = 0.
+fn base_velocity_input(sys: &LinearSystem, free: &[usize], m: &[f64]) -> Vec<f64> {
+    let Some(iota) = &sys.influence else {
+        return Vec::new();
+    };
+    if sys.base_gain == 0.0 {
+        return Vec::new();
+    }
+    let ci: Vec<f64> = free
+        .iter()
+        .map(|&i| (0..sys.n()).map(|j| sys.c[i][j] * iota[j]).sum::<f64>())
+        .collect();
+    if ci.iter().all(|&v| v == 0.0) {
+        return Vec::new();
+    }
+    ci.iter().zip(m).map(|(c, mi)| -c / mi).collect()
 }
 
 impl Eom {
@@ -164,7 +191,24 @@ impl Eom {
             .map(|(&i, &mi)| sys.force_in[i] / mi)
             .collect();
         let force_input = fm.iter().any(|&v| v != 0.0);
-        let g_real: Vec<f64> = fm.iter().map(|&f| -beta + f).collect();
+        // The frame follows the base along ι (1 on every x translation).
+        let iota = |i: usize| sys.influence.as_ref().map_or(1.0, |r| r[i]);
+        let g_real: Vec<f64> = free
+            .iter()
+            .zip(&fm)
+            .map(|(&i, &f)| -beta * iota(i) + f)
+            .collect();
+        let base_velocity_in = base_velocity_input(sys, &free, &m);
+        if !base_velocity_in.is_empty() && (opts.want_velocity || opts.want_displacement) {
+            let moved = opts.outputs.iter().find(|&&i| iota(i) != 1.0);
+            if let Some(&i) = moved {
+                return Err(SimError::BadModel(format!(
+                    "`{}` is not an x translation (its influence is {}), so its absolute velocity and displacement are not its relative ones plus the base's",
+                    sys.names[i],
+                    iota(i)
+                )));
+            }
+        }
         let k_colsum = (0..n).map(|j| (0..n).map(|i| k_ff[i][j]).sum()).collect();
         let c_colsum = (0..n).map(|j| (0..n).map(|i| c_ff[i][j]).sum()).collect();
         let mut row_start = vec![0];
@@ -274,6 +318,7 @@ impl Eom {
             fm,
             force_input,
             beta,
+            base_velocity_in,
             force_obs,
             observables,
             np,

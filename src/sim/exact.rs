@@ -124,7 +124,8 @@ pub fn phi12(x: c64) -> (c64, c64) {
 pub(crate) struct ModalForm {
     /// √m of each free DOF, √kg.
     pub r: Vec<f64>,
-    /// √m · g per free DOF: the scaled input B̃'s velocity rows.
+    /// √m · g per free DOF: the scaled input B̃'s velocity rows (then σβ, the base velocity's,
+    /// when the state carries it).
     rg: Vec<f64>,
     /// The displacement scale s = √max K̃_ii, 1/s.
     pub s: f64,
@@ -141,20 +142,32 @@ pub(crate) struct ModalForm {
 impl ModalForm {
     /// Diagonalize `eom`'s fixed-base system, checking the decomposition.
     pub(crate) fn new(eom: &Eom) -> Result<ModalForm, SimError> {
-        ModalForm::from_matrices(&eom.m, &eom.k_ff, &eom.c_ff, &eom.g_real)
+        ModalForm::from_matrices(
+            &eom.m,
+            &eom.k_ff,
+            &eom.c_ff,
+            &eom.g_real,
+            (&eom.base_velocity_in, eom.beta),
+        )
     }
 
     /// Diagonalize the fixed-base system of free-node masses `mass` (kg), stiffness `k_ff`
     /// (N/m) and damping `c_ff` (kg/s), checking the decomposition; `g` is the input's term in
-    /// ÿ per free DOF (−1 for the prescribed acceleration).
+    /// ÿ per free DOF (−1 for the prescribed acceleration). `base` = (ÿ's term per unit base
+    /// velocity per free DOF, 1/s; β): when the first is not empty the state gains the base
+    /// velocity as a last component, w̃ = σ v_b with σ = √Σm (the scale of M^½ ẏ) and
+    /// ẇ̃ = σ β u, entering ÿ through column 2n. Its eigenvalue is 0 and its mode integrates the
+    /// held drive exactly (φ₁(0) = 1, φ₂(0) = ½: the trapezoid, exact for a linear drive).
     pub(crate) fn from_matrices(
         mass: &[f64],
         k_ff: &Dense,
         c_ff: &Dense,
         g: &[f64],
+        base: (&[f64], f64),
     ) -> Result<ModalForm, SimError> {
         let n = mass.len();
-        let nn = 2 * n;
+        let (vb, beta) = base;
+        let nn = 2 * n + usize::from(!vb.is_empty());
         let r: Vec<f64> = mass.iter().map(|m| m.sqrt()).collect();
         let kd = |i: usize, j: usize| k_ff[i][j] / (r[i] * r[j]);
         let cd = |i: usize, j: usize| c_ff[i][j] / (r[i] * r[j]);
@@ -164,7 +177,18 @@ impl ModalForm {
                 "the free nodes have no stiffness to the driven ones".into(),
             ));
         }
-        let a = crate::modal::scaled_state_matrix(n, s, kd, cd);
+        let mut a = crate::modal::scaled_state_matrix(n, s, kd, cd);
+        let mut rg: Vec<f64> = r.iter().zip(g).map(|(r, g)| r * g).collect();
+        if !vb.is_empty() {
+            let sigma = mass.iter().sum::<f64>().sqrt();
+            let mut aa = faer::Mat::<f64>::zeros(nn, nn);
+            aa.as_mut().submatrix_mut(0, 0, 2 * n, 2 * n).copy_from(&a);
+            for i in 0..n {
+                aa[(n + i, 2 * n)] = r[i] * vb[i] / sigma;
+            }
+            a = aa;
+            rg.push(sigma * beta);
+        }
         let evd = crate::linalg::eigen(&a).map_err(|e| SimError::Decomposition(e.to_string()))?;
         // A (nearly) defective system has (nearly) parallel eigenvectors: V⁻¹ would amplify
         // rounding by κ(V) ≥ 1/σ_min(V), which the checks of V⁻¹V = I below do not see for a
@@ -244,7 +268,7 @@ impl ModalForm {
             )));
         }
         Ok(ModalForm {
-            rg: r.iter().zip(g).map(|(r, g)| r * g).collect(),
+            rg,
             r,
             s,
             v,
@@ -254,12 +278,13 @@ impl ModalForm {
         })
     }
 
-    /// b_j = (V⁻¹ B̃)_j, B̃ = [0; M^½ g] (g = −1: [0; −M^½ 1]): mode j's input per unit input.
+    /// b_j = (V⁻¹ B̃)_j, B̃ = [0; M^½ g] (g = −1: [0; −M^½ 1]), with σβ for the base velocity
+    /// when the state carries it: mode j's input per unit input.
     pub(crate) fn input(&self, j: usize) -> c64 {
         let n = self.r.len();
         let mut b = c64::new(0.0, 0.0);
-        for i in 0..n {
-            b += self.vinv[(j, n + i)] * self.rg[i];
+        for (i, &rg) in self.rg.iter().enumerate() {
+            b += self.vinv[(j, n + i)] * rg;
         }
         b
     }

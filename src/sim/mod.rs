@@ -14,7 +14,11 @@
 //! * **Coordinates.** The integrators work in *relative* coordinates y = x_f − 1·x_d of the free
 //!   nodes (everything not driven). Because every connection adds a balanced pair, K·1 = 0 and
 //!   C·1 = 0, so M_ff ÿ + C_ff ẏ + K_ff y = −M_ff 1 a(t) (+ the joint's nonlinear correction).
-//!   Outputs are absolute: ẍ_f = ÿ + a, ẋ_f = ẏ + ẋ_d, x_f = y + x_d.
+//!   Outputs are absolute: ẍ_f = ÿ + a, ẋ_f = ẏ + ẋ_d, x_f = y + x_d. A system whose DOFs are
+//!   not all x translations (the hybrid's table coordinates) gives its rigid x translation ι
+//!   ([`crate::model::LinearSystem::influence`], K·ι = 0) and y = x_f − ι_f x_d; where C·ι ≠ 0
+//!   (the oil film damps the table to ground) the base velocity drags too,
+//!   −(C·ι)_f v_b, and the exact plant carries v_b as one more state ([`exact`]).
 //! * **Shaker force.** F = Σ_i m_i ẍ_i over all nodes, N: the net external force on the assembly,
 //!   i.e. what the shaker coil applies (armature reaction plus armature mass × acceleration).
 //! * **Outputs** are produced exactly at the sample times: the adaptive integrators never step
@@ -268,6 +272,10 @@ pub enum SimError {
     /// The model cannot be simulated as it stands.
     #[error("cannot simulate this model: {0}")]
     BadModel(String),
+    /// A combination of the options and the model that is not implemented (a refusal of the
+    /// input, not a failure of the computation).
+    #[error("not supported: {0}")]
+    Unsupported(String),
     /// A drive sample is NaN or infinite.
     #[error("drive sample {index} (t = {time} s) is not finite ({value})")]
     NonFiniteDrive {
@@ -334,6 +342,7 @@ impl SimError {
             | SimError::NonFinite { .. } => true,
             SimError::BadOption(_)
             | SimError::BadModel(_)
+            | SimError::Unsupported(_)
             | SimError::NonFiniteDrive { .. }
             | SimError::GapRequired => false,
         }
@@ -428,23 +437,34 @@ pub fn system_plant(
         return Err(SimError::BadModel("no driven nodes".into()));
     }
     // Under a prescribed base motion (β ≠ 0) the equations of motion run in coordinates
-    // relative to the rigid-body vector 1, which needs K·1 = 0 and C·1 = 0. A system whose
-    // coordinates are not all translations (the hybrid's modal coordinates) only runs on the
-    // physical drive path, where β = 0 and nothing moves the frame.
+    // relative to the rigid x translation ι of the whole assembly with the driven DOFs
+    // ([`LinearSystem::influence`], 1 on every x translation), which needs K·ι = 0.
     if sys.base_gain != 0.0 {
+        let iota = |j: usize| sys.influence.as_ref().map_or(1.0, |r| r[j]);
         let scale = sys.k.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
         let worst = sys
             .k
             .iter()
-            .map(|r| r.iter().sum::<f64>().abs())
+            .map(|r| {
+                r.iter()
+                    .enumerate()
+                    .map(|(j, k)| k * iota(j))
+                    .sum::<f64>()
+                    .abs()
+            })
             .fold(0.0f64, f64::max);
         if worst > 1e-9 * scale * sys.n() as f64 {
-            return Err(SimError::BadModel(
-                "a prescribed base acceleration needs K·1 = 0 (every DOF a translation in x); drive this system through its shaker (volts) instead".into(),
-            ));
+            return Err(SimError::BadModel(format!(
+                "a prescribed base acceleration needs K·ι = 0 (the rigid x translation free of strain), found |K·ι| up to {worst:.3e} N/m against entries up to {scale:.3e} N/m; drive this system through its shaker (volts) instead"
+            )));
         }
     }
     let mut eom = eom::Eom::from_system(sys, &[], opts, None)?;
+    if !eom.base_velocity_in.is_empty() && opts.integrator != IntegratorKind::Exact {
+        return Err(SimError::Unsupported(
+            "the adaptive integrators (dp54, rk4) do not take a base drive that drags through damping to ground (the hybrid table's oil film under the ideal shaker: their right-hand side has the base acceleration, not its velocity); use the exact integrator".into(),
+        ));
+    }
     Ok(match opts.integrator {
         IntegratorKind::Exact => Box::new(exact::ExactPlant::new(&eom)?),
         IntegratorKind::Dp54 => {

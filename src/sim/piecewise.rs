@@ -424,19 +424,20 @@ impl PiecewisePlant {
                 }
             }
         }
-        let mf = ModalForm::from_matrices(&eom.m, &k, &eom.c_ff, &eom.g_real).map_err(|e| {
-            let slipping: Vec<String> = (0..eom.springs.len())
-                .filter(|si| set >> si & 1 == 1)
-                .map(|si| si.to_string())
-                .collect();
-            match e {
-                SimError::Decomposition(m) => SimError::Decomposition(format!(
-                    "{m} (pin-joint springs slipping: [{}])",
-                    slipping.join(", ")
-                )),
-                other => other,
-            }
-        })?;
+        let mf = ModalForm::from_matrices(&eom.m, &k, &eom.c_ff, &eom.g_real, (&[], eom.beta))
+            .map_err(|e| {
+                let slipping: Vec<String> = (0..eom.springs.len())
+                    .filter(|si| set >> si & 1 == 1)
+                    .map(|si| si.to_string())
+                    .collect();
+                match e {
+                    SimError::Decomposition(m) => SimError::Decomposition(format!(
+                        "{m} (pin-joint springs slipping: [{}])",
+                        slipping.join(", ")
+                    )),
+                    other => other,
+                }
+            })?;
         let (r, s) = (&mf.r, mf.s);
         let lam: Vec<c64> = mf.keep.iter().map(|&(j, _)| mf.lam[j]).collect();
         let m = lam.len();
