@@ -14,8 +14,9 @@ Exit codes (every command):
   1    another failure (I/O: a write that failed, ...)
   2    bad input (file, flag or value, with where it is), an output that exists (give --force)
        or work beyond the bounds (give --allow-large); nothing written
-  3    `run` only: the test aborted or stopped on a limit, at any stage including the
-       pre-test; its outputs are written and summary.json says why
+  3    `run`: the test aborted or stopped on a limit, at any stage including the pre-test;
+       its outputs are written and summary.json says why. `spec`: the test exceeds a rating
+       of the rig at full level (its verdict line names each and by how much)
   4    numerical failure (step-size underflow, a singular system, divergence, non-finite
        results)
   130  interrupted (Ctrl-C): `run` first writes what it measured (summary.json status
@@ -28,6 +29,13 @@ Exit codes: 0 the test completed; 3 it aborted or stopped on a limit (pre-test i
 outputs written, summary.json says why); 130 interrupted by Ctrl-C (what was measured is
 written, summary.json status \"interrupted\"); 2 bad input, an existing output or a run beyond
 the bounds (nothing written); 4 numerical failure; 1 another failure.";
+
+/// `spec`'s own exit codes.
+const SPEC_EXIT_CODES: &str = "\
+Exit codes: 0 the test is feasible (every rating holds at full level); 3 it exceeds a rating
+(the verdict line names each and by how much; everything is still printed); 2 bad input (a
+bandwidth above 50 kHz or with no control line within the reference, naming `bandwidth`);
+4 numerical failure; 1 another failure.";
 
 /// The exit codes of `study` and `advise`.
 const FINDINGS_EXIT_CODES: &str = "\
@@ -70,7 +78,10 @@ enum Command {
     #[command(after_help = FINDINGS_EXIT_CODES)]
     Study(cli::study::StudyArgs),
     /// The effective test of a file: reference, band, Grms, the reference's velocity and
-    /// displacement, tolerances, limits and level schedule (what `run` would do).
+    /// displacement, tolerances, limits and level schedule (what `run` would do), and whether
+    /// the shaker can run it: the equalized drive's force, stroke, velocity, amplifier voltage
+    /// and current against every rating, with a verdict.
+    #[command(after_help = SPEC_EXIT_CODES)]
     Spec(cli::spec::SpecArgs),
     /// Placement advisor: where to put the specimen and the control accelerometer(s).
     #[command(after_help = FINDINGS_EXIT_CODES)]

@@ -370,6 +370,18 @@ fn model_and_spec_take_the_hybrid() {
     // Table 4.4: 0.001 g²/Hz flat over 10–2000 Hz is 1.41 Grms.
     let g = j["reference_grms"].as_f64().unwrap();
     assert!((g - (0.001f64 * 1990.0).sqrt()).abs() < 0.01, "{g}");
+    // A z channel is a valid control override (not bad input), but controlling an x test on
+    // it asks the shaker for orders of magnitude beyond its ratings: spec's check exits 3.
     let o = slipsim(&["spec", EXAMPLE, "--control", "9:z"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("control: 9:z") && text.contains("verdict: exceeds"),
+        "{text}"
+    );
 }

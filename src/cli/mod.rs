@@ -3,7 +3,8 @@
 //! validates all input first, computes, and only then writes files (atomically, via
 //! [`slipsim::io::write_atomic`]). Errors are split into bad input (exit code 2, rendered with
 //! miette and the file snippet where there is one), failures (exit code 1), for `run` a test
-//! that aborted (exit code 3, after its outputs are written), numerical failures of the
+//! that aborted (exit code 3, after its outputs are written) and for `spec` a test that exceeds
+//! a rating of the rig (exit code 3, after it printed the check), numerical failures of the
 //! library (exit code 4: classified by the library's error kinds, `is_numerical`, never by the
 //! message) and an interrupt (Ctrl-C: exit code 130, after `run` wrote what it measured).
 //!
@@ -27,8 +28,9 @@ pub enum CliError {
     BadInput(miette::Report),
     /// The computation failed (numerical trouble, I/O): exit code 1.
     Failed(miette::Report),
-    /// `run` only: the test ran and stopped short (aborted on a tolerance or a rig limit, the
-    /// pre-test included); its outputs are written: exit code 3.
+    /// `run`: the test ran and stopped short (aborted on a tolerance or a rig limit, the
+    /// pre-test included), its outputs written; `spec`: the test exceeds a rating of the rig at
+    /// full level, the check printed: exit code 3.
     Stopped(miette::Report),
     /// The computation failed numerically (step-size underflow, a singular system, divergence,
     /// non-finite results): exit code 4.

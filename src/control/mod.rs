@@ -12,9 +12,12 @@
 //! The files follow Figure 4-1: [`rig`] (drive synthesis, structure + shaker + amplifier,
 //! sensors), [`analyzer`] (loop spectra and figures), [`equalize`] (the law, Eqs 4.1–4.3),
 //! [`supervisor`] (tolerances, limits, level schedule), and [`run`] (the loop); [`stop`] is the
-//! operator's stop button (Ctrl-C).
+//! operator's stop button (Ctrl-C). [`demand`] is the equalized drive in closed form (the drive
+//! the law converges to on the linear model), what the advisor ranks with and `spec` checks
+//! against the rig's ratings before a run.
 
 pub mod analyzer;
+pub mod demand;
 pub mod equalize;
 pub mod options;
 pub mod reference;
@@ -29,4 +32,4 @@ pub use run::{
     PretestGain, RunError, RunOptions, RunResult, Status, Synthesis, run_assembly, run_test,
     run_test_hybrid,
 };
-pub use spec::{GrmsLimit, SpecError, SpecOverrides, Strategy, TestSpec};
+pub use spec::{GrmsLimit, SlopeExtension, SpecError, SpecOverrides, Strategy, TestSpec};

@@ -162,6 +162,33 @@ pub fn slope_words(slope_db_oct: Option<f64>) -> String {
     })
 }
 
+/// A slope extending the reference beyond a breakpoint onto control lines
+/// ([`TestSpec::slope_extensions`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlopeExtension {
+    /// Below the first breakpoint (the initial slope), else above the last (the final slope).
+    pub below: bool,
+    /// The slope, dB/oct.
+    pub slope_db_oct: f64,
+    /// The breakpoint it extends, Hz.
+    pub breakpoint_hz: f64,
+    /// Control lines it puts a level on.
+    pub lines: usize,
+    /// The lowest and highest of them, Hz.
+    pub from_hz: f64,
+    /// See `from_hz`.
+    pub to_hz: f64,
+    /// The extension's own rms over those lines, m/s² (Σ R·Δf over them, square root).
+    pub rms: f64,
+}
+
+/// Highest analysis bandwidth a test may have, Hz (50 kHz). Vibration controllers' random
+/// bandwidths stop at 20–50 kHz (the GenRad 2514 of Table 4.4 ran at 2 kHz; the thesis's
+/// accelerometers read to 8 kHz, its shaker's armature resonance is 2.3 kHz), and above
+/// ≈ 50 kHz the default model's control channel moves less than round-off against the drive
+/// (`slipsim frf` fails numerically from 51.5 kHz): a test there means nothing on this model.
+pub const MAX_BANDWIDTH_HZ: f64 = 50_000.0;
+
 /// A validated random test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TestSpec {
@@ -279,6 +306,60 @@ impl TestSpec {
             .iter()
             .map(|&f| self.reference_at(f))
             .collect()
+    }
+
+    /// The reference on the control lines with the slopes left out: zero on the lines outside
+    /// the first and last breakpoints ([`TestSpec::reference_lines`] without the extension).
+    pub fn reference_lines_within(&self) -> Vec<f64> {
+        let (f0, fl) = (
+            self.breakpoints[0].0,
+            self.breakpoints[self.breakpoints.len() - 1].0,
+        );
+        self.line_freqs()
+            .iter()
+            .map(|&f| {
+                if (f0..=fl).contains(&f) {
+                    self.reference_at(f)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// Where a slope extends the reference beyond its breakpoints onto control lines with a
+    /// level: below the first, then above the last; empty when none does.
+    pub fn slope_extensions(&self) -> Vec<SlopeExtension> {
+        let bp = &self.breakpoints;
+        let (f0, fl) = (bp[0].0, bp[bp.len() - 1].0);
+        let df = self.df();
+        let side = |below: bool, slope: Option<f64>| -> Option<SlopeExtension> {
+            let slope_db_oct = slope?;
+            let lines: Vec<(f64, f64)> = self
+                .line_freqs()
+                .into_iter()
+                .filter(|&f| if below { f < f0 } else { f > fl })
+                .map(|f| (f, self.reference_at(f)))
+                .filter(|&(_, p)| p > 0.0)
+                .collect();
+            let (first, last) = (lines.first()?.0, lines.last()?.0);
+            Some(SlopeExtension {
+                below,
+                slope_db_oct,
+                breakpoint_hz: if below { f0 } else { fl },
+                lines: lines.len(),
+                from_hz: first,
+                to_hz: last,
+                rms: (lines.iter().map(|&(_, p)| p).sum::<f64>() * df).sqrt(),
+            })
+        };
+        [
+            side(true, self.initial_slope_db_oct),
+            side(false, self.final_slope_db_oct),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
     }
 
     /// Alarm or abort half-width at `f`, dB (linear in log f between breakpoints).
@@ -585,8 +666,38 @@ fn analysis_band_of(
             "not positive",
         ));
     }
+    let bw_span = || doc.bandwidth.as_ref().map_or(0..0, |x| x.span());
+    if bandwidth_hz > MAX_BANDWIDTH_HZ {
+        return Err(inv(
+            format!(
+                "`bandwidth` {bandwidth_hz} Hz is above the {MAX_BANDWIDTH_HZ} Hz a random test can have here (controllers stop at 20-50 kHz, and above about 50 kHz the model's control response falls below round-off)"
+            ),
+            bw_span(),
+            "above 50 kHz",
+        ));
+    }
     let lines = count(&doc.lines, "lines", 400, 2)?;
     let fs = 2.56 * bandwidth_hz;
+    // The reference's own band must hold a control line: with lines Δf apart and none between
+    // the first and the last breakpoint the test would control only what a slope extends.
+    let df = bandwidth_hz / lines as f64;
+    let (f0, fl) = (breakpoints[0].0, breakpoints.last().unwrap().0);
+    let first_line = (f0 / df * (1.0 - 1e-12)).ceil().max(1.0) * df;
+    if first_line > fl * (1.0 + 1e-12) {
+        let span = match (&doc.bandwidth, &doc.lines, &doc.reference) {
+            (Some(b), _, _) => b.span(),
+            (None, Some(l), _) => l.span(),
+            (None, None, Some(r)) => r.span(),
+            (None, None, None) => 0..0,
+        };
+        return Err(inv(
+            format!(
+                "`bandwidth` {bandwidth_hz} Hz over `lines` {lines} puts the control lines {df} Hz apart: none falls within the reference's {f0} to {fl} Hz (the nearest is at {first_line} Hz)"
+            ),
+            span,
+            "no control line within the reference",
+        ));
+    }
     if let Some(r) = &doc.reference {
         let fmax = breakpoints.last().unwrap().0;
         if fmax > bandwidth_hz {

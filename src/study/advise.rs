@@ -49,7 +49,8 @@
 //!   ([`TestSpec::line_freqs`], 5 Hz for Table 4.4), the grid on which the controller shapes its
 //!   drive: drive rms² = Σ D Δf; shaker force rms² = Σ |F/a|² D Δf with F = Σ m_i Ẍ_i
 //!   ([`crate::frf`]); stroke = 6σ of the armature displacement, σ² = Σ D Δf / ω⁴ (as
-//!   [`crate::control::run_test`] measures it). The **peak-line ratio** is max over the lines
+//!   [`crate::control::run_test`] measures it); the sums are [`crate::control::demand`]'s,
+//!   which `slipsim spec` checks a test with too. The **peak-line ratio** is max over the lines
 //!   of D/R = 1/G, in dB (10·log10): how far the controller must lift its drive above the
 //!   reference at the worst line.
 //! * **First notch of the control signal**: the lowest-frequency local minimum of √G (the
@@ -72,16 +73,14 @@ use std::cmp::Ordering;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::control::analyzer::LoopFigures;
+use crate::control::demand::{self, LineResponses, control_transfer};
 use crate::control::supervisor::{LimitReading, Supervisor};
 use crate::control::{Strategy, TestSpec};
-use crate::frf::SystemFrf;
 use crate::frf::responder::{Responder, ResponderError};
 use crate::frf::{Band, FrfError, c64};
 use crate::math;
 use crate::model::build::ModelError;
 use crate::model::file::TestDoc;
-use crate::model::system::{OBS_DISPLACEMENT, OBS_VELOCITY};
 use crate::model::{Assembly, DriveKind, Model, Probe, ProbeError};
 use crate::units::{G, INCH, LB, LBF};
 
@@ -454,111 +453,14 @@ struct Plan {
     attach: [usize; 2],
     attach_pos: [Option<(i32, i32)>; 2],
     spec: TestSpec,
-    /// Control lines, Hz, their reference (m/s²)²/Hz, responses and force per unit drive.
-    line_f: Vec<f64>,
-    line_r: Vec<f64>,
-    line_x: Vec<Vec<c64>>,
-    line_force: Vec<c64>,
-    /// Physical drive path, per line: per drive volt, the armature's acceleration, the coil
-    /// current, the armature's velocity and displacement relative to the body, the amplifier's
-    /// output voltage.
-    line_elec: Option<Vec<[c64; 5]>>,
+    /// The control lines' reference and responses ([`demand::LineResponses`]: per unit drive,
+    /// and per drive volt on the physical drive path).
+    lines: LineResponses,
     /// The model with the specimen's shaker (for its constants).
     shaker: crate::model::Shaker,
     /// Fine band grid and responses.
     fine_f: Vec<f64>,
     fine_x: Vec<Vec<c64>>,
-}
-
-/// Per control line, per drive volt: [armature acceleration, coil current, relative velocity,
-/// relative displacement, amplifier voltage] of the system `sys` on its physical drive path
-/// (`sys` for [`DriveKind::Voltage`], with the shaker `sh` whose armature nodes are `armature`).
-pub(crate) fn electrical_lines(
-    sys: crate::model::system::LinearSystem,
-    sh: &crate::model::Shaker,
-    armature: &[usize],
-    freqs: &[f64],
-) -> Result<Vec<[c64; 5]>, FrfError> {
-    let frf = SystemFrf::new(sys);
-    let nd = armature.len() as f64;
-    freqs
-        .iter()
-        .map(|&f| {
-            let x = frf.response(f)?;
-            let arm = armature
-                .iter()
-                .fold(c64::new(0.0, 0.0), |a, &d| a + frf.accel(&x, d, f))
-                * (1.0 / nd);
-            let i = sh.coil_current(frf.force(&x, f));
-            let v = frf.observable(&frf.sys.observables[OBS_VELOCITY], &x, f);
-            let xr = frf.observable(&frf.sys.observables[OBS_DISPLACEMENT], &x, f);
-            let u = sh.amplifier_voltage(i, v, f);
-            Ok([arm, i, v, xr, u])
-        })
-        .collect()
-}
-
-impl Plan {
-    /// The equalized test's figures at full level (as the controller's analyzer would measure
-    /// them): on the ideal shaker from the drive sums `dvar` (armature acceleration), `fvar`
-    /// (Σ m ẍ force) and `xvar` (displacement); on the physical drive path from the drive in
-    /// volts D_V = D_a / |a/V|² per line.
-    fn figures(
-        &self,
-        set: &ControlSet,
-        nodes: &[usize],
-        dvar: f64,
-        fvar: f64,
-        xvar: f64,
-    ) -> LoopFigures {
-        let k = self.spec.limits.crest_factor;
-        let df = self.spec.df();
-        let Some(elec) = &self.line_elec else {
-            let vvar: f64 = (0..self.line_f.len())
-                .map(|j| {
-                    let d = self.line_r[j] / combine(&self.line_x[j], nodes, set.strategy);
-                    d * df / (2.0 * std::f64::consts::PI * self.line_f[j]).powi(2)
-                })
-                .sum();
-            return LoopFigures {
-                drive_rms: dvar.sqrt(),
-                armature_rms: dvar.sqrt(),
-                force_rms: fvar.sqrt(),
-                stroke_pp: 2.0 * k * xvar.sqrt(),
-                velocity_rms: vvar.sqrt(),
-                ..LoopFigures::default()
-            };
-        };
-        let mut sums = [0.0f64; 6];
-        for (j, e) in elec.iter().enumerate() {
-            let da = self.line_r[j] / combine(&self.line_x[j], nodes, set.strategy);
-            let dv = da / e[0].norm_sqr();
-            sums[0] += dv * df;
-            for q in 1..5 {
-                sums[q] += e[q].norm_sqr() * dv * df;
-            }
-            sums[5] += da * df;
-        }
-        LoopFigures {
-            drive_rms: sums[0].sqrt(),
-            armature_rms: sums[5].sqrt(),
-            force_rms: self.shaker.coil_force(sums[1].sqrt()),
-            current_rms: sums[1].sqrt(),
-            velocity_rms: sums[2].sqrt(),
-            stroke_pp: 2.0 * k * sums[3].sqrt(),
-            amp_voltage_rms: sums[4].sqrt(),
-            ..LoopFigures::default()
-        }
-    }
-}
-
-fn combine(x: &[c64], nodes: &[usize], strategy: Strategy) -> f64 {
-    match strategy {
-        Strategy::Maximum => nodes.iter().map(|&i| x[i].norm_sqr()).fold(0.0, f64::max),
-        Strategy::Single | Strategy::Average => {
-            nodes.iter().map(|&i| x[i].norm_sqr()).sum::<f64>() / nodes.len() as f64
-        }
-    }
 }
 
 const INV_PHI: f64 = 0.618_033_988_749_894_9;
@@ -702,26 +604,9 @@ impl Plan {
         // The test's amplifier, if it names one, on the specimen's model.
         placed.rig(&spec);
         let (solver, mass, attach) = placed.responder()?;
-        let n = solver.len();
-        let lines = |freqs: &[f64]| -> Result<(Vec<Vec<c64>>, Vec<c64>), FrfError> {
-            let mut xs = Vec::with_capacity(freqs.len());
-            let mut fs = Vec::with_capacity(freqs.len());
-            for &f in freqs {
-                let mut x = vec![c64::new(0.0, 0.0); n];
-                fs.push(solver.response_into(f, &mut x)?);
-                xs.push(x);
-            }
-            Ok((xs, fs))
-        };
-        let line_f = spec.line_freqs();
-        let line_r = spec.reference_lines();
-        let (line_x, line_force) = lines(&line_f)?;
-        let line_elec = match params.drive {
-            DriveKind::Acceleration => None,
-            DriveKind::Voltage => Some(placed.electrical_lines(&line_f)?),
-        };
+        let lines = LineResponses::of(&placed.asm, &solver, &spec, params.drive)?;
         let fine_f = params.band.lines()?;
-        let (fine_x, _) = lines(&fine_f)?;
+        let (fine_x, _) = demand::responses(&solver, &fine_f)?;
         Ok(Plan {
             label: location_label(loc),
             mass_node: mass,
@@ -729,11 +614,7 @@ impl Plan {
             resp: solver,
             attach_pos: [grid_pos(&loc[0]), grid_pos(&loc[1])],
             spec,
-            line_f,
-            line_r,
-            line_x,
-            line_force,
-            line_elec,
+            lines,
             shaker: placed.asm.shaker().clone(),
             fine_f,
             fine_x,
@@ -749,30 +630,24 @@ impl Plan {
         mount_hz: f64,
     ) -> Candidate {
         let st = set.strategy;
-        let df = self.spec.df();
-        let (mut dvar, mut fvar, mut xvar) = (0.0, 0.0, 0.0);
-        let (mut peak, mut peak_hz) = (f64::NEG_INFINITY, f64::NAN);
-        for k in 0..self.line_f.len() {
-            let g = combine(&self.line_x[k], nodes, st);
-            let d = self.line_r[k] / g;
-            let w = 2.0 * std::f64::consts::PI * self.line_f[k];
-            dvar += d * df;
-            fvar += self.line_force[k].norm_sqr() * d * df;
-            xvar += d * df / w.powi(4);
-            if 1.0 / g > peak {
-                peak = 1.0 / g;
-                peak_hz = self.line_f[k];
-            }
-        }
-        let drive_rms = dvar.sqrt();
-        let fig = self.figures(set, nodes, dvar, fvar, xvar);
+        let dem = demand::equalized(
+            &self.lines,
+            nodes,
+            st,
+            self.spec.limits.crest_factor,
+            self.spec.df(),
+            &self.shaker,
+        );
+        let fig = dem.figures;
+        let drive_rms = fig.armature_rms;
+        let (peak, peak_hz) = (dem.peak_line, dem.peak_line_hz);
         let force_rms = fig.force_rms;
         let stroke = fig.stroke_pp;
         // Fine grid: control magnitude, the input's and the mass's deviation from the reference.
         let gm: Vec<f64> = self
             .fine_x
             .iter()
-            .map(|x| combine(x, nodes, st).sqrt())
+            .map(|x| control_transfer(x, nodes, st).sqrt())
             .collect();
         let [a, b] = self.attach;
         let dev = |x: c64, j: usize| 20.0 * math::log10(math::norm(x) / gm[j]);
@@ -810,7 +685,7 @@ impl Plan {
             params.min_notch_depth_db,
             0.01 * params.band.df_hz,
             |f| match self.resp.response_into(f, &mut buf) {
-                Ok(_) => combine(&buf, nodes, st).sqrt(),
+                Ok(_) => control_transfer(&buf, nodes, st).sqrt(),
                 Err(_) => f64::NAN,
             },
         );
@@ -1282,22 +1157,6 @@ impl Placed {
             Probe::Site(self.loc[1].clone()),
         ];
         Ok((Responder::new(&self.asm, &probes)?, n, [n + 1, n + 2]))
-    }
-
-    /// Per line of `freqs`, per drive volt on the physical drive path: [armature acceleration,
-    /// coil current, armature velocity and displacement relative to the body, amplifier output
-    /// voltage].
-    fn electrical_lines(&self, freqs: &[f64]) -> Result<Vec<[c64; 5]>, AdviseError> {
-        let (sys, _) = self
-            .asm
-            .channel_system(DriveKind::Voltage)
-            .map_err(ProbeError::from)?;
-        Ok(electrical_lines(
-            sys,
-            self.asm.shaker(),
-            &self.asm.lumped().driven,
-            freqs,
-        )?)
     }
 }
 
