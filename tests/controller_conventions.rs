@@ -127,14 +127,16 @@ fn slopes_and_a_profile_without_slopes() {
         "control {} Grms, reference {want}",
         last.control_grms_g
     );
-    // A profile that covers no control line is bad input.
+    // A profile that covers no control line is bad input: the message names the line
+    // spacing and the nearest line (the spec's bandwidth check, which comes first).
     let text = format!(
         "{DEFAULT_TOML}\n[test]\nreference = [[\"101 Hz\", \"0.002 g^2/Hz\"], [\"104 Hz\", \"0.002 g^2/Hz\"]]\n"
     );
     let (model, loaded) = load_str(&text, "t.toml").unwrap();
     let err = TestSpec::from_doc(&loaded.test.unwrap(), &model).unwrap_err();
     assert!(
-        err.to_string().contains("zero on every control line"),
+        err.to_string()
+            .contains("none falls within the reference's 101 to 104 Hz (the nearest is at 105 Hz)"),
         "{err}"
     );
 }

@@ -287,7 +287,8 @@ fn study_thesis_runs_on_the_hybrid_and_says_what_it_skipped() {
     );
     assert!(dir.join("report.html").is_file());
 
-    // The ideal shaker is refused before any work, naming it.
+    // The ideal shaker runs on the hybrid too (its frame along the rigid x translation): every
+    // run in study.json is on the prescribed acceleration.
     let dir2 = out.join("ideal");
     let o = slipsim(&[
         "study",
@@ -295,13 +296,26 @@ fn study_thesis_runs_on_the_hybrid_and_says_what_it_skipped() {
         EXAMPLE,
         "--shaker",
         "ideal",
+        "--seeds",
+        "1",
+        "--duration",
+        "1s",
         "-q",
         "--out",
         dir2.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("ideal shaker"));
-    assert!(!dir2.join("study.json").exists());
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let study = std::fs::read_to_string(dir2.join("study.json")).unwrap();
+    assert!(
+        study.contains("\"drive\": \"acceleration\""),
+        "runs on the ideal shaker"
+    );
+    assert!(!study.contains("\"drive\": \"voltage\""), "no run on volts");
     let o = slipsim(&[
         "study",
         "thesis",
@@ -310,7 +324,7 @@ fn study_thesis_runs_on_the_hybrid_and_says_what_it_skipped() {
         "0",
         "-q",
         "--out",
-        dir2.to_str().unwrap(),
+        out.join("seeds0").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds 0"));
