@@ -13,8 +13,8 @@
 
 use super::drive::Base;
 use super::eom::{Eom, Rhs};
+use super::plant::{Plant, SimError, SimOptions, SimOutput, StepStats};
 use super::spring::{inside, region_of};
-use super::{Plant, SimError, SimOptions, SimOutput, StepStats};
 
 /// Smallest step, as a fraction of the sample interval, before the integration gives up.
 pub const MIN_STEP_FRACTION: f64 = 1e-9;

@@ -6,7 +6,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use rustfft::num_complex::Complex;
 
-use super::SimError;
+use super::plant::SimError;
 use crate::math::{self, fft};
 
 /// Seed of [`white_noise`] when none is given.

@@ -17,8 +17,8 @@
 //! then [`Eom::state_len`] and [`Eom::rhs`] are the modal ones, and [`Eom::physical1`] maps a
 //! modal state back to the physical layout above ([`Eom::physical_len`] long).
 
+use super::plant::{SimError, SimOptions};
 use super::spring::JointSpring;
-use super::{SimError, SimOptions};
 use crate::model::system::{ForceDef, LinearSystem, Observable};
 use crate::model::{Dense, Model};
 
@@ -97,7 +97,7 @@ pub struct Eom {
     pub base_velocity_in: Vec<f64>,
     /// The force output when it is not Σ m ẍ (the physical drive path's coil force).
     pub force_obs: Option<ObsRow>,
-    /// Further outputs ([`SimOutput::extra`](super::SimOutput)).
+    /// Further outputs ([`SimOutput::extra`](super::plant::SimOutput)).
     pub observables: Vec<ObsRow>,
     /// Padded row count of `a_cols` (a multiple of [`SIMD_PAD`], ≤ [`DENSE_MAX`]; 0 = use the
     /// CSR rows).
@@ -555,7 +555,14 @@ impl Eom {
     }
 
     /// The sample's outputs into `out`.
-    pub fn write_outputs(&self, z: &[f64], u: f64, vd: f64, xd: f64, out: &mut super::SimOutput) {
+    pub fn write_outputs(
+        &self,
+        z: &[f64],
+        u: f64,
+        vd: f64,
+        xd: f64,
+        out: &mut super::plant::SimOutput,
+    ) {
         let n = self.n;
         let (y, v) = z.split_at(n);
         let corr = |dof: usize| -> f64 {

@@ -14,7 +14,7 @@ use faer::{Mat, c64};
 
 use super::drive::Base;
 use super::eom::{Eom, ObsRow, OutNode};
-use super::{Plant, SimError, SimOutput, StepStats};
+use super::plant::{Plant, SimError, SimOutput, StepStats};
 use crate::math;
 use crate::model::Dense;
 

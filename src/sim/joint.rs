@@ -8,7 +8,8 @@
 //! +1: δ > g) is frozen, which keeps the right-hand side smooth (linear); the adaptive integrator
 //! then finds where δ leaves the region on its dense output and switches the region there.
 
-use super::{IntegratorKind, SimError, SimOptions, eom::Eom};
+use super::eom::Eom;
+use super::plant::{IntegratorKind, SimError, SimOptions};
 use crate::model::Model;
 
 pub use super::spring::{JointSpring, SLIP_STIFFNESS_FRACTION, inside, region_of};
@@ -43,12 +44,12 @@ pub fn peak_linear_deflection(
         drive: kind,
         ..SimOptions::default()
     };
-    super::validate(model, &opts)?;
+    super::plant::validate(model, &opts)?;
     let eom = Eom::new(model, &opts, None)?;
     let mut p = super::exact::ExactPlant::new(&eom)?;
-    let mut out = super::SimOutput::for_options(&opts);
+    let mut out = super::plant::SimOutput::for_options(&opts);
     let mut peak = 0.0f64;
-    use super::Plant;
+    use super::plant::Plant;
     for block in drive.chunks(8192) {
         out.clear();
         p.advance(block, &mut out)?;

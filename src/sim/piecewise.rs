@@ -35,8 +35,8 @@ use super::adaptive::{EVENT_EPS, EVENT_MIN_FRACTION};
 use super::drive::Base;
 use super::eom::Eom;
 use super::exact::ModalForm;
+use super::plant::{Plant, SimError, SimOutput, StepStats};
 use super::spring::SLIP_STIFFNESS_FRACTION;
-use super::{Plant, SimError, SimOutput, StepStats};
 use crate::math;
 
 /// Default sub-steps per sample interval (see the module doc): checks about 30 µs apart at
