@@ -19,7 +19,8 @@ out.append('''# slipsim test description: the Los Alamos Unholtz-Dickie T-1000 s
 #
 # Sign convention (thesis): a connection's k adds K_ii += k, K_jj += k, K_ij -= k, K_ji -= k, so the
 # "shear springs" between nodes side by side across the excitation are negative numbers.
-# Quantities are SI when written as bare numbers (kg, N/m, kg/s), or strings with units ("56 lb").
+# Every quantity is a string with its unit ("11.7 kg", "56 lb", "8.1234e8 N/m"); a bare number is
+# refused, except for pure numbers (Poisson's ratio, a crest factor) and counts.
 #
 # Nodes: table 1-9 (1-3 inboard next to the driver bar, 7-9 outboard; 2, 5, 8 on the centre line),
 # shaker armature A, B; fixture at the shaker interface G, H; fixture C, D; driver bar E, F;
@@ -30,7 +31,7 @@ title = "Los Alamos T-1000 shaker + Kimball 48in x 48in magnesium slip table (Sm
 out.append('# k in N/m, c in kg/s (Tables 5.10 and 5.11).\nconnection = [')
 for pairs,k,c in conn:
     for p in pairs.split():
-        out.append(f'  {{ nodes = ["{p[0]}", "{p[1]}"], k = {k}, c = {c}.0 }},')
+        out.append(f'  {{ nodes = ["{p[0]}", "{p[1]}"], k = "{k} N/m", c = "{c}.0 kg/s" }},')
 out.append(']\n')
 out.append('# Lumped masses (Table 5.2).')
 for n,mass,d in m:
@@ -51,8 +52,8 @@ connections = [["E", "C"], ["F", "D"], ["E", "D"], ["F", "C"]]
 # Test masses (5.4.6, Fig. 5-8) hang from each of their two nodes by a spring equal to k_85.
 # The thesis does not give their damping; slipsim uses c_85.
 [defaults]
-test_mass_k = 1.6247e9
-test_mass_c = 1673.0
+test_mass_k = "1.6247e9 N/m"
+test_mass_c = "1673.0 kg/s"
 
 # The shaker: Table 4.1 (T-1000 with the TA130 amplifier) and its drive path (thesis 4.2.1,
 # Figures 4-1 and 4-2): the controller's volts -> amplifier -> armature coil. Table 4.1 gives the
@@ -98,4 +99,6 @@ current_rms = "266.667 A"
 current_peak = "377.1 A"
 power = "32 kVA"
 ''')
-open('/work/main/assets/los-alamos-t1000.toml','w').write('\n'.join(out))
+# Written next to this script (run it from anywhere in the checkout).
+import os
+open(os.path.join(os.path.dirname(os.path.abspath(__file__)), 'los-alamos-t1000.toml'), 'w').write('\n'.join(out))

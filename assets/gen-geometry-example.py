@@ -1,6 +1,8 @@
 # Generates examples/table-from-geometry.toml from the default: the slip-table springs come from
 # four plate elements instead of Table 5.3; everything else is Table 5.10 / 5.11.
-src = open('/work/main/assets/los-alamos-t1000.toml').read()
+import os
+here = os.path.dirname(os.path.abspath(__file__))
+src = open(os.path.join(here, 'los-alamos-t1000.toml')).read()
 table_pairs = {'41','63','74','96','52','85','42','62','84','86','51','53','75','95','21','32','54','65','87','98'}
 lines = src.split('\n')
 out = []
@@ -9,12 +11,12 @@ for ln in lines:
     if s.startswith('{ nodes = ['):
         a = s.split('"')[1]; b = s.split('"')[3]
         if a+b in table_pairs:
-            c = s.split('c = ')[1].split(' ')[0]
+            c = s.split('c = ')[1].split('"')[1]
             if a+b in ('21','32'):
                 # driver-bar part of k_21 / k_32 (Table 5.5) stays a listed spring
-                out.append(f'  {{ nodes = ["{a}", "{b}"], k = -8.8521e8, c = {c} }},  # driver bar k^db (Table 5.5); plate part below')
+                out.append(f'  {{ nodes = ["{a}", "{b}"], k = "-8.8521e8 N/m", c = "{c}" }},  # driver bar k^db (Table 5.5); plate part below')
             else:
-                out.append(f'  {{ nodes = ["{a}", "{b}"], c = {c} }},  # damper only; the spring comes from the plates')
+                out.append(f'  {{ nodes = ["{a}", "{b}"], c = "{c}" }},  # damper only; the spring comes from the plates')
             continue
     out.append(ln)
 txt = '\n'.join(out)
@@ -52,4 +54,4 @@ mass = "44.3 kg"
 
 '''
 txt = txt.replace("# The shaker's coil drives", plates + "# The shaker's coil drives")
-open('/work/main/examples/table-from-geometry.toml','w').write(txt)
+open(os.path.join(here, '..', 'examples', 'table-from-geometry.toml'), 'w').write(txt)

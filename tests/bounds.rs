@@ -162,14 +162,14 @@ fn values_outside_physical_sense_are_errors_with_their_line() {
         ),
         (
             "stiff.toml",
-            "k = 8.1234e8, c = 2409.0",
-            "k = 1e308, c = 2409.0",
+            r#"k = "8.1234e8 N/m", c = "2409.0 kg/s""#,
+            r#"k = "1e308 N/m", c = "2409.0 kg/s""#,
             "stiffness of connection 4-1",
         ),
         (
             "damper.toml",
-            "k = 8.1234e8, c = 2409.0",
-            "k = 8.1234e8, c = 1e12",
+            r#"k = "8.1234e8 N/m", c = "2409.0 kg/s""#,
+            r#"k = "8.1234e8 N/m", c = "1e12 kg/s""#,
             "damping of connection 4-1",
         ),
         (
@@ -205,10 +205,10 @@ fn unusual_values_are_warnings() {
     let p = variant(
         &dir,
         "stiff.toml",
-        "k = 8.1234e8, c = 2409.0",
-        "k = 5e12, c = 2409.0",
+        r#"k = "8.1234e8 N/m", c = "2409.0 kg/s""#,
+        r#"k = "5e12 N/m", c = "2409.0 kg/s""#,
     );
-    let line = line_of(&p, "k = 5e12");
+    let line = line_of(&p, r#"k = "5e12 N/m""#);
     let o = slipsim(&["modes", p.to_str().unwrap()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");

@@ -400,13 +400,13 @@ fn library_errors_carry_context() {
     // An undamped single-DOF system exactly at its resonance.
     let toml = r#"
         title = "one spring"
-        connection = [{ nodes = ["A", "1"], k = 4.0e6, c = 0.0 }]
+        connection = [{ nodes = ["A", "1"], k = "4.0e6 N/m", c = "0.0 kg/s" }]
         [[node]]
         name = "A"
-        mass = 1.0
+        mass = "1.0 kg"
         [[node]]
         name = "1"
-        mass = 1.0
+        mass = "1.0 kg"
         [driven]
         nodes = ["A"]
         [[channel]]

@@ -267,7 +267,7 @@ fn bad_input_non_positive_mass() {
     );
     bad_case(
         "zero-mass",
-        |t| t.replacen("mass = \"11.7 kg\"", "mass = 0", 1),
+        |t| t.replacen("mass = \"11.7 kg\"", "mass = \"0 kg\"", 1),
         &["mass of node `1`", "positive"],
     );
 }
@@ -281,12 +281,12 @@ fn bad_input_non_finite_mass_and_stiffness() {
     );
     bad_case(
         "inf-k",
-        |t| t.replacen("k = 8.1234e8", "k = inf", 1),
+        |t| t.replacen("k = \"8.1234e8 N/m\"", "k = inf", 1),
         &["stiffness of connection 4-1", "finite"],
     );
     bad_case(
         "inf-k-text",
-        |t| t.replacen("k = 8.1234e8", "k = \"inf N/m\"", 1),
+        |t| t.replacen("k = \"8.1234e8 N/m\"", "k = \"inf N/m\"", 1),
         &["stiffness of connection 4-1", "finite"],
     );
 }
@@ -298,7 +298,7 @@ fn bad_input_disconnected_part() {
         |t| {
             t.replacen(
                 "[[node]]\nname = \"1\"",
-                "[[node]]\nname = \"Z\"\nmass = 1.0\n\n[[node]]\nname = \"1\"",
+                "[[node]]\nname = \"Z\"\nmass = \"1.0 kg\"\n\n[[node]]\nname = \"1\"",
                 1,
             )
         },

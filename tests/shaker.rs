@@ -765,7 +765,7 @@ fn non_physical_shaker_values_are_refused() {
         (
             "gain0",
             "gain = \"16.97 V/V\"",
-            "gain = 0",
+            "gain = \"0 V/V\"",
             "shaker.amplifier.gain",
         ),
         (

@@ -15,7 +15,7 @@ use slipsim::study::advise::{
     Advice, AdviseError, AdviseParams, Candidate, ControlSet, NEAR_TIE_DB, Verification, advise_on,
     explain, verify_on,
 };
-use slipsim::units::{Dimension, parse_quantity};
+use slipsim::units::{Dimension, parse_with_unit};
 
 /// Arguments of `slipsim advise`.
 #[derive(Debug, Clone, clap::Args)]
@@ -30,7 +30,7 @@ pub struct AdviseArgs {
     /// path (rated random force / total moving mass with the specimen).
     #[arg(long)]
     pub acceleration_limit: bool,
-    /// Specimen mass, e.g. `56lb` or `25.4kg` (default: the file's one `[[test_mass]]`, which the
+    /// Specimen mass with its unit, e.g. `56lb` or `25.4kg` (default: the file's one `[[test_mass]]`, which the
     /// advisor then moves, else 56 lb). With `--specimen`, the file's test masses stay where
     /// they are.
     #[arg(long)]
@@ -66,7 +66,7 @@ pub struct AdviseArgs {
     /// Run the closed-loop test for the top N candidates.
     #[arg(long, value_name = "N")]
     pub verify: Option<usize>,
-    /// Test time at full level of the verification runs, e.g. `10s`.
+    /// Test time at full level of the verification runs with its unit, e.g. `10s`.
     #[arg(long, default_value = "10s")]
     pub verify_duration: String,
     /// Write the advisor's page, `DIR/report.html` (one self-contained HTML file: the
@@ -235,7 +235,7 @@ fn specimen_of(
     asm: Assembly,
 ) -> Result<(Assembly, Specimen), CliError> {
     let parse = |text: &str, what: &str| -> Result<f64, CliError> {
-        let mass = parse_quantity(text, Dimension::Mass)
+        let mass = parse_with_unit(text, Dimension::Mass)
             .map_err(|e| bad_msg(format!("{what} {text}: {e}")))?;
         if !(mass.is_finite() && mass > 0.0) {
             return Err(bad_msg(format!("{what} {text}: the mass must be positive")));
@@ -351,7 +351,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
             args.max_notch_depth
         )));
     }
-    let duration = parse_quantity(&args.verify_duration, Dimension::Time)
+    let duration = parse_with_unit(&args.verify_duration, Dimension::Time)
         .map_err(|e| bad_msg(format!("--verify-duration {}: {e}", args.verify_duration)))?;
     if duration.is_nan() || duration <= 0.0 {
         return Err(bad_msg("--verify-duration: must be positive"));

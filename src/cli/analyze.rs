@@ -53,9 +53,11 @@ impl From<WindowArg> for Window {
                   (√(Σ PSD·Δf), the rms of the mean-removed signal), and with --reference each \
                   other channel's H1 = S_xy/S_xx (magnitude g/g, phase in degrees, negative = \
                   output lags the reference) and coherence. The CSV has a header row of channel \
-                  names; its first column is time in seconds (uniform to 1e-6 relative) unless \
-                  --fs is given, in which case every column is a channel except a first \
-                  column named t_s, t, time or time_s. Columns named force_lbf and current_a \
+                  names; its first column is time (uniform to 1e-6 relative) unless --fs is \
+                  given: named t or time (seconds) or with its unit as a suffix, _s, _ms or \
+                  _us (t_s, time_ms); any other name is refused. With --fs every column is a \
+                  channel except a first column named t, time, t_s, time_s, t_ms, time_ms, \
+                  t_us or time_us. Columns named force_lbf and current_a \
                   (what slipsim simulate writes besides accelerations) are not analysed, and a \
                   _g unit suffix is dropped from channel names (8_g is channel 8)."
 )]
@@ -287,9 +289,11 @@ pub fn run(args: &AnalyzeArgs) -> CliResult {
     }
 }
 
-/// Time columns, recognised by name when `--fs` is given (without it the first column is time
-/// whatever its name).
-pub const TIME_COLUMNS: [&str; 4] = ["t_s", "t", "time", "time_s"];
+/// Time columns, recognised by name when `--fs` is given (without it the first column is time,
+/// its unit given by its name: [`slipsim::io::timecsv::time_column_scale`]).
+pub const TIME_COLUMNS: [&str; 8] = [
+    "t_s", "t", "time", "time_s", "t_ms", "time_ms", "t_us", "time_us",
+];
 
 /// Columns `slipsim simulate` writes that are not accelerations in g: the shaker force (lbf)
 /// and the coil current (A).

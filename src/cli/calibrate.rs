@@ -179,8 +179,10 @@ fn changes(old: &Model, new: &Model, n_listed: usize) -> Vec<Change> {
         .collect()
 }
 
-/// Rewrite the `k` and `c` numbers of the listed connections that differ between `old` and
-/// `new` in `text` (the file `old` was read from). Returns the new text.
+/// Rewrite the `k` and `c` values of the listed connections that differ between `old` and
+/// `new` in `text` (the file `old` was read from), each with its SI unit (`"1.2e9 N/m"`,
+/// `"2409 kg/s"`; `{:e}` writes the shortest digits that read back to the same bits). Returns
+/// the new text.
 pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<String, CliError> {
     let doc: FileDoc =
         toml::from_str(text).map_err(|e| failed_msg(format!("re-reading the test file: {e}")))?;
@@ -193,17 +195,17 @@ pub fn rewrite_connections(text: &str, old: &Model, new: &Model) -> Result<Strin
                 cd.k.as_ref()
                     .ok_or_else(|| failed_msg("a connection without k changed its k"))?
                     .span();
-            edits.push((span.start, span.end, format!("{:e}", n.k)));
+            edits.push((span.start, span.end, format!("\"{:e} N/m\"", n.k)));
         }
         if o.c != n.c {
             match &cd.c {
                 Some(c) => {
                     let span = c.span();
-                    edits.push((span.start, span.end, format!("{:e}", n.c)));
+                    edits.push((span.start, span.end, format!("\"{:e} kg/s\"", n.c)));
                 }
                 None => {
                     let end = cd.k.as_ref().map_or(cd.nodes.span().end, |k| k.span().end);
-                    edits.push((end, end, format!(", c = {:e}", n.c)));
+                    edits.push((end, end, format!(", c = \"{:e} kg/s\"", n.c)));
                 }
             }
         }

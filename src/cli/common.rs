@@ -7,15 +7,15 @@ use super::{CliError, bad_msg};
 use slipsim::control::{SpecError, TestSpec};
 use slipsim::model::assembly::StabilityError;
 use slipsim::model::{Assembly, DriveKind, Model};
-use slipsim::units::{Dimension, parse_quantity};
+use slipsim::units::{Dimension, parse_quantity, parse_with_unit};
 
 /// The test file and the model variants every analysis subcommand accepts.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ModelArgs {
     /// Test description (TOML). Without it, the embedded Los Alamos default.
     pub file: Option<PathBuf>,
-    /// Attach a test mass between two nodes, e.g. `56lb@5-8` (repeatable; Fig. 5-8). The springs
-    /// default to k_85 and the dampers to c_85.
+    /// Attach a test mass between two nodes, e.g. `56lb@5-8` or `25.4kg@5-8`: the mass with its
+    /// unit (repeatable; Fig. 5-8). The springs default to k_85 and the dampers to c_85.
     #[arg(long = "mass", value_name = "MASS@N1-N2")]
     pub masses: Vec<String>,
     /// Scale the pin-joint springs, e.g. 0.8 (§6.6 varies the springs only; the dampers stay).
@@ -122,8 +122,8 @@ pub fn parse_mass_spec(spec: &str) -> Result<(f64, String, String), CliError> {
             "--mass `{spec}`: expected MASS@NODE-NODE, e.g. 56lb@5-8"
         ))
     })?;
-    let mass =
-        parse_quantity(m, Dimension::Mass).map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
+    let mass = parse_with_unit(m, Dimension::Mass)
+        .map_err(|e| bad_msg(format!("--mass `{spec}`: {e}")))?;
     if mass <= 0.0 {
         return Err(bad_msg(format!(
             "--mass `{spec}`: the mass must be positive"
@@ -336,7 +336,7 @@ pub fn spec_for(asm: &Assembly, flags: &SpecFlags<'_>) -> Result<TestSpec, CliEr
     let duration_s = flags
         .duration
         .map(|d| {
-            parse_quantity(d, Dimension::Time).map_err(|e| bad_msg(format!("--duration {d}: {e}")))
+            parse_with_unit(d, Dimension::Time).map_err(|e| bad_msg(format!("--duration {d}: {e}")))
         })
         .transpose()?;
     let overrides = slipsim::control::SpecOverrides {

@@ -43,8 +43,9 @@ pub struct RunArgs {
     /// Pin-joint law.
     #[arg(long, value_enum, default_value = "linear")]
     pub joint: JointArg,
-    /// Slide-and-bang slip half-width, e.g. `1e-6` (m) or `0.001 in`; default: the thesis's rule.
-    #[arg(long)]
+    /// Slide-and-bang slip half-width, e.g. `1e-6` (a bare number is m) or `0.001 in`; default:
+    /// the thesis's rule.
+    #[arg(long, value_name = "M")]
     pub gap: Option<String>,
     /// Integrator of the plant (default: exact; piecewise exact with a slide-and-bang joint).
     #[arg(long, value_enum)]
@@ -58,8 +59,8 @@ pub struct RunArgs {
     /// Drive synthesis: continuous COLA stream, or the thesis code's repeated block.
     #[arg(long, value_enum, default_value = "cola")]
     pub drive_synthesis: SynthesisArg,
-    /// Test time at full level (overrides the file), e.g. `30s` or `5min`.
-    #[arg(long)]
+    /// Test time at full level (overrides the file) with its unit, e.g. `30s`, `5min` or `4h`.
+    #[arg(long, value_name = "TIME")]
     pub duration: Option<String>,
     /// Run even when the estimated test time or memory is beyond the ceilings (24 h at full
     /// level, 4 GiB; see the README's "Bounds"). Without it such a run is refused (exit 2)

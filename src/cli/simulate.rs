@@ -28,7 +28,7 @@ use slipsim::sim::{
     IntegratorKind, JointKind, Plant, SimOptions, SimOutput, StepStats, assembly_plant,
     default_gap_for,
 };
-use slipsim::units::{Dimension, G, LBF, parse_quantity};
+use slipsim::units::{Dimension, G, LBF, parse_quantity, parse_with_unit};
 
 /// Arguments of `slipsim simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -39,9 +39,10 @@ pub struct SimulateArgs {
     #[command(flatten)]
     /// Physical or ideal shaker.
     pub shaker: ShakerArgs,
-    /// Drive CSV: time (s), drive (V on the physical shaker, armature acceleration in g on the
-    /// ideal one); uniform time steps. The drive is the second column unless `--drive-column`
-    /// names another.
+    /// Drive CSV: time, drive (V on the physical shaker, armature acceleration in g on the
+    /// ideal one); uniform time steps. A header names the time column `t` or `time` (seconds)
+    /// or with its unit as a suffix (`t_s`, `time_ms`, `t_us`); without a header the time is in
+    /// seconds. The drive is the second column unless `--drive-column` names another.
     #[arg(long, value_name = "DRIVE.csv", conflicts_with = "white")]
     pub drive: Option<PathBuf>,
     /// The drive file's column to use as the drive, by its header name (e.g. `A_g` to replay a
@@ -53,10 +54,12 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "LO:HI")]
     pub white: Option<String>,
     /// RMS of the white-noise drive: volts on the physical shaker (default `0.1V`), an
-    /// acceleration on the ideal one (default `1g`; a bare number is m/s²).
+    /// acceleration on the ideal one (default `1g`); the unit is required (`0.1V`, `1g`,
+    /// `9.8m/s^2`).
     #[arg(long, value_name = "RMS")]
     pub level: Option<String>,
-    /// Duration, e.g. `5s` (white noise: default 5 s; drive file: default its length).
+    /// Duration with its unit, e.g. `5s`, `500ms` (white noise: default 5 s; drive file: default
+    /// its length).
     #[arg(long, value_name = "TIME")]
     pub duration: Option<String>,
     /// Sample rate of drive and output, Hz (white noise: default 8192; drive file: its own).
@@ -151,6 +154,18 @@ fn read_drive(
     let mut a = Vec::new();
     let mut col = 1;
     let mut header_seen = false;
+    // Seconds per unit of the time column, from the header's name for it.
+    let mut tscale = 1.0;
+    let time_unit = |cols: &[&str]| -> Result<f64, super::CliError> {
+        let name = cols.first().copied().unwrap_or("");
+        slipsim::io::timecsv::time_column_scale(name).ok_or_else(|| {
+            bad_msg(format!(
+                "--drive {}: the first column {name:?} is the time, but its name gives no unit: \
+                 call it t or time (seconds), or end it in _s, _ms or _us (e.g. time_ms)",
+                path.display()
+            ))
+        })
+    };
     for (ln, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -162,6 +177,7 @@ fn read_drive(
             .collect();
         if let (Some(name), false) = (column, header_seen) {
             header_seen = true;
+            tscale = time_unit(&cols)?;
             col = cols.iter().position(|c| c == &name).ok_or_else(|| {
                 bad_msg(format!(
                     "--drive-column {name:?}: not in the header of {} ({})",
@@ -183,6 +199,7 @@ fn read_drive(
         };
         let Some((ti, ai)) = parsed else {
             if t.is_empty() && ln == 0 && column.is_none() {
+                tscale = time_unit(&cols)?;
                 continue; // header
             }
             return Err(bad_msg(format!(
@@ -198,7 +215,7 @@ fn read_drive(
                 ln + 1
             )));
         }
-        t.push(ti);
+        t.push(if tscale == 1.0 { ti } else { ti * tscale });
         a.push(ai * scale);
     }
     if t.len() < 2 {
@@ -428,7 +445,7 @@ pub(super) fn drive_of(
         .duration
         .as_deref()
         .map(|s| {
-            parse_quantity(s, Dimension::Time).map_err(|e| bad_msg(format!("--duration: {e}")))
+            parse_with_unit(s, Dimension::Time).map_err(|e| bad_msg(format!("--duration {s}: {e}")))
         })
         .transpose()?;
     if let Some(d) = duration
@@ -486,15 +503,15 @@ pub(super) fn drive_of(
         let level = match (&args.level, volts) {
             (None, true) => 0.1,
             (None, false) => G,
-            (Some(l), false) => parse_quantity(l, Dimension::Acceleration)
-                .map_err(|e| bad_msg(format!("--level: {e}")))?,
-            (Some(l), true) => parse_quantity(l, Dimension::Voltage).map_err(|e| {
-                if parse_quantity(l, Dimension::Acceleration).is_ok() {
+            (Some(l), false) => parse_with_unit(l, Dimension::Acceleration)
+                .map_err(|e| bad_msg(format!("--level {l}: {e}")))?,
+            (Some(l), true) => parse_with_unit(l, Dimension::Voltage).map_err(|e| {
+                if parse_with_unit(l, Dimension::Acceleration).is_ok() {
                     bad_msg(format!(
                         "--level {l}: the physical shaker is driven in volts (e.g. --level 0.1V); an acceleration level needs --shaker ideal"
                     ))
                 } else {
-                    bad_msg(format!("--level: {e}"))
+                    bad_msg(format!("--level {l}: {e}"))
                 }
             })?,
         };

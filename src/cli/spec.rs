@@ -27,8 +27,8 @@ pub struct SpecArgs {
     /// How several control channels combine (as in `run`).
     #[arg(long, value_enum)]
     pub strategy: Option<super::common::StrategyArg>,
-    /// Test time at full level (overrides the file), e.g. `30s`.
-    #[arg(long)]
+    /// Test time at full level (overrides the file) with its unit, e.g. `30s` or `4h`.
+    #[arg(long, value_name = "TIME")]
     pub duration: Option<String>,
     /// Print the effective test as JSON (the spec itself in SI, and the derived values).
     #[arg(long)]

@@ -51,9 +51,9 @@ pub struct StudyThesisArgs {
     /// changes with the seed is inconclusive. At least 1.
     #[arg(long, default_value_t = slipsim::study::thesis::STUDY_SEEDS)]
     pub seeds: usize,
-    /// Test time at full level of every run (overrides the file's), e.g. `20s`; default the
-    /// file's (Table 4.4: 5 min).
-    #[arg(long)]
+    /// Test time at full level of every run (overrides the file's) with its unit, e.g. `20s`;
+    /// default the file's (Table 4.4: 5 min).
+    #[arg(long, value_name = "TIME")]
     pub duration: Option<String>,
     /// Run even when the runs' estimated memory or test time is beyond the ceilings (4 GiB over
     /// all runs, 24 h per run; see the README's "Bounds"). Without it the study is refused

@@ -119,8 +119,7 @@ impl Limits {
     }
 }
 
-/// A Grms alarm or abort level. In the file `"+6.5 dB"` (relative) or `"3.0 g"` (absolute;
-/// a bare number is m/s²).
+/// A Grms alarm or abort level. In the file `"+6.5 dB"` (relative) or `"3.0 g"` (absolute).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GrmsLimit {
@@ -437,8 +436,8 @@ impl TestSpec {
         let (grms_alarm, grms_abort) = grms_limits_of(doc)?;
         let spec = TestSpec {
             breakpoints,
-            initial_slope_db_oct: slope(&doc.initial_slope, "initial slope", dflt_initial)?,
-            final_slope_db_oct: slope(&doc.final_slope, "final slope", dflt_final)?,
+            initial_slope_db_oct: slope(&doc.initial_slope, "[test] initial_slope", dflt_initial)?,
+            final_slope_db_oct: slope(&doc.final_slope, "[test] final_slope", dflt_final)?,
             bandwidth_hz,
             lines,
             frames_per_loop: count(&doc.frames_per_loop, "frames per loop", 4, 1)?,
@@ -525,12 +524,12 @@ fn reference_of(doc: &TestDoc) -> Result<Vec<(f64, f64)>, ModelError> {
                 let f = q(
                     &pt.get_ref()[0],
                     Dimension::Frequency,
-                    "reference breakpoint frequency",
+                    "[test] reference breakpoint frequency",
                 )?;
                 let p = q(
                     &pt.get_ref()[1],
                     Dimension::AccelPsd,
-                    "reference breakpoint level",
+                    "[test] reference breakpoint level",
                 )?;
                 if f <= 0.0 {
                     return Err(inv(
@@ -577,7 +576,12 @@ fn analysis_band_of(
     doc: &TestDoc,
     breakpoints: &[(f64, f64)],
 ) -> Result<(f64, usize, f64), ModelError> {
-    let bandwidth_hz = num(&doc.bandwidth, Dimension::Frequency, "bandwidth", 2000.0)?;
+    let bandwidth_hz = num(
+        &doc.bandwidth,
+        Dimension::Frequency,
+        "[test] bandwidth",
+        2000.0,
+    )?;
     if bandwidth_hz <= 0.0 {
         return Err(inv(
             "bandwidth must be positive".into(),
@@ -728,7 +732,7 @@ fn drive_filter_of(
                 num(
                     &d.low,
                     Dimension::Frequency,
-                    "drive filter low corner",
+                    "[test.drive_filter] low",
                     0.5 * df,
                 )
             })?;
@@ -736,7 +740,7 @@ fn drive_filter_of(
                 num(
                     &d.high,
                     Dimension::Frequency,
-                    "drive filter high corner",
+                    "[test.drive_filter] high",
                     1.2 * bandwidth_hz,
                 )
             })?;
@@ -799,8 +803,16 @@ fn limits_of(doc: &TestDoc, shaker: &Shaker) -> Result<(Option<Preset>, Limits),
                 }
             }
         };
-        limits.drive_rms = opt(&l.drive_rms, Dimension::Acceleration, "drive rms limit")?;
-        limits.drive_peak = opt(&l.drive_peak, Dimension::Acceleration, "drive peak limit")?;
+        limits.drive_rms = opt(
+            &l.drive_rms,
+            Dimension::Acceleration,
+            "[test.limits] drive_rms",
+        )?;
+        limits.drive_peak = opt(
+            &l.drive_peak,
+            Dimension::Acceleration,
+            "[test.limits] drive_peak",
+        )?;
         if let Some(v) = opt(
             &l.controller_output_peak,
             Dimension::Voltage,
@@ -818,8 +830,18 @@ fn limits_of(doc: &TestDoc, shaker: &Shaker) -> Result<(Option<Preset>, Limits),
 
 /// The level schedule: start level and level step (dB) and the test time at full level (s).
 fn level_schedule_of(doc: &TestDoc) -> Result<(f64, f64, f64), ModelError> {
-    let start_level_db = num(&doc.start_level, Dimension::Decibel, "start level", -12.0)?;
-    let level_step_db = num(&doc.level_step, Dimension::Decibel, "level step", 3.0)?;
+    let start_level_db = num(
+        &doc.start_level,
+        Dimension::Decibel,
+        "[test] start_level",
+        -12.0,
+    )?;
+    let level_step_db = num(
+        &doc.level_step,
+        Dimension::Decibel,
+        "[test] level_step",
+        3.0,
+    )?;
     if start_level_db > 0.0 {
         return Err(inv(
             "the start level must be at or below full level (≤ 0 dB)".into(),
@@ -834,7 +856,7 @@ fn level_schedule_of(doc: &TestDoc) -> Result<(f64, f64, f64), ModelError> {
             "not positive",
         ));
     }
-    let duration_s = num(&doc.duration, Dimension::Time, "test duration", 300.0)?;
+    let duration_s = num(&doc.duration, Dimension::Time, "[test] duration", 300.0)?;
     if duration_s <= 0.0 {
         return Err(inv(
             "the test duration must be positive".into(),
@@ -875,12 +897,12 @@ fn grms_limits_of(doc: &TestDoc) -> Result<(GrmsLimit, GrmsLimit), ModelError> {
 }
 
 /// A Grms alarm or abort level from the file: a level in dB is relative to the reference
-/// (`"+6 dB"`), anything else an acceleration (`"4.0 g"`, or a bare number in m/s²). Both must
-/// be positive.
+/// (`"+6 dB"`), anything else an acceleration (`"4.0 g"`); a bare number is refused (is it dB or
+/// g?). Both must be positive.
 fn grms_limit(v: &Option<SQ>, what: &str, dflt: GrmsLimit) -> Result<GrmsLimit, ModelError> {
     let Some(x) = v else { return Ok(dflt) };
     let relative = matches!(x.get_ref(), Quantity::Text(t)
-        if crate::units::parse_quantity(t, Dimension::Decibel).is_ok());
+        if crate::units::parse_with_unit(t, Dimension::Decibel).is_ok());
     let (limit, val) = if relative {
         let db = q(x, Dimension::Decibel, what)?;
         (GrmsLimit::RelativeDb(db), db)

@@ -1,8 +1,10 @@
 //! Time-history CSV files: a header row of channel names, then one row per sample.
 //!
-//! Without a given sample rate the first column is time in seconds (strictly increasing and
-//! uniform: each step within 1e-6 relative of the median step) and the other columns are
-//! channels; with a sample rate every column is a channel. Errors name the line and column
+//! Without a given sample rate the first column is time (strictly increasing and uniform: each
+//! step within 1e-6 relative of the median step) and the other columns are channels; its name
+//! gives its unit ([`time_column_scale`]): `t` or `time` are seconds, else the suffix `_s`, `_ms`
+//! or `_us` (`t_s`, `time_ms`), and any other name is refused ([`TimeCsvProblem::TimeUnit`]), so
+//! that milliseconds are never read as seconds. With a sample rate every column is a channel. Errors name the line and column
 //! (both 1-based) and carry the file for a miette snippet.
 //!
 //! Conventions of the parser (issue 22 item 11's speed, same results as before):
@@ -107,6 +109,34 @@ pub enum TimeCsvProblem {
     /// Fewer than two rows of data (no time step).
     #[error("fewer than two data rows")]
     TooFewRows,
+    /// The first column (the time) has a name that gives no unit.
+    #[error(
+        "the first column {0:?} is the time, but its name gives no unit: call it `t` or `time` \
+         (seconds), or end it in `_s`, `_ms` or `_us` (e.g. `time_ms`); a file without a time \
+         column needs the sample rate (--fs)"
+    )]
+    TimeUnit(String),
+}
+
+/// The factor to seconds of a time column called `name` (ASCII case ignored): `t` and `time`
+/// are seconds, a name ending in `_s`, `_ms` or `_us` (`_µs`) is in that unit; `None` for any
+/// other name.
+///
+/// ```
+/// use slipsim::io::timecsv::time_column_scale;
+/// assert_eq!(time_column_scale("t"), Some(1.0));
+/// assert_eq!(time_column_scale("time_ms"), Some(1e-3));
+/// assert_eq!(time_column_scale("A"), None);
+/// ```
+pub fn time_column_scale(name: &str) -> Option<f64> {
+    let n = name.trim().to_lowercase();
+    if n == "t" || n == "time" {
+        return Some(1.0);
+    }
+    [("_s", 1.0), ("_ms", 1e-3), ("_us", 1e-6), ("_µs", 1e-6)]
+        .iter()
+        .find(|(suffix, _)| n.len() > suffix.len() && n.ends_with(suffix))
+        .map(|&(_, f)| f)
 }
 
 /// An error reading a time-history file, located by line and column (1-based).
@@ -195,6 +225,19 @@ pub fn parse_time_csv(
     };
     let head = fields(header, hoff);
     let first_channel = usize::from(fs.is_none());
+    // The time column's unit, from its name.
+    let time_scale = match (fs, head.first()) {
+        (None, Some(f)) => Some(time_column_scale(f.text).ok_or_else(|| {
+            err(
+                hline,
+                1,
+                f.offset,
+                f.text.len(),
+                TimeCsvProblem::TimeUnit(f.text.to_string()),
+            )
+        })?),
+        _ => None,
+    };
     let mut names: Vec<String> = Vec::new();
     for (c, f) in head.iter().enumerate().skip(first_channel) {
         if f.text.is_empty() || names.iter().any(|n| n == f.text) {
@@ -295,7 +338,12 @@ pub fn parse_time_csv(
         return Err(err(l, 1, o, len, TimeCsvProblem::TooFewRows));
     }
     let times = if first_channel == 1 {
-        Some(columns.remove(0))
+        let mut t = columns.remove(0);
+        // Seconds stay as read (no multiplication by 1).
+        if let Some(scale) = time_scale.filter(|&s| s != 1.0) {
+            t.iter_mut().for_each(|x| *x *= scale);
+        }
+        Some(t)
     } else {
         None
     };

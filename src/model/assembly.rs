@@ -818,7 +818,11 @@ mod tests {
     #[test]
     fn warnings_are_returned_with_the_assembly() {
         // A stiffness above the warning bound (1e12 N/m), inside the error bound (1e14).
-        let text = DEFAULT_TOML.replacen("k = 8.1234e8, c = 2409.0", "k = 5e12, c = 2409.0", 1);
+        let text = DEFAULT_TOML.replacen(
+            r#"k = "8.1234e8 N/m", c = "2409.0 kg/s""#,
+            r#"k = "5e12 N/m", c = "2409.0 kg/s""#,
+            1,
+        );
         assert_ne!(text, DEFAULT_TOML);
         let a = Assembly::from_text(&text, "t").unwrap();
         assert_eq!(a.warnings().len(), 1, "{:?}", a.warnings());

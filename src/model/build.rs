@@ -679,7 +679,7 @@ fn shaker_from_doc(s: &super::file::ShakerDoc) -> Result<Shaker, ModelError> {
             Some(AmplifierMode::Current) => Dimension::Transconductance,
             _ => Dimension::VoltageGain,
         };
-        // A bare number is taken in the mode's unit (V/V or A/V).
+        // The unit says which gain it is (V/V or A/V); a bare number is refused.
         amplifier.gain = get(&t.gain, gain_dim, "shaker.amplifier.gain")?;
         amplifier.voltage_rms = get(
             &t.voltage_rms,

@@ -5,11 +5,13 @@
 use serde::Deserialize;
 use serde_spanned::Spanned;
 
-/// A quantity as written: a plain SI number or a string with a unit.
+/// A quantity as written: a string with a unit (`"56 lb"`), or a bare number, which stage 2
+/// accepts only for a pure number (Poisson's ratio, the crest factor; see
+/// [`crate::units::Dimension::needs_unit`]) and otherwise refuses with the unit it expects.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(untagged)]
 pub enum Quantity {
-    /// A bare number, SI.
+    /// A bare number (a pure number; any other quantity is refused without its unit).
     Number(f64),
     /// A number with a unit, e.g. `"56 lb"`.
     Text(String),

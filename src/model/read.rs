@@ -10,7 +10,7 @@ use std::ops::Range;
 use miette::{Diagnostic, NamedSource, SourceSpan};
 
 use super::file::{FileDoc, Quantity, SQ};
-use crate::units::{Dimension, UnitError, parse_quantity};
+use crate::units::{Dimension, UnitError, parse_with_unit};
 
 /// What is wrong with a model file.
 #[derive(Debug, thiserror::Error, Diagnostic)]
@@ -263,13 +263,20 @@ pub(crate) fn parse_doc(
     Ok((doc, source))
 }
 
+/// Read a quantity of `dim` with its unit: a bare number (`mass = 85` or `mass = "85"`) is
+/// refused with the expected unit named, unless `dim` is a pure number
+/// ([`Dimension::needs_unit`]: Poisson's ratio, the crest factor).
 pub(crate) fn q(v: &SQ, dim: Dimension, what: &str) -> Result<f64, ModelError> {
     let r = match v.get_ref() {
-        Quantity::Number(x) if x.is_finite() => Ok(*x),
-        Quantity::Number(x) => Err(UnitError::NotFinite {
+        Quantity::Number(x) if !x.is_finite() => Err(UnitError::NotFinite {
             text: x.to_string(),
         }),
-        Quantity::Text(t) => parse_quantity(t, dim),
+        Quantity::Number(x) if dim.needs_unit() => Err(UnitError::MissingUnit {
+            text: x.to_string(),
+            expected: dim,
+        }),
+        Quantity::Number(x) => Ok(*x),
+        Quantity::Text(t) => parse_with_unit(t, dim),
     };
     let x = r.map_err(|error| ModelError::Quantity {
         what: what.to_string(),
