@@ -236,18 +236,19 @@ fn pure_numbers_and_counts_stay_bare() {
 #[test]
 fn hours_in_a_time_field_henries_in_an_inductance_field() {
     let dir = temp_dir("units_h");
-    let file = dir.join("t.toml");
-    let text = with_line("duration =", "duration = \"1 h\"");
-    let text = text.replacen(
-        "coil_inductance = \"22.5 uH\"",
-        "coil_inductance = \"1 H\"",
-        1,
-    );
-    std::fs::write(&file, &text).unwrap();
+    let file = dir.join("hour.toml");
+    std::fs::write(&file, with_line("duration =", "duration = \"1 h\"")).unwrap();
     let o = slipsim(&["spec", file.to_str().unwrap(), "--json"]);
     assert_eq!(o.status.code(), Some(0), "1 h: {}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["spec"]["duration_s"], 3600.0, "1 h");
+    // (A 1 H coil cannot drive the test: `model` reads it, `spec` would judge it.)
+    let file = dir.join("henry.toml");
+    std::fs::write(
+        &file,
+        with_line("coil_inductance =", "coil_inductance = \"1 H\""),
+    )
+    .unwrap();
     let o = slipsim(&["model", file.to_str().unwrap(), "--json"]);
     assert_eq!(o.status.code(), Some(0), "1 H: {}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
