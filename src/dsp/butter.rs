@@ -15,8 +15,9 @@
 
 use std::f64::consts::PI;
 
-use super::{Complex64, DspError};
+use super::error::DspError;
 use crate::math;
+use rustfft::num_complex::Complex64;
 
 /// Second-order sections: each row `[b0, b1, b2, a0 = 1, a1, a2]`, applied in order.
 pub type Sos = Vec<[f64; 6]>;

@@ -7,7 +7,7 @@
 //! fused multiply-adds as `y = fma(b0, x, z0)`, `z0 ← fma(−a1, y, fma(b1, x, z1))`,
 //! `z1 ← fma(−a2, y, b2·x)` (each correctly rounded, so the same bits on every CPU).
 
-use super::DspError;
+use super::error::DspError;
 
 /// A cascade of second-order sections with its state, for streaming use: feed blocks one
 /// after another and the output is the same as filtering the concatenation.

@@ -19,9 +19,10 @@ use std::f64::consts::PI;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
+use super::error::DspError;
 use super::window::sqrt_hann;
-use super::{Complex64, DspError};
 use crate::math::fft::RealIfft;
+use rustfft::num_complex::Complex64;
 
 /// Seed of the phase generator when the caller has no preference.
 pub const DEFAULT_SEED: u64 = 0x5EED_1994;

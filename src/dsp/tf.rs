@@ -2,8 +2,10 @@
 //! `H2 = S_yy/S_yx` and the ordinary coherence `γ² = |S_xy|²/(S_xx·S_yy)` (Eq. 2.126), for an
 //! input `x` and an output `y`. Lines where a denominator is zero give NaN.
 
-use super::{Complex64, CrossSpectra, DspError, Welch};
+use super::error::DspError;
+use super::welch::{CrossSpectra, Welch};
 use crate::math;
+use rustfft::num_complex::Complex64;
 
 /// `H1 = S_xy / S_xx` line by line: unbiased by noise on the output.
 pub fn h1(s: &CrossSpectra) -> Vec<Complex64> {

@@ -5,8 +5,10 @@
 //! Plan once, run many: a [`Welch`] holds the window, the scale, the real-FFT plan and all
 //! scratch buffers, and reuses them for every segment and every call.
 
-use super::{Complex64, DspError, Window, density_scale};
+use super::error::DspError;
+use super::window::{Window, density_scale};
 use crate::math::fft::RealFft;
+use rustfft::num_complex::Complex64;
 
 /// Removal of a trend from each segment before windowing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -9,12 +9,13 @@
 
 use std::f64::consts::PI;
 
+use super::error::FrfError;
 use super::notch::{ChannelNotches, Notch, NotchParams, notches_of};
 use super::system::{SystemFrf, observable_at, solve_augmented};
 use super::transfer::{ChannelFrf, Frf};
-use super::{FrfError, c64};
 use crate::math;
 use crate::model::hybrid::{Coupled, HybridSystem};
+use faer::c64;
 
 /// Absolute displacement of every DOF of a [`Coupled`] system per unit input at `f_hz` (> 0):
 /// the slow twin of [`SystemFrf::response`] with a full mass matrix.

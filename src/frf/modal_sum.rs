@@ -19,9 +19,9 @@
 
 use std::f64::consts::PI;
 
-use super::c64;
 use super::solve::FrfSolver;
 use crate::math;
+use faer::c64;
 
 /// One term of the modal sum: a mode with Im λ > 0 and its conjugate partner, or a real mode.
 #[derive(Debug, Clone, Copy)]

@@ -4,9 +4,10 @@
 
 use std::f64::consts::PI;
 
-use super::{FrfError, c64};
+use super::error::FrfError;
 use crate::math;
 use crate::model::Model;
+use faer::c64;
 
 /// Node accelerations (model order) per unit base acceleration at `f_hz`, by an explicit
 /// inverse: Ẍ_f = −(K_ff + iωC_ff − ω²M_ff)⁻¹ (K_fd + iωC_fd)·1, Ẍ_d = 1.

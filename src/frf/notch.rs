@@ -13,11 +13,12 @@
 
 use std::collections::BTreeMap;
 
+use super::error::FrfError;
 use super::solve::FrfSolver;
 use super::transfer::{Band, ChannelFrf, Frf};
-use super::{FrfError, c64};
 use crate::math;
 use crate::model::Model;
+use faer::c64;
 
 /// Options of the notch search.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,10 +15,12 @@
 //!   model (`tests::both_paths_agree_on_the_default`).
 //! - SI; frequencies in Hz.
 
+use super::error::FrfError;
+use super::solve::FrfSolver;
 use super::system::{SystemFrf, observable_at};
-use super::{FrfError, FrfSolver, c64};
 use crate::model::system::Observable;
 use crate::model::{Assembly, DriveKind, Probe, ProbeError};
+use faer::c64;
 
 /// The plan of an assembly's base-driven signals (module doc).
 #[derive(Debug, Clone)]

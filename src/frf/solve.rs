@@ -4,10 +4,11 @@
 
 use std::f64::consts::PI;
 
+use super::error::FrfError;
 use super::modal_sum::ModalSum;
-use super::{FrfError, c64};
 use crate::math;
 use crate::model::Model;
+use faer::c64;
 
 /// Which method a [`FrfSolver`] uses at each line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

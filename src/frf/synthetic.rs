@@ -14,7 +14,8 @@ use faer::c64;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
-use super::{FrfError, FrfSolver};
+use super::error::FrfError;
+use super::solve::FrfSolver;
 use crate::math;
 use crate::modal::ident::{FrfChannel, FrfData, ResponseKind};
 use crate::model::Model;

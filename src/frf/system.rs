@@ -10,9 +10,10 @@
 
 use std::f64::consts::PI;
 
-use super::{FrfError, c64};
+use super::error::FrfError;
 use crate::math;
 use crate::model::system::{ForceDef, LinearSystem, Observable};
+use faer::c64;
 
 /// A frequency-response plan for a [`LinearSystem`].
 #[derive(Debug, Clone)]

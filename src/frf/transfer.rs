@@ -1,10 +1,11 @@
 //! Transfer functions relative to the control channel on a frequency grid, with the drive demand
 //! and the shaker force.
 
+use super::error::FrfError;
 use super::solve::FrfSolver;
-use super::{FrfError, c64};
 use crate::math;
 use crate::model::Model;
+use faer::c64;
 
 /// A frequency band with a uniform line spacing, Hz. The grid is `start_hz + k·df_hz` for every
 /// k with the line ≤ `stop_hz` (so `10:2000` at 1 Hz has 1991 lines).

@@ -331,7 +331,7 @@ pub fn parse(text: &str) -> Result<FrfCsv, FrfCsvError> {
 /// Write `data` to `path` atomically. Validates first: nothing is written on error.
 pub fn write(path: &Path, data: &FrfCsv) -> Result<(), FrfCsvError> {
     let text = to_string(data)?;
-    super::write_atomic(path, text.as_bytes()).map_err(|source| FrfCsvError::Io {
+    super::atomic::write_atomic(path, text.as_bytes()).map_err(|source| FrfCsvError::Io {
         path: path.to_owned(),
         source,
     })

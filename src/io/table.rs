@@ -331,11 +331,11 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// Write the table to `path` in `format`, atomically ([`super::write_atomic`]). Nothing is
+    /// Write the table to `path` in `format`, atomically ([`super::atomic::write_atomic`]). Nothing is
     /// written when the table fails its check.
     pub fn write(&self, path: &Path, format: TableFormat) -> Result<(), TableError> {
         let bytes = self.encode(format)?;
-        super::write_atomic(path, &bytes).map_err(|source| TableError::Io {
+        super::atomic::write_atomic(path, &bytes).map_err(|source| TableError::Io {
             path: path.to_owned(),
             source,
         })

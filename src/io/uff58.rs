@@ -1000,7 +1000,7 @@ fn close_dataset(
 /// before anything is written.
 pub fn write(path: &Path, records: &[Uff58], encoding: Encoding) -> Result<(), Uff58Error> {
     let bytes = to_bytes(records, encoding)?;
-    super::write_atomic(path, &bytes).map_err(|source| Uff58Error::Io {
+    super::atomic::write_atomic(path, &bytes).map_err(|source| Uff58Error::Io {
         path: path.to_owned(),
         source,
     })
