@@ -13,7 +13,7 @@
 
 use faer::c64;
 
-use super::Strategy;
+use super::spec::Strategy;
 use crate::frf::{ChannelNotches, Frf, FrfError, FrfSolver, NotchParams, notch::notches_of};
 use crate::math;
 

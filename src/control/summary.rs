@@ -5,8 +5,10 @@
 
 use serde::Serialize;
 
+use super::options::RunOptions;
+use super::run::Status;
 use super::run::{LoopRecord, RunResult};
-use super::{RunOptions, Status, Strategy, TestSpec};
+use super::spec::{Strategy, TestSpec};
 use crate::sim::IntegratorKind;
 use crate::units::G;
 

@@ -33,7 +33,7 @@ use std::sync::Arc;
 use rustfft::FftPlannerScalar;
 pub use rustfft::{Fft, FftDirection};
 
-use super::Complex64;
+use rustfft::num_complex::Complex64;
 
 /// A complex FFT of length `n` in `direction`, from the scalar planner (the same algorithm and
 /// bits on every CPU).

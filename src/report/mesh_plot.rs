@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::PlotError;
+use super::plot::PlotError;
 use crate::fe::mesh::Mesh;
 use crate::units::INCH;
 
@@ -79,7 +79,7 @@ fn draw<DB: DrawingBackend>(
 
 /// Draw the plan view into `path` (`.svg` or `.png`), atomically (temporary file, rename).
 pub fn plan_view(path: &Path, v: &PlanView) -> Result<(), PlotError> {
-    super::ensure_font();
+    super::font::ensure_font();
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

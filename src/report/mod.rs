@@ -6,6 +6,7 @@
 //! PNGs render the same on every machine.
 
 pub mod advise_report;
+pub mod font;
 pub mod frf_plot;
 pub mod html;
 pub mod mesh_plot;
@@ -14,20 +15,5 @@ pub mod run_report;
 pub mod stabilization_plot;
 pub mod study_report;
 
-use std::sync::Once;
-
+pub use font::ensure_font;
 pub use plot::{HLine, Legend, PlotError, PlotSpec, Series, line_plot, render_svg};
-
-/// Register the bundled font as "sans-serif" with plotters. Idempotent; call before drawing.
-pub fn ensure_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The bytes are a valid TrueType font shipped with the crate; a failure is a build bug.
-        plotters::style::register_font(
-            "sans-serif",
-            plotters::style::FontStyle::Normal,
-            include_bytes!("../../assets/fonts/DejaVuSans.ttf"),
-        )
-        .unwrap_or_else(|_| panic!("the bundled DejaVuSans.ttf is not a valid font"));
-    });
-}

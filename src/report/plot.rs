@@ -164,7 +164,7 @@ fn style_of(i: usize) -> (RGBColor, Option<(u32, u32)>) {
 }
 
 fn register_font() {
-    super::ensure_font();
+    super::font::ensure_font();
 }
 
 /// Colours that stay distinct in print and for common colour blindness (Okabe–Ito).

@@ -25,7 +25,7 @@ pub fn stabilization_plot(
     sum_frf: &[f64],
     selected_hz: &[f64],
 ) -> Result<(), PlotError> {
-    super::ensure_font();
+    super::font::ensure_font();
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
