@@ -3,11 +3,11 @@
 //! K and M share one compressed-column pattern (both triangles stored, rows sorted within each
 //! column), built once from the node adjacency of the mesh, so K − σM is an element-wise
 //! combination of their values. DOFs are numbered node by node, components in the order of
-//! [`super::COMPONENTS`], constrained DOFs skipped ([`DofMap`]).
+//! [`super::dof::COMPONENTS`], constrained DOFs skipped ([`DofMap`]).
 
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
-use super::DOF_PER_NODE;
+use super::dof::DOF_PER_NODE;
 use super::mesh::{Mesh, TableGeometry};
 use super::shell::{self, ShellOptions};
 

@@ -28,6 +28,7 @@
 //!   positive.
 
 pub mod assemble;
+pub mod dof;
 pub mod eigen;
 pub mod mesh;
 pub mod reduce;
@@ -35,8 +36,4 @@ pub mod section;
 pub mod shell;
 pub mod support;
 
-/// Number of DOFs per node (u, v, w, θx, θy, θz).
-pub const DOF_PER_NODE: usize = 6;
-
-/// Names of the six nodal DOF components, in order.
-pub const COMPONENTS: [&str; 6] = ["u", "v", "w", "rx", "ry", "rz"];
+pub use dof::{COMPONENTS, DOF_PER_NODE};

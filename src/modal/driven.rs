@@ -191,7 +191,7 @@ pub fn driven_modes_of(
     if !(omega.is_finite() && omega > 0.0) {
         return Err(DrivenError::Eigen("no stiffness on the free DOFs".into()));
     }
-    let a = crate::modal::scaled_state_matrix(nf, omega, kt, ct);
+    let a = super::state::scaled_state_matrix(nf, omega, kt, ct);
     let evd = crate::linalg::eigen(&a).map_err(|e| DrivenError::Eigen(e.to_string()))?;
     let (lam, vecs) = (&evd.values, &evd.vectors);
     let n_nodes = m.len();

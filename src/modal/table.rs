@@ -14,7 +14,7 @@
 
 use std::collections::BTreeMap;
 
-use super::Boundary;
+use super::solve::Boundary;
 use crate::fe::assemble::FIXED;
 use crate::model::{Assembly, DriveKind};
 
