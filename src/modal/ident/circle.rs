@@ -21,7 +21,7 @@ use std::f64::consts::PI;
 
 use faer::c64;
 
-use super::{FrfData, ResponseKind};
+use super::data::{FrfData, ResponseKind};
 use crate::math;
 
 /// The circle fit of one mode in one FRF.

@@ -5,11 +5,11 @@
 use faer::c64;
 
 use super::circle::{CircleMode, circle_fit};
+use super::data::{FrfData, IdentError, label};
 use super::lscf::{Lscf, Weighting};
 use super::refine::{RefineParams, refine};
 use super::residues::{ModalFit, Problem};
 use super::stabilization::{StabilityCriteria, Stabilization, select_poles, stabilization};
-use super::{FrfData, IdentError, label};
 use crate::math;
 use crate::modal::driven::normalize_shape;
 

@@ -29,7 +29,7 @@ use std::f64::consts::PI;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side, c64};
 
-use super::{FrfData, IdentError};
+use super::data::{FrfData, IdentError};
 use crate::math;
 
 /// Weights of the LSCF equation errors.
@@ -142,7 +142,7 @@ impl Lscf {
         if let Some(o) = ms.iter().position(|&v| v.is_nan() || v <= 0.0) {
             return Err(IdentError::Numerical(format!(
                 "FRF {} is zero over the band",
-                super::label(&data.channels[o])
+                super::data::label(&data.channels[o])
             )));
         }
         for (k, &fk) in f.iter().enumerate() {

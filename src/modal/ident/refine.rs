@@ -10,7 +10,7 @@
 
 use faer::c64;
 
-use super::IdentError;
+use super::data::IdentError;
 use super::residues::{ModalFit, Problem};
 use crate::math;
 

@@ -11,8 +11,8 @@ use std::f64::consts::PI;
 use faer::linalg::solvers::{Solve, SolveLstsq};
 use faer::{Mat, c64};
 
+use super::data::{FrfData, IdentError, ResponseKind};
 use super::lscf::Weighting;
-use super::{FrfData, IdentError, ResponseKind};
 
 /// A fitted modal model of a data set.
 #[derive(Debug, Clone, PartialEq)]

@@ -24,8 +24,8 @@
 //! the orders computed). The mode's pole is the group member whose frequency is the group's
 //! median (a pole one order actually estimated, not an average).
 
+use super::data::{IdentError, mac};
 use super::lscf::{Lscf, LscfPole};
-use super::{IdentError, mac};
 
 /// Stability tolerances and the selection rule.
 #[derive(Debug, Clone, PartialEq)]
