@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::common::parse_band;
 use super::common::{ModelArgs, to_json};
-use super::{CliError, CliResult, bad_msg, failed_msg};
+use super::error::{CliError, CliResult, bad_msg, failed_msg};
 use slipsim::control::{Strategy, TestSpec};
 use slipsim::model::Assembly;
 use slipsim::model::file::TestDoc;
@@ -102,14 +102,14 @@ fn advise_err(e: AdviseError) -> CliError {
             | slipsim::frf::FrfError::UnknownChannel { .. } => bad_msg(f),
             other => {
                 let numerical = other.is_numerical();
-                super::computed(other, numerical)
+                super::error::computed(other, numerical)
             }
         },
         AdviseError::Verify(_) => failed_msg(e),
         // A numerical failure of a verification run exits 4, as in `run` (issue #22 item 1).
         AdviseError::VerifyRun { ref source, .. } => {
             let numerical = source.is_numerical();
-            super::computed(e, numerical)
+            super::error::computed(e, numerical)
         }
         AdviseError::Spec(s) => CliError::BadInput(miette::Report::new(s)),
         other => bad_msg(other),
@@ -376,7 +376,7 @@ pub fn run(args: &AdviseArgs) -> CliResult {
         }
     };
     if slipsim::control::stop::requested() {
-        return Err(super::CliError::Interrupted(miette::miette!(
+        return Err(super::error::CliError::Interrupted(miette::miette!(
             "interrupted (exit code 130): the verification runs are incomplete"
         )));
     }

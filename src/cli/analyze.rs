@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
-use super::{CliResult, bad, bad_msg, failed};
+use super::error::{CliResult, bad, bad_msg, failed};
 use slipsim::dsp::{Detrend, TransferEstimate, Welch, WelchParams, Window};
 use slipsim::io::table::{Column, Number, Table, TableFormat};
 use slipsim::io::timecsv::{TimeHistory, parse_time_csv};

@@ -17,7 +17,7 @@
 //!   ≈ 50 kHz the control channel's response falls below round-off against the drive (the
 //!   default's stops at 51.5 kHz: a numerical failure, exit 4).
 
-use super::{CliError, bad_msg};
+use super::error::{CliError, bad_msg};
 use slipsim::math;
 
 /// Memory ceiling, bytes (4 GiB).

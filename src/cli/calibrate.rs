@@ -20,8 +20,8 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::common::to_json;
+use super::error::{CliError, CliResult, bad, bad_msg, failed_msg};
 use super::measured::{load_measured, study_err};
-use super::{CliError, CliResult, bad, bad_msg, failed_msg};
 use slipsim::io::modalfrf::{self, ReadOptions, ReferenceKind};
 use slipsim::modal::ident::{IdentParams, identify};
 use slipsim::model::file::FileDoc;
@@ -428,7 +428,7 @@ fn run_modes(args: &CalibrateArgs, text: &str, model: &Model) -> CliResult {
         },
     )
     .map_err(|e| match e {
-        slipsim::modal::ident::IdentError::Numerical(_) => super::computed(e, true),
+        slipsim::modal::ident::IdentError::Numerical(_) => super::error::computed(e, true),
         other => bad_msg(other),
     })?;
     if id.modes.is_empty() {

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{CliError, bad_msg};
+use super::error::{CliError, bad_msg};
 use slipsim::control::{SpecError, TestSpec};
 use slipsim::model::assembly::StabilityError;
 use slipsim::model::{Assembly, DriveKind, Model};
@@ -111,7 +111,7 @@ pub fn show_warnings(asm: &Assembly) {
 pub fn reduce(asm: &Assembly) -> Result<(), CliError> {
     asm.reduced().map(|_| ()).map_err(|e| {
         let numerical = e.is_numerical();
-        super::computed(format!("reducing the table: {e}"), numerical)
+        super::error::computed(format!("reducing the table: {e}"), numerical)
     })
 }
 
@@ -190,7 +190,7 @@ pub fn apply_variants(
             StabilityError::Unstable { .. } => bad_msg(format!("--pin-scale {s}: {e}")),
             _ => {
                 let numerical = e.is_numerical();
-                super::computed(format!("--pin-scale {s}: {e}"), numerical)
+                super::error::computed(format!("--pin-scale {s}: {e}"), numerical)
             }
         })?;
     }
@@ -199,7 +199,7 @@ pub fn apply_variants(
 
 /// Serialize to pretty JSON (for `--json` output).
 pub fn to_json<T: serde::Serialize>(v: &T) -> Result<String, CliError> {
-    serde_json::to_string_pretty(v).map_err(|e| super::failed_msg(format!("JSON: {e}")))
+    serde_json::to_string_pretty(v).map_err(|e| super::error::failed_msg(format!("JSON: {e}")))
 }
 
 /// The text of `drive_frf.csv` and `drive_frf.uff` (the format `slipsim modalfit` reads,
@@ -223,10 +223,10 @@ pub fn drive_frf_files(
         .map_or("A", |&i| model.nodes[i].name.as_str());
     let (data, q) =
         slipsim::io::modalfrf::drive_referenced(frequency_hz, frfs, reference, armature, &driven);
-    let csv = slipsim::io::modalfrf::to_csv_string(&data, q).map_err(super::failed)?;
+    let csv = slipsim::io::modalfrf::to_csv_string(&data, q).map_err(super::error::failed)?;
     let uff = slipsim::io::modalfrf::uff_records(&data, q)
         .and_then(|r| slipsim::io::uff58::to_bytes(&r, slipsim::io::uff58::Encoding::Ascii))
-        .map_err(|e| super::failed(miette::Report::new(e)))?;
+        .map_err(|e| super::error::failed(miette::Report::new(e)))?;
     Ok((csv, uff))
 }
 

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::common::{ModelArgs, to_json};
+use super::error::{CliResult, bad_msg, failed_msg};
 use super::measured::{load_measured, study_err};
-use super::{CliResult, bad_msg, failed_msg};
 use slipsim::frf::{NotchParams, c64};
 use slipsim::math;
 use slipsim::report::frf_plot::{Curve, H_LABEL, LogLogPlot};

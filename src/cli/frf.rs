@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::common::{ControlSet, ModelArgs, control_set, parse_band, to_json};
-use super::{CliError, CliResult, bad_msg, failed_msg};
+use super::error::{CliError, CliResult, bad_msg, failed_msg};
 use slipsim::frf::{Band, ChannelNotches, Frf, FrfError, Notch, NotchParams, c64};
 use slipsim::io::table::{Column, Number, Table, TableFormat};
 use slipsim::math;
@@ -86,7 +86,7 @@ fn frf_err(e: FrfError) -> CliError {
         FrfError::UnknownChannel { .. } | FrfError::BadBand { .. } => bad_msg(e),
         other => {
             let numerical = other.is_numerical();
-            super::computed(other, numerical)
+            super::error::computed(other, numerical)
         }
     }
 }
@@ -251,7 +251,7 @@ pub fn run(args: &FrfArgs) -> CliResult {
     if let Some(path) = &args.csv {
         frf_table(&c.frf)
             .write(path, TableFormat::Csv)
-            .map_err(super::failed)?;
+            .map_err(super::error::failed)?;
     }
     if let Some(path) = &args.uff {
         slipsim::io::frfuff::write_frf(path, &c.frf)
@@ -472,7 +472,7 @@ fn run_driven(args: &FrfArgs, asm: &Assembly, lines: &[f64]) -> CliResult {
         .channel_system(slipsim::model::DriveKind::Voltage)
         .map_err(|e| {
             let numerical = e.is_numerical();
-            super::computed(format!("reducing the table: {e}"), numerical)
+            super::error::computed(format!("reducing the table: {e}"), numerical)
         })?;
     let plan = slipsim::frf::hybrid::HybridFrf::for_channels(sys, observables);
     let m = asm.lumped();
@@ -511,7 +511,8 @@ fn run_driven(args: &FrfArgs, asm: &Assembly, lines: &[f64]) -> CliResult {
         push_mag_phase(&mut t, "current", &format!("a_per_{per}"), &cur);
         push_mag_phase(&mut t, "impedance", "ohm", &imp);
         push_mag_phase(&mut t, "force", &format!("lbf_per_{per}"), &force);
-        t.write(path, TableFormat::Csv).map_err(super::failed)?;
+        t.write(path, TableFormat::Csv)
+            .map_err(super::error::failed)?;
     }
     if let Some(path) = &args.uff {
         // Per volt (or per amp) in SI, the records `slipsim modalfit` reads.

@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use super::{CliResult, bad_msg, failed_msg};
+use super::error::{CliResult, bad_msg, failed_msg};
 
 /// Arguments of `slipsim init`.
 #[derive(Debug, Clone, clap::Args)]

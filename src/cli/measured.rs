@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::{CliError, bad, bad_msg, failed_msg};
+use super::error::{CliError, bad, bad_msg, failed_msg};
 use slipsim::frf::c64;
 use slipsim::io::{frfcsv, uff58};
 use slipsim::model::Model;
@@ -172,7 +172,7 @@ pub fn study_err(e: CalibrateError) -> CliError {
     match e {
         CalibrateError::Frf(f) => {
             let numerical = f.is_numerical();
-            super::computed(f, numerical)
+            super::error::computed(f, numerical)
         }
         CalibrateError::NotConverged { .. } => failed_msg(e),
         other => bad_msg(other),

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::common::{mesh_of, to_json};
-use super::{CliError, CliResult, bad_msg, failed};
+use super::error::{CliError, CliResult, bad_msg, failed};
 use slipsim::fe::assemble::{assemble, translational, translational_mass};
 use slipsim::model::table::{Table, TableFile, load_table_str};
 use slipsim::units::{INCH, LB};

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::common::to_json;
-use super::{CliError, CliResult, bad, bad_msg, failed, failed_msg};
+use super::error::{CliError, CliResult, bad, bad_msg, failed, failed_msg};
 use slipsim::frf::c64;
 use slipsim::io::modalfrf::{self, MeasuredFrfs, Quantity, ReadOptions, ReferenceKind};
 use slipsim::io::table::{Column, Number, Table, TableFormat};
@@ -167,7 +167,7 @@ struct CriteriaJson {
 
 fn ident_err(e: IdentError) -> CliError {
     match e {
-        IdentError::Numerical(_) => super::computed(e, true),
+        IdentError::Numerical(_) => super::error::computed(e, true),
         other => bad_msg(other),
     }
 }

@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
-use super::CliResult;
 use super::common::{ModelArgs, to_json};
+use super::error::CliResult;
 use slipsim::math;
 use slipsim::model::assembly::{LinkSummary, TableSummary};
 use slipsim::model::{Assembly, ConnectionKind, Model};
@@ -99,8 +99,8 @@ fn to_view(m: &Model) -> ModelJson<'_> {
 ///
 /// # Errors
 /// Serialization.
-fn view_json(m: &Model) -> Result<serde_json::Value, super::CliError> {
-    serde_json::to_value(to_view(m)).map_err(super::failed_msg)
+fn view_json(m: &Model) -> Result<serde_json::Value, super::error::CliError> {
+    serde_json::to_value(to_view(m)).map_err(super::error::failed_msg)
 }
 
 /// Run `slipsim model`.

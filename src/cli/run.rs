@@ -15,7 +15,7 @@ use super::common::{
     IntegratorArg, JointArg, ModelArgs, ShakerArgs, SpecFlags, StrategyArg, SynthesisArg, spec_for,
     to_json,
 };
-use super::{CliError, CliResult, bad_msg, failed_msg};
+use super::error::{CliError, CliResult, bad_msg, failed_msg};
 use slipsim::control::run::{LoopRecord, RunResult};
 use slipsim::control::summary::{RunProgress, Summary, summarize};
 use slipsim::control::{RunOptions, Status, TestSpec, run_assembly};
@@ -255,7 +255,7 @@ const MARGIN_LEGEND: &str = "margins to the ratings, %: a/apk armature accelerat
 
 /// A table's CSV bytes ([`slipsim::io::table`]); a table that fails its check is slipsim's fault.
 fn csv(table: &Table<'_>) -> Result<Vec<u8>, CliError> {
-    table.encode(TableFormat::Csv).map_err(super::failed)
+    table.encode(TableFormat::Csv).map_err(super::error::failed)
 }
 
 /// `spectra.csv`: one row per loop and line: the loop, its level, the reference at that level,
@@ -632,7 +632,7 @@ fn execute(
     })
     .map_err(|e| {
         let numerical = e.is_numerical();
-        super::computed(e, numerical)
+        super::error::computed(e, numerical)
     })?;
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -676,12 +676,12 @@ fn execute(
     }
     match summary.status {
         Status::Complete => Ok(()),
-        Status::Aborted => Err(super::CliError::Stopped(miette::miette!(
+        Status::Aborted => Err(super::error::CliError::Stopped(miette::miette!(
             "the test aborted (exit code 3): {}; outputs in {}",
             summary.reason,
             args.out.display()
         ))),
-        Status::Interrupted => Err(super::CliError::Interrupted(miette::miette!(
+        Status::Interrupted => Err(super::error::CliError::Interrupted(miette::miette!(
             "interrupted (exit code 130): {}; what was measured is in {}",
             summary.reason,
             args.out.display()

@@ -21,7 +21,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::common::{JointArg, ModelArgs, SIMULATE_OVERSAMPLE, ShakerArgs, to_json};
-use super::{CliResult, bad_msg, failed_msg};
+use super::error::{CliResult, bad_msg, failed_msg};
 use slipsim::dsp::reduce::rms;
 use slipsim::io::table::{Column, Number, Table, TableFormat};
 use slipsim::sim::{
@@ -147,7 +147,7 @@ fn read_drive(
     scale: f64,
     what: &str,
     column: Option<&str>,
-) -> Result<(f64, Vec<f64>), super::CliError> {
+) -> Result<(f64, Vec<f64>), super::error::CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_msg(format!("cannot read {}: {e}", path.display())))?;
     let mut t = Vec::new();
@@ -156,7 +156,7 @@ fn read_drive(
     let mut header_seen = false;
     // Seconds per unit of the time column, from the header's name for it.
     let mut tscale = 1.0;
-    let time_unit = |cols: &[&str]| -> Result<f64, super::CliError> {
+    let time_unit = |cols: &[&str]| -> Result<f64, super::error::CliError> {
         let name = cols.first().copied().unwrap_or("");
         slipsim::io::timecsv::time_column_scale(name).ok_or_else(|| {
             bad_msg(format!(
@@ -321,7 +321,7 @@ fn drive_frf_of(
     opts: &SimOptions,
     drive: &[f64],
     band: Option<[f64; 2]>,
-) -> Result<Option<(String, Vec<u8>)>, super::CliError> {
+) -> Result<Option<(String, Vec<u8>)>, super::error::CliError> {
     let fs = opts.fs;
     let nseg = drive_frf_segment(fs);
     if drive.len() < 2 * nseg {
@@ -406,9 +406,9 @@ fn drive_frf_of(
 }
 
 /// Ctrl-C ([`slipsim::control::stop`]) at `t` s of `total`: exit 130, nothing written.
-fn check_stop(t: f64, total: f64) -> Result<(), super::CliError> {
+fn check_stop(t: f64, total: f64) -> Result<(), super::error::CliError> {
     if slipsim::control::stop::requested() {
-        return Err(super::CliError::Interrupted(miette::miette!(
+        return Err(super::error::CliError::Interrupted(miette::miette!(
             "interrupted (exit code 130) at t = {t:.3} s of {total:.3} s; nothing written"
         )));
     }
@@ -417,12 +417,12 @@ fn check_stop(t: f64, total: f64) -> Result<(), super::CliError> {
 
 /// A failure of the plant: numerical (exit 4) or not (exit 1), by its kind; a combination the
 /// plant does not take is a refusal of the input (exit 2).
-fn sim_err(e: slipsim::sim::SimError) -> super::CliError {
+fn sim_err(e: slipsim::sim::SimError) -> super::error::CliError {
     if matches!(e, slipsim::sim::SimError::Unsupported(_)) {
         return bad_msg(e);
     }
     let numerical = e.is_numerical();
-    super::computed(e, numerical)
+    super::error::computed(e, numerical)
 }
 
 /// The drive of `simulate` in SI (volts, or m/s² on the ideal shaker) with its sample rate and
@@ -434,7 +434,7 @@ pub(super) fn drive_of(
     kind: slipsim::model::DriveKind,
     default_fs: f64,
     channels: usize,
-) -> Result<(f64, Vec<f64>, DriveJson), super::CliError> {
+) -> Result<(f64, Vec<f64>, DriveJson), super::error::CliError> {
     let fs_flag = args
         .fs
         .as_deref()
@@ -783,7 +783,9 @@ fn execute(
     if let Some(i) = current {
         table.push(Column::real("current", "a", i, Number::Exp(6)));
     }
-    let csv = table.encode(TableFormat::Csv).map_err(super::failed)?;
+    let csv = table
+        .encode(TableFormat::Csv)
+        .map_err(super::error::failed)?;
     drop(table);
     slipsim::io::write_atomic(&args.out.join("time.csv"), &csv)
         .map_err(|e| failed_msg(format!("writing {}: {e}", args.out.display())))?;

@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use super::common::spec_for;
 use super::common::{ModelArgs, ShakerArgs, to_json};
-use super::{CliError, CliResult};
+use super::error::{CliError, CliResult};
 use slipsim::control::demand::{self, Check, Feasibility};
 use slipsim::control::{RunOptions, SlopeExtension, TestSpec};
 use slipsim::model::DriveKind;
@@ -169,7 +169,7 @@ pub fn run(args: &SpecArgs) -> CliResult {
                 _ => false,
             },
         };
-        super::computed(format!("the drive demand: {e}"), numerical)
+        super::error::computed(format!("the drive demand: {e}"), numerical)
     })?;
     let extensions = spec.slope_extensions();
     let verdict = verdict(&feas);

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use super::common::to_json;
 use super::common::{SpecFlags, spec_for};
-use super::{CliError, CliResult, bad_msg, failed_msg};
+use super::error::{CliError, CliResult, bad_msg, failed_msg};
 use slipsim::model::{Assembly, DriveKind};
 use slipsim::study::thesis::{run_study_on, scenarios_for};
 use slipsim::study::{Study, StudyParams, Verdict, thesis::to_json as study_json};
@@ -152,7 +152,7 @@ fn compute(
             return interrupted();
         }
         let numerical = e.is_numerical();
-        super::computed(e, numerical)
+        super::error::computed(e, numerical)
     })?;
     bar.finish_and_clear();
     Ok(study)
@@ -160,7 +160,7 @@ fn compute(
 
 /// The study stopped by Ctrl-C (exit 130): nothing is written.
 fn interrupted() -> CliError {
-    super::CliError::Interrupted(miette::miette!(
+    super::error::CliError::Interrupted(miette::miette!(
         "interrupted (exit code 130): the study is incomplete; nothing written"
     ))
 }

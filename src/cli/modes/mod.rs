@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 
 pub mod plate;
 
-use super::CliResult;
 use super::common::{ModelArgs, to_json};
+use super::error::CliResult;
 use slipsim::modal::table::{TableMode, table_modes};
 use slipsim::modal::{Boundary, modes};
 use slipsim::model::Assembly;
@@ -51,25 +51,25 @@ pub fn run(args: &ModesArgs) -> CliResult {
     if args.model.file.is_some() {
         // A file whose only model is a `[table]` is the FE plate (issue #21).
         let tf = slipsim::model::table::load_table_str(&text, &name)
-            .map_err(super::CliError::BadInput)?;
+            .map_err(super::error::CliError::BadInput)?;
         if tf.table.is_some() && !tf.has_lumped_model {
             return plate::run(args, &tf);
         }
     }
     let asm = args.model.assembly_from_text(&text, &name)?;
     if args.count == Some(0) {
-        return Err(super::bad_msg("--count must be at least 1"));
+        return Err(super::error::bad_msg("--count must be at least 1"));
     }
     if let Some(red) = asm.reduction_summary().map_err(|e| {
         let numerical = e.is_numerical();
-        super::computed(format!("reducing the table: {e}"), numerical)
+        super::error::computed(format!("reducing the table: {e}"), numerical)
     })? {
         return with_table(args, &asm, red);
     }
     let m = asm.lumped();
     let res = modes(m, args.boundary.into()).map_err(|e| {
         let numerical = e.is_numerical();
-        super::computed(e, numerical)
+        super::error::computed(e, numerical)
     })?;
     // Rigid-body modes get index 0; elastic modes are numbered from 1.
     let mut next = 1;
@@ -146,7 +146,7 @@ struct TableModesJson<'a> {
 fn with_table(args: &ModesArgs, asm: &Assembly, red: ReductionSummary) -> CliResult {
     let out = table_modes(asm, args.boundary.into(), args.count.unwrap_or(30)).map_err(|e| {
         let numerical = e.is_numerical();
-        super::computed(e, numerical)
+        super::error::computed(e, numerical)
     })?;
     if args.json {
         let j = TableModesJson {

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::ModesArgs;
 use crate::cli::common::{mesh_of, to_json};
-use crate::cli::{CliResult, bad_msg};
+use crate::cli::error::{CliResult, bad_msg};
 use slipsim::fe::COMPONENTS;
 use slipsim::fe::assemble::assemble;
 use slipsim::fe::eigen::{EigenOptions, lowest_modes};
@@ -92,7 +92,7 @@ pub fn run(args: &ModesArgs, tf: &TableFile) -> CliResult {
     )
     .map_err(|e| {
         let numerical = e.is_numerical();
-        crate::cli::computed(e, numerical)
+        crate::cli::error::computed(e, numerical)
     })?;
     let n = asm.dofs.len();
     let mut mphi = vec![0.0; n];
