@@ -16,11 +16,14 @@
 //!
 //! A defective A (a Jordan block) still gives eigenvalues and AV ≈ VΛ to rounding, but the
 //! vectors of the repeated eigenvalue come out (nearly) parallel: V is then singular to working
-//! precision, which [`super::ComplexLu`] or the callers' checks of V⁻¹V = I report.
+//! precision, which [`super::lu::ComplexLu`] or the callers' checks of V⁻¹V = I report.
 
 use faer::{Mat, c64};
 
-use super::{EPS, LinalgError, accumulate_reflectors, cdiv, householder, hypot, norm2};
+use super::kernels::{
+    EPS, LinalgError, accumulate_reflectors, cdiv, householder, hypot, norm2, reflect_from_left,
+    square_colmajor,
+};
 
 /// Eigenvalues and right eigenvectors of a real matrix: A·vectors[:, j] = values[j]·vectors[:, j].
 #[derive(Debug, Clone)]
@@ -45,7 +48,7 @@ pub struct Eigen {
 /// [`LinalgError::NotSquare`], [`LinalgError::NotFinite`] for a NaN or infinite entry,
 /// [`LinalgError::NoConvergence`] when the QR iteration reaches its cap.
 pub fn eigen(a: &Mat<f64>) -> Result<Eigen, LinalgError> {
-    let (n, mut h) = super::square_colmajor(a)?;
+    let (n, mut h) = square_colmajor(a)?;
     let taus = hessenberg(n, &mut h);
     let mut z = accumulate_reflectors(n, &h, &taus);
     for j in 0..n {
@@ -79,7 +82,7 @@ fn hessenberg(n: usize, h: &mut [f64]) -> Vec<f64> {
         v[1..m].copy_from_slice(&h[k * n + k + 2..k * n + n]);
         h[k * n + k + 1] = beta;
         // From the left on rows k+1..n of columns k+1..n: H ← (I − τvvᵀ) H.
-        super::reflect_from_left(h, n, k, &v[..m], tau);
+        reflect_from_left(h, n, k, &v[..m], tau);
         // From the right on columns k+1..n, every row: H ← H (I − τvvᵀ).
         w.fill(0.0);
         for (jj, &vj) in v[..m].iter().enumerate() {

@@ -7,7 +7,7 @@
 
 use faer::{Mat, c64};
 
-use super::{LinalgError, cdiv};
+use super::kernels::{LinalgError, cdiv};
 
 /// The factors of P A = L U (L unit lower, U upper, both in one column-major array).
 #[derive(Debug, Clone)]

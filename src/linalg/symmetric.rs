@@ -11,7 +11,7 @@
 
 use faer::Mat;
 
-use super::{EPS, LinalgError, accumulate_reflectors, householder, hypot};
+use super::kernels::{EPS, LinalgError, accumulate_reflectors, householder, hypot};
 
 /// Eigenvalues (ascending) and orthonormal eigenvectors (columns, same order) of a symmetric
 /// matrix; each vector's largest-magnitude entry (the first of equals) is positive.
