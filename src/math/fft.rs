@@ -26,7 +26,7 @@
 //! `Z_k = A + i·conj(W^k)·D` and `Z_{M−k} = conj(A − i·conj(W^k)·D)` with
 //! `A = X_k + conj X_{M−k}`, `D = X_k − conj X_{M−k}`, then an inverse FFT of length `M` gives
 //! `x_{2m} + i·x_{2m+1}`. Odd `N` uses one complex FFT of length `N`. The twiddles `W^k` come
-//! from [`super::sin_cos`]. `tests/portable_math.rs` checks both against a naive DFT.
+//! from [`super::scalar::sin_cos`]. `tests/portable_math.rs` checks both against a naive DFT.
 
 use std::sync::Arc;
 
@@ -63,7 +63,8 @@ impl Plan {
             let fft = plan(m, direction);
             let twiddles = (1..=(m - 1) / 2)
                 .map(|k| {
-                    let (s, c) = super::sin_cos(-std::f64::consts::TAU * (k as f64 / n as f64));
+                    let (s, c) =
+                        super::scalar::sin_cos(-std::f64::consts::TAU * (k as f64 / n as f64));
                     Complex64::new(c, s)
                 })
                 .collect();

@@ -29,8 +29,8 @@ use sha2::{Digest, Sha256};
 use super::build::{Unusual, build, parse_doc, take_unusual};
 use super::file::TestDoc;
 use super::hybrid::{ChannelAt, Hybrid, HybridSystem, hybrid_from_doc};
+use super::lumped::{DEFAULT_TOML, Model};
 use super::shaker::{DriveKind, Shaker};
-use super::{DEFAULT_TOML, Model};
 use crate::fe::eigen::EigenError;
 use crate::fe::reduce::{ReduceOptions, Reduced};
 
@@ -634,7 +634,7 @@ impl Assembly {
         probes: &[Probe],
     ) -> Result<
         (
-            super::LinearSystem,
+            super::system::LinearSystem,
             Vec<(String, super::system::Observable)>,
         ),
         ProbeError,
@@ -725,7 +725,7 @@ impl Assembly {
         kind: DriveKind,
     ) -> Result<
         (
-            super::LinearSystem,
+            super::system::LinearSystem,
             Vec<(String, super::system::Observable)>,
         ),
         EigenError,

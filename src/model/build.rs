@@ -13,8 +13,9 @@ use serde_spanned::Spanned;
 
 use super::element::{Layer, rectangle_stiffness, triangle_stiffness, x_only};
 use super::file::{FileDoc, SName, SQ};
+use super::lumped::{Channel, Connection, ConnectionKind, DEFAULT_TOML, Model, Node};
+use super::shaker::Shaker;
 use super::shaker::{AmplifierInput, AmplifierMode, Body, DriveKind, Preset, ShakerInput};
-use super::{Channel, Connection, ConnectionKind, Model, Node, Shaker};
 use crate::units::Dimension;
 
 pub use super::read::{ModelError, SENSE, SenseBounds, Unusual, take_unusual};
@@ -748,4 +749,13 @@ fn shaker_from_doc(s: &super::file::ShakerDoc) -> Result<Shaker, ModelError> {
         amplifier,
     };
     Ok(Shaker::resolve(&inp))
+}
+
+impl Model {
+    /// The embedded default model (read by [`load_str`] from [`DEFAULT_TOML`]).
+    pub fn los_alamos() -> Model {
+        load_str(DEFAULT_TOML, "los-alamos-t1000.toml")
+            .expect("the embedded default is valid")
+            .0
+    }
 }

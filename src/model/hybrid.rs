@@ -34,10 +34,10 @@ use miette::NamedSource;
 
 use super::build::{ModelError, q, sp};
 use super::file::FileDoc;
+use super::lumped::{Dense, Model};
 use super::shaker::DriveKind;
 use super::system::{ForceDef, LinearSystem, Observable};
 use super::table::{Table, build_table};
-use super::{Dense, Model};
 use crate::fe::assemble::{Assembled, FIXED, assemble, translational};
 use crate::fe::mesh::Mesh;
 use crate::fe::reduce::{ReduceOptions, Reduced, reduce};
@@ -775,7 +775,7 @@ impl Hybrid {
         }
         let (kd, cd) = self.lumped.test_mass_default;
         let node = self.lumped.nodes.len();
-        self.lumped.nodes.push(super::Node {
+        self.lumped.nodes.push(super::lumped::Node {
             name: name.to_string(),
             mass,
         });

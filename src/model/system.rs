@@ -20,8 +20,8 @@
 
 use serde::Serialize;
 
+use super::lumped::{Dense, Model};
 use super::shaker::{AmplifierMode, DriveKind, Shaker};
-use super::{Dense, Model};
 
 /// A linear function of the motion and the input: Σ a_i ẍ_i + Σ v_i ẋ_i + Σ x_i x_i + κ u
 /// (absolute quantities of DOFs `i`).

@@ -3,34 +3,17 @@
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+pub mod args;
 pub mod plate;
 
-use super::common::{ModelArgs, to_json};
+pub use args::ModesArgs;
+
+use super::common::to_json;
 use super::error::CliResult;
 use slipsim::modal::table::{TableMode, table_modes};
 use slipsim::modal::{Boundary, modes};
 use slipsim::model::Assembly;
 use slipsim::model::assembly::ReductionSummary;
-
-/// Arguments of `slipsim modes`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ModesArgs {
-    #[command(flatten)]
-    /// File and variants.
-    pub model: ModelArgs,
-    /// `free`: shaker unconstrained (thesis §5.3); `fixed`: driven nodes held still.
-    #[arg(long, value_enum, default_value = "free")]
-    pub boundary: super::common::BoundaryArg,
-    /// JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
-    /// FE table model (a file with only a `[table]`): how many of the lowest modes. Default 20.
-    #[arg(long, value_name = "N")]
-    pub count: Option<usize>,
-    /// FE table model, with `--json`: shapes at the named `points` only, or at `all` DOF.
-    #[arg(long, value_enum, default_value = "points")]
-    pub shapes: plate::Shapes,
-}
 
 #[derive(Serialize)]
 struct ModeJson {

@@ -8,22 +8,13 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::ModesArgs;
+use super::args::{ModesArgs, Shapes};
 use crate::cli::common::{mesh_of, to_json};
 use crate::cli::error::{CliResult, bad_msg};
 use slipsim::fe::COMPONENTS;
 use slipsim::fe::assemble::assemble;
 use slipsim::fe::eigen::{EigenOptions, lowest_modes};
 use slipsim::model::table::TableFile;
-
-/// Which shapes `--json` carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Shapes {
-    /// At the named points only.
-    Points,
-    /// At every DOF of the mesh.
-    All,
-}
 
 #[derive(Serialize)]
 struct ModeJson {
