@@ -353,6 +353,19 @@ fn the_exact_integrator_runs_the_reduced_hybrid() {
     assert!(compared >= 15, "{compared} channels compared");
 }
 
+/// The example's reduced system under the prescribed armature acceleration, and that system
+/// with its channels appended as observables (what a time simulation outputs).
+fn ideal_system() -> (
+    slipsim::model::hybrid::HybridSystem,
+    slipsim::model::LinearSystem,
+) {
+    let h = kimball();
+    let red = h.reduce(&ReduceOptions::default()).unwrap();
+    let hs = h.system(DriveKind::Acceleration, red);
+    let sys = hs.with_channel_observables();
+    (hs, sys)
+}
+
 /// The ideal shaker on the hybrid (#31 item 3): under a prescribed armature acceleration the
 /// exact integrator runs the reduced hybrid in coordinates relative to the rigid x translation
 /// ι (1 on the lumped DOFs, the table's rigid translation in its reduced coordinates; K·ι = 0),
@@ -367,11 +380,8 @@ fn the_exact_integrator_runs_the_reduced_hybrid() {
 #[test]
 fn the_exact_integrator_runs_the_reduced_hybrid_on_the_ideal_shaker() {
     use slipsim::sim::{SimOptions, SimOutput, foh_gain, system_plant};
-    let h = kimball();
-    let red = h.reduce(&ReduceOptions::default()).unwrap();
-    let hs = h.system(DriveKind::Acceleration, red);
+    let (hs, sys) = ideal_system();
     let plan = HybridFrf::new(&hs);
-    let sys = hs.with_channel_observables();
     let opts = SimOptions {
         fs: 65536.0,
         drive: DriveKind::Acceleration,
@@ -425,10 +435,7 @@ fn the_exact_integrator_runs_the_reduced_hybrid_on_the_ideal_shaker() {
 #[test]
 fn the_hybrids_ideal_shaker_does_not_drift_over_300_seconds() {
     use slipsim::sim::{SimOptions, SimOutput, system_plant};
-    let h = kimball();
-    let red = h.reduce(&ReduceOptions::default()).unwrap();
-    let hs = h.system(DriveKind::Acceleration, red);
-    let sys = hs.with_channel_observables();
+    let (hs, sys) = ideal_system();
     let (ia, ic) = (
         sys.names.iter().position(|n| n == "A").unwrap(),
         sys.names.iter().position(|n| n == "C").unwrap(),

@@ -187,12 +187,7 @@ fn default_is_feasible_exit_0() {
     let f = &j["feasibility"];
     assert_eq!(f["feasible"], true);
     assert_eq!(f["drive"], "voltage");
-    let names: Vec<&str> = f["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap())
-        .collect();
+    let names = check_names(f);
     assert_eq!(
         names,
         [
@@ -251,12 +246,7 @@ fn ideal_shaker_stroke_is_the_reference_closed_form() {
     assert_eq!(code, Some(0));
     let f = &j["feasibility"];
     assert_eq!(f["drive"], "acceleration");
-    let names: Vec<&str> = f["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap())
-        .collect();
+    let names = check_names(f);
     assert_eq!(
         names,
         ["force_rms", "force_peak", "stroke_pp", "velocity_peak"]
@@ -412,4 +402,14 @@ fn spec_help_lists_exit_3() {
     let o = slipsim(&["--help"]);
     let h = String::from_utf8_lossy(&o.stdout);
     assert!(h.contains("`spec`: the test exceeds a rating"), "{h}");
+}
+
+/// The names of the feasibility section's checks, in order.
+fn check_names(f: &serde_json::Value) -> Vec<&str> {
+    f["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect()
 }

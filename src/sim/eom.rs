@@ -199,7 +199,10 @@ impl Eom {
             .map(|(&i, &f)| -beta * iota(i) + f)
             .collect();
         let base_velocity_in = base_velocity_input(sys, &free, &m);
-        if !base_velocity_in.is_empty() && (opts.want_velocity || opts.want_displacement) {
+        // An absolute velocity or displacement is the relative one plus the base's only on an
+        // x translation (ι = 1), whatever damps the frame.
+        if beta != 0.0 && sys.influence.is_some() && (opts.want_velocity || opts.want_displacement)
+        {
             let moved = opts.outputs.iter().find(|&&i| iota(i) != 1.0);
             if let Some(&i) = moved {
                 return Err(SimError::BadModel(format!(

@@ -142,15 +142,16 @@ impl SimOutput {
     /// Empty every history, keeping the shape and the allocations.
     pub fn clear(&mut self) {
         self.force.clear();
-        for v in self
-            .accel
+        self.node_series_mut().for_each(Vec::clear);
+    }
+
+    /// Every series but the force: accelerations, velocities, displacements, observables.
+    fn node_series_mut(&mut self) -> impl Iterator<Item = &mut Vec<f64>> {
+        self.accel
             .iter_mut()
             .chain(self.velocity.iter_mut())
             .chain(self.displacement.iter_mut())
             .chain(self.extra.iter_mut())
-        {
-            v.clear();
-        }
     }
 
     /// Number of samples held.
@@ -165,15 +166,7 @@ impl SimOutput {
 
     pub(crate) fn reserve(&mut self, k: usize) {
         self.force.reserve(k);
-        for v in self
-            .accel
-            .iter_mut()
-            .chain(self.velocity.iter_mut())
-            .chain(self.displacement.iter_mut())
-            .chain(self.extra.iter_mut())
-        {
-            v.reserve(k);
-        }
+        self.node_series_mut().for_each(|v| v.reserve(k));
     }
 }
 
